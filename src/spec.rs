@@ -1,0 +1,303 @@
+//! The checked program as plain data: the one contract between the front end
+//! and the runtime.
+//!
+//! Everything here is resolved: references are item ids, every parameter of
+//! every component is present (defaults filled in), maps are validated, and
+//! reward formulas name only known signals and functions. A spec serialises to
+//! RON (`reach compile`) and reads back to the same value; results folders
+//! keep the spec they ran. Nothing in this module knows the AST or pest.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// Bumped whenever a field changes meaning.
+pub const SPEC_VERSION: u32 = 1;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Spec {
+    pub version: u32,
+    /// The script this spec was compiled from, as given on the command line.
+    pub source: String,
+    pub lets: BTreeMap<String, Value>,
+    pub mazes: BTreeMap<String, Maze>,
+    pub roads: BTreeMap<String, Road>,
+    pub arenas: BTreeMap<String, Arena>,
+    pub envs: BTreeMap<String, Env>,
+    pub rewards: BTreeMap<String, Rewards>,
+    pub agents: BTreeMap<String, Agent>,
+    pub experiments: BTreeMap<String, Experiment>,
+}
+
+/// A resolved parameter value.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Value {
+    Int(i64),
+    Float(f64),
+    Bool(bool),
+    Str(String),
+    Point(f64, f64),
+    List(Vec<Value>),
+    Range(f64, f64),
+    Count(u64, Unit),
+    /// A bare word from a fixed set (`uniform_free`, `stop`).
+    Word(String),
+    /// A variant or component with all its parameters.
+    Call(Component),
+    /// The id of another item.
+    Ref(String),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Unit {
+    Steps,
+    Episodes,
+}
+
+/// A registered component or variant with every parameter filled in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Component {
+    pub name: String,
+    pub params: BTreeMap<String, Value>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    pub x: f64,
+    pub y: f64,
+}
+
+/// A wall segment between two points.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Segment {
+    pub from: Point,
+    pub to: Point,
+}
+
+/// A maze in map coordinates: x grows to the right, y grows downwards from
+/// the top-left corner, one unit per tile. The environment converts to its
+/// own frame (`frame: centered | row_col`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Maze {
+    pub doc: Option<String>,
+    pub width: u32,
+    pub height: u32,
+    pub layout: Layout,
+    /// Start tiles (`S` glyphs or `start:`), in reading order.
+    pub starts: Vec<Point>,
+    /// Goal tiles (`G` glyphs or `goal:`), in reading order.
+    pub goals: Vec<Point>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Layout {
+    /// Walls fill tiles: one string per row, `#` wall and `.` free.
+    Blocks { rows: Vec<String> },
+    /// Walls sit between tiles (and, for `size` mazes, anywhere).
+    Walls { segments: Vec<Segment> },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Road {
+    pub doc: Option<String>,
+    pub nodes: Vec<RoadNode>,
+    /// Directed edges as indices into `nodes`.
+    pub edges: Vec<(usize, usize)>,
+    /// The generator the nodes came from, if any.
+    pub generator: Option<Component>,
+    /// `random(...)` or a list of node names.
+    pub targets: Option<Value>,
+    pub lights: Option<Value>,
+    pub start: Option<Value>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RoadNode {
+    pub name: String,
+    pub position: Point,
+    pub light: Option<Light>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Light {
+    pub green: u32,
+    pub red: u32,
+    pub offset: u32,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Arena {
+    pub doc: Option<String>,
+    pub width: f64,
+    pub height: f64,
+    pub obstacles: Vec<Obstacle>,
+    pub robot: Option<Value>,
+    pub lidar: Option<Value>,
+    pub goals: Option<Value>,
+    pub start: Option<Point>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Obstacle {
+    Box { centre: Point, size: Point },
+    Wall(Segment),
+    Cylinder { centre: Point, radius: f64 },
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Env {
+    pub doc: Option<String>,
+    /// The environment kind with all its parameters (the world is `Ref`).
+    pub kind: Component,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Rewards {
+    pub doc: Option<String>,
+    /// Summed every step.
+    pub each_step: Vec<Formula>,
+    pub rules: Vec<RewardRule>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RewardRule {
+    pub event: EventSpec,
+    pub reward: Formula,
+    /// `end` (probability 1) or `end with p P`.
+    pub end: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EventSpec {
+    pub name: String,
+    pub object: Option<String>,
+    pub arg: Option<String>,
+    pub at: Option<String>,
+}
+
+/// A reward formula over the environment's signals.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Formula {
+    Number(f64),
+    Bool(bool),
+    Signal(String),
+    Neg(Box<Formula>),
+    Not(Box<Formula>),
+    Binary(BinaryOp, Box<Formula>, Box<Formula>),
+    If(Box<Formula>, Box<Formula>, Box<Formula>),
+    Call(Function, Vec<Formula>),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BinaryOp {
+    Or,
+    And,
+    Eq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Rem,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Function {
+    Abs,
+    Min,
+    Max,
+    Clip,
+    Frac,
+    Sqrt,
+    Exp,
+    Atan2,
+    /// Previous value of a signal minus its current value.
+    Delta,
+    /// Previous value of a signal.
+    Prev,
+}
+
+impl Function {
+    pub const ALL: [(&'static str, Function, usize); 10] = [
+        ("abs", Function::Abs, 1),
+        ("min", Function::Min, 2),
+        ("max", Function::Max, 2),
+        ("clip", Function::Clip, 3),
+        ("frac", Function::Frac, 1),
+        ("sqrt", Function::Sqrt, 1),
+        ("exp", Function::Exp, 1),
+        ("atan2", Function::Atan2, 2),
+        ("delta", Function::Delta, 1),
+        ("prev", Function::Prev, 1),
+    ];
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Agent {
+    pub doc: Option<String>,
+    pub policy: Option<Component>,
+    pub navigator: Option<Component>,
+    pub pretrain: Option<Pretrain>,
+    pub planner: Option<Component>,
+    pub order: Option<Component>,
+    /// A checkpoint to start from.
+    pub load: Option<String>,
+    /// Whether the pretrained policy stays fixed afterwards.
+    pub freeze: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pretrain {
+    pub episodes: u64,
+    pub env: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Experiment {
+    pub doc: Option<String>,
+    pub env: String,
+    pub rewards: Option<String>,
+    pub agents: Vec<String>,
+    pub seeds: Vec<u64>,
+    pub budget_steps: u64,
+    pub schedules: Vec<Schedule>,
+    pub output: Option<String>,
+    pub publish: Option<Publish>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Schedule {
+    pub every_steps: u64,
+    pub action: Action,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Action {
+    Evaluate(Component),
+    SnapshotGraph,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Publish {
+    pub key: String,
+    pub every_steps: Option<u64>,
+}
+
+impl Spec {
+    pub fn to_ron(&self) -> String {
+        let config = ron::ser::PrettyConfig::new().indentor("  ".to_string()).struct_names(true);
+        ron::ser::to_string_pretty(self, config).unwrap_or_else(|e| format!("// could not serialise the spec: {e}\n"))
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"could not serialise the spec: {e}\"}}"))
+    }
+
+    pub fn from_ron(text: &str) -> Result<Spec, ron::error::SpannedError> {
+        ron::from_str(text)
+    }
+}

@@ -2,8 +2,10 @@
 //!
 //! See `ARCHITECTURE.md` for the layers and their invariants.
 
+pub mod check;
 pub mod diag;
+pub mod registry;
 pub mod span;
 pub mod spec;
-pub mod registry;
+pub mod stdlib;
 pub mod syntax;

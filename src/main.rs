@@ -1,9 +1,181 @@
-fn main() {
-    let path = std::env::args().nth(1).unwrap();
-    let text = std::fs::read_to_string(&path).unwrap();
-    let mut map = reach::span::SourceMap::default();
-    let id = map.add(path.clone(), text.clone());
-    let parsed = reach::syntax::parse(id, &text);
-    println!("{} items", parsed.module.items.len());
-    print!("{}", reach::diag::render_human(&map, &parsed.diagnostics, reach::diag::ColorMode::Never));
+//! The `reach` command line.
+//!
+//! Exit codes: 0 success, 1 the script has errors, 2 usage or I/O errors.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use reach::check::{self, Checked, DiskLoader};
+use reach::diag::{render_human, render_json, ColorMode};
+use reach::registry::{describe_signature, Family, Registry};
+
+#[derive(Parser)]
+#[command(
+    name = "reach",
+    version,
+    about = "A declarative experiment language for goal-based RL navigation",
+    disable_help_subcommand = true
+)]
+struct Cli {
+    /// How diagnostics are printed.
+    #[arg(long, value_enum, default_value_t = MessageFormat::Human, global = true)]
+    message_format: MessageFormat,
+    /// Colour in diagnostics: on a terminal by default.
+    #[arg(long, value_enum, default_value_t = Color::Auto, global = true)]
+    color: Color,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Check scripts and report every error, without running anything.
+    Check {
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Check a script and print the lowered spec the runtime would run.
+    Compile {
+        file: PathBuf,
+        #[arg(long, value_enum, default_value_t = Emit::Ron)]
+        emit: Emit,
+    },
+    /// List the registered components, or describe one with its parameters.
+    Help { name: Option<String> },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MessageFormat {
+    Human,
+    Json,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Color {
+    Auto,
+    Always,
+    Never,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Emit {
+    Ron,
+    Json,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(&cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
+    match &cli.command {
+        Command::Check { files } => {
+            let mut failed = false;
+            for file in files {
+                let checked = check::check_path(file, &DiskLoader)?;
+                report(cli, &checked)?;
+                failed |= checked.spec.is_none();
+            }
+            Ok(if failed {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            })
+        }
+        Command::Compile { file, emit } => {
+            let checked = check::check_path(file, &DiskLoader)?;
+            report(cli, &checked)?;
+            let Some(spec) = &checked.spec else {
+                return Ok(ExitCode::from(1));
+            };
+            let text = match emit {
+                Emit::Ron => spec.to_ron()?,
+                Emit::Json => spec.to_json()?,
+            };
+            let mut out = std::io::stdout().lock();
+            writeln!(out, "{text}")?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Help { name } => help(name.as_deref()),
+    }
+}
+
+/// Print diagnostics to stderr in the chosen format.
+fn report(cli: &Cli, checked: &Checked) -> anyhow::Result<()> {
+    if checked.diagnostics.is_empty() {
+        return Ok(());
+    }
+    let text = match cli.message_format {
+        MessageFormat::Json => render_json(&checked.sources, &checked.diagnostics),
+        MessageFormat::Human => {
+            let color = match cli.color {
+                Color::Always => ColorMode::Always,
+                Color::Never => ColorMode::Never,
+                Color::Auto if std::io::stderr().is_terminal() => ColorMode::Always,
+                Color::Auto => ColorMode::Never,
+            };
+            let mut text = render_human(&checked.sources, &checked.diagnostics, color);
+            let errors = checked.error_count();
+            if errors > 0 {
+                let s = if errors == 1 { "" } else { "s" };
+                text.push_str(&format!(
+                    "error: could not check the script: {errors} error{s}\n"
+                ));
+            }
+            text
+        }
+    };
+    std::io::stderr().lock().write_all(text.as_bytes())?;
+    Ok(())
+}
+
+fn help(name: Option<&str>) -> anyhow::Result<ExitCode> {
+    let registry = Registry::get();
+    let mut out = String::new();
+    match name {
+        None => {
+            out.push_str("reach components (`reach help NAME` for parameters):\n");
+            for family in Family::all() {
+                out.push_str(&format!("\n{}s:\n", family.describe()));
+                for sig in registry.family(family) {
+                    out.push_str(&format!("  {:<18} {}\n", sig.name, sig.doc));
+                }
+            }
+            out.push_str("\nstdlib modules: ");
+            out.push_str(&reach::stdlib::module_names().collect::<Vec<_>>().join(", "));
+            out.push('\n');
+        }
+        Some(name) => {
+            let found: Vec<_> = registry
+                .components
+                .iter()
+                .filter(|c| c.name == name)
+                .collect();
+            if found.is_empty() {
+                let names = registry.components.iter().map(|c| c.name);
+                let hint = reach::diag::did_you_mean(name, names)
+                    .map(|h| format!("; {h}"))
+                    .unwrap_or_default();
+                eprintln!(
+                    "error: no component named `{name}`{hint}\n  `reach help` lists them all"
+                );
+                return Ok(ExitCode::from(2));
+            }
+            for sig in found {
+                out.push_str(&describe_signature(sig));
+            }
+        }
+    }
+    std::io::stdout().lock().write_all(out.as_bytes())?;
+    Ok(ExitCode::SUCCESS)
 }

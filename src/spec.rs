@@ -19,7 +19,6 @@ pub struct Spec {
     pub version: u32,
     /// The script this spec was compiled from, as given on the command line.
     pub source: String,
-    pub lets: BTreeMap<String, Value>,
     pub mazes: BTreeMap<String, Maze>,
     pub roads: BTreeMap<String, Road>,
     pub arenas: BTreeMap<String, Arena>,
@@ -288,13 +287,15 @@ pub struct Publish {
 }
 
 impl Spec {
-    pub fn to_ron(&self) -> String {
-        let config = ron::ser::PrettyConfig::new().indentor("  ".to_string()).struct_names(true);
-        ron::ser::to_string_pretty(self, config).unwrap_or_else(|e| format!("// could not serialise the spec: {e}\n"))
+    pub fn to_ron(&self) -> Result<String, ron::Error> {
+        let config = ron::ser::PrettyConfig::new()
+            .indentor("  ".to_string())
+            .struct_names(true);
+        ron::ser::to_string_pretty(self, config)
     }
 
-    pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"could not serialise the spec: {e}\"}}"))
+    pub fn to_json(&self) -> Result<String, serde_json::Error> {
+        serde_json::to_string_pretty(self)
     }
 
     pub fn from_ron(text: &str) -> Result<Spec, ron::error::SpannedError> {

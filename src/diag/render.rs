@@ -38,7 +38,12 @@ pub fn render_human(sources: &SourceMap, diagnostics: &[Diagnostic], color: Colo
         let cs = view.to_codespan(diagnostic);
         if term::emit(&mut buffer, &config, &view, &cs).is_err() {
             // A label the renderer cannot place: fall back to the plain message.
-            let fallback = format!("{}[{}]: {}\n", diagnostic.severity.as_str(), diagnostic.code, diagnostic.message);
+            let fallback = format!(
+                "{}[{}]: {}\n",
+                diagnostic.severity.as_str(),
+                diagnostic.code,
+                diagnostic.message
+            );
             let _ = std::io::Write::write_all(&mut buffer, fallback.as_bytes());
         }
     }
@@ -51,8 +56,12 @@ pub fn render_json(sources: &SourceMap, diagnostics: &[Diagnostic]) -> String {
     for diagnostic in diagnostics {
         let position = |span: crate::span::Span| {
             let file = sources.get(span.file);
-            let (line, column) = file.map(|f| f.line_col(span.start as usize)).unwrap_or((1, 1));
-            let (end_line, end_column) = file.map(|f| f.line_col(span.end as usize)).unwrap_or((1, 1));
+            let (line, column) = file
+                .map(|f| f.line_col(span.start as usize))
+                .unwrap_or((1, 1));
+            let (end_line, end_column) = file
+                .map(|f| f.line_col(span.end as usize))
+                .unwrap_or((1, 1));
             serde_json::json!({
                 "file": file.map(|f| f.name.as_str()).unwrap_or("<unknown>"),
                 "byte_start": span.start,
@@ -131,10 +140,15 @@ impl<'a> View<'a> {
         };
         let mut by_file: BTreeMap<FileId, Vec<Range<usize>>> = BTreeMap::new();
         for label in &diagnostic.labels {
-            by_file.entry(label.span.file).or_default().push(label.span.range());
+            by_file
+                .entry(label.span.file)
+                .or_default()
+                .push(label.span.range());
         }
         for (file_id, ranges) in by_file {
-            let Some(file) = sources.get(file_id) else { continue };
+            let Some(file) = sources.get(file_id) else {
+                continue;
+            };
             let long = ranges.iter().any(|r| {
                 let a = file.line_range(file.line_index(r.start));
                 let b = file.line_range(file.line_index(r.end));
@@ -142,8 +156,10 @@ impl<'a> View<'a> {
             });
             if !long {
                 for r in &ranges {
-                    view.mapped.insert((file_id, r.start as u32), r.start.min(file.text.len()));
-                    view.mapped.insert((file_id, r.end as u32), r.end.min(file.text.len()));
+                    view.mapped
+                        .insert((file_id, r.start as u32), r.start.min(file.text.len()));
+                    view.mapped
+                        .insert((file_id, r.end as u32), r.end.min(file.text.len()));
                 }
                 view.files.insert(
                     file_id,
@@ -233,12 +249,20 @@ impl<'a> View<'a> {
             .iter()
             .filter(|l| self.files.contains_key(&l.span.file))
             .map(|l| {
-                let style = if l.primary { LabelStyle::Primary } else { LabelStyle::Secondary };
+                let style = if l.primary {
+                    LabelStyle::Primary
+                } else {
+                    LabelStyle::Secondary
+                };
                 let range = self.map(l.span.file, l.span.start)..self.map(l.span.file, l.span.end);
                 CsLabel::new(style, l.span.file, range).with_message(l.message.clone())
             })
             .collect();
-        let mut notes: Vec<String> = diagnostic.notes.iter().map(|n| format!("note: {n}")).collect();
+        let mut notes: Vec<String> = diagnostic
+            .notes
+            .iter()
+            .map(|n| format!("note: {n}"))
+            .collect();
         if let Some(help) = &diagnostic.help {
             notes.push(format!("help: {help}"));
         }
@@ -305,7 +329,12 @@ impl<'a> Files<'a> for View<'_> {
         Ok(view.lines.get(line_index).map(|l| l.line + 1).unwrap_or(1))
     }
 
-    fn column_number(&'a self, id: FileId, line_index: usize, byte_index: usize) -> Result<usize, FilesError> {
+    fn column_number(
+        &'a self,
+        id: FileId,
+        line_index: usize,
+        byte_index: usize,
+    ) -> Result<usize, FilesError> {
         let view = self.file(id)?;
         if view.whole {
             let file = self.sources.get(id).ok_or(FilesError::FileMissing)?;
@@ -314,8 +343,12 @@ impl<'a> Files<'a> for View<'_> {
         let (Some(line), Some(index)) = (view.lines.get(line_index), view.original) else {
             return Ok(1);
         };
-        let file = self.sources.get(FileId(index as u32)).ok_or(FilesError::FileMissing)?;
-        let original = line.original_start + byte_index.saturating_sub(line.view_start + line.prefix);
+        let file = self
+            .sources
+            .get(FileId(index as u32))
+            .ok_or(FilesError::FileMissing)?;
+        let original =
+            line.original_start + byte_index.saturating_sub(line.view_start + line.prefix);
         Ok(file.line_col(floor_char(&file.text, original)).1)
     }
 
@@ -324,7 +357,10 @@ impl<'a> Files<'a> for View<'_> {
         if view.whole {
             let file = self.sources.get(id).ok_or(FilesError::FileMissing)?;
             if line_index >= file.line_count() {
-                return Err(FilesError::LineTooLarge { given: line_index, max: file.line_count() });
+                return Err(FilesError::LineTooLarge {
+                    given: line_index,
+                    max: file.line_count(),
+                });
             }
             let r = file.line_range(line_index);
             // Include the newline so codespan can place end-of-line carets.
@@ -334,6 +370,9 @@ impl<'a> Files<'a> for View<'_> {
         view.lines
             .get(line_index)
             .map(|l| l.view_start..(l.view_end + 1).min(view.text.len()))
-            .ok_or(FilesError::LineTooLarge { given: line_index, max: view.lines.len() })
+            .ok_or(FilesError::LineTooLarge {
+                given: line_index,
+                max: view.lines.len(),
+            })
     }
 }

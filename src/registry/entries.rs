@@ -8,15 +8,23 @@ use super::Default as D;
 use super::{EventSig, Family, ItemRef, Param, Registry, Signature, Ty, Variant};
 
 fn p(name: &'static str, ty: Ty, default: D, doc: &'static str) -> Param {
-    Param { name, ty, default: Some(default), optional: false, doc }
+    Param {
+        name,
+        ty,
+        default: Some(default),
+        optional: false,
+        doc,
+    }
 }
 
 fn required(name: &'static str, ty: Ty, doc: &'static str) -> Param {
-    Param { name, ty, default: None, optional: false, doc }
-}
-
-fn optional(name: &'static str, ty: Ty, doc: &'static str) -> Param {
-    Param { name, ty, default: None, optional: true, doc }
+    Param {
+        name,
+        ty,
+        default: None,
+        optional: false,
+        doc,
+    }
 }
 
 fn int(min: i64, max: i64) -> Ty {
@@ -51,24 +59,65 @@ fn choice(variants: Vec<Variant>) -> Ty {
     Ty::Choice(variants)
 }
 
-fn component(name: &'static str, family: Family, doc: &'static str, params: Vec<Param>) -> Signature {
-    Signature { name, family, doc, params, events: Vec::new(), signals: Vec::new() }
+fn component(
+    name: &'static str,
+    family: Family,
+    doc: &'static str,
+    params: Vec<Param>,
+) -> Signature {
+    Signature {
+        name,
+        family,
+        doc,
+        params,
+        events: Vec::new(),
+        signals: Vec::new(),
+    }
 }
 
 fn event(name: &'static str, doc: &'static str) -> EventSig {
-    EventSig { name, args: &[], at: &[], doc }
+    EventSig {
+        name,
+        objects: &[],
+        args: &[],
+        at: &[],
+        doc,
+    }
+}
+
+fn event_on(name: &'static str, object: &'static [&'static str], doc: &'static str) -> EventSig {
+    EventSig {
+        name,
+        objects: object,
+        args: &[],
+        at: &[],
+        doc,
+    }
 }
 
 fn max_steps(default: i64) -> Param {
-    p("max_steps", positive_int(), D::Int(default), "episode length; the episode is truncated after this many steps")
+    p(
+        "max_steps",
+        positive_int(),
+        D::Int(default),
+        "episode length; the episode is truncated after this many steps",
+    )
 }
 
 fn frame() -> Param {
     p(
         "frame",
         choice(vec![
-            v("centered", "RGL frame: tile size 1, origin at the maze centre, y up", vec![]),
-            v("row_col", "SoRB frame: (row, col) from the top-left corner", vec![]),
+            v(
+                "centered",
+                "RGL frame: tile size 1, origin at the maze centre, y up",
+                vec![],
+            ),
+            v(
+                "row_col",
+                "SoRB frame: (row, col) from the top-left corner",
+                vec![],
+            ),
         ]),
         D::Word("centered"),
         "coordinate frame of observations and goals",
@@ -77,8 +126,12 @@ fn frame() -> Param {
 
 fn maze_events() -> Vec<EventSig> {
     vec![
-        event("reach", "`reach goal`: the agent reached the goal"),
-        event("hit", "`hit wall`: a move was blocked by a wall"),
+        event_on(
+            "reach",
+            &["goal"],
+            "`reach goal`: the agent reached the goal",
+        ),
+        event_on("hit", &["wall"], "`hit wall`: a move was blocked by a wall"),
         event("timeout", "the episode reached `max_steps`"),
     ]
 }
@@ -87,9 +140,31 @@ fn her() -> Param {
     p(
         "her",
         choice(vec![
-            v("future", "relabel with k goals achieved later in the episode", vec![p("k", positive_int(), D::Int(4), "relabelled goals per transition")]),
-            v("final", "relabel with the episode's final achieved goal", vec![]),
-            v("episode", "relabel with k goals achieved anywhere in the episode", vec![p("k", positive_int(), D::Int(4), "relabelled goals per transition")]),
+            v(
+                "future",
+                "relabel with k goals achieved later in the episode",
+                vec![p(
+                    "k",
+                    positive_int(),
+                    D::Int(4),
+                    "relabelled goals per transition",
+                )],
+            ),
+            v(
+                "final",
+                "relabel with the episode's final achieved goal",
+                vec![],
+            ),
+            v(
+                "episode",
+                "relabel with k goals achieved anywhere in the episode",
+                vec![p(
+                    "k",
+                    positive_int(),
+                    D::Int(4),
+                    "relabelled goals per transition",
+                )],
+            ),
             v("none", "no hindsight relabelling", vec![]),
         ]),
         D::Call("future", &[4.0]),
@@ -101,7 +176,11 @@ fn goal_input() -> Param {
     p(
         "input",
         choice(vec![
-            v("tilo", "translation-invariant input: goal dims replaced by g - P(s) (RGL's TILO)", vec![]),
+            v(
+                "tilo",
+                "translation-invariant input: goal dims replaced by g - P(s) (RGL's TILO)",
+                vec![],
+            ),
             v("concat", "state and goal concatenated", vec![]),
         ]),
         D::Word("tilo"),
@@ -110,20 +189,33 @@ fn goal_input() -> Param {
 }
 
 fn hidden(default: &'static [i64]) -> Param {
-    p("hidden", Ty::IntList { min_len: 1 }, D::IntList(default), "hidden layer sizes")
+    p(
+        "hidden",
+        Ty::IntList { min_len: 1 },
+        D::IntList(default),
+        "hidden layer sizes",
+    )
 }
 
 fn activation() -> Param {
     p(
         "activation",
-        choice(vec![v("relu", "rectified linear", vec![]), v("tanh", "hyperbolic tangent", vec![])]),
+        choice(vec![
+            v("relu", "rectified linear", vec![]),
+            v("tanh", "hyperbolic tangent", vec![]),
+        ]),
         D::Word("relu"),
         "hidden-layer activation (the value head is always linear)",
     )
 }
 
 fn gamma(default: f64) -> Param {
-    p("gamma", unit_interval(), D::Float(default), "discount factor")
+    p(
+        "gamma",
+        unit_interval(),
+        D::Float(default),
+        "discount factor",
+    )
 }
 
 fn rgl_params() -> Vec<Param> {
@@ -283,11 +375,27 @@ pub(super) fn build() -> Registry {
         ],
     );
     road.events = vec![
-        event("reach", "`reach target`: a target node was collected"),
-        EventSig { name: "stop", args: &[], at: &["red", "green"], doc: "`stop at red|green`: stayed at a node with that light" },
-        event("leave", "`leave road`: moved off the network"),
+        event_on(
+            "reach",
+            &["target"],
+            "`reach target`: a target node was collected",
+        ),
+        EventSig {
+            name: "stop",
+            objects: &[],
+            args: &[],
+            at: &["red", "green"],
+            doc: "`stop at red|green`: stayed at a node with that light",
+        },
+        event_on("leave", &["road"], "`leave road`: moved off the network"),
         event("u_turn", "turned back along the edge just taken"),
-        EventSig { name: "run_red", args: &["right", "left", "straight", "back"], at: &[], doc: "crossed a red light, by turn class" },
+        EventSig {
+            name: "run_red",
+            objects: &[],
+            args: &["right", "left", "straight", "back"],
+            at: &[],
+            doc: "crossed a red light, by turn class",
+        },
         event("idle", "stayed where there is no light"),
         event("timeout", "the episode reached `max_steps`"),
     ];
@@ -300,18 +408,46 @@ pub(super) fn build() -> Registry {
         "differential-drive robot with a 2-D LiDAR in an arena (TurtleBot goal seeking)",
         vec![
             required("world", Ty::Ref(ItemRef::Arena), "the arena"),
-            p("actions", Ty::Words(&["stop", "cw", "ccw", "forward"]), D::Words(&["stop", "cw", "ccw", "forward"]), "discrete action set"),
-            p("goal_threshold", positive(), D::Float(0.2), "distance at which the goal is reached (metres)"),
-            p("collision_distance", positive(), D::Float(0.13), "minimum LiDAR range that counts as a collision (metres)"),
+            p(
+                "actions",
+                Ty::Words(&["stop", "cw", "ccw", "forward"]),
+                D::Words(&["stop", "cw", "ccw", "forward"]),
+                "discrete action set",
+            ),
+            p(
+                "goal_threshold",
+                positive(),
+                D::Float(0.2),
+                "distance at which the goal is reached (metres)",
+            ),
+            p(
+                "collision_distance",
+                positive(),
+                D::Float(0.13),
+                "minimum LiDAR range that counts as a collision (metres)",
+            ),
             max_steps(500),
         ],
     );
     lidar.events = vec![
-        event("reach", "`reach goal`: within `goal_threshold` of the goal"),
-        event("collide", "a LiDAR beam reads less than `collision_distance`"),
+        event_on(
+            "reach",
+            &["goal"],
+            "`reach goal`: within `goal_threshold` of the goal",
+        ),
+        event(
+            "collide",
+            "a LiDAR beam reads less than `collision_distance`",
+        ),
         event("timeout", "the episode reached `max_steps`"),
     ];
-    lidar.signals = vec!["goal_distance", "goal_heading", "obstacle_distance", "obstacle_heading", "step"];
+    lidar.signals = vec![
+        "goal_distance",
+        "goal_heading",
+        "obstacle_distance",
+        "obstacle_heading",
+        "step",
+    ];
     c.push(lidar);
 
     // ------------------------------------------------------------ learners
@@ -324,15 +460,53 @@ pub(super) fn build() -> Registry {
             activation(),
             p("lr", positive(), D::Float(1e-3), "Adam learning rate"),
             gamma(0.95),
-            p("tau", unit_interval(), D::Float(1e-3), "Polyak factor of the target network"),
-            p("buffer", positive_int(), D::Int(1_000_000), "replay buffer capacity"),
+            p(
+                "tau",
+                unit_interval(),
+                D::Float(1e-3),
+                "Polyak factor of the target network",
+            ),
+            p(
+                "buffer",
+                positive_int(),
+                D::Int(1_000_000),
+                "replay buffer capacity",
+            ),
             p("batch", positive_int(), D::Int(100), "minibatch size"),
-            p("epsilon_start", unit_interval(), D::Float(1.0), "initial exploration rate"),
-            p("epsilon_end", unit_interval(), D::Float(0.01), "final exploration rate"),
-            p("epsilon_delay", int(0, i64::from(u32::MAX)), D::Int(20), "episodes before epsilon starts to decay"),
-            p("epsilon_period", positive_int(), D::Int(1000), "episodes over which epsilon decays"),
+            p(
+                "epsilon_start",
+                unit_interval(),
+                D::Float(1.0),
+                "initial exploration rate",
+            ),
+            p(
+                "epsilon_end",
+                unit_interval(),
+                D::Float(0.01),
+                "final exploration rate",
+            ),
+            p(
+                "epsilon_delay",
+                int(0, i64::from(u32::MAX)),
+                D::Int(20),
+                "episodes before epsilon starts to decay",
+            ),
+            p(
+                "epsilon_period",
+                positive_int(),
+                D::Int(1000),
+                "episodes over which epsilon decays",
+            ),
             p("double", Ty::Bool, D::Bool(true), "Double-DQN targets"),
-            p("loss", choice(vec![v("mse", "mean squared error", vec![]), v("huber", "Huber (smooth L1)", vec![])]), D::Word("mse"), "TD loss"),
+            p(
+                "loss",
+                choice(vec![
+                    v("mse", "mean squared error", vec![]),
+                    v("huber", "Huber (smooth L1)", vec![]),
+                ]),
+                D::Word("mse"),
+                "TD loss",
+            ),
             her(),
             goal_input(),
         ],
@@ -343,15 +517,45 @@ pub(super) fn build() -> Registry {
         "distributional DQN over a fixed support (SGM's base agent)",
         vec![
             p("atoms", int(2, 1001), D::Int(20), "number of support atoms"),
-            p("v_min", float(f64::MIN, f64::MAX), D::Float(-20.0), "lowest return of the support"),
-            p("v_max", float(f64::MIN, f64::MAX), D::Float(0.0), "highest return of the support"),
+            p(
+                "v_min",
+                float(f64::MIN, f64::MAX),
+                D::Float(-20.0),
+                "lowest return of the support",
+            ),
+            p(
+                "v_max",
+                float(f64::MIN, f64::MAX),
+                D::Float(0.0),
+                "highest return of the support",
+            ),
             hidden(&[64, 64]),
             activation(),
-            p("lr", positive(), D::Float(3e-4), "Adam learning rate (SGM: 3e-4)"),
+            p(
+                "lr",
+                positive(),
+                D::Float(3e-4),
+                "Adam learning rate (SGM: 3e-4)",
+            ),
             gamma(1.0),
-            p("tau", unit_interval(), D::Float(0.05), "Polyak factor of the target network (SGM: 0.05)"),
-            p("ensemble", positive_int(), D::Int(3), "critics in the ensemble (SGM: 3)"),
-            p("buffer", positive_int(), D::Int(100_000), "replay buffer capacity"),
+            p(
+                "tau",
+                unit_interval(),
+                D::Float(0.05),
+                "Polyak factor of the target network (SGM: 0.05)",
+            ),
+            p(
+                "ensemble",
+                positive_int(),
+                D::Int(3),
+                "critics in the ensemble (SGM: 3)",
+            ),
+            p(
+                "buffer",
+                positive_int(),
+                D::Int(100_000),
+                "replay buffer capacity",
+            ),
             p("batch", positive_int(), D::Int(64), "minibatch size"),
             her(),
             goal_input(),
@@ -364,14 +568,49 @@ pub(super) fn build() -> Registry {
         vec![
             hidden(&[64, 64, 64]),
             activation(),
-            p("actor_lr", positive(), D::Float(5e-4), "actor learning rate"),
-            p("critic_lr", positive(), D::Float(5e-4), "critic learning rate"),
-            p("alpha_critic", non_negative(), D::Float(0.6), "entropy coefficient in the critic target"),
-            p("alpha_actor", non_negative(), D::Float(0.05), "entropy coefficient in the actor loss"),
+            p(
+                "actor_lr",
+                positive(),
+                D::Float(5e-4),
+                "actor learning rate",
+            ),
+            p(
+                "critic_lr",
+                positive(),
+                D::Float(5e-4),
+                "critic learning rate",
+            ),
+            p(
+                "alpha_critic",
+                non_negative(),
+                D::Float(0.6),
+                "entropy coefficient in the critic target",
+            ),
+            p(
+                "alpha_actor",
+                non_negative(),
+                D::Float(0.05),
+                "entropy coefficient in the actor loss",
+            ),
             gamma(0.99),
-            p("tau", unit_interval(), D::Float(0.005), "Polyak factor of the target critics"),
-            p("reward_scale", positive(), D::Float(15.0), "multiplier on rewards"),
-            p("buffer", positive_int(), D::Int(1_000_000), "replay buffer capacity"),
+            p(
+                "tau",
+                unit_interval(),
+                D::Float(0.005),
+                "Polyak factor of the target critics",
+            ),
+            p(
+                "reward_scale",
+                positive(),
+                D::Float(15.0),
+                "multiplier on rewards",
+            ),
+            p(
+                "buffer",
+                positive_int(),
+                D::Int(1_000_000),
+                "replay buffer capacity",
+            ),
             p("batch", positive_int(), D::Int(100), "minibatch size"),
             her(),
             goal_input(),
@@ -405,36 +644,111 @@ pub(super) fn build() -> Registry {
             activation(),
             p("lr", positive(), D::Float(7e-4), "learning rate"),
             gamma(0.99),
-            p("gae_lambda", unit_interval(), D::Float(1.0), "GAE lambda (1 = plain n-step returns)"),
-            p("n_steps", positive_int(), D::Int(5), "steps collected per update"),
-            p("value_coef", non_negative(), D::Float(0.5), "value loss coefficient"),
-            p("entropy_coef", non_negative(), D::Float(0.0), "entropy bonus coefficient"),
-            p("max_grad_norm", positive(), D::Float(0.5), "gradient clipping norm"),
+            p(
+                "gae_lambda",
+                unit_interval(),
+                D::Float(1.0),
+                "GAE lambda (1 = plain n-step returns)",
+            ),
+            p(
+                "n_steps",
+                positive_int(),
+                D::Int(5),
+                "steps collected per update",
+            ),
+            p(
+                "value_coef",
+                non_negative(),
+                D::Float(0.5),
+                "value loss coefficient",
+            ),
+            p(
+                "entropy_coef",
+                non_negative(),
+                D::Float(0.0),
+                "entropy bonus coefficient",
+            ),
+            p(
+                "max_grad_norm",
+                positive(),
+                D::Float(0.5),
+                "gradient clipping norm",
+            ),
         ],
     ));
-    c.push(component("random", Family::Learner, "uniformly random actions: the baseline every table compares against", vec![]));
+    c.push(component(
+        "random",
+        Family::Learner,
+        "uniformly random actions: the baseline every table compares against",
+        vec![],
+    ));
 
     // ------------------------------------------------------------ planners
-    c.push(component("rgl", Family::Planner, "reachability graph learning (RGL, Algorithm 1)", rgl_params()));
-    let mut po = vec![p("nodes", positive_int(), D::Int(200), "initial nodes drawn uniformly over free space (reach's choice; not in the code)")];
+    c.push(component(
+        "rgl",
+        Family::Planner,
+        "reachability graph learning (RGL, Algorithm 1)",
+        rgl_params(),
+    ));
+    let mut po = vec![p(
+        "nodes",
+        positive_int(),
+        D::Int(200),
+        "initial nodes drawn uniformly over free space (reach's choice; not in the code)",
+    )];
     po.extend(rgl_params());
-    c.push(component("po_rgl", Family::Planner, "pruning-only RGL: N nodes drawn over free space, edges only pruned", po));
+    c.push(component(
+        "po_rgl",
+        Family::Planner,
+        "pruning-only RGL: N nodes drawn over free space, edges only pruned",
+        po,
+    ));
     let mut tc = vec![
         hidden(&[125, 100]),
-        p("lr", positive(), D::Float(1e-3), "learning rate of the temporal-correlation network"),
+        p(
+            "lr",
+            positive(),
+            D::Float(1e-3),
+            "learning rate of the temporal-correlation network",
+        ),
         p("batch", positive_int(), D::Int(250), "minibatch size"),
-        p("edge_length", positive_int(), D::Int(20), "targeted edge length in steps"),
+        p(
+            "edge_length",
+            positive_int(),
+            D::Int(20),
+            "targeted edge length in steps",
+        ),
     ];
     tc.extend(rgl_params());
-    c.push(component("tc_rgl", Family::Planner, "RGL with a temporal-correlation network in place of the value distance", tc));
+    c.push(component(
+        "tc_rgl",
+        Family::Planner,
+        "RGL with a temporal-correlation network in place of the value distance",
+        tc,
+    ));
     c.push(component(
         "sorb",
         Family::Planner,
         "search on the replay buffer: a graph over random buffer states",
         vec![
-            p("nodes", positive_int(), D::Int(1000), "buffer states in the graph"),
-            p("max_edge", positive(), D::Float(5.0), "longest edge, in predicted steps"),
-            p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
+            p(
+                "nodes",
+                positive_int(),
+                D::Int(1000),
+                "buffer states in the graph",
+            ),
+            p(
+                "max_edge",
+                positive(),
+                D::Float(5.0),
+                "longest edge, in predicted steps",
+            ),
+            p(
+                "reach_steps",
+                positive_int(),
+                D::Int(20),
+                "steps allowed per subgoal",
+            ),
         ],
     ));
     c.push(component(
@@ -442,10 +756,30 @@ pub(super) fn build() -> Registry {
         Family::Planner,
         "sparse graphical memory: SoRB with two-way-consistency pruning and edge cleanup",
         vec![
-            p("nodes", positive_int(), D::Int(1000), "candidate buffer states"),
-            p("prune", positive(), D::Float(2.0), "two-way consistency threshold for merging nodes"),
-            p("max_edge", positive(), D::Float(9.0), "longest edge, in predicted steps"),
-            p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
+            p(
+                "nodes",
+                positive_int(),
+                D::Int(1000),
+                "candidate buffer states",
+            ),
+            p(
+                "prune",
+                positive(),
+                D::Float(2.0),
+                "two-way consistency threshold for merging nodes",
+            ),
+            p(
+                "max_edge",
+                positive(),
+                D::Float(9.0),
+                "longest edge, in predicted steps",
+            ),
+            p(
+                "reach_steps",
+                positive_int(),
+                D::Int(20),
+                "steps allowed per subgoal",
+            ),
         ],
     ));
 
@@ -461,8 +795,20 @@ pub(super) fn build() -> Registry {
             "what distance between targets the order minimises",
         )
     };
-    let refine = || p("two_opt", Ty::Bool, D::Bool(false), "refine the tour with 2-opt");
-    c.push(component("nearest_neighbour", Family::Orderer, "visit the nearest remaining target next", vec![distance(), refine()]));
+    let refine = || {
+        p(
+            "two_opt",
+            Ty::Bool,
+            D::Bool(false),
+            "refine the tour with 2-opt",
+        )
+    };
+    c.push(component(
+        "nearest_neighbour",
+        Family::Orderer,
+        "visit the nearest remaining target next",
+        vec![distance(), refine()],
+    ));
     c.push(component(
         "aco",
         Family::Orderer,
@@ -477,15 +823,28 @@ pub(super) fn build() -> Registry {
             refine(),
         ],
     ));
-    c.push(component("exact", Family::Orderer, "exact shortest tour (Held-Karp); refuses more than 15 targets", vec![distance()]));
-    c.push(component("two_opt", Family::Orderer, "nearest-neighbour tour refined with 2-opt", vec![distance()]));
+    c.push(component(
+        "exact",
+        Family::Orderer,
+        "exact shortest tour (Held-Karp); refuses more than 15 targets",
+        vec![distance()],
+    ));
+    c.push(component(
+        "two_opt",
+        Family::Orderer,
+        "nearest-neighbour tour refined with 2-opt",
+        vec![distance()],
+    ));
 
     // ------------------------------------------------------------ road generators
     c.push(component(
         "grid",
         Family::RoadGenerator,
         "a w x h grid of nodes with two-way roads between neighbours (the paper's 5x5 city)",
-        vec![required("width", positive_int(), "nodes per row"), required("height", positive_int(), "nodes per column")],
+        vec![
+            required("width", positive_int(), "nodes per row"),
+            required("height", positive_int(), "nodes per column"),
+        ],
     ));
 
     // ------------------------------------------------------------ metrics
@@ -493,13 +852,23 @@ pub(super) fn build() -> Registry {
         "accuracy",
         Family::Metric,
         "fraction of uniformly drawn goals the agent reaches within its step limit",
-        vec![p("goals", positive_int(), D::Int(30), "goals per evaluation (RGL: 30)")],
+        vec![p(
+            "goals",
+            positive_int(),
+            D::Int(30),
+            "goals per evaluation (RGL: 30)",
+        )],
     ));
     c.push(component(
         "score",
         Family::Metric,
         "the road paper's score: per-episode mean non-zero reward, summed over test episodes",
-        vec![p("episodes", positive_int(), D::Int(100), "test episodes (paper: 100)")],
+        vec![p(
+            "episodes",
+            positive_int(),
+            D::Int(100),
+            "test episodes (paper: 100)",
+        )],
     ));
     c.push(component(
         "goal_rate",

@@ -40,7 +40,14 @@ impl Family {
     }
 
     pub fn all() -> [Family; 6] {
-        [Family::Env, Family::Learner, Family::Planner, Family::Orderer, Family::RoadGenerator, Family::Metric]
+        [
+            Family::Env,
+            Family::Learner,
+            Family::Planner,
+            Family::Orderer,
+            Family::RoadGenerator,
+            Family::Metric,
+        ]
     }
 }
 
@@ -72,9 +79,15 @@ impl ItemRef {
 #[derive(Clone, Debug)]
 pub enum Ty {
     /// An integer in `min..=max`.
-    Int { min: i64, max: i64 },
+    Int {
+        min: i64,
+        max: i64,
+    },
     /// A number in `min..=max` (integers are accepted).
-    Float { min: f64, max: f64 },
+    Float {
+        min: f64,
+        max: f64,
+    },
     Bool,
     Str,
     /// `(x, y)`.
@@ -82,11 +95,16 @@ pub enum Ty {
     /// `(width, height)`, both positive.
     Size,
     /// `[64, 64]`: positive integers.
-    IntList { min_len: usize },
+    IntList {
+        min_len: usize,
+    },
     /// A number followed by a unit.
     Count(crate::syntax::ast::Unit),
     /// `a..b` of numbers.
-    FloatRange { min: f64, max: f64 },
+    FloatRange {
+        min: f64,
+        max: f64,
+    },
     /// `a..b` of integers or a list of integers, as for `seeds`.
     IntSet,
     /// A name of an item of this kind.
@@ -116,10 +134,14 @@ impl Ty {
             Ty::Point => "a point `(x, y)`".into(),
             Ty::Size => "a size `(width, height)`".into(),
             Ty::IntList { .. } => "a list of integers such as `[64, 64]`".into(),
-            Ty::Count(unit) => format!("a count of {} such as `100 {}`", unit.as_str(), unit.as_str()),
+            Ty::Count(unit) => format!(
+                "a count of {} such as `100 {}`",
+                unit.as_str(),
+                unit.as_str()
+            ),
             Ty::FloatRange { .. } => "a range `a..b`".into(),
             Ty::IntSet => "a range `0..10` or a list of integers".into(),
-            Ty::Ref(r) => format!("the name of a {}", r.describe()),
+            Ty::Ref(r) => format!("the name of {}", article(r.describe())),
             Ty::RefList(r) => format!("a list of {} names", r.describe()),
             Ty::Words(words) => format!("a list of {}", crate::diag::one_of(words)),
             Ty::Names => "a list of names".into(),
@@ -127,10 +149,16 @@ impl Ty {
                 let names: Vec<&str> = variants.iter().map(|v| v.name).collect();
                 format!("one of {}", crate::diag::one_of(&names))
             }
-            Ty::Component(family) => format!("a {}", family.describe()),
+            Ty::Component(family) => article(family.describe()),
             Ty::Either(a, b) => format!("{} or {}", a.describe(), b.describe()),
         }
     }
+}
+
+/// "a maze", "an env".
+fn article(word: &str) -> String {
+    let vowel = word.starts_with(['a', 'e', 'i', 'o', 'u']);
+    format!("{} {word}", if vowel { "an" } else { "a" })
 }
 
 /// A variant of a [`Ty::Choice`]: `uniform_free` or `gaussian(sigma: 1.0)`.
@@ -206,6 +234,9 @@ pub struct Signature {
 #[derive(Clone, Debug)]
 pub struct EventSig {
     pub name: &'static str,
+    /// The words that may follow the name (`reach goal`, `hit wall`); empty
+    /// if none may.
+    pub objects: &'static [&'static str],
     /// The allowed argument values, if it takes one.
     pub args: &'static [&'static str],
     /// The allowed `at` values, if it takes one.
@@ -225,7 +256,9 @@ impl Registry {
     }
 
     pub fn find(&self, family: Family, name: &str) -> Option<&Signature> {
-        self.components.iter().find(|c| c.family == family && c.name == name)
+        self.components
+            .iter()
+            .find(|c| c.family == family && c.name == name)
     }
 
     pub fn family(&self, family: Family) -> impl Iterator<Item = &Signature> {
@@ -239,7 +272,10 @@ impl Registry {
     }
 
     pub fn all_signals(&self) -> Vec<&'static str> {
-        let mut signals: Vec<&'static str> = self.family(Family::Env).flat_map(|e| e.signals.iter().copied()).collect();
+        let mut signals: Vec<&'static str> = self
+            .family(Family::Env)
+            .flat_map(|e| e.signals.iter().copied())
+            .collect();
         signals.sort_unstable();
         signals.dedup();
         signals
@@ -248,7 +284,12 @@ impl Registry {
 
 /// The parameter documentation of one signature, as `reach help NAME` shows it.
 pub fn describe_signature(signature: &Signature) -> String {
-    let mut out = format!("{} — {}\n  {}\n", signature.name, signature.family.describe(), signature.doc);
+    let mut out = format!(
+        "{} — {}\n  {}\n",
+        signature.name,
+        signature.family.describe(),
+        signature.doc
+    );
     if !signature.params.is_empty() {
         out.push_str("  parameters:\n");
     }
@@ -258,11 +299,21 @@ pub fn describe_signature(signature: &Signature) -> String {
             (None, true) => " (optional)".to_string(),
             (None, false) => " (required)".to_string(),
         };
-        out.push_str(&format!("    {}: {}{}\n        {}\n", param.name, param.ty.describe(), default, param.doc));
+        out.push_str(&format!(
+            "    {}: {}{}\n        {}\n",
+            param.name,
+            param.ty.describe(),
+            default,
+            param.doc
+        ));
         if let Ty::Choice(variants) = &param.ty {
             for v in variants {
                 let params: Vec<String> = v.params.iter().map(|p| p.name.to_string()).collect();
-                let call = if params.is_empty() { v.name.to_string() } else { format!("{}({})", v.name, params.join(", ")) };
+                let call = if params.is_empty() {
+                    v.name.to_string()
+                } else {
+                    format!("{}({})", v.name, params.join(", "))
+                };
                 out.push_str(&format!("          {call}: {}\n", v.doc));
             }
         }
@@ -271,6 +322,9 @@ pub fn describe_signature(signature: &Signature) -> String {
         out.push_str("  events:\n");
         for event in &signature.events {
             let mut form = event.name.to_string();
+            if !event.objects.is_empty() {
+                form.push_str(&format!(" {}", event.objects.join("|")));
+            }
             if !event.args.is_empty() {
                 form.push_str(&format!("({})", event.args.join("|")));
             }

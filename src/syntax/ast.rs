@@ -47,7 +47,10 @@ pub enum Use {
     /// `use "./file.reach"`: every item of that file.
     File { path: String, span: Span },
     /// `use std::mazes::{a, b}`, `use std::agents::dqn_her`, `use std::mazes`.
-    Path { segments: Vec<Ident>, group: Option<Vec<Ident>> },
+    Path {
+        segments: Vec<Ident>,
+        group: Option<Vec<Ident>>,
+    },
 }
 
 /// The kinds of named definitions.
@@ -103,13 +106,25 @@ pub enum EntryKind {
     /// `cylinder (x, y) radius r`
     Cylinder { at: Expr, radius: Expr },
     /// `node a (0, 0) light(green: 4, red: 2)`
-    Node { name: Ident, at: Expr, light: Option<Call> },
+    Node {
+        name: Ident,
+        at: Expr,
+        light: Option<Call>,
+    },
     /// `a -> b`, `a <-> b`
-    Edge { from: Ident, to: Ident, both_ways: bool },
+    Edge {
+        from: Ident,
+        to: Ident,
+        both_ways: bool,
+    },
     /// `each step: EXPR`
     Each { value: Expr },
     /// `on EVENT: EXPR[, end [with p P]]`
-    On { event: Event, value: Expr, end: Option<End> },
+    On {
+        event: Event,
+        value: Expr,
+        end: Option<End>,
+    },
     /// `every N steps: ACTION`
     Every { period: Expr, action: Action },
     /// `pretrain: N episodes in ENV`

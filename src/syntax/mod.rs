@@ -45,12 +45,19 @@ pub fn parse(file: FileId, text: &str) -> Parsed {
             .stack_size(PARSER_STACK)
             .spawn_scoped(scope, run)
         {
-            Ok(handle) => handle.join().unwrap_or_else(|_| Parsed {
-                diagnostics: vec![Diagnostic::error("E0999", "internal error: the parser crashed")
+            Ok(handle) => {
+                handle.join().unwrap_or_else(|_| Parsed {
+                    diagnostics: vec![Diagnostic::error(
+                        "E0999",
+                        "internal error: the parser crashed",
+                    )
                     .at(Span::new(file, 0, 0), "while parsing this file")
-                    .help("this is a bug in reach; please report it with the script that caused it")],
-                ..Parsed::default()
-            }),
+                    .help(
+                        "this is a bug in reach; please report it with the script that caused it",
+                    )],
+                    ..Parsed::default()
+                })
+            }
             Err(_) => parse_on_this_thread(file, text),
         }
     })
@@ -77,7 +84,9 @@ fn parse_on_this_thread(file: FileId, text: &str) -> Parsed {
 
 /// Parse each top-level item on its own, keeping the good ones.
 fn recover(file: FileId, text: &str, item_starts: &[usize], first: Diagnostic) -> Parsed {
-    let mut bounds: Vec<usize> = std::iter::once(0).chain(item_starts.iter().copied()).collect();
+    let mut bounds: Vec<usize> = std::iter::once(0)
+        .chain(item_starts.iter().copied())
+        .collect();
     bounds.push(text.len());
     bounds.dedup();
     let mut parsed = Parsed::default();
@@ -107,7 +116,9 @@ fn defined_name(chunk: &str) -> Option<String> {
         .lines()
         .map(str::trim)
         .find(|l| !l.is_empty() && !l.starts_with("//"))?;
-    let mut words = code.split(|c: char| !(c.is_alphanumeric() || c == '_')).filter(|w| !w.is_empty());
+    let mut words = code
+        .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .filter(|w| !w.is_empty());
     let keyword = words.next()?;
     if keyword == "use" {
         return None;

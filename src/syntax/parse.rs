@@ -35,7 +35,9 @@ static PRATT: LazyLock<PrattParser<Rule>> = LazyLock::new(|| {
             | Op::infix(Rule::gt, Assoc::Left)
             | Op::infix(Rule::ge, Assoc::Left))
         .op(Op::infix(Rule::add, Assoc::Left) | Op::infix(Rule::sub, Assoc::Left))
-        .op(Op::infix(Rule::mul, Assoc::Left) | Op::infix(Rule::div, Assoc::Left) | Op::infix(Rule::rem, Assoc::Left))
+        .op(Op::infix(Rule::mul, Assoc::Left)
+            | Op::infix(Rule::div, Assoc::Left)
+            | Op::infix(Rule::rem, Assoc::Left))
         .op(Op::prefix(Rule::neg) | Op::prefix(Rule::pos))
         .op(Op::postfix(Rule::unit_suffix))
 });
@@ -69,7 +71,9 @@ struct Cursor<'i> {
 
 /// The children of a pair that carry meaning: keyword tokens are dropped.
 fn children(pair: Pair<Rule>) -> Vec<Pair<Rule>> {
-    pair.into_inner().filter(|p| !is_keyword_token(p.as_rule())).collect()
+    pair.into_inner()
+        .filter(|p| !is_keyword_token(p.as_rule()))
+        .collect()
 }
 
 fn is_keyword_token(rule: Rule) -> bool {
@@ -109,13 +113,18 @@ impl<'i> Cursor<'i> {
     fn next(&mut self, b: &Builder, rule: Rule) -> R<Pair<'i, Rule>> {
         match self.pairs.next() {
             Some(p) if p.as_rule() == rule => Ok(p),
-            Some(p) => Err(b.internal(b.span(&p), &format!("expected {rule:?}, found {:?}", p.as_rule()))),
+            Some(p) => Err(b.internal(
+                b.span(&p),
+                &format!("expected {rule:?}, found {:?}", p.as_rule()),
+            )),
             None => Err(b.internal(self.span, &format!("missing {rule:?}"))),
         }
     }
 
     fn any(&mut self, b: &Builder) -> R<Pair<'i, Rule>> {
-        self.pairs.next().ok_or_else(|| b.internal(self.span, "missing child"))
+        self.pairs
+            .next()
+            .ok_or_else(|| b.internal(self.span, "missing child"))
     }
 
     fn opt(&mut self, rule: Rule) -> Option<Pair<'i, Rule>> {
@@ -160,7 +169,11 @@ impl Builder {
             match child.as_rule() {
                 Rule::item => items.push(self.item(child)?),
                 Rule::EOI => {}
-                other => return Err(self.internal(self.span(&child), &format!("unexpected {other:?} in file"))),
+                other => {
+                    return Err(
+                        self.internal(self.span(&child), &format!("unexpected {other:?} in file"))
+                    )
+                }
             }
         }
         Ok(items)
@@ -213,13 +226,22 @@ impl Builder {
                 for child in children(target) {
                     match child.as_rule() {
                         Rule::ident => segments.push(self.ident(child)),
-                        Rule::use_group => group = Some(child.into_inner().map(|p| self.ident(p)).collect()),
-                        other => return Err(self.internal(self.span(&child), &format!("unexpected {other:?} in use"))),
+                        Rule::use_group => {
+                            group = Some(child.into_inner().map(|p| self.ident(p)).collect())
+                        }
+                        other => {
+                            return Err(self.internal(
+                                self.span(&child),
+                                &format!("unexpected {other:?} in use"),
+                            ))
+                        }
                     }
                 }
                 Ok(Use::Path { segments, group })
             }
-            other => Err(self.internal(self.span(&target), &format!("unexpected {other:?} in use"))),
+            other => {
+                Err(self.internal(self.span(&target), &format!("unexpected {other:?} in use")))
+            }
         }
     }
 
@@ -241,7 +263,12 @@ impl Builder {
             Some(block) => self.block(block)?,
             None => Vec::new(),
         };
-        Ok(Def { kind, name, init, body })
+        Ok(Def {
+            kind,
+            name,
+            init,
+            body,
+        })
     }
 
     fn block(&self, pair: Pair<Rule>) -> R<Vec<Entry>> {
@@ -374,10 +401,19 @@ impl Builder {
                 Rule::ident => words.push(self.ident(child)),
                 Rule::event_args => args = child.into_inner().map(|p| self.ident(p)).collect(),
                 Rule::event_at => at = children(child).into_iter().next().map(|p| self.ident(p)),
-                other => return Err(self.internal(self.span(&child), &format!("unexpected {other:?} in event"))),
+                other => {
+                    return Err(
+                        self.internal(self.span(&child), &format!("unexpected {other:?} in event"))
+                    )
+                }
             }
         }
-        Ok(Event { words, args, at, span })
+        Ok(Event {
+            words,
+            args,
+            at,
+            span,
+        })
     }
 
     fn unit(&self, pair: &Pair<Rule>) -> Unit {
@@ -416,7 +452,9 @@ impl Builder {
         if operators > MAX_OPERATORS {
             return Err(Diagnostic::error("E0006", "expression too long")
                 .at(span, format!("{operators} operators in one expression"))
-                .help(format!("reach accepts up to {MAX_OPERATORS}; split it with `let` definitions")));
+                .help(format!(
+                    "reach accepts up to {MAX_OPERATORS}; split it with `let` definitions"
+                )));
         }
         PRATT
             .map_primary(|p| self.primary(p))
@@ -435,8 +473,13 @@ impl Builder {
             })
             .map_postfix(|lhs, op| {
                 let lhs = lhs?;
-                let op_span = self.span(&op);
-                let unit = op.into_inner().next().map(|u| self.unit(&u)).unwrap_or(Unit::Steps);
+                let mut op_span = self.span(&op);
+                let unit_pair = op.into_inner().next();
+                if let Some(u) = &unit_pair {
+                    // Only the unit word: `unit_suffix` also spans the whitespace before its lookahead.
+                    op_span = self.span(u);
+                }
+                let unit = unit_pair.map(|u| self.unit(&u)).unwrap_or(Unit::Steps);
                 Ok(Expr {
                     span: lhs.span.to(op_span),
                     kind: ExprKind::Count(Box::new(lhs), unit),
@@ -482,11 +525,12 @@ impl Builder {
                 let digits: String = pair.as_str().chars().filter(|c| *c != '_').collect();
                 match digits.parse::<i64>() {
                     Ok(n) => ExprKind::Int(n),
-                    Err(_) => {
-                        return Err(Diagnostic::error("E0007", "integer too large")
-                            .at(span, "does not fit in 64 bits")
-                            .help(format!("the largest integer is {}; write a float (`1e20`) for larger values", i64::MAX)))
-                    }
+                    Err(_) => return Err(Diagnostic::error("E0007", "integer too large")
+                        .at(span, "does not fit in 64 bits")
+                        .help(format!(
+                            "the largest integer is {}; write a float (`1e20`) for larger values",
+                            i64::MAX
+                        ))),
                 }
             }
             Rule::float => {
@@ -503,9 +547,12 @@ impl Builder {
             Rule::bool => ExprKind::Bool(pair.as_str() == "true"),
             Rule::string => ExprKind::Str(self.string(pair)?),
             Rule::triple_string => ExprKind::Text(self.text_block(pair)),
-            Rule::list => ExprKind::List(pair.into_inner().map(|e| self.expr(e)).collect::<R<_>>()?),
+            Rule::list => {
+                ExprKind::List(pair.into_inner().map(|e| self.expr(e)).collect::<R<_>>()?)
+            }
             Rule::paren => {
-                let mut items: Vec<Expr> = pair.into_inner().map(|e| self.expr(e)).collect::<R<_>>()?;
+                let mut items: Vec<Expr> =
+                    pair.into_inner().map(|e| self.expr(e)).collect::<R<_>>()?;
                 if items.len() == 1 {
                     let mut inner = items.remove(0);
                     inner.span = span;
@@ -561,9 +608,14 @@ impl Builder {
                 Some((j, other)) => {
                     let start = span.start as usize + 1 + i;
                     let end = span.start as usize + 1 + j + other.len_utf8();
-                    return Err(Diagnostic::error("E0008", format!("unknown escape `\\{other}`"))
-                        .at(Span::new(self.file, start, end), "not an escape reach knows")
-                        .help("the escapes are \\n \\t \\r \\0 \\\" and \\\\"));
+                    return Err(
+                        Diagnostic::error("E0008", format!("unknown escape `\\{other}`"))
+                            .at(
+                                Span::new(self.file, start, end),
+                                "not an escape reach knows",
+                            )
+                            .help("the escapes are \\n \\t \\r \\0 \\\" and \\\\"),
+                    );
                 }
                 None => {}
             }
@@ -624,7 +676,14 @@ impl Builder {
             format!("expected {expected}, found {found}")
         };
         Diagnostic::error("E0001", message)
-            .at(span, if expected.is_empty() { "unexpected here".to_string() } else { format!("expected {expected}") })
+            .at(
+                span,
+                if expected.is_empty() {
+                    "unexpected here".to_string()
+                } else {
+                    format!("expected {expected}")
+                },
+            )
             .maybe_help(help)
     }
 }
@@ -652,7 +711,11 @@ fn token_at(text: &str, at: usize) -> (String, usize) {
     if first == '"' {
         return ("a string".to_string(), 1);
     }
-    let shown = if first.is_control() { format!("{first:?}") } else { format!("`{first}`") };
+    let shown = if first.is_control() {
+        format!("{first:?}")
+    } else {
+        format!("`{first}`")
+    };
     (shown, first.len_utf8())
 }
 
@@ -679,7 +742,10 @@ fn describe_expected(positives: &[Rule], found: &str) -> (String, Option<String>
         0 => String::new(),
         1 => names[0].to_string(),
         _ => {
-            let (last, rest) = names.split_last().map(|(l, r)| (*l, r)).unwrap_or(("", &[]));
+            let (last, rest) = names
+                .split_last()
+                .map(|(l, r)| (*l, r))
+                .unwrap_or(("", &[]));
             format!("{} or {}", rest.join(", "), last)
         }
     };

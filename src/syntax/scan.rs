@@ -14,7 +14,17 @@ use crate::span::{FileId, Span};
 /// rejected before parsing.
 pub const MAX_NESTING: usize = 64;
 
-const ITEM_KEYWORDS: [&str; 9] = ["use", "let", "maze", "road", "arena", "env", "rewards", "agent", "experiment"];
+const ITEM_KEYWORDS: [&str; 9] = [
+    "use",
+    "let",
+    "maze",
+    "road",
+    "arena",
+    "env",
+    "rewards",
+    "agent",
+    "experiment",
+];
 
 pub struct Scan {
     /// Byte offsets of top-level item keywords (or of the doc comment before them).
@@ -138,14 +148,20 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
                 };
                 match stack.pop() {
                     None => {
-                        return Err(Diagnostic::error("E0004", format!("unmatched `{}`", b as char))
-                            .at(span(i, i + 1), "nothing opened this")
-                            .help("remove it, or add the opening bracket it belongs to"))
+                        return Err(Diagnostic::error(
+                            "E0004",
+                            format!("unmatched `{}`", b as char),
+                        )
+                        .at(span(i, i + 1), "nothing opened this")
+                        .help("remove it, or add the opening bracket it belongs to"))
                     }
                     Some((open, at, _)) if open != want => {
                         return Err(Diagnostic::error(
                             "E0004",
-                            format!("mismatched brackets: `{}` closed by `{}`", open as char, b as char),
+                            format!(
+                                "mismatched brackets: `{}` closed by `{}`",
+                                open as char, b as char
+                            ),
                         )
                         .at(span(i, i + 1), format!("expected `{}` here", closer(open)))
                         .also(span(at, at + 1), "opened here"))
@@ -196,9 +212,15 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
         i += 1;
     }
     if let Some(&(open, at, _)) = stack.last() {
-        return Err(Diagnostic::error("E0004", format!("unclosed `{}`", open as char))
-            .at(span(at, at + 1), "opened here and never closed")
-            .help(format!("add `{}` where this {} ends", closer(open), bracket_name(open))));
+        return Err(
+            Diagnostic::error("E0004", format!("unclosed `{}`", open as char))
+                .at(span(at, at + 1), "opened here and never closed")
+                .help(format!(
+                    "add `{}` where this {} ends",
+                    closer(open),
+                    bracket_name(open)
+                )),
+        );
     }
     Ok(Scan { item_starts })
 }
@@ -206,7 +228,10 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
 fn check_depth(file: FileId, at: usize, depth: usize) -> Result<(), Diagnostic> {
     if depth > MAX_NESTING {
         return Err(Diagnostic::error("E0005", "expression nested too deeply")
-            .at(Span::new(file, at, at + 1), format!("nesting passes {MAX_NESTING} levels here"))
+            .at(
+                Span::new(file, at, at + 1),
+                format!("nesting passes {MAX_NESTING} levels here"),
+            )
             .help("split the expression with `let` definitions"));
     }
     Ok(())

@@ -1,0 +1,323 @@
+//! The checker: AST → [`Spec`], or located diagnostics.
+//!
+//! Checking happens in three passes over every loaded module:
+//!
+//! 1. [`load`]: read the root file and, transitively, every file and stdlib
+//!    module it `use`s (import cycles, missing files and non-UTF-8 bytes are
+//!    reported here), parse each, and build each module's scope.
+//! 2. [`items`]: lower worlds (mazes, roads, arenas), then envs, rewards,
+//!    agents and experiments, each against the [`Registry`] of component
+//!    signatures, through the typed value checker in [`value`].
+//! 3. Collect the items the root module defines, plus everything they refer
+//!    to, into the [`Spec`].
+//!
+//! Errors accumulate: every item is checked even after others failed, and a
+//! name whose definition failed to parse is not reported again as unknown.
+//! The checker never touches the file system itself; it reads through a
+//! [`Loader`].
+
+mod items;
+mod load;
+mod maps;
+mod value;
+
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
+use std::path::{Path, PathBuf};
+
+use crate::diag::Diagnostic;
+use crate::registry::Registry;
+use crate::span::{FileId, SourceMap, Span};
+use crate::spec::{self, Spec};
+use crate::syntax::ast::{self, DefKind};
+
+/// Where module text comes from: the disk for the CLI, memory for tests and
+/// the REPL.
+pub trait Loader {
+    fn read(&self, path: &Path) -> std::io::Result<Vec<u8>>;
+}
+
+/// Reads files from the file system.
+pub struct DiskLoader;
+
+impl Loader for DiskLoader {
+    fn read(&self, path: &Path) -> std::io::Result<Vec<u8>> {
+        std::fs::read(path)
+    }
+}
+
+/// Files held in memory, keyed by path.
+#[derive(Default)]
+pub struct MemoryLoader {
+    files: HashMap<PathBuf, Vec<u8>>,
+}
+
+impl MemoryLoader {
+    pub fn new() -> MemoryLoader {
+        MemoryLoader::default()
+    }
+
+    pub fn insert(
+        &mut self,
+        path: impl Into<PathBuf>,
+        bytes: impl Into<Vec<u8>>,
+    ) -> &mut MemoryLoader {
+        self.files
+            .insert(load::normalize(&path.into()), bytes.into());
+        self
+    }
+}
+
+impl Loader for MemoryLoader {
+    fn read(&self, path: &Path) -> std::io::Result<Vec<u8>> {
+        self.files
+            .get(&load::normalize(path))
+            .cloned()
+            .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"))
+    }
+}
+
+/// The outcome of checking a script.
+pub struct Checked {
+    pub sources: SourceMap,
+    pub diagnostics: Vec<Diagnostic>,
+    /// Present exactly when there are no errors.
+    pub spec: Option<Spec>,
+}
+
+impl Checked {
+    pub fn error_count(&self) -> usize {
+        self.diagnostics.iter().filter(|d| d.is_error()).count()
+    }
+}
+
+/// The root script could not be read at all (a usage error, not a script error).
+#[derive(Debug)]
+pub struct ReadError {
+    pub path: PathBuf,
+    pub error: std::io::Error,
+}
+
+impl std::fmt::Display for ReadError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cannot read `{}`: {}", self.path.display(), self.error)
+    }
+}
+
+impl std::error::Error for ReadError {}
+
+/// Check the script at `path`, reading it and its imports through `loader`.
+pub fn check_path(path: &Path, loader: &dyn Loader) -> Result<Checked, ReadError> {
+    let bytes = loader.read(path).map_err(|error| ReadError {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    Ok(check_bytes(
+        &path.display().to_string(),
+        path,
+        bytes,
+        loader,
+    ))
+}
+
+/// Check a script held in memory; relative `use`s resolve against the
+/// directory of `name`.
+pub fn check_source(name: &str, text: &str, loader: &dyn Loader) -> Checked {
+    check_bytes(name, Path::new(name), text.as_bytes().to_vec(), loader)
+}
+
+fn check_bytes(display: &str, path: &Path, bytes: Vec<u8>, loader: &dyn Loader) -> Checked {
+    let mut checker = Checker::new(loader);
+    checker.load_root(display, path, bytes);
+    checker.check_items();
+    let spec = checker.collect_spec(display);
+    let Checker { sources, diags, .. } = checker;
+    let has_errors = diags.iter().any(Diagnostic::is_error);
+    Checked {
+        sources,
+        diagnostics: diags,
+        spec: if has_errors { None } else { Some(spec) },
+    }
+}
+
+/// An item: its module and its index in that module's item list.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) struct Binding {
+    pub module: usize,
+    pub item: usize,
+}
+
+/// One loaded file or stdlib module.
+pub(crate) struct Module {
+    /// `std::mazes`, or the file's path relative to the root script's directory.
+    pub label: String,
+    pub root: bool,
+    pub file: FileId,
+    /// Directory relative `use`s resolve against (`None` for the stdlib).
+    pub dir: Option<PathBuf>,
+    pub items: Vec<ast::Item>,
+    /// Names whose definitions did not parse: never reported as unknown.
+    pub broken: HashSet<String>,
+    /// Names in scope: the module's own items and what it imports.
+    pub scope: HashMap<String, Binding>,
+}
+
+/// What a name in scope is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kind {
+    Let,
+    Def(DefKind),
+}
+
+impl Kind {
+    pub fn describe(self) -> &'static str {
+        match self {
+            Kind::Let => "let",
+            Kind::Def(kind) => kind.keyword(),
+        }
+    }
+}
+
+pub(crate) struct Checker<'l> {
+    loader: &'l dyn Loader,
+    registry: &'static Registry,
+    pub sources: SourceMap,
+    pub diags: Vec<Diagnostic>,
+    pub modules: Vec<Module>,
+    /// Lets being expanded, innermost last, with the span of each use.
+    let_stack: Vec<(Binding, Span)>,
+    /// Lets in a definition cycle: reported once, silent where used.
+    cyclic_lets: HashSet<Binding>,
+    /// The item being lowered, for dependency tracking.
+    current: Option<Binding>,
+    deps: BTreeMap<Binding, BTreeSet<Binding>>,
+    lowered: Lowered,
+}
+
+/// Lowered items; `None` where the item had errors.
+#[derive(Default)]
+pub(crate) struct Lowered {
+    pub mazes: HashMap<Binding, Option<spec::Maze>>,
+    pub roads: HashMap<Binding, Option<spec::Road>>,
+    pub arenas: HashMap<Binding, Option<spec::Arena>>,
+    pub envs: HashMap<Binding, Option<spec::Env>>,
+    pub rewards: HashMap<Binding, Option<items::CheckedRewards>>,
+    pub agents: HashMap<Binding, Option<spec::Agent>>,
+    pub experiments: HashMap<Binding, Option<spec::Experiment>>,
+}
+
+impl<'l> Checker<'l> {
+    fn new(loader: &'l dyn Loader) -> Checker<'l> {
+        Checker {
+            loader,
+            registry: Registry::get(),
+            sources: SourceMap::default(),
+            diags: Vec::new(),
+            modules: Vec::new(),
+            let_stack: Vec::new(),
+            cyclic_lets: HashSet::new(),
+            current: None,
+            deps: BTreeMap::new(),
+            lowered: Lowered::default(),
+        }
+    }
+
+    /// Report a diagnostic; inside a `let` expansion, point at the use too.
+    pub fn report(&mut self, mut diagnostic: Diagnostic) {
+        for (binding, span) in self.let_stack.iter().rev() {
+            let name = self
+                .item(*binding)
+                .name()
+                .map(|n| n.name.clone())
+                .unwrap_or_default();
+            diagnostic = diagnostic.also(*span, format!("through `let {name}`, used here"));
+        }
+        self.diags.push(diagnostic);
+    }
+
+    pub fn item(&self, binding: Binding) -> &ast::Item {
+        &self.modules[binding.module].items[binding.item]
+    }
+
+    pub fn kind(&self, binding: Binding) -> Kind {
+        match &self.item(binding).kind {
+            ast::ItemKind::Let { .. } => Kind::Let,
+            ast::ItemKind::Def(def) => Kind::Def(def.kind),
+            ast::ItemKind::Use(_) => Kind::Let,
+        }
+    }
+
+    /// The spec id of an item: its name in the root script, `module::name` elsewhere.
+    pub fn id(&self, binding: Binding) -> String {
+        let module = &self.modules[binding.module];
+        let name = self
+            .item(binding)
+            .name()
+            .map(|n| n.name.as_str())
+            .unwrap_or("");
+        if module.root {
+            name.to_string()
+        } else {
+            format!("{}::{}", module.label, name)
+        }
+    }
+
+    /// Record that the item being lowered depends on `binding`.
+    pub fn depend(&mut self, binding: Binding) {
+        if let Some(current) = self.current {
+            self.deps.entry(current).or_default().insert(binding);
+        }
+    }
+
+    fn collect_spec(&self, source: &str) -> Spec {
+        // The root module's items and, transitively, what they use.
+        let mut wanted: BTreeSet<Binding> = BTreeSet::new();
+        let mut queue: Vec<Binding> = Vec::new();
+        for (m, module) in self.modules.iter().enumerate() {
+            if module.root {
+                for (i, item) in module.items.iter().enumerate() {
+                    if matches!(item.kind, ast::ItemKind::Def(_)) {
+                        queue.push(Binding { module: m, item: i });
+                    }
+                }
+            }
+        }
+        while let Some(b) = queue.pop() {
+            if wanted.insert(b) {
+                if let Some(deps) = self.deps.get(&b) {
+                    queue.extend(deps.iter().copied());
+                }
+            }
+        }
+        let mut spec = Spec {
+            version: spec::SPEC_VERSION,
+            source: source.to_string(),
+            mazes: BTreeMap::new(),
+            roads: BTreeMap::new(),
+            arenas: BTreeMap::new(),
+            envs: BTreeMap::new(),
+            rewards: BTreeMap::new(),
+            agents: BTreeMap::new(),
+            experiments: BTreeMap::new(),
+        };
+        let l = &self.lowered;
+        for b in wanted {
+            let id = self.id(b);
+            if let Some(Some(x)) = l.mazes.get(&b) {
+                spec.mazes.insert(id, x.clone());
+            } else if let Some(Some(x)) = l.roads.get(&b) {
+                spec.roads.insert(id, x.clone());
+            } else if let Some(Some(x)) = l.arenas.get(&b) {
+                spec.arenas.insert(id, x.clone());
+            } else if let Some(Some(x)) = l.envs.get(&b) {
+                spec.envs.insert(id, x.clone());
+            } else if let Some(Some(x)) = l.rewards.get(&b) {
+                spec.rewards.insert(id, x.rewards.clone());
+            } else if let Some(Some(x)) = l.agents.get(&b) {
+                spec.agents.insert(id, x.clone());
+            } else if let Some(Some(x)) = l.experiments.get(&b) {
+                spec.experiments.insert(id, x.clone());
+            }
+        }
+        spec
+    }
+}

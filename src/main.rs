@@ -86,11 +86,7 @@ fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
                 report(cli, &checked)?;
                 failed |= checked.spec.is_none();
             }
-            Ok(if failed {
-                ExitCode::from(1)
-            } else {
-                ExitCode::SUCCESS
-            })
+            Ok(if failed { ExitCode::from(1) } else { ExitCode::SUCCESS })
         }
         Command::Compile { file, emit } => {
             let checked = check::check_path(file, &DiskLoader)?;
@@ -128,9 +124,7 @@ fn report(cli: &Cli, checked: &Checked) -> anyhow::Result<()> {
             let errors = checked.error_count();
             if errors > 0 {
                 let s = if errors == 1 { "" } else { "s" };
-                text.push_str(&format!(
-                    "error: could not check the script: {errors} error{s}\n"
-                ));
+                text.push_str(&format!("error: could not check the script: {errors} error{s}\n"));
             }
             text
         }
@@ -156,19 +150,13 @@ fn help(name: Option<&str>) -> anyhow::Result<ExitCode> {
             out.push('\n');
         }
         Some(name) => {
-            let found: Vec<_> = registry
-                .components
-                .iter()
-                .filter(|c| c.name == name)
-                .collect();
+            let found: Vec<_> = registry.components.iter().filter(|c| c.name == name).collect();
             if found.is_empty() {
                 let names = registry.components.iter().map(|c| c.name);
                 let hint = reach::diag::did_you_mean(name, names)
                     .map(|h| format!("; {h}"))
                     .unwrap_or_default();
-                eprintln!(
-                    "error: no component named `{name}`{hint}\n  `reach help` lists them all"
-                );
+                eprintln!("error: no component named `{name}`{hint}\n  `reach help` lists them all");
                 return Ok(ExitCode::from(2));
             }
             for sig in found {

@@ -5,11 +5,7 @@
 
 /// `(module path, file name, text)` of every stdlib module.
 pub const MODULES: &[(&str, &str, &str)] = &[
-    (
-        "std::mazes",
-        "<std>/mazes.reach",
-        include_str!("../stdlib/mazes.reach"),
-    ),
+    ("std::mazes", "<std>/mazes.reach", include_str!("../stdlib/mazes.reach")),
     (
         "std::agents",
         "<std>/agents.reach",

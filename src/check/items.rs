@@ -67,10 +67,7 @@ fn form_of(kind: &EntryKind) -> Option<Form> {
 }
 
 fn light_params() -> Vec<Param> {
-    let int = |min| Ty::Int {
-        min,
-        max: 1_000_000,
-    };
+    let int = |min| Ty::Int { min, max: 1_000_000 };
     vec![
         Param {
             name: "green",
@@ -125,18 +122,10 @@ fn road_targets_ty() -> Ty {
             name: "random",
             doc: "each node is a target with probability p",
             params: vec![
-                param(
-                    "p",
-                    unit_interval(),
-                    None,
-                    "probability that a node is a target",
-                ),
+                param("p", unit_interval(), None, "probability that a node is a target"),
                 param(
                     "at_least",
-                    Ty::Int {
-                        min: 0,
-                        max: 1_000_000,
-                    },
+                    Ty::Int { min: 0, max: 1_000_000 },
                     Some(D::Int(1)),
                     "minimum number of targets",
                 ),
@@ -146,21 +135,13 @@ fn road_targets_ty() -> Ty {
 }
 
 fn road_lights_ty() -> Ty {
-    let int = Ty::Int {
-        min: 1,
-        max: 1_000_000,
-    };
+    let int = Ty::Int { min: 1, max: 1_000_000 };
     Ty::Choice(vec![
         Variant {
             name: "random",
             doc: "each node gets a light with probability p",
             params: vec![
-                param(
-                    "p",
-                    unit_interval(),
-                    None,
-                    "probability that a node has a light",
-                ),
+                param("p", unit_interval(), None, "probability that a node has a light"),
                 param("green", int.clone(), Some(D::Int(3)), "steps green"),
                 param("red", int, Some(D::Int(3)), "steps red"),
             ],
@@ -184,12 +165,7 @@ fn arena_robot_ty() -> Ty {
                 Some(D::Float(0.4)),
                 "maximum wheel speed (m/s)",
             ),
-            param(
-                "radius",
-                positive(),
-                Some(D::Float(0.105)),
-                "body radius (m)",
-            ),
+            param("radius", positive(), Some(D::Float(0.105)), "body radius (m)"),
         ],
     }])
 }
@@ -207,10 +183,7 @@ fn arena_lidar_ty() -> Ty {
             ),
             param(
                 "range",
-                Ty::FloatRange {
-                    min: 0.0,
-                    max: 1000.0,
-                },
+                Ty::FloatRange { min: 0.0, max: 1000.0 },
                 None,
                 "minimum..maximum range (m)",
             ),
@@ -407,25 +380,17 @@ impl Checker<'_> {
         for cycle in cycles {
             let names: Vec<String> = cycle
                 .iter()
-                .map(|b| {
-                    self.item(*b)
-                        .name()
-                        .map(|n| n.name.clone())
-                        .unwrap_or_default()
-                })
+                .map(|b| self.item(*b).name().map(|n| n.name.clone()).unwrap_or_default())
                 .collect();
             let mut chain = names.clone();
             chain.push(names[0].clone());
             let span = self.item(cycle[0]).name().map(|n| n.span);
             if let Some(span) = span {
                 self.report(
-                    Diagnostic::error(
-                        "E0212",
-                        format!("`let {}` is defined in terms of itself", names[0]),
-                    )
-                    .at(span, "this let")
-                    .note(format!("the cycle: {}", chain.join(" → ")))
-                    .help("give one of them a constant value"),
+                    Diagnostic::error("E0212", format!("`let {}` is defined in terms of itself", names[0]))
+                        .at(span, "this let")
+                        .note(format!("the cycle: {}", chain.join(" → ")))
+                        .help("give one of them a constant value"),
                 );
             }
             self.cyclic_lets.extend(cycle);
@@ -453,23 +418,17 @@ impl Checker<'_> {
                             })
                         });
                         self.report(
-                            Diagnostic::error(
-                                "E0214",
-                                format!("{what} has no field `{}`", key.name),
-                            )
-                            .at(key.span, "unknown field")
-                            .maybe_help(help),
+                            Diagnostic::error("E0214", format!("{what} has no field `{}`", key.name))
+                                .at(key.span, "unknown field")
+                                .maybe_help(help),
                         );
                         continue;
                     }
                     if let Some((first, _)) = map.get(&key.name) {
                         self.report(
-                            Diagnostic::error(
-                                "E0215",
-                                format!("field `{}` is given twice in {what}", key.name),
-                            )
-                            .at(key.span, "given again here")
-                            .also(*first, "first given here"),
+                            Diagnostic::error("E0215", format!("field `{}` is given twice in {what}", key.name))
+                                .at(key.span, "given again here")
+                                .also(*first, "first given here"),
                         );
                         continue;
                     }
@@ -530,9 +489,8 @@ impl Checker<'_> {
             .collect();
         if layouts.len() > 1 {
             let spans: Vec<Span> = layouts.iter().filter_map(|k| fields.key_span(k)).collect();
-            let mut d =
-                Diagnostic::error("E0309", format!("maze `{name}` has more than one layout"))
-                    .at(spans[1], "second layout");
+            let mut d = Diagnostic::error("E0309", format!("maze `{name}` has more than one layout"))
+                .at(spans[1], "second layout");
             d = d.also(spans[0], "first layout");
             self.report(d.help("a maze is drawn with exactly one of `map:` (block walls), `thin:` (thin walls) or `size:` plus `wall` lines"));
             return None;
@@ -581,10 +539,7 @@ impl Checker<'_> {
         let mut starts: Vec<Point> = map.starts.iter().map(|(p, _)| *p).collect();
         let mut goals: Vec<Point> = map.goals.iter().map(|(p, _)| *p).collect();
         let mut ok = true;
-        for (key, from_map, list) in [
-            ("start", &map.starts, &mut starts),
-            ("goal", &map.goals, &mut goals),
-        ] {
+        for (key, from_map, list) in [("start", &map.starts, &mut starts), ("goal", &map.goals, &mut goals)] {
             let Some(e) = fields.get(key).cloned() else {
                 continue;
             };
@@ -618,9 +573,7 @@ impl Checker<'_> {
             width: map.width,
             height: map.height,
             layout: if map.rows.is_empty() {
-                spec::Layout::Walls {
-                    segments: map.segments,
-                }
+                spec::Layout::Walls { segments: map.segments }
             } else {
                 spec::Layout::Blocks { rows: map.rows }
             },
@@ -662,12 +615,9 @@ impl Checker<'_> {
         if let Some(row) = map.rows.get(y as usize) {
             if row.as_bytes().get(x as usize) == Some(&b'#') {
                 self.report(
-                    Diagnostic::error(
-                        "E0308",
-                        format!("{what} ({x}, {y}) is a wall tile of maze `{name}`"),
-                    )
-                    .at(e.span, "on a wall")
-                    .help("pick a free `.` tile"),
+                    Diagnostic::error("E0308", format!("{what} ({x}, {y}) is a wall tile of maze `{name}`"))
+                        .at(e.span, "on a wall")
+                        .help("pick a free `.` tile"),
                 );
                 return None;
             }
@@ -675,28 +625,14 @@ impl Checker<'_> {
         Some(Point { x, y })
     }
 
-    fn size_maze(
-        &mut self,
-        m: usize,
-        name: &str,
-        fields: &Fields,
-        walls: &[&Entry],
-    ) -> Option<MapOut> {
+    fn size_maze(&mut self, m: usize, name: &str, fields: &Fields, walls: &[&Entry]) -> Option<MapOut> {
         let e = fields.get("size")?.clone();
         let (w, h) = self.point(m, &e)?;
-        if w.fract() != 0.0
-            || h.fract() != 0.0
-            || w < 1.0
-            || h < 1.0
-            || w > 10_000.0
-            || h > 10_000.0
-        {
+        if w.fract() != 0.0 || h.fract() != 0.0 || w < 1.0 || h < 1.0 || w > 10_000.0 || h > 10_000.0 {
             self.report(
                 Diagnostic::error(
                     "E0204",
-                    format!(
-                        "maze size ({w}, {h}) must be whole numbers of tiles between 1 and 10000"
-                    ),
+                    format!("maze size ({w}, {h}) must be whole numbers of tiles between 1 and 10000"),
                 )
                 .at(e.span, "not a maze size"),
             );
@@ -719,10 +655,7 @@ impl Checker<'_> {
                     self.report(
                         Diagnostic::error(
                             "E0307",
-                            format!(
-                                "wall end ({}, {}) lies outside maze `{name}` ({w} x {h})",
-                                p.0, p.1
-                            ),
+                            format!("wall end ({}, {}) lies outside maze `{name}` ({w} x {h})", p.0, p.1),
                         )
                         .at(expr.span, "outside the maze")
                         .help(format!("wall ends lie in 0..={w} x 0..={h}")),
@@ -732,8 +665,7 @@ impl Checker<'_> {
             }
             if a == b {
                 self.report(
-                    Diagnostic::error("E0311", "this wall has no length")
-                        .at(wall.span, "both ends are the same point"),
+                    Diagnostic::error("E0311", "this wall has no length").at(wall.span, "both ends are the same point"),
                 );
                 ok = false;
             }
@@ -768,13 +700,7 @@ impl Checker<'_> {
         let mut edges: Vec<(usize, usize)> = Vec::new();
         let mut generator = None;
         if let Some(call) = &def.init {
-            match self.component_call(
-                m,
-                &call.callee,
-                &call.args,
-                call.span,
-                Family::RoadGenerator,
-            ) {
+            match self.component_call(m, &call.callee, &call.args, call.span, Family::RoadGenerator) {
                 Some(g) => {
                     let int = |k: &str| match g.params.get(k) {
                         Some(Value::Int(n)) => *n as usize,
@@ -783,11 +709,8 @@ impl Checker<'_> {
                     let (w, h) = (int("width"), int("height"));
                     if w * h > 100_000 {
                         self.report(
-                            Diagnostic::error(
-                                "E0705",
-                                format!("grid({w}, {h}) has {} nodes; at most 100000", w * h),
-                            )
-                            .at(call.span, "too large"),
+                            Diagnostic::error("E0705", format!("grid({w}, {h}) has {} nodes; at most 100000", w * h))
+                                .at(call.span, "too large"),
                         );
                         ok = false;
                     } else {
@@ -825,12 +748,7 @@ impl Checker<'_> {
             }
         }
         for entry in &def.body {
-            let EntryKind::Node {
-                name: node,
-                at,
-                light,
-            } = &entry.kind
-            else {
+            let EntryKind::Node { name: node, at, light } = &entry.kind else {
                 continue;
             };
             if let Some((_, first)) = index.get(&node.name) {
@@ -863,12 +781,9 @@ impl Checker<'_> {
                 }
                 Some(call) => {
                     self.report(
-                        Diagnostic::error(
-                            "E0203",
-                            format!("expected `light(...)`, found `{}`", call.callee.name),
-                        )
-                        .at(call.callee.span, "a node takes only a light")
-                        .help("write `node b (100, 0) light(green: 4, red: 2)`"),
+                        Diagnostic::error("E0203", format!("expected `light(...)`, found `{}`", call.callee.name))
+                            .at(call.callee.span, "a node takes only a light")
+                            .help("write `node b (100, 0) light(green: 4, red: 2)`"),
                     );
                     ok = false;
                     None
@@ -897,26 +812,16 @@ impl Checker<'_> {
                 None => {
                     let hint = did_you_mean(&ident.name, names.iter().map(String::as_str));
                     checker.report(
-                        Diagnostic::error(
-                            "E0701",
-                            format!("road `{name}` has no node `{}`", ident.name),
-                        )
-                        .at(ident.span, "unknown node")
-                        .maybe_help(hint.or_else(|| {
-                            Some(format!("define it with `node {} (x, y)`", ident.name))
-                        })),
+                        Diagnostic::error("E0701", format!("road `{name}` has no node `{}`", ident.name))
+                            .at(ident.span, "unknown node")
+                            .maybe_help(hint.or_else(|| Some(format!("define it with `node {} (x, y)`", ident.name)))),
                     );
                     None
                 }
             }
         };
         for entry in &def.body {
-            let EntryKind::Edge {
-                from,
-                to,
-                both_ways,
-            } = &entry.kind
-            else {
+            let EntryKind::Edge { from, to, both_ways } = &entry.kind else {
                 continue;
             };
             let (a, b) = (node_of(self, from), node_of(self, to));
@@ -941,9 +846,7 @@ impl Checker<'_> {
             self.report(
                 Diagnostic::error("E0704", format!("road `{name}` has no nodes"))
                     .at(def.name.span, "empty road")
-                    .help(
-                        "use a generator (`road city = grid(5, 5)`) or add `node a (0, 0)` lines",
-                    ),
+                    .help("use a generator (`road city = grid(5, 5)`) or add `node a (0, 0)` lines"),
             );
             return None;
         }
@@ -1156,10 +1059,7 @@ impl Checker<'_> {
                 other => self.report(
                     Diagnostic::error(
                         "E0217",
-                        format!(
-                            "{} cannot appear in an env",
-                            super::value::a(&other.describe())
-                        ),
+                        format!("{} cannot appear in an env", super::value::a(&other.describe())),
                     )
                     .at(entry.span, "not allowed here")
                     .help("an env block holds the kind's parameters as `name: value`"),
@@ -1196,9 +1096,7 @@ impl Checker<'_> {
         ] {
             match env.kind.params.get(key) {
                 Some(Value::Call(c)) if c.name == "from_map" && !have => {
-                    let defaulted = !args
-                        .iter()
-                        .any(|a| a.name.as_ref().is_some_and(|n| n.name == key));
+                    let defaulted = !args.iter().any(|a| a.name.as_ref().is_some_and(|n| n.name == key));
                     let field = if key == "start" { "start" } else { "goal" };
                     let mut d = Diagnostic::error(
                         "E0310",
@@ -1229,18 +1127,13 @@ impl Checker<'_> {
                     let outside = x >= f64::from(maze.width) || y >= f64::from(maze.height);
                     let wall = match &maze.layout {
                         spec::Layout::Blocks { rows } => {
-                            rows.get(y as usize)
-                                .and_then(|r| r.as_bytes().get(x as usize))
-                                == Some(&b'#')
+                            rows.get(y as usize).and_then(|r| r.as_bytes().get(x as usize)) == Some(&b'#')
                         }
                         spec::Layout::Walls { .. } => false,
                     };
                     if outside || wall {
                         let why = if outside {
-                            format!(
-                                "lies outside maze `{world}` ({} x {})",
-                                maze.width, maze.height
-                            )
+                            format!("lies outside maze `{world}` ({} x {})", maze.width, maze.height)
                         } else {
                             format!("is a wall tile of maze `{world}`")
                         };
@@ -1301,22 +1194,15 @@ impl Checker<'_> {
                     let reward = self.numeric_formula(m, value, &mut signals);
                     let end = match end {
                         None => Some(None),
+                        Some(ast::End { probability: None, .. }) => Some(Some(1.0)),
                         Some(ast::End {
-                            probability: None, ..
-                        }) => Some(Some(1.0)),
-                        Some(ast::End {
-                            probability: Some(p),
-                            ..
+                            probability: Some(p), ..
                         }) => self.float_in(m, p, 0.0, 1.0).map(Some),
                     };
                     match (e, reward, end) {
                         (Some(e), Some(reward), Some(end)) => {
                             events.push((e.clone(), event.span));
-                            rules.push(spec::RewardRule {
-                                event: e,
-                                reward,
-                                end,
-                            });
+                            rules.push(spec::RewardRule { event: e, reward, end });
                         }
                         _ => ok = false,
                     }
@@ -1325,11 +1211,7 @@ impl Checker<'_> {
             }
         }
         ok.then_some(CheckedRewards {
-            rewards: spec::Rewards {
-                doc,
-                each_step,
-                rules,
-            },
+            rewards: spec::Rewards { doc, each_step, rules },
             events,
             signals,
         })
@@ -1337,11 +1219,7 @@ impl Checker<'_> {
 
     fn event(&mut self, event: &ast::Event, sigs: Vec<&EventSig>) -> Option<spec::EventSpec> {
         let name = &event.words[0];
-        let matching: Vec<&EventSig> = sigs
-            .iter()
-            .copied()
-            .filter(|s| s.name == name.name)
-            .collect();
+        let matching: Vec<&EventSig> = sigs.iter().copied().filter(|s| s.name == name.name).collect();
         if matching.is_empty() {
             let mut names: Vec<&str> = sigs.iter().map(|s| s.name).collect();
             names.sort_unstable();
@@ -1355,10 +1233,7 @@ impl Checker<'_> {
             );
             return None;
         }
-        let mut objects: Vec<&str> = matching
-            .iter()
-            .flat_map(|s| s.objects.iter().copied())
-            .collect();
+        let mut objects: Vec<&str> = matching.iter().flat_map(|s| s.objects.iter().copied()).collect();
         objects.sort_unstable();
         objects.dedup();
         let object = event.words.get(1);
@@ -1370,12 +1245,9 @@ impl Checker<'_> {
                     format!("expected {}", one_of(&objects))
                 };
                 self.report(
-                    Diagnostic::error(
-                        "E0402",
-                        format!("`{} {}` is not an event", name.name, o.name),
-                    )
-                    .at(o.span, expected)
-                    .maybe_help(did_you_mean(&o.name, objects.iter().copied())),
+                    Diagnostic::error("E0402", format!("`{} {}` is not an event", name.name, o.name))
+                        .at(o.span, expected)
+                        .maybe_help(did_you_mean(&o.name, objects.iter().copied())),
                 );
                 return None;
             }
@@ -1385,22 +1257,14 @@ impl Checker<'_> {
                         .at(name.span, format!("write `{} {}`", name.name, objects[0]))
                         .help(format!(
                             "the forms are {}",
-                            one_of(
-                                &objects
-                                    .iter()
-                                    .map(|o| format!("{} {o}", name.name))
-                                    .collect::<Vec<_>>()
-                            )
+                            one_of(&objects.iter().map(|o| format!("{} {o}", name.name)).collect::<Vec<_>>())
                         )),
                 );
                 return None;
             }
             _ => {}
         }
-        let mut args: Vec<&str> = matching
-            .iter()
-            .flat_map(|s| s.args.iter().copied())
-            .collect();
+        let mut args: Vec<&str> = matching.iter().flat_map(|s| s.args.iter().copied()).collect();
         args.dedup();
         let arg = match (event.args.as_slice(), args.is_empty()) {
             ([], true) => None,
@@ -1458,12 +1322,9 @@ impl Checker<'_> {
                     format!("expected {}", one_of(&ats))
                 };
                 self.report(
-                    Diagnostic::error(
-                        "E0402",
-                        format!("`{} at {}` is not an event", name.name, a.name),
-                    )
-                    .at(a.span, expected)
-                    .maybe_help(did_you_mean(&a.name, ats.iter().copied())),
+                    Diagnostic::error("E0402", format!("`{} at {}` is not an event", name.name, a.name))
+                        .at(a.span, expected)
+                        .maybe_help(did_you_mean(&a.name, ats.iter().copied())),
                 );
                 return None;
             }
@@ -1476,12 +1337,7 @@ impl Checker<'_> {
         })
     }
 
-    fn numeric_formula(
-        &mut self,
-        m: usize,
-        e: &Expr,
-        signals: &mut Vec<(String, Span)>,
-    ) -> Option<Formula> {
+    fn numeric_formula(&mut self, m: usize, e: &Expr, signals: &mut Vec<(String, Span)>) -> Option<Formula> {
         let (f, ty) = self.formula(m, e, signals)?;
         if ty == FTy::Bool {
             self.report(
@@ -1494,20 +1350,15 @@ impl Checker<'_> {
         Some(f)
     }
 
-    fn formula(
-        &mut self,
-        m: usize,
-        e: &Expr,
-        signals: &mut Vec<(String, Span)>,
-    ) -> Option<(Formula, FTy)> {
+    fn formula(&mut self, m: usize, e: &Expr, signals: &mut Vec<(String, Span)>) -> Option<(Formula, FTy)> {
         match &e.kind {
             ExprKind::Int(n) => Some((Formula::Number(*n as f64), FTy::Num)),
             ExprKind::Float(x) => Some((Formula::Number(*x), FTy::Num)),
             ExprKind::Bool(b) => Some((Formula::Bool(*b), FTy::Bool)),
             ExprKind::Name(name) => match self.lookup(m, name) {
-                Lookup::Found(b) if self.kind(b) == Kind::Let => self
-                    .number(m, e)
-                    .map(|n| (Formula::Number(n.as_f64()), FTy::Num)),
+                Lookup::Found(b) if self.kind(b) == Kind::Let => {
+                    self.number(m, e).map(|n| (Formula::Number(n.as_f64()), FTy::Num))
+                }
                 Lookup::Broken => None,
                 _ if name == "pi" => Some((Formula::Number(std::f64::consts::PI), FTy::Num)),
                 _ => {
@@ -1516,8 +1367,7 @@ impl Checker<'_> {
                         signals.push((name.clone(), e.span));
                         Some((Formula::Signal(name.clone()), FTy::Num))
                     } else {
-                        let mut candidates: Vec<String> =
-                            known.iter().map(|s| s.to_string()).collect();
+                        let mut candidates: Vec<String> = known.iter().map(|s| s.to_string()).collect();
                         candidates.extend(self.names_of(m, Some(Kind::Let)));
                         candidates.push("pi".into());
                         let hint = did_you_mean(name, candidates.iter().map(String::as_str))
@@ -1534,9 +1384,7 @@ impl Checker<'_> {
             ExprKind::Unary(op, inner) => {
                 let (f, ty) = self.formula(m, inner, signals)?;
                 match op {
-                    UnaryOp::Pos => self
-                        .expect_ty(inner, ty, FTy::Num, "`+`")
-                        .then_some((f, FTy::Num)),
+                    UnaryOp::Pos => self.expect_ty(inner, ty, FTy::Num, "`+`").then_some((f, FTy::Num)),
                     UnaryOp::Neg => self
                         .expect_ty(inner, ty, FTy::Num, "`-`")
                         .then(|| (Formula::Neg(Box::new(f)), FTy::Num)),
@@ -1553,22 +1401,14 @@ impl Checker<'_> {
                 let (operand, result) = match op {
                     BinaryOp::Or | BinaryOp::And => (FTy::Bool, FTy::Bool),
                     BinaryOp::Eq | BinaryOp::Ne if ta == FTy::Bool => (FTy::Bool, FTy::Bool),
-                    BinaryOp::Eq
-                    | BinaryOp::Ne
-                    | BinaryOp::Lt
-                    | BinaryOp::Le
-                    | BinaryOp::Gt
-                    | BinaryOp::Ge => (FTy::Num, FTy::Bool),
+                    BinaryOp::Eq | BinaryOp::Ne | BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => {
+                        (FTy::Num, FTy::Bool)
+                    }
                     _ => (FTy::Num, FTy::Num),
                 };
                 let ok_a = self.expect_ty(a, ta, operand, &what);
                 let ok_b = self.expect_ty(b, tb, operand, &what);
-                (ok_a && ok_b).then(|| {
-                    (
-                        Formula::Binary(spec_op(*op), Box::new(fa), Box::new(fb)),
-                        result,
-                    )
-                })
+                (ok_a && ok_b).then(|| (Formula::Binary(spec_op(*op), Box::new(fa), Box::new(fb)), result))
             }
             ExprKind::If(c, t, f) => {
                 let fc = self.formula(m, c, signals);
@@ -1578,33 +1418,24 @@ impl Checker<'_> {
                 let ok_c = self.expect_ty(c, tc, FTy::Bool, "`if`");
                 if tt != tf {
                     self.report(
-                        Diagnostic::error(
-                            "E0405",
-                            "the branches of this `if` have different types",
-                        )
-                        .at(t.span, tt.describe())
-                        .also(f.span, tf.describe()),
+                        Diagnostic::error("E0405", "the branches of this `if` have different types")
+                            .at(t.span, tt.describe())
+                            .also(f.span, tf.describe()),
                     );
                     return None;
                 }
                 ok_c.then(|| (Formula::If(Box::new(fc), Box::new(ft), Box::new(ff)), tt))
             }
             ExprKind::Call(call) => {
-                let Some((_, function, arity)) = Function::ALL
-                    .iter()
-                    .find(|(n, _, _)| *n == call.callee.name)
-                    .copied()
+                let Some((_, function, arity)) = Function::ALL.iter().find(|(n, _, _)| *n == call.callee.name).copied()
                 else {
                     let names: Vec<&str> = Function::ALL.iter().map(|(n, _, _)| *n).collect();
                     let hint = did_you_mean(&call.callee.name, names.iter().copied())
                         .unwrap_or_else(|| format!("the functions are {}", one_of(&names)));
                     self.report(
-                        Diagnostic::error(
-                            "E0409",
-                            format!("unknown function `{}`", call.callee.name),
-                        )
-                        .at(call.callee.span, "not a formula function")
-                        .help(hint),
+                        Diagnostic::error("E0409", format!("unknown function `{}`", call.callee.name))
+                            .at(call.callee.span, "not a formula function")
+                            .help(hint),
                     );
                     return None;
                 };
@@ -1625,25 +1456,20 @@ impl Checker<'_> {
                 }
                 if let Some(named) = call.args.iter().find_map(|a| a.name.as_ref()) {
                     self.report(
-                        Diagnostic::error(
-                            "E0406",
-                            format!("`{}` takes positional arguments", call.callee.name),
-                        )
-                        .at(named.span, "no names here"),
+                        Diagnostic::error("E0406", format!("`{}` takes positional arguments", call.callee.name))
+                            .at(named.span, "no names here"),
                     );
                     return None;
                 }
                 if matches!(function, Function::Delta | Function::Prev) {
                     let arg = &call.args[0].value;
-                    let is_signal = matches!(&arg.kind, ExprKind::Name(n) if self.registry.all_signals().contains(&n.as_str()));
+                    let is_signal =
+                        matches!(&arg.kind, ExprKind::Name(n) if self.registry.all_signals().contains(&n.as_str()));
                     if !is_signal {
                         self.report(
-                            Diagnostic::error(
-                                "E0405",
-                                format!("`{}` needs a signal", call.callee.name),
-                            )
-                            .at(arg.span, "not a signal name")
-                            .help(format!("for example `{}(goal_distance)`", call.callee.name)),
+                            Diagnostic::error("E0405", format!("`{}` needs a signal", call.callee.name))
+                                .at(arg.span, "not a signal name")
+                                .help(format!("for example `{}(goal_distance)`", call.callee.name)),
                         );
                         return None;
                     }
@@ -1653,12 +1479,7 @@ impl Checker<'_> {
                 for a in &call.args {
                     match self.formula(m, &a.value, signals) {
                         Some((f, ty)) => {
-                            ok &= self.expect_ty(
-                                &a.value,
-                                ty,
-                                FTy::Num,
-                                &format!("`{}`", call.callee.name),
-                            );
+                            ok &= self.expect_ty(&a.value, ty, FTy::Num, &format!("`{}`", call.callee.name));
                             args.push(f);
                         }
                         None => ok = false,
@@ -1684,11 +1505,7 @@ impl Checker<'_> {
         self.report(
             Diagnostic::error(
                 "E0405",
-                format!(
-                    "{context} needs {}, found {}",
-                    expected.describe(),
-                    found.describe()
-                ),
+                format!("{context} needs {}, found {}", expected.describe(), found.describe()),
             )
             .at(e.span, format!("this is {}", found.describe())),
         );
@@ -1767,10 +1584,7 @@ impl Checker<'_> {
         }
         let key = |k: &str| fields.key_span(k).unwrap_or(def.name.span);
         let name = &def.name.name;
-        match (
-            fields.get("policy").is_some(),
-            fields.get("navigator").is_some(),
-        ) {
+        match (fields.get("policy").is_some(), fields.get("navigator").is_some()) {
             (true, true) => {
                 self.report(
                     Diagnostic::error("E0501", format!("agent `{name}` has both `policy` and `navigator`"))
@@ -1790,31 +1604,19 @@ impl Checker<'_> {
             }
             _ => {}
         }
-        if fields.get("planner").is_some()
-            && fields.get("policy").is_none()
-            && fields.get("navigator").is_some()
-        {
+        if fields.get("planner").is_some() && fields.get("policy").is_none() && fields.get("navigator").is_some() {
             self.report(
-                Diagnostic::error(
-                    "E0502",
-                    format!("agent `{name}` has a planner but no `policy`"),
-                )
-                .at(key("planner"), "a planner chains a `policy`")
-                .help("rename `navigator:` to `policy:`"),
+                Diagnostic::error("E0502", format!("agent `{name}` has a planner but no `policy`"))
+                    .at(key("planner"), "a planner chains a `policy`")
+                    .help("rename `navigator:` to `policy:`"),
             );
             ok = false;
         }
-        if fields.get("order").is_some()
-            && fields.get("navigator").is_none()
-            && fields.get("policy").is_some()
-        {
+        if fields.get("order").is_some() && fields.get("navigator").is_none() && fields.get("policy").is_some() {
             self.report(
-                Diagnostic::error(
-                    "E0503",
-                    format!("agent `{name}` has an order but no `navigator`"),
-                )
-                .at(key("order"), "an order stage drives a `navigator`")
-                .help("rename `policy:` to `navigator:`"),
+                Diagnostic::error("E0503", format!("agent `{name}` has an order but no `navigator`"))
+                    .at(key("order"), "an order stage drives a `navigator`")
+                    .help("rename `policy:` to `navigator:`"),
             );
             ok = false;
         }
@@ -1847,11 +1649,7 @@ impl Checker<'_> {
             return true;
         }
         let kind = |d: bool| if d { "discrete" } else { "continuous" };
-        let env_name = self
-            .item(env)
-            .name()
-            .map(|n| n.name.clone())
-            .unwrap_or_default();
+        let env_name = self.item(env).name().map(|n| n.name.clone()).unwrap_or_default();
         let fix = if wants {
             "use `sac`, `ppo` or `a2c`"
         } else {
@@ -1905,10 +1703,7 @@ impl Checker<'_> {
                                     self.report(
                                         Diagnostic::error(
                                             "E0605",
-                                            format!(
-                                                "agent `{}` is listed twice",
-                                                self.sources.text(item.span)
-                                            ),
+                                            format!("agent `{}` is listed twice", self.sources.text(item.span)),
                                         )
                                         .at(item.span, "again here")
                                         .also(*first, "first here"),
@@ -1925,8 +1720,7 @@ impl Checker<'_> {
                 }
                 ExprKind::List(_) => {
                     self.report(
-                        Diagnostic::error("E0604", "an experiment needs at least one agent")
-                            .at(e.span, "empty list"),
+                        Diagnostic::error("E0604", "an experiment needs at least one agent").at(e.span, "empty list"),
                     );
                     ok = false;
                 }
@@ -1974,20 +1768,17 @@ impl Checker<'_> {
                     }
                     let action = self.action(m, action);
                     match (every, action) {
-                        (Some(every), Some(action)) if every > 0 => {
-                            schedules.push(spec::Schedule {
-                                every_steps: every,
-                                action,
-                            })
-                        }
+                        (Some(every), Some(action)) if every > 0 => schedules.push(spec::Schedule {
+                            every_steps: every,
+                            action,
+                        }),
                         _ => ok = false,
                     }
                 }
                 EntryKind::Publish { key, every } => {
                     if publish.is_some() {
                         self.report(
-                            Diagnostic::error("E0215", "`publish` is given twice")
-                                .at(entry.span, "given again here"),
+                            Diagnostic::error("E0215", "`publish` is given twice").at(entry.span, "given again here"),
                         );
                         ok = false;
                         continue;
@@ -1997,11 +1788,8 @@ impl Checker<'_> {
                         Some(e) => match self.count(m, e, ast::Unit::Steps) {
                             Some(0) => {
                                 self.report(
-                                    Diagnostic::error(
-                                        "E0204",
-                                        "a publishing period must be at least 1 step",
-                                    )
-                                    .at(e.span, "zero"),
+                                    Diagnostic::error("E0204", "a publishing period must be at least 1 step")
+                                        .at(e.span, "zero"),
                                 );
                                 None
                             }
@@ -2011,9 +1799,7 @@ impl Checker<'_> {
                         None => Some(None),
                     };
                     match (key, every) {
-                        (Some(key), Some(every_steps)) => {
-                            publish = Some(spec::Publish { key, every_steps })
-                        }
+                        (Some(key), Some(every_steps)) => publish = Some(spec::Publish { key, every_steps }),
                         _ => ok = false,
                     }
                 }
@@ -2062,8 +1848,7 @@ impl Checker<'_> {
                     );
                     return None;
                 };
-                self.component(m, arg, Family::Metric)
-                    .map(spec::Action::Evaluate)
+                self.component(m, arg, Family::Metric).map(spec::Action::Evaluate)
             }
             "snapshot" => match &action.argument {
                 Some(Expr {
@@ -2072,8 +1857,7 @@ impl Checker<'_> {
                 }) if n == "graph" => Some(spec::Action::SnapshotGraph),
                 Some(arg) => {
                     self.report(
-                        Diagnostic::error("E0602", "`snapshot` takes `graph`")
-                            .at(arg.span, "expected `graph`"),
+                        Diagnostic::error("E0602", "`snapshot` takes `graph`").at(arg.span, "expected `graph`"),
                     );
                     None
                 }
@@ -2086,9 +1870,8 @@ impl Checker<'_> {
                 }
             },
             other => {
-                let hint = did_you_mean(other, ["evaluate", "snapshot"]).unwrap_or_else(|| {
-                    "the actions are `evaluate METRIC` and `snapshot graph`".into()
-                });
+                let hint = did_you_mean(other, ["evaluate", "snapshot"])
+                    .unwrap_or_else(|| "the actions are `evaluate METRIC` and `snapshot graph`".into());
                 self.report(
                     Diagnostic::error("E0603", format!("unknown action `{other}`"))
                         .at(action.verb.span, "not a schedule action")
@@ -2111,40 +1894,23 @@ impl Checker<'_> {
         let Some(signature) = registry.find(Family::Env, &e.kind.name) else {
             return true;
         };
-        let env_name = self
-            .item(env)
-            .name()
-            .map(|n| n.name.clone())
-            .unwrap_or_default();
+        let env_name = self.item(env).name().map(|n| n.name.clone()).unwrap_or_default();
         let mut ok = true;
         for (event, span) in &r.events {
             let fits = signature.events.iter().any(|s| {
                 s.name == event.name
-                    && event
-                        .object
-                        .as_deref()
-                        .is_none_or(|o| s.objects.contains(&o))
+                    && event.object.as_deref().is_none_or(|o| s.objects.contains(&o))
                     && event.arg.as_deref().is_none_or(|a| s.args.contains(&a))
                     && event.at.as_deref().is_none_or(|a| s.at.contains(&a))
             });
             if !fits {
                 let text = self.sources.text(*span).to_string();
-                let forms: Vec<String> = signature.events.iter().map(|s| event_form(s)).collect();
+                let forms: Vec<String> = signature.events.iter().map(event_form).collect();
                 self.report(
-                    Diagnostic::error(
-                        "E0403",
-                        format!("`{}` envs never emit `{text}`", e.kind.name),
-                    )
-                    .at(*span, "this rule would never fire")
-                    .also(
-                        use_span,
-                        format!("these rewards are used with env `{env_name}`"),
-                    )
-                    .help(format!(
-                        "`{}` emits {}",
-                        e.kind.name,
-                        one_of(&forms)
-                    )),
+                    Diagnostic::error("E0403", format!("`{}` envs never emit `{text}`", e.kind.name))
+                        .at(*span, "this rule would never fire")
+                        .also(use_span, format!("these rewards are used with env `{env_name}`"))
+                        .help(format!("`{}` emits {}", e.kind.name, one_of(&forms))),
                 );
                 ok = false;
             }
@@ -2152,20 +1918,10 @@ impl Checker<'_> {
         for (signal, span) in &r.signals {
             if !signature.signals.contains(&signal.as_str()) {
                 self.report(
-                    Diagnostic::error(
-                        "E0408",
-                        format!("`{}` envs have no signal `{signal}`", e.kind.name),
-                    )
-                    .at(*span, "not provided by this env")
-                    .also(
-                        use_span,
-                        format!("these rewards are used with env `{env_name}`"),
-                    )
-                    .help(format!(
-                        "`{}` provides {}",
-                        e.kind.name,
-                        one_of(&signature.signals)
-                    )),
+                    Diagnostic::error("E0408", format!("`{}` envs have no signal `{signal}`", e.kind.name))
+                        .at(*span, "not provided by this env")
+                        .also(use_span, format!("these rewards are used with env `{env_name}`"))
+                        .help(format!("`{}` provides {}", e.kind.name, one_of(&signature.signals))),
                 );
                 ok = false;
             }

@@ -46,10 +46,7 @@ impl Checker<'_> {
     pub(super) fn load_root(&mut self, display: &str, path: &Path, bytes: Vec<u8>) {
         let mut state = LoadState::default();
         let key = Key::File(normalize(path));
-        let dir = normalize(path)
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_default();
+        let dir = normalize(path).parent().map(Path::to_path_buf).unwrap_or_default();
         state.root_dir = dir.clone();
         self.load_module(
             &mut state,
@@ -93,21 +90,14 @@ impl Checker<'_> {
                 let bad = e.as_bytes()[at];
                 self.report(
                     Diagnostic::error("E0103", format!("`{display}` is not valid UTF-8"))
-                        .at(
-                            Span::new(file, at, at + 1),
-                            format!("byte 0x{bad:02x} is not UTF-8"),
-                        )
+                        .at(Span::new(file, at, at + 1), format!("byte 0x{bad:02x} is not UTF-8"))
                         .help("reach scripts are UTF-8 text; re-save the file as UTF-8"),
                 );
                 return None;
             }
         };
         let file = self.sources.add(display, text);
-        let text = self
-            .sources
-            .get(file)
-            .map(|f| f.text.clone())
-            .unwrap_or_default();
+        let text = self.sources.get(file).map(|f| f.text.clone()).unwrap_or_default();
         let parsed = syntax::parse(file, &text);
         for d in parsed.diagnostics {
             self.report(d);
@@ -145,24 +135,12 @@ impl Checker<'_> {
         Some(index)
     }
 
-    fn resolve_use(
-        &mut self,
-        state: &mut LoadState,
-        from: usize,
-        u: &ast::Use,
-        span: Span,
-    ) -> Option<Import> {
+    fn resolve_use(&mut self, state: &mut LoadState, from: usize, u: &ast::Use, span: Span) -> Option<Import> {
         let root_dir = state.root_dir.clone();
         match u {
-            ast::Use::File {
-                path,
-                span: path_span,
-            } => {
+            ast::Use::File { path, span: path_span } => {
                 let Some(dir) = self.modules[from].dir.clone() else {
-                    self.report(
-                        Diagnostic::error("E0106", "the stdlib cannot import files")
-                            .at(*path_span, "here"),
-                    );
+                    self.report(Diagnostic::error("E0106", "the stdlib cannot import files").at(*path_span, "here"));
                     return None;
                 };
                 let full = normalize(&dir.join(path));
@@ -202,8 +180,10 @@ impl Checker<'_> {
                     _ => {
                         let span = segments[0].span.to(segments[segments.len() - 1].span);
                         self.report(
-                            Diagnostic::error("E0106", format!("cannot import `{}`", join(segments)))
-                                .at(span, "expected `std::MODULE`, `std::MODULE::NAME` or `std::MODULE::{A, B}`"),
+                            Diagnostic::error("E0106", format!("cannot import `{}`", join(segments))).at(
+                                span,
+                                "expected `std::MODULE`, `std::MODULE::NAME` or `std::MODULE::{A, B}`",
+                            ),
                         );
                         return None;
                     }
@@ -212,36 +192,24 @@ impl Checker<'_> {
                 let path_span = module_segments[0].span.to(module_segments[1].span);
                 let Some((file_name, text)) = crate::stdlib::module(&path) else {
                     let hint = did_you_mean(&path, crate::stdlib::module_names());
-                    let modules =
-                        crate::diag::one_of(&crate::stdlib::module_names().collect::<Vec<_>>());
+                    let modules = crate::diag::one_of(&crate::stdlib::module_names().collect::<Vec<_>>());
                     self.report(
                         Diagnostic::error("E0104", format!("there is no stdlib module `{path}`"))
                             .at(path_span, "unknown module")
-                            .help(
-                                hint.unwrap_or_else(|| format!("the stdlib modules are {modules}")),
-                            ),
+                            .help(hint.unwrap_or_else(|| format!("the stdlib modules are {modules}"))),
                     );
                     return None;
                 };
                 let key = Key::Std(path.clone());
                 let module = self.open(state, key, path_span, |_| {
-                    Ok((
-                        file_name.to_string(),
-                        path.clone(),
-                        None,
-                        text.as_bytes().to_vec(),
-                    ))
+                    Ok((file_name.to_string(), path.clone(), None, text.as_bytes().to_vec()))
                 })?;
                 let names = match (single, group) {
                     (Some(one), _) => Some(vec![one]),
                     (None, Some(group)) => Some(group.clone()),
                     (None, None) => None,
                 };
-                Some(Import {
-                    module,
-                    names,
-                    span,
-                })
+                Some(Import { module, names, span })
             }
         }
     }
@@ -252,12 +220,7 @@ impl Checker<'_> {
         state: &mut LoadState,
         key: Key,
         span: Span,
-        read: impl FnOnce(
-            &Self,
-        ) -> Result<
-            (String, String, Option<std::path::PathBuf>, Vec<u8>),
-            (String, std::io::Error),
-        >,
+        read: impl FnOnce(&Self) -> Result<(String, String, Option<std::path::PathBuf>, Vec<u8>), (String, std::io::Error)>,
     ) -> Option<usize> {
         if let Some(position) = state.stack.iter().position(|(k, _)| *k == key) {
             let mut chain: Vec<String> = state.stack[position..]
@@ -270,10 +233,7 @@ impl Checker<'_> {
             chain.push(chain[0].clone());
             self.report(
                 Diagnostic::error("E0101", "import cycle")
-                    .at(
-                        span,
-                        "this import leads back to a file that is still being loaded",
-                    )
+                    .at(span, "this import leads back to a file that is still being loaded")
                     .note(format!("the cycle: {}", chain.join(" → ")))
                     .help("move the shared items into a file that both can import"),
             );
@@ -283,9 +243,7 @@ impl Checker<'_> {
             return Some(index);
         }
         match read(self) {
-            Ok((display, label, dir, bytes)) => {
-                self.load_module(state, key, display, label, dir, bytes, false)
-            }
+            Ok((display, label, dir, bytes)) => self.load_module(state, key, display, label, dir, bytes, false),
             Err((path, error)) => {
                 let reason = match error.kind() {
                     std::io::ErrorKind::NotFound => "no such file".to_string(),
@@ -352,12 +310,9 @@ impl Checker<'_> {
                     }
                     let hint = did_you_mean(&name, own.keys().copied());
                     diags.push(
-                        Diagnostic::error(
-                            "E0105",
-                            format!("`{}` has no item `{name}`", target.label),
-                        )
-                        .at(span, "not found in that module")
-                        .maybe_help(hint),
+                        Diagnostic::error("E0105", format!("`{}` has no item `{name}`", target.label))
+                            .at(span, "not found in that module")
+                            .maybe_help(hint),
                     );
                     continue;
                 };
@@ -371,15 +326,14 @@ impl Checker<'_> {
                         let other = self.modules[existing.module].items[existing.item]
                             .name()
                             .map(|n| n.span);
-                        let mut d = Diagnostic::error(
-                            "E0110",
-                            format!("`{name}` is imported but already defined"),
-                        )
-                        .at(span, format!("imports `{name}` from `{}`", target.label));
+                        let mut d = Diagnostic::error("E0110", format!("`{name}` is imported but already defined"))
+                            .at(span, format!("imports `{name}` from `{}`", target.label));
                         if let Some(other) = other {
                             d = d.also(other, "the other definition");
                         }
-                        diags.push(d.help("rename your item, or import only the names you need: `use std::mazes::{a, b}`"));
+                        diags.push(
+                            d.help("rename your item, or import only the names you need: `use std::mazes::{a, b}`"),
+                        );
                     }
                     None => {
                         scope.insert(name, binding);
@@ -405,9 +359,5 @@ struct LoadState {
 }
 
 fn join(segments: &[ast::Ident]) -> String {
-    segments
-        .iter()
-        .map(|s| s.name.as_str())
-        .collect::<Vec<_>>()
-        .join("::")
+    segments.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join("::")
 }

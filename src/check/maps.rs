@@ -18,6 +18,9 @@ pub struct MapOut {
     pub goals: Vec<(Point, Span)>,
 }
 
+/// A line of a thin map: its characters with byte offsets, where it starts, its text.
+type Line<'a> = (Vec<(usize, char)>, u32, &'a str);
+
 const BLOCK_GLYPHS: &str = "`#` (wall), `.` (free), `S` (start) or `G` (goal)";
 
 fn glyph_span(file: FileId, offset: u32, byte: usize, c: char) -> Span {
@@ -37,11 +40,7 @@ pub fn block_map(
     whole: Span,
     out: &mut Vec<Diagnostic>,
 ) -> Option<MapOut> {
-    let lines: Vec<(&str, u32)> = block
-        .lines
-        .iter()
-        .map(|l| (l.text.trim_end(), l.offset))
-        .collect();
+    let lines: Vec<(&str, u32)> = block.lines.iter().map(|l| (l.text.trim_end(), l.offset)).collect();
     if lines.iter().all(|(l, _)| l.is_empty()) {
         out.push(
             Diagnostic::error("E0304", format!("map `{name}` is empty"))
@@ -58,10 +57,7 @@ pub fn block_map(
     let mut best = 0;
     let mut i = 0;
     while i < lengths.len() {
-        let j = lengths[i..]
-            .iter()
-            .take_while(|&&n| n == lengths[i])
-            .count();
+        let j = lengths[i..].iter().take_while(|&&n| n == lengths[i]).count();
         if j > best || (j == best && lengths[i] > width) {
             best = j;
             width = lengths[i];
@@ -78,10 +74,7 @@ pub fn block_map(
             out.push(
                 Diagnostic::error(
                     "E0301",
-                    format!(
-                        "row {} of map `{name}` has {n} cells, the others have {width}",
-                        r + 1
-                    ),
+                    format!("row {} of map `{name}` has {n} cells, the others have {width}", r + 1),
                 )
                 .at(line_span(file, *offset, text), format!("{n} cells"))
                 .help("every row of a block map must be the same width; pad with `#` or `.`"),
@@ -126,9 +119,10 @@ pub fn block_map(
                             ),
                         )
                         .at(span, format!("expected {BLOCK_GLYPHS}"))
-                        .maybe_help((other == ' ').then(|| {
-                            "free tiles are `.`; spaces are not allowed inside a row".to_string()
-                        })),
+                        .maybe_help(
+                            (other == ' ')
+                                .then(|| "free tiles are `.`; spaces are not allowed inside a row".to_string()),
+                        ),
                     );
                     row.push('#');
                 }
@@ -169,23 +163,11 @@ pub fn block_map(
 /// Even lines hold corners `+` every third column with `--` (wall) or two
 /// spaces (open) between; odd lines hold `|` (wall) or a space at the corner
 /// columns and two-character cells between, blank or holding `S`/`G`.
-pub fn thin_map(
-    name: &str,
-    file: FileId,
-    block: &TextBlock,
-    whole: Span,
-    out: &mut Vec<Diagnostic>,
-) -> Option<MapOut> {
-    let lines: Vec<(Vec<(usize, char)>, u32, &str)> = block
+pub fn thin_map(name: &str, file: FileId, block: &TextBlock, whole: Span, out: &mut Vec<Diagnostic>) -> Option<MapOut> {
+    let lines: Vec<Line> = block
         .lines
         .iter()
-        .map(|l| {
-            (
-                l.text.trim_end().char_indices().collect(),
-                l.offset,
-                l.text.trim_end(),
-            )
-        })
+        .map(|l| (l.text.trim_end().char_indices().collect(), l.offset, l.text.trim_end()))
         .collect();
     let errors_before = out.len();
     if lines.len() < 3 || lines.len() % 2 == 0 {
@@ -197,10 +179,7 @@ pub fn thin_map(
                     lines.len()
                 ),
             )
-            .at(
-                whole,
-                "corner lines `+--+` must surround every line of cells `|  |`",
-            )
+            .at(whole, "corner lines `+--+` must surround every line of cells `|  |`")
             .help("start and end with a corner line such as `+--+--+`"),
         );
         return None;
@@ -234,20 +213,25 @@ pub fn thin_map(
             let (byte, ch) = chars[3 * width + 1];
             let end = offset + text.len() as u32;
             out.push(
-                Diagnostic::error("E0305", format!("line {} of thin-wall map `{name}` is longer than the maze ({width} cells wide)", r + 1))
-                    .at(Span::new(file, (*offset as usize) + byte, end as usize).to(glyph_span(file, *offset, byte, ch)), "beyond the last corner")
-                    .help("every line must end at the last corner column"),
+                Diagnostic::error(
+                    "E0305",
+                    format!(
+                        "line {} of thin-wall map `{name}` is longer than the maze ({width} cells wide)",
+                        r + 1
+                    ),
+                )
+                .at(
+                    Span::new(file, (*offset as usize) + byte, end as usize).to(glyph_span(file, *offset, byte, ch)),
+                    "beyond the last corner",
+                )
+                .help("every line must end at the last corner column"),
             );
             continue;
         }
         let at = |c: usize| chars.get(c).copied().map(|(_, ch)| ch).unwrap_or(' ');
         let span_at = |c: usize| match chars.get(c) {
             Some(&(byte, ch)) => glyph_span(file, *offset, byte, ch),
-            None => Span::new(
-                file,
-                (*offset as usize) + text.len(),
-                (*offset as usize) + text.len(),
-            ),
+            None => Span::new(file, (*offset as usize) + text.len(), (*offset as usize) + text.len()),
         };
         let y = (r / 2) as f64;
         if r % 2 == 0 {
@@ -257,9 +241,16 @@ pub fn thin_map(
                 let c = 3 * k;
                 if at(c) != '+' {
                     out.push(
-                        Diagnostic::error("E0305", format!("corner `+` expected in thin-wall map `{name}` at line {}, column {}", r + 1, c + 1))
-                            .at(span_at(c), format!("found {}", show(at(c))))
-                            .help("corners sit every third column on the lines between cells"),
+                        Diagnostic::error(
+                            "E0305",
+                            format!(
+                                "corner `+` expected in thin-wall map `{name}` at line {}, column {}",
+                                r + 1,
+                                c + 1
+                            ),
+                        )
+                        .at(span_at(c), format!("found {}", show(at(c))))
+                        .help("corners sit every third column on the lines between cells"),
                     );
                 }
                 if k < width {
@@ -267,10 +258,7 @@ pub fn thin_map(
                     match pair {
                         ('-', '-') => segments.push(Segment {
                             from: Point { x: k as f64, y },
-                            to: Point {
-                                x: k as f64 + 1.0,
-                                y,
-                            },
+                            to: Point { x: k as f64 + 1.0, y },
                         }),
                         (' ', ' ') => {}
                         _ => out.push(
@@ -314,10 +302,7 @@ pub fn thin_map(
                                 c + 1
                             ),
                         )
-                        .at(
-                            span_at(c),
-                            "expected `|` (a wall) or a space at a corner column",
-                        )
+                        .at(span_at(c), "expected `|` (a wall) or a space at a corner column")
                         .help("vertical walls sit every third column, under the corners"),
                     ),
                 }
@@ -329,13 +314,29 @@ pub fn thin_map(
                             'S' => starts.push((at_point, span_at(c))),
                             'G' => goals.push((at_point, span_at(c))),
                             other @ ('|' | '+' | '-') => out.push(
-                                Diagnostic::error("E0305", format!("misplaced {} in thin-wall map `{name}` at line {}, column {}", show(other), r + 1, c + 1))
-                                    .at(span_at(c), "this is inside a cell")
-                                    .help("walls and corners sit every third column; cells are the two columns between"),
+                                Diagnostic::error(
+                                    "E0305",
+                                    format!(
+                                        "misplaced {} in thin-wall map `{name}` at line {}, column {}",
+                                        show(other),
+                                        r + 1,
+                                        c + 1
+                                    ),
+                                )
+                                .at(span_at(c), "this is inside a cell")
+                                .help("walls and corners sit every third column; cells are the two columns between"),
                             ),
                             other => out.push(
-                                Diagnostic::error("E0302", format!("unknown glyph {} in thin-wall map `{name}` at line {}, column {}", show(other), r + 1, c + 1))
-                                    .at(span_at(c), "expected a space, `S` (start) or `G` (goal) inside a cell"),
+                                Diagnostic::error(
+                                    "E0302",
+                                    format!(
+                                        "unknown glyph {} in thin-wall map `{name}` at line {}, column {}",
+                                        show(other),
+                                        r + 1,
+                                        c + 1
+                                    ),
+                                )
+                                .at(span_at(c), "expected a space, `S` (start) or `G` (goal) inside a cell"),
                             ),
                         }
                     }
@@ -423,8 +424,7 @@ mod tests {
     fn thin_map_lowers_to_merged_segments() {
         let b = block(&["+--+--+", "|S    |", "+  +--+", "|    G|", "+--+--+"]);
         let mut diags = Vec::new();
-        let map = thin_map("t", FileId(0), &b, Span::new(FileId(0), 0, 1), &mut diags)
-            .expect("valid map");
+        let map = thin_map("t", FileId(0), &b, Span::new(FileId(0), 0, 1), &mut diags).expect("valid map");
         assert!(diags.is_empty());
         assert_eq!((map.width, map.height), (2, 2));
         // Top and bottom runs are merged into one segment each.

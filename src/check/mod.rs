@@ -56,13 +56,8 @@ impl MemoryLoader {
         MemoryLoader::default()
     }
 
-    pub fn insert(
-        &mut self,
-        path: impl Into<PathBuf>,
-        bytes: impl Into<Vec<u8>>,
-    ) -> &mut MemoryLoader {
-        self.files
-            .insert(load::normalize(&path.into()), bytes.into());
+    pub fn insert(&mut self, path: impl Into<PathBuf>, bytes: impl Into<Vec<u8>>) -> &mut MemoryLoader {
+        self.files.insert(load::normalize(&path.into()), bytes.into());
         self
     }
 }
@@ -111,12 +106,7 @@ pub fn check_path(path: &Path, loader: &dyn Loader) -> Result<Checked, ReadError
         path: path.to_path_buf(),
         error,
     })?;
-    Ok(check_bytes(
-        &path.display().to_string(),
-        path,
-        bytes,
-        loader,
-    ))
+    Ok(check_bytes(&path.display().to_string(), path, bytes, loader))
 }
 
 /// Check a script held in memory; relative `use`s resolve against the
@@ -224,11 +214,7 @@ impl<'l> Checker<'l> {
     /// Report a diagnostic; inside a `let` expansion, point at the use too.
     pub fn report(&mut self, mut diagnostic: Diagnostic) {
         for (binding, span) in self.let_stack.iter().rev() {
-            let name = self
-                .item(*binding)
-                .name()
-                .map(|n| n.name.clone())
-                .unwrap_or_default();
+            let name = self.item(*binding).name().map(|n| n.name.clone()).unwrap_or_default();
             diagnostic = diagnostic.also(*span, format!("through `let {name}`, used here"));
         }
         self.diags.push(diagnostic);
@@ -249,11 +235,7 @@ impl<'l> Checker<'l> {
     /// The spec id of an item: its name in the root script, `module::name` elsewhere.
     pub fn id(&self, binding: Binding) -> String {
         let module = &self.modules[binding.module];
-        let name = self
-            .item(binding)
-            .name()
-            .map(|n| n.name.as_str())
-            .unwrap_or("");
+        let name = self.item(binding).name().map(|n| n.name.as_str()).unwrap_or("");
         if module.root {
             name.to_string()
         } else {

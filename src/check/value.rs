@@ -147,11 +147,8 @@ impl Checker<'_> {
 
     pub fn mismatch(&mut self, e: &Expr, expected: &str) {
         self.report(
-            Diagnostic::error(
-                "E0203",
-                format!("expected {expected}, found {}", describe_expr(e)),
-            )
-            .at(e.span, format!("expected {expected}")),
+            Diagnostic::error("E0203", format!("expected {expected}, found {}", describe_expr(e)))
+                .at(e.span, format!("expected {expected}")),
         );
     }
 
@@ -180,21 +177,13 @@ impl Checker<'_> {
         if let Some(position) = self.let_stack.iter().position(|(x, _)| *x == b) {
             let mut names: Vec<String> = self.let_stack[position..]
                 .iter()
-                .map(|(x, _)| {
-                    self.item(*x)
-                        .name()
-                        .map(|n| n.name.clone())
-                        .unwrap_or_default()
-                })
+                .map(|(x, _)| self.item(*x).name().map(|n| n.name.clone()).unwrap_or_default())
                 .collect();
             names.push(names[0].clone());
             let def = self.item(b).name().map(|n| n.span).unwrap_or(span);
-            let d = Diagnostic::error(
-                "E0212",
-                format!("`let {}` is defined in terms of itself", names[0]),
-            )
-            .at(def, "this let")
-            .note(format!("the cycle: {}", names.join(" → ")));
+            let d = Diagnostic::error("E0212", format!("`let {}` is defined in terms of itself", names[0]))
+                .at(def, "this let")
+                .note(format!("the cycle: {}", names.join(" → ")));
             let saved = std::mem::take(&mut self.let_stack);
             self.report(d);
             self.let_stack = saved;
@@ -226,8 +215,7 @@ impl Checker<'_> {
                 Num::Float(x) => Some(Num::Float(-x)),
             },
             ExprKind::Binary(
-                op
-                @ (BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div | BinaryOp::Rem),
+                op @ (BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div | BinaryOp::Rem),
                 a,
                 b,
             ) => {
@@ -235,19 +223,14 @@ impl Checker<'_> {
                 self.arith(e, *op, x?, y?)
             }
             ExprKind::Name(name) => match self.lookup(m, name) {
-                Lookup::Found(b) if self.kind(b) == Kind::Let => {
-                    self.through_let(b, e.span, |c, m, x| c.number(m, x))
-                }
+                Lookup::Found(b) if self.kind(b) == Kind::Let => self.through_let(b, e.span, |c, m, x| c.number(m, x)),
                 Lookup::Broken => None,
                 Lookup::Missing if name == "pi" => Some(Num::Float(std::f64::consts::PI)),
                 Lookup::Found(b) => {
                     let kind = self.kind(b).describe();
                     self.report(
-                        Diagnostic::error(
-                            "E0203",
-                            format!("expected a number, found the {kind} `{name}`"),
-                        )
-                        .at(e.span, "expected a number"),
+                        Diagnostic::error("E0203", format!("expected a number, found the {kind} `{name}`"))
+                            .at(e.span, "expected a number"),
                     );
                     None
                 }
@@ -265,9 +248,7 @@ impl Checker<'_> {
     }
 
     fn arith_error<T>(&mut self, e: &Expr, what: &str) -> Option<T> {
-        self.report(
-            Diagnostic::error("E0211", what.to_string()).at(e.span, "in this constant expression"),
-        );
+        self.report(Diagnostic::error("E0211", what.to_string()).at(e.span, "in this constant expression"));
         None
     }
 
@@ -309,11 +290,8 @@ impl Checker<'_> {
         let n = self.number(m, e)?;
         let Some(i) = n.as_int() else {
             self.report(
-                Diagnostic::error(
-                    "E0203",
-                    format!("expected an integer, found `{}`", n.show()),
-                )
-                .at(e.span, "expected an integer"),
+                Diagnostic::error("E0203", format!("expected an integer, found `{}`", n.show()))
+                    .at(e.span, "expected an integer"),
             );
             return None;
         };
@@ -363,13 +341,7 @@ impl Checker<'_> {
         }
         match &e.kind {
             ExprKind::Str(s) => Some(s.clone()),
-            ExprKind::Text(t) => Some(
-                t.lines
-                    .iter()
-                    .map(|l| l.text.as_str())
-                    .collect::<Vec<_>>()
-                    .join("\n"),
-            ),
+            ExprKind::Text(t) => Some(t.lines.iter().map(|l| l.text.as_str()).collect::<Vec<_>>().join("\n")),
             _ => {
                 self.mismatch(e, "a string");
                 None
@@ -390,11 +362,7 @@ impl Checker<'_> {
                 self.report(
                     Diagnostic::error(
                         "E0205",
-                        format!(
-                            "expected a count of {}, found {}",
-                            unit.as_str(),
-                            u.as_str()
-                        ),
+                        format!("expected a count of {}, found {}", unit.as_str(), u.as_str()),
                     )
                     .at(e.span, format!("this is in {}", u.as_str()))
                     .help(format!("write the amount in {}", unit.as_str())),
@@ -404,12 +372,9 @@ impl Checker<'_> {
             ExprKind::Int(_) | ExprKind::Float(_) | ExprKind::Binary(..) => {
                 let text = self.sources.text(e.span).to_string();
                 self.report(
-                    Diagnostic::error(
-                        "E0205",
-                        format!("this number needs a unit: {}", unit.as_str()),
-                    )
-                    .at(e.span, "a count without a unit")
-                    .help(format!("write `{text} {}`", unit.as_str())),
+                    Diagnostic::error("E0205", format!("this number needs a unit: {}", unit.as_str()))
+                        .at(e.span, "a count without a unit")
+                        .help(format!("write `{text} {}`", unit.as_str())),
                 );
                 None
             }
@@ -461,11 +426,7 @@ impl Checker<'_> {
                         d = d.help(format!(
                             "the {}s in scope: {}",
                             kind.keyword(),
-                            of_kind
-                                .iter()
-                                .map(|n| format!("`{n}`"))
-                                .collect::<Vec<_>>()
-                                .join(", ")
+                            of_kind.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
                         ));
                     }
                     self.report(d);
@@ -488,13 +449,7 @@ impl Checker<'_> {
         // Names are words for word-like types; elsewhere they are lets.
         let wordy = matches!(
             ty,
-            Ty::Choice(_)
-                | Ty::Component(_)
-                | Ty::Words(_)
-                | Ty::Names
-                | Ty::Ref(_)
-                | Ty::RefList(_)
-                | Ty::Either(..)
+            Ty::Choice(_) | Ty::Component(_) | Ty::Words(_) | Ty::Names | Ty::Ref(_) | Ty::RefList(_) | Ty::Either(..)
         );
         if let Some(b) = self.let_of(m, e) {
             let word_match = match (ty, &e.kind) {
@@ -522,11 +477,8 @@ impl Checker<'_> {
                 let (w, h) = self.point(m, e)?;
                 if w <= 0.0 || h <= 0.0 {
                     self.report(
-                        Diagnostic::error(
-                            "E0204",
-                            format!("a size must be positive, found ({w}, {h})"),
-                        )
-                        .at(e.span, "not a positive size"),
+                        Diagnostic::error("E0204", format!("a size must be positive, found ({w}, {h})"))
+                            .at(e.span, "not a positive size"),
                     );
                     return None;
                 }
@@ -539,11 +491,8 @@ impl Checker<'_> {
                 };
                 if items.len() < *min_len {
                     self.report(
-                        Diagnostic::error(
-                            "E0204",
-                            format!("expected at least {min_len} element(s)"),
-                        )
-                        .at(e.span, "too short"),
+                        Diagnostic::error("E0204", format!("expected at least {min_len} element(s)"))
+                            .at(e.span, "too short"),
                     );
                     return None;
                 }
@@ -551,14 +500,9 @@ impl Checker<'_> {
                     .iter()
                     .map(|x| self.int_in(m, x, 1, 1 << 20).map(Value::Int))
                     .collect();
-                values
-                    .into_iter()
-                    .collect::<Option<Vec<_>>>()
-                    .map(Value::List)
+                values.into_iter().collect::<Option<Vec<_>>>().map(Value::List)
             }
-            Ty::Count(unit) => self
-                .count(m, e, *unit)
-                .map(|n| Value::Count(n, unit_of(*unit))),
+            Ty::Count(unit) => self.count(m, e, *unit).map(|n| Value::Count(n, unit_of(*unit))),
             Ty::FloatRange { min, max } => {
                 let ExprKind::Range(a, b) = &e.kind else {
                     self.mismatch(e, "a range `a..b`");
@@ -579,9 +523,7 @@ impl Checker<'_> {
             Ty::IntSet => self
                 .int_set(m, e)
                 .map(|v| Value::List(v.into_iter().map(Value::Int).collect())),
-            Ty::Ref(r) => self
-                .reference(m, e, item_ref_kind(*r))
-                .map(|b| Value::Ref(self.id(b))),
+            Ty::Ref(r) => self.reference(m, e, item_ref_kind(*r)).map(|b| Value::Ref(self.id(b))),
             Ty::RefList(r) => {
                 let ExprKind::List(items) = &e.kind else {
                     self.mismatch(e, &format!("a list of {} names", r.describe()));
@@ -589,14 +531,9 @@ impl Checker<'_> {
                 };
                 let refs: Vec<Option<Value>> = items
                     .iter()
-                    .map(|x| {
-                        self.reference(m, x, item_ref_kind(*r))
-                            .map(|b| Value::Ref(self.id(b)))
-                    })
+                    .map(|x| self.reference(m, x, item_ref_kind(*r)).map(|b| Value::Ref(self.id(b))))
                     .collect();
-                refs.into_iter()
-                    .collect::<Option<Vec<_>>>()
-                    .map(Value::List)
+                refs.into_iter().collect::<Option<Vec<_>>>().map(Value::List)
             }
             Ty::Words(allowed) => {
                 let ExprKind::List(items) = &e.kind else {
@@ -607,9 +544,7 @@ impl Checker<'_> {
                 let mut ok = true;
                 for x in items {
                     match &x.kind {
-                        ExprKind::Name(n) if allowed.contains(&n.as_str()) => {
-                            out.push(Value::Word(n.clone()))
-                        }
+                        ExprKind::Name(n) if allowed.contains(&n.as_str()) => out.push(Value::Word(n.clone())),
                         ExprKind::Name(n) => {
                             let hint = did_you_mean(n, allowed.iter().copied());
                             self.report(
@@ -776,15 +711,9 @@ impl Checker<'_> {
                     .or_else(|| Some(format!("the {}s are {}", family.describe(), one_of(&names)))),
             };
             self.report(
-                Diagnostic::error(
-                    "E0213",
-                    format!("unknown {} `{}`", family.describe(), callee.name),
-                )
-                .at(
-                    callee.span,
-                    format!("not a registered {}", family.describe()),
-                )
-                .maybe_help(help),
+                Diagnostic::error("E0213", format!("unknown {} `{}`", family.describe(), callee.name))
+                    .at(callee.span, format!("not a registered {}", family.describe()))
+                    .maybe_help(help),
             );
             return None;
         };
@@ -852,24 +781,18 @@ impl Checker<'_> {
                             })
                         });
                         self.report(
-                            Diagnostic::error(
-                                "E0206",
-                                format!("`{what}` has no parameter `{}`", name.name),
-                            )
-                            .at(name.span, "unknown parameter")
-                            .maybe_help(help),
+                            Diagnostic::error("E0206", format!("`{what}` has no parameter `{}`", name.name))
+                                .at(name.span, "unknown parameter")
+                                .maybe_help(help),
                         );
                         ok = false;
                         continue;
                     };
                     if let Some(previous) = given[index] {
                         self.report(
-                            Diagnostic::error(
-                                "E0208",
-                                format!("parameter `{}` is given twice", name.name),
-                            )
-                            .at(arg.span(), "given again here")
-                            .also(previous.span(), "first given here"),
+                            Diagnostic::error("E0208", format!("parameter `{}` is given twice", name.name))
+                                .at(arg.span(), "given again here")
+                                .also(previous.span(), "first given here"),
                         );
                         ok = false;
                         continue;
@@ -901,12 +824,9 @@ impl Checker<'_> {
             let list = one_of(&missing);
             let s = if missing.len() == 1 { "" } else { "s" };
             self.report(
-                Diagnostic::error(
-                    "E0207",
-                    format!("`{what}` is missing required parameter{s} {list}"),
-                )
-                .at(call, format!("needs {list}"))
-                .help(format!("add `{}: …`", missing[0])),
+                Diagnostic::error("E0207", format!("`{what}` is missing required parameter{s} {list}"))
+                    .at(call, format!("needs {list}"))
+                    .help(format!("add `{}: …`", missing[0])),
             );
             ok = false;
         }

@@ -115,18 +115,14 @@ impl Diagnostic {
 }
 
 /// "did you mean `x`?" for a misspelt name, from the candidates given.
-pub fn did_you_mean<'a>(
-    name: &str,
-    candidates: impl IntoIterator<Item = &'a str>,
-) -> Option<String> {
+pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<String> {
     let mut best: Option<(f64, &str)> = None;
     for candidate in candidates {
         if candidate == name {
             continue;
         }
         let score = strsim::jaro_winkler(name, candidate);
-        let close =
-            score > 0.82 || strsim::damerau_levenshtein(name, candidate) <= 1.max(name.len() / 4);
+        let close = score > 0.82 || strsim::damerau_levenshtein(name, candidate) <= 1.max(name.len() / 4);
         if close && best.is_none_or(|(s, _)| score > s) {
             best = Some((score, candidate));
         }

@@ -56,12 +56,8 @@ pub fn render_json(sources: &SourceMap, diagnostics: &[Diagnostic]) -> String {
     for diagnostic in diagnostics {
         let position = |span: crate::span::Span| {
             let file = sources.get(span.file);
-            let (line, column) = file
-                .map(|f| f.line_col(span.start as usize))
-                .unwrap_or((1, 1));
-            let (end_line, end_column) = file
-                .map(|f| f.line_col(span.end as usize))
-                .unwrap_or((1, 1));
+            let (line, column) = file.map(|f| f.line_col(span.start as usize)).unwrap_or((1, 1));
+            let (end_line, end_column) = file.map(|f| f.line_col(span.end as usize)).unwrap_or((1, 1));
             serde_json::json!({
                 "file": file.map(|f| f.name.as_str()).unwrap_or("<unknown>"),
                 "byte_start": span.start,
@@ -140,10 +136,7 @@ impl<'a> View<'a> {
         };
         let mut by_file: BTreeMap<FileId, Vec<Range<usize>>> = BTreeMap::new();
         for label in &diagnostic.labels {
-            by_file
-                .entry(label.span.file)
-                .or_default()
-                .push(label.span.range());
+            by_file.entry(label.span.file).or_default().push(label.span.range());
         }
         for (file_id, ranges) in by_file {
             let Some(file) = sources.get(file_id) else {
@@ -158,8 +151,7 @@ impl<'a> View<'a> {
                 for r in &ranges {
                     view.mapped
                         .insert((file_id, r.start as u32), r.start.min(file.text.len()));
-                    view.mapped
-                        .insert((file_id, r.end as u32), r.end.min(file.text.len()));
+                    view.mapped.insert((file_id, r.end as u32), r.end.min(file.text.len()));
                 }
                 view.files.insert(
                     file_id,
@@ -258,11 +250,7 @@ impl<'a> View<'a> {
                 CsLabel::new(style, l.span.file, range).with_message(l.message.clone())
             })
             .collect();
-        let mut notes: Vec<String> = diagnostic
-            .notes
-            .iter()
-            .map(|n| format!("note: {n}"))
-            .collect();
+        let mut notes: Vec<String> = diagnostic.notes.iter().map(|n| format!("note: {n}")).collect();
         if let Some(help) = &diagnostic.help {
             notes.push(format!("help: {help}"));
         }
@@ -314,11 +302,7 @@ impl<'a> Files<'a> for View<'_> {
             let file = self.sources.get(id).ok_or(FilesError::FileMissing)?;
             return Ok(file.line_index(byte_index));
         }
-        Ok(view
-            .lines
-            .iter()
-            .rposition(|l| l.view_start <= byte_index)
-            .unwrap_or(0))
+        Ok(view.lines.iter().rposition(|l| l.view_start <= byte_index).unwrap_or(0))
     }
 
     fn line_number(&'a self, id: FileId, line_index: usize) -> Result<usize, FilesError> {
@@ -329,12 +313,7 @@ impl<'a> Files<'a> for View<'_> {
         Ok(view.lines.get(line_index).map(|l| l.line + 1).unwrap_or(1))
     }
 
-    fn column_number(
-        &'a self,
-        id: FileId,
-        line_index: usize,
-        byte_index: usize,
-    ) -> Result<usize, FilesError> {
+    fn column_number(&'a self, id: FileId, line_index: usize, byte_index: usize) -> Result<usize, FilesError> {
         let view = self.file(id)?;
         if view.whole {
             let file = self.sources.get(id).ok_or(FilesError::FileMissing)?;
@@ -343,12 +322,8 @@ impl<'a> Files<'a> for View<'_> {
         let (Some(line), Some(index)) = (view.lines.get(line_index), view.original) else {
             return Ok(1);
         };
-        let file = self
-            .sources
-            .get(FileId(index as u32))
-            .ok_or(FilesError::FileMissing)?;
-        let original =
-            line.original_start + byte_index.saturating_sub(line.view_start + line.prefix);
+        let file = self.sources.get(FileId(index as u32)).ok_or(FilesError::FileMissing)?;
+        let original = line.original_start + byte_index.saturating_sub(line.view_start + line.prefix);
         Ok(file.line_col(floor_char(&file.text, original)).1)
     }
 

@@ -59,12 +59,7 @@ fn choice(variants: Vec<Variant>) -> Ty {
     Ty::Choice(variants)
 }
 
-fn component(
-    name: &'static str,
-    family: Family,
-    doc: &'static str,
-    params: Vec<Param>,
-) -> Signature {
+fn component(name: &'static str, family: Family, doc: &'static str, params: Vec<Param>) -> Signature {
     Signature {
         name,
         family,
@@ -113,11 +108,7 @@ fn frame() -> Param {
                 "RGL frame: tile size 1, origin at the maze centre, y up",
                 vec![],
             ),
-            v(
-                "row_col",
-                "SoRB frame: (row, col) from the top-left corner",
-                vec![],
-            ),
+            v("row_col", "SoRB frame: (row, col) from the top-left corner", vec![]),
         ]),
         D::Word("centered"),
         "coordinate frame of observations and goals",
@@ -126,11 +117,7 @@ fn frame() -> Param {
 
 fn maze_events() -> Vec<EventSig> {
     vec![
-        event_on(
-            "reach",
-            &["goal"],
-            "`reach goal`: the agent reached the goal",
-        ),
+        event_on("reach", &["goal"], "`reach goal`: the agent reached the goal"),
         event_on("hit", &["wall"], "`hit wall`: a move was blocked by a wall"),
         event("timeout", "the episode reached `max_steps`"),
     ]
@@ -143,27 +130,13 @@ fn her() -> Param {
             v(
                 "future",
                 "relabel with k goals achieved later in the episode",
-                vec![p(
-                    "k",
-                    positive_int(),
-                    D::Int(4),
-                    "relabelled goals per transition",
-                )],
+                vec![p("k", positive_int(), D::Int(4), "relabelled goals per transition")],
             ),
-            v(
-                "final",
-                "relabel with the episode's final achieved goal",
-                vec![],
-            ),
+            v("final", "relabel with the episode's final achieved goal", vec![]),
             v(
                 "episode",
                 "relabel with k goals achieved anywhere in the episode",
-                vec![p(
-                    "k",
-                    positive_int(),
-                    D::Int(4),
-                    "relabelled goals per transition",
-                )],
+                vec![p("k", positive_int(), D::Int(4), "relabelled goals per transition")],
             ),
             v("none", "no hindsight relabelling", vec![]),
         ]),
@@ -210,12 +183,7 @@ fn activation() -> Param {
 }
 
 fn gamma(default: f64) -> Param {
-    p(
-        "gamma",
-        unit_interval(),
-        D::Float(default),
-        "discount factor",
-    )
+    p("gamma", unit_interval(), D::Float(default), "discount factor")
 }
 
 fn rgl_params() -> Vec<Param> {
@@ -239,12 +207,24 @@ pub(super) fn build() -> Registry {
         "discrete maze: 4 moves (TOP, BOTTOM, LEFT, RIGHT), blocked moves stay, goal reached on the exact tile",
         vec![
             required("world", Ty::Ref(ItemRef::Maze), "the maze to move in"),
-            p("actions", choice(vec![v("nsew", "TOP, BOTTOM, LEFT, RIGHT (RGL order)", vec![])]), D::Word("nsew"), "action set"),
+            p(
+                "actions",
+                choice(vec![v("nsew", "TOP, BOTTOM, LEFT, RIGHT (RGL order)", vec![])]),
+                D::Word("nsew"),
+                "action set",
+            ),
             p(
                 "start",
                 choice(vec![
                     v("from_map", "the maze's `S` tile or `start:` point", vec![]),
-                    v("fixed", "a given tile (col, row)", vec![required("x", int(0, i64::from(u32::MAX)), "column"), required("y", int(0, i64::from(u32::MAX)), "row")]),
+                    v(
+                        "fixed",
+                        "a given tile (col, row)",
+                        vec![
+                            required("x", int(0, i64::from(u32::MAX)), "column"),
+                            required("y", int(0, i64::from(u32::MAX)), "row"),
+                        ],
+                    ),
                     v("uniform_free", "a uniformly drawn free tile", vec![]),
                 ]),
                 D::Word("from_map"),
@@ -255,7 +235,14 @@ pub(super) fn build() -> Registry {
                 choice(vec![
                     v("uniform_free", "uniform over free tiles", vec![]),
                     v("from_map", "the maze's `G` tiles or `goal:` point", vec![]),
-                    v("fixed", "a given tile (col, row)", vec![required("x", int(0, i64::from(u32::MAX)), "column"), required("y", int(0, i64::from(u32::MAX)), "row")]),
+                    v(
+                        "fixed",
+                        "a given tile (col, row)",
+                        vec![
+                            required("x", int(0, i64::from(u32::MAX)), "column"),
+                            required("y", int(0, i64::from(u32::MAX)), "row"),
+                        ],
+                    ),
                 ]),
                 D::Word("uniform_free"),
                 "how goals are drawn",
@@ -277,7 +264,11 @@ pub(super) fn build() -> Registry {
             p(
                 "action_noise",
                 choice(vec![
-                    v("gaussian", "add N(0, sigma) to the action, then clip to [-1, 1]", vec![p("sigma", non_negative(), D::Float(1.0), "standard deviation")]),
+                    v(
+                        "gaussian",
+                        "add N(0, sigma) to the action, then clip to [-1, 1]",
+                        vec![p("sigma", non_negative(), D::Float(1.0), "standard deviation")],
+                    ),
                     v("none", "no action noise", vec![]),
                 ]),
                 D::Call("gaussian", &[1.0]),
@@ -286,7 +277,11 @@ pub(super) fn build() -> Registry {
             p(
                 "noise",
                 choice(vec![
-                    v("scalar", "one sample added to both axes, as both reference codes do", vec![]),
+                    v(
+                        "scalar",
+                        "one sample added to both axes, as both reference codes do",
+                        vec![],
+                    ),
                     v("per_axis", "an independent sample per axis", vec![]),
                 ]),
                 D::Word("scalar"),
@@ -301,14 +296,30 @@ pub(super) fn build() -> Registry {
                 D::Word("reject"),
                 "what happens when a substep meets a wall",
             ),
-            p("substeps", positive_int(), D::Int(10), "integration substeps per action"),
+            p(
+                "substeps",
+                positive_int(),
+                D::Int(10),
+                "integration substeps per action",
+            ),
             p("dt", positive(), D::Float(0.1), "length of one substep"),
             p(
                 "start",
                 choice(vec![
-                    v("uniform_free", "reset anywhere: a uniform free tile plus U(-0.5, 0.5)^2", vec![]),
+                    v(
+                        "uniform_free",
+                        "reset anywhere: a uniform free tile plus U(-0.5, 0.5)^2",
+                        vec![],
+                    ),
                     v("from_map", "the maze's `S` tile or `start:` point", vec![]),
-                    v("fixed", "a given point", vec![required("x", float(f64::MIN, f64::MAX), "x"), required("y", float(f64::MIN, f64::MAX), "y")]),
+                    v(
+                        "fixed",
+                        "a given point",
+                        vec![
+                            required("x", float(f64::MIN, f64::MAX), "x"),
+                            required("y", float(f64::MIN, f64::MAX), "y"),
+                        ],
+                    ),
                 ]),
                 D::Word("uniform_free"),
                 "where episodes start",
@@ -318,12 +329,24 @@ pub(super) fn build() -> Registry {
                 choice(vec![
                     v("uniform_free", "a uniform free tile plus U(-0.5, 0.5)^2", vec![]),
                     v("from_map", "the maze's `G` tiles or `goal:` point", vec![]),
-                    v("fixed", "a given point", vec![required("x", float(f64::MIN, f64::MAX), "x"), required("y", float(f64::MIN, f64::MAX), "y")]),
+                    v(
+                        "fixed",
+                        "a given point",
+                        vec![
+                            required("x", float(f64::MIN, f64::MAX), "x"),
+                            required("y", float(f64::MIN, f64::MAX), "y"),
+                        ],
+                    ),
                 ]),
                 D::Word("uniform_free"),
                 "how goals are drawn",
             ),
-            p("goal_threshold", positive(), D::Float(0.7), "distance at which the goal is reached (RGL env 0.7, SGM 1.0)"),
+            p(
+                "goal_threshold",
+                positive(),
+                D::Float(0.7),
+                "distance at which the goal is reached (RGL env 0.7, SGM 1.0)",
+            ),
             max_steps(500),
             frame(),
         ],
@@ -375,11 +398,7 @@ pub(super) fn build() -> Registry {
         ],
     );
     road.events = vec![
-        event_on(
-            "reach",
-            &["target"],
-            "`reach target`: a target node was collected",
-        ),
+        event_on("reach", &["target"], "`reach target`: a target node was collected"),
         EventSig {
             name: "stop",
             objects: &[],
@@ -430,15 +449,8 @@ pub(super) fn build() -> Registry {
         ],
     );
     lidar.events = vec![
-        event_on(
-            "reach",
-            &["goal"],
-            "`reach goal`: within `goal_threshold` of the goal",
-        ),
-        event(
-            "collide",
-            "a LiDAR beam reads less than `collision_distance`",
-        ),
+        event_on("reach", &["goal"], "`reach goal`: within `goal_threshold` of the goal"),
+        event("collide", "a LiDAR beam reads less than `collision_distance`"),
         event("timeout", "the episode reached `max_steps`"),
     ];
     lidar.signals = vec![
@@ -466,12 +478,7 @@ pub(super) fn build() -> Registry {
                 D::Float(1e-3),
                 "Polyak factor of the target network",
             ),
-            p(
-                "buffer",
-                positive_int(),
-                D::Int(1_000_000),
-                "replay buffer capacity",
-            ),
+            p("buffer", positive_int(), D::Int(1_000_000), "replay buffer capacity"),
             p("batch", positive_int(), D::Int(100), "minibatch size"),
             p(
                 "epsilon_start",
@@ -479,12 +486,7 @@ pub(super) fn build() -> Registry {
                 D::Float(1.0),
                 "initial exploration rate",
             ),
-            p(
-                "epsilon_end",
-                unit_interval(),
-                D::Float(0.01),
-                "final exploration rate",
-            ),
+            p("epsilon_end", unit_interval(), D::Float(0.01), "final exploration rate"),
             p(
                 "epsilon_delay",
                 int(0, i64::from(u32::MAX)),
@@ -531,12 +533,7 @@ pub(super) fn build() -> Registry {
             ),
             hidden(&[64, 64]),
             activation(),
-            p(
-                "lr",
-                positive(),
-                D::Float(3e-4),
-                "Adam learning rate (SGM: 3e-4)",
-            ),
+            p("lr", positive(), D::Float(3e-4), "Adam learning rate (SGM: 3e-4)"),
             gamma(1.0),
             p(
                 "tau",
@@ -550,12 +547,7 @@ pub(super) fn build() -> Registry {
                 D::Int(3),
                 "critics in the ensemble (SGM: 3)",
             ),
-            p(
-                "buffer",
-                positive_int(),
-                D::Int(100_000),
-                "replay buffer capacity",
-            ),
+            p("buffer", positive_int(), D::Int(100_000), "replay buffer capacity"),
             p("batch", positive_int(), D::Int(64), "minibatch size"),
             her(),
             goal_input(),
@@ -568,18 +560,8 @@ pub(super) fn build() -> Registry {
         vec![
             hidden(&[64, 64, 64]),
             activation(),
-            p(
-                "actor_lr",
-                positive(),
-                D::Float(5e-4),
-                "actor learning rate",
-            ),
-            p(
-                "critic_lr",
-                positive(),
-                D::Float(5e-4),
-                "critic learning rate",
-            ),
+            p("actor_lr", positive(), D::Float(5e-4), "actor learning rate"),
+            p("critic_lr", positive(), D::Float(5e-4), "critic learning rate"),
             p(
                 "alpha_critic",
                 non_negative(),
@@ -599,18 +581,8 @@ pub(super) fn build() -> Registry {
                 D::Float(0.005),
                 "Polyak factor of the target critics",
             ),
-            p(
-                "reward_scale",
-                positive(),
-                D::Float(15.0),
-                "multiplier on rewards",
-            ),
-            p(
-                "buffer",
-                positive_int(),
-                D::Int(1_000_000),
-                "replay buffer capacity",
-            ),
+            p("reward_scale", positive(), D::Float(15.0), "multiplier on rewards"),
+            p("buffer", positive_int(), D::Int(1_000_000), "replay buffer capacity"),
             p("batch", positive_int(), D::Int(100), "minibatch size"),
             her(),
             goal_input(),
@@ -631,7 +603,12 @@ pub(super) fn build() -> Registry {
             p("epochs", positive_int(), D::Int(10), "optimisation epochs per update"),
             p("batch", positive_int(), D::Int(64), "minibatch size"),
             p("value_coef", non_negative(), D::Float(0.5), "value loss coefficient"),
-            p("entropy_coef", non_negative(), D::Float(0.0), "entropy bonus coefficient"),
+            p(
+                "entropy_coef",
+                non_negative(),
+                D::Float(0.0),
+                "entropy bonus coefficient",
+            ),
             p("max_grad_norm", positive(), D::Float(0.5), "gradient clipping norm"),
         ],
     ));
@@ -650,30 +627,15 @@ pub(super) fn build() -> Registry {
                 D::Float(1.0),
                 "GAE lambda (1 = plain n-step returns)",
             ),
-            p(
-                "n_steps",
-                positive_int(),
-                D::Int(5),
-                "steps collected per update",
-            ),
-            p(
-                "value_coef",
-                non_negative(),
-                D::Float(0.5),
-                "value loss coefficient",
-            ),
+            p("n_steps", positive_int(), D::Int(5), "steps collected per update"),
+            p("value_coef", non_negative(), D::Float(0.5), "value loss coefficient"),
             p(
                 "entropy_coef",
                 non_negative(),
                 D::Float(0.0),
                 "entropy bonus coefficient",
             ),
-            p(
-                "max_grad_norm",
-                positive(),
-                D::Float(0.5),
-                "gradient clipping norm",
-            ),
+            p("max_grad_norm", positive(), D::Float(0.5), "gradient clipping norm"),
         ],
     ));
     c.push(component(
@@ -731,24 +693,14 @@ pub(super) fn build() -> Registry {
         Family::Planner,
         "search on the replay buffer: a graph over random buffer states",
         vec![
-            p(
-                "nodes",
-                positive_int(),
-                D::Int(1000),
-                "buffer states in the graph",
-            ),
+            p("nodes", positive_int(), D::Int(1000), "buffer states in the graph"),
             p(
                 "max_edge",
                 positive(),
                 D::Float(5.0),
                 "longest edge, in predicted steps",
             ),
-            p(
-                "reach_steps",
-                positive_int(),
-                D::Int(20),
-                "steps allowed per subgoal",
-            ),
+            p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
         ],
     ));
     c.push(component(
@@ -756,12 +708,7 @@ pub(super) fn build() -> Registry {
         Family::Planner,
         "sparse graphical memory: SoRB with two-way-consistency pruning and edge cleanup",
         vec![
-            p(
-                "nodes",
-                positive_int(),
-                D::Int(1000),
-                "candidate buffer states",
-            ),
+            p("nodes", positive_int(), D::Int(1000), "candidate buffer states"),
             p(
                 "prune",
                 positive(),
@@ -774,12 +721,7 @@ pub(super) fn build() -> Registry {
                 D::Float(9.0),
                 "longest edge, in predicted steps",
             ),
-            p(
-                "reach_steps",
-                positive_int(),
-                D::Int(20),
-                "steps allowed per subgoal",
-            ),
+            p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
         ],
     ));
 
@@ -795,14 +737,7 @@ pub(super) fn build() -> Registry {
             "what distance between targets the order minimises",
         )
     };
-    let refine = || {
-        p(
-            "two_opt",
-            Ty::Bool,
-            D::Bool(false),
-            "refine the tour with 2-opt",
-        )
-    };
+    let refine = || p("two_opt", Ty::Bool, D::Bool(false), "refine the tour with 2-opt");
     c.push(component(
         "nearest_neighbour",
         Family::Orderer,
@@ -852,23 +787,13 @@ pub(super) fn build() -> Registry {
         "accuracy",
         Family::Metric,
         "fraction of uniformly drawn goals the agent reaches within its step limit",
-        vec![p(
-            "goals",
-            positive_int(),
-            D::Int(30),
-            "goals per evaluation (RGL: 30)",
-        )],
+        vec![p("goals", positive_int(), D::Int(30), "goals per evaluation (RGL: 30)")],
     ));
     c.push(component(
         "score",
         Family::Metric,
         "the road paper's score: per-episode mean non-zero reward, summed over test episodes",
-        vec![p(
-            "episodes",
-            positive_int(),
-            D::Int(100),
-            "test episodes (paper: 100)",
-        )],
+        vec![p("episodes", positive_int(), D::Int(100), "test episodes (paper: 100)")],
     ));
     c.push(component(
         "goal_rate",

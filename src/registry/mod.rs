@@ -134,11 +134,7 @@ impl Ty {
             Ty::Point => "a point `(x, y)`".into(),
             Ty::Size => "a size `(width, height)`".into(),
             Ty::IntList { .. } => "a list of integers such as `[64, 64]`".into(),
-            Ty::Count(unit) => format!(
-                "a count of {} such as `100 {}`",
-                unit.as_str(),
-                unit.as_str()
-            ),
+            Ty::Count(unit) => format!("a count of {} such as `100 {}`", unit.as_str(), unit.as_str()),
             Ty::FloatRange { .. } => "a range `a..b`".into(),
             Ty::IntSet => "a range `0..10` or a list of integers".into(),
             Ty::Ref(r) => format!("the name of {}", article(r.describe())),
@@ -256,9 +252,7 @@ impl Registry {
     }
 
     pub fn find(&self, family: Family, name: &str) -> Option<&Signature> {
-        self.components
-            .iter()
-            .find(|c| c.family == family && c.name == name)
+        self.components.iter().find(|c| c.family == family && c.name == name)
     }
 
     pub fn family(&self, family: Family) -> impl Iterator<Item = &Signature> {
@@ -338,4 +332,107 @@ pub fn describe_signature(signature: &Signature) -> String {
         out.push_str(&format!("  signals: {}\n", signature.signals.join(", ")));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every default is a valid value of its own parameter's type.
+    fn check_param(owner: &str, param: &Param) {
+        let at = format!("{owner}.{}", param.name);
+        assert!(
+            param.default.is_some() || !param.doc.is_empty(),
+            "{at} has neither a default nor a doc"
+        );
+        assert!(!param.doc.is_empty(), "{at} has no doc");
+        let Some(default) = &param.default else { return };
+        match (&param.ty, default) {
+            (Ty::Int { min, max }, Default::Int(n)) => assert!(min <= n && n <= max, "{at} default {n} outside range"),
+            (Ty::Float { min, max }, Default::Float(x)) => {
+                assert!(*min <= *x && x <= max, "{at} default {x} outside range")
+            }
+            (Ty::Float { min, max }, Default::Int(n)) => assert!(*min <= *n as f64 && *n as f64 <= *max, "{at}"),
+            (Ty::Bool, Default::Bool(_)) | (Ty::Str, Default::Str(_)) => {}
+            (Ty::IntList { min_len }, Default::IntList(items)) => assert!(items.len() >= *min_len, "{at}"),
+            (Ty::Words(allowed), Default::Words(words)) => assert!(words.iter().all(|w| allowed.contains(w)), "{at}"),
+            (Ty::Choice(variants), Default::Word(w)) => {
+                let v = variants
+                    .iter()
+                    .find(|v| v.name == *w)
+                    .unwrap_or_else(|| panic!("{at}: no variant {w}"));
+                assert!(
+                    v.params.iter().all(|p| p.default.is_some() || p.optional),
+                    "{at}: variant {w} needs arguments"
+                );
+            }
+            (Ty::Choice(variants), Default::Call(w, args)) => {
+                let v = variants
+                    .iter()
+                    .find(|v| v.name == *w)
+                    .unwrap_or_else(|| panic!("{at}: no variant {w}"));
+                assert!(args.len() <= v.params.len(), "{at}: too many arguments for {w}");
+            }
+            (Ty::Component(family), Default::Word(w)) => {
+                assert!(Registry::get().find(*family, w).is_some(), "{at}: no component {w}");
+            }
+            (ty, d) => panic!("{at}: default {d} does not fit {}", ty.describe()),
+        }
+        if let Ty::Choice(variants) = &param.ty {
+            for v in variants {
+                assert!(!v.doc.is_empty(), "{at}: variant {} has no doc", v.name);
+                for p in &v.params {
+                    check_param(&format!("{at}({})", v.name), p);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_default_fits_its_parameter() {
+        let registry = Registry::get();
+        assert!(registry.components.len() >= 25);
+        for sig in &registry.components {
+            assert!(!sig.doc.is_empty(), "{} has no doc", sig.name);
+            let mut names: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
+            names.sort_unstable();
+            names.dedup();
+            assert_eq!(names.len(), sig.params.len(), "{} has a duplicated parameter", sig.name);
+            for p in &sig.params {
+                check_param(sig.name, p);
+            }
+        }
+    }
+
+    #[test]
+    fn names_are_unique_within_a_family_and_envs_declare_events() {
+        let registry = Registry::get();
+        for family in Family::all() {
+            let mut names: Vec<&str> = registry.family(family).map(|s| s.name).collect();
+            let n = names.len();
+            names.sort_unstable();
+            names.dedup();
+            assert_eq!(names.len(), n, "duplicate {}", family.describe());
+        }
+        for env in registry.family(Family::Env) {
+            assert!(
+                !env.events.is_empty() && !env.signals.is_empty(),
+                "{} declares no events or signals",
+                env.name
+            );
+        }
+    }
+
+    #[test]
+    fn help_text_shows_defaults_and_variants() {
+        let rgl = Registry::get().find(Family::Planner, "rgl").expect("rgl is registered");
+        let text = describe_signature(rgl);
+        assert!(text.contains("eta_node: a number = 0.5"), "{text}");
+        let grid = Registry::get()
+            .find(Family::Env, "grid_maze")
+            .expect("grid_maze is registered");
+        let text = describe_signature(grid);
+        assert!(text.contains("world: the name of a maze (required)"), "{text}");
+        assert!(text.contains("on reach goal"), "{text}");
+    }
 }

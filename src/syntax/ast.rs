@@ -5,7 +5,7 @@
 
 use crate::span::Span;
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Module {
     pub items: Vec<Item>,
 }
@@ -106,17 +106,9 @@ pub enum EntryKind {
     /// `cylinder (x, y) radius r`
     Cylinder { at: Expr, radius: Expr },
     /// `node a (0, 0) light(green: 4, red: 2)`
-    Node {
-        name: Ident,
-        at: Expr,
-        light: Option<Call>,
-    },
+    Node { name: Ident, at: Expr, light: Option<Call> },
     /// `a -> b`, `a <-> b`
-    Edge {
-        from: Ident,
-        to: Ident,
-        both_ways: bool,
-    },
+    Edge { from: Ident, to: Ident, both_ways: bool },
     /// `each step: EXPR`
     Each { value: Expr },
     /// `on EVENT: EXPR[, end [with p P]]`

@@ -27,12 +27,6 @@ pub struct Parsed {
     pub broken_names: Vec<String>,
 }
 
-impl Default for ast::Module {
-    fn default() -> Self {
-        ast::Module { items: Vec::new() }
-    }
-}
-
 /// Stack for the parser thread: far more than nesting within
 /// [`MAX_NESTING`] needs, so that limit is what users meet.
 const PARSER_STACK: usize = 64 * 1024 * 1024;
@@ -45,19 +39,12 @@ pub fn parse(file: FileId, text: &str) -> Parsed {
             .stack_size(PARSER_STACK)
             .spawn_scoped(scope, run)
         {
-            Ok(handle) => {
-                handle.join().unwrap_or_else(|_| Parsed {
-                    diagnostics: vec![Diagnostic::error(
-                        "E0999",
-                        "internal error: the parser crashed",
-                    )
+            Ok(handle) => handle.join().unwrap_or_else(|_| Parsed {
+                diagnostics: vec![Diagnostic::error("E0999", "internal error: the parser crashed")
                     .at(Span::new(file, 0, 0), "while parsing this file")
-                    .help(
-                        "this is a bug in reach; please report it with the script that caused it",
-                    )],
-                    ..Parsed::default()
-                })
-            }
+                    .help("this is a bug in reach; please report it with the script that caused it")],
+                ..Parsed::default()
+            }),
             Err(_) => parse_on_this_thread(file, text),
         }
     })
@@ -84,9 +71,7 @@ fn parse_on_this_thread(file: FileId, text: &str) -> Parsed {
 
 /// Parse each top-level item on its own, keeping the good ones.
 fn recover(file: FileId, text: &str, item_starts: &[usize], first: Diagnostic) -> Parsed {
-    let mut bounds: Vec<usize> = std::iter::once(0)
-        .chain(item_starts.iter().copied())
-        .collect();
+    let mut bounds: Vec<usize> = std::iter::once(0).chain(item_starts.iter().copied()).collect();
     bounds.push(text.len());
     bounds.dedup();
     let mut parsed = Parsed::default();

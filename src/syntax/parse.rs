@@ -35,9 +35,7 @@ static PRATT: LazyLock<PrattParser<Rule>> = LazyLock::new(|| {
             | Op::infix(Rule::gt, Assoc::Left)
             | Op::infix(Rule::ge, Assoc::Left))
         .op(Op::infix(Rule::add, Assoc::Left) | Op::infix(Rule::sub, Assoc::Left))
-        .op(Op::infix(Rule::mul, Assoc::Left)
-            | Op::infix(Rule::div, Assoc::Left)
-            | Op::infix(Rule::rem, Assoc::Left))
+        .op(Op::infix(Rule::mul, Assoc::Left) | Op::infix(Rule::div, Assoc::Left) | Op::infix(Rule::rem, Assoc::Left))
         .op(Op::prefix(Rule::neg) | Op::prefix(Rule::pos))
         .op(Op::postfix(Rule::unit_suffix))
 });
@@ -71,9 +69,7 @@ struct Cursor<'i> {
 
 /// The children of a pair that carry meaning: keyword tokens are dropped.
 fn children(pair: Pair<Rule>) -> Vec<Pair<Rule>> {
-    pair.into_inner()
-        .filter(|p| !is_keyword_token(p.as_rule()))
-        .collect()
+    pair.into_inner().filter(|p| !is_keyword_token(p.as_rule())).collect()
 }
 
 fn is_keyword_token(rule: Rule) -> bool {
@@ -113,18 +109,13 @@ impl<'i> Cursor<'i> {
     fn next(&mut self, b: &Builder, rule: Rule) -> R<Pair<'i, Rule>> {
         match self.pairs.next() {
             Some(p) if p.as_rule() == rule => Ok(p),
-            Some(p) => Err(b.internal(
-                b.span(&p),
-                &format!("expected {rule:?}, found {:?}", p.as_rule()),
-            )),
+            Some(p) => Err(b.internal(b.span(&p), &format!("expected {rule:?}, found {:?}", p.as_rule()))),
             None => Err(b.internal(self.span, &format!("missing {rule:?}"))),
         }
     }
 
     fn any(&mut self, b: &Builder) -> R<Pair<'i, Rule>> {
-        self.pairs
-            .next()
-            .ok_or_else(|| b.internal(self.span, "missing child"))
+        self.pairs.next().ok_or_else(|| b.internal(self.span, "missing child"))
     }
 
     fn opt(&mut self, rule: Rule) -> Option<Pair<'i, Rule>> {
@@ -169,11 +160,7 @@ impl Builder {
             match child.as_rule() {
                 Rule::item => items.push(self.item(child)?),
                 Rule::EOI => {}
-                other => {
-                    return Err(
-                        self.internal(self.span(&child), &format!("unexpected {other:?} in file"))
-                    )
-                }
+                other => return Err(self.internal(self.span(&child), &format!("unexpected {other:?} in file"))),
             }
         }
         Ok(items)
@@ -226,22 +213,13 @@ impl Builder {
                 for child in children(target) {
                     match child.as_rule() {
                         Rule::ident => segments.push(self.ident(child)),
-                        Rule::use_group => {
-                            group = Some(child.into_inner().map(|p| self.ident(p)).collect())
-                        }
-                        other => {
-                            return Err(self.internal(
-                                self.span(&child),
-                                &format!("unexpected {other:?} in use"),
-                            ))
-                        }
+                        Rule::use_group => group = Some(child.into_inner().map(|p| self.ident(p)).collect()),
+                        other => return Err(self.internal(self.span(&child), &format!("unexpected {other:?} in use"))),
                     }
                 }
                 Ok(Use::Path { segments, group })
             }
-            other => {
-                Err(self.internal(self.span(&target), &format!("unexpected {other:?} in use")))
-            }
+            other => Err(self.internal(self.span(&target), &format!("unexpected {other:?} in use"))),
         }
     }
 
@@ -263,12 +241,7 @@ impl Builder {
             Some(block) => self.block(block)?,
             None => Vec::new(),
         };
-        Ok(Def {
-            kind,
-            name,
-            init,
-            body,
-        })
+        Ok(Def { kind, name, init, body })
     }
 
     fn block(&self, pair: Pair<Rule>) -> R<Vec<Entry>> {
@@ -401,19 +374,10 @@ impl Builder {
                 Rule::ident => words.push(self.ident(child)),
                 Rule::event_args => args = child.into_inner().map(|p| self.ident(p)).collect(),
                 Rule::event_at => at = children(child).into_iter().next().map(|p| self.ident(p)),
-                other => {
-                    return Err(
-                        self.internal(self.span(&child), &format!("unexpected {other:?} in event"))
-                    )
-                }
+                other => return Err(self.internal(self.span(&child), &format!("unexpected {other:?} in event"))),
             }
         }
-        Ok(Event {
-            words,
-            args,
-            at,
-            span,
-        })
+        Ok(Event { words, args, at, span })
     }
 
     fn unit(&self, pair: &Pair<Rule>) -> Unit {
@@ -525,12 +489,14 @@ impl Builder {
                 let digits: String = pair.as_str().chars().filter(|c| *c != '_').collect();
                 match digits.parse::<i64>() {
                     Ok(n) => ExprKind::Int(n),
-                    Err(_) => return Err(Diagnostic::error("E0007", "integer too large")
-                        .at(span, "does not fit in 64 bits")
-                        .help(format!(
-                            "the largest integer is {}; write a float (`1e20`) for larger values",
-                            i64::MAX
-                        ))),
+                    Err(_) => {
+                        return Err(Diagnostic::error("E0007", "integer too large")
+                            .at(span, "does not fit in 64 bits")
+                            .help(format!(
+                                "the largest integer is {}; write a float (`1e20`) for larger values",
+                                i64::MAX
+                            )))
+                    }
                 }
             }
             Rule::float => {
@@ -547,12 +513,9 @@ impl Builder {
             Rule::bool => ExprKind::Bool(pair.as_str() == "true"),
             Rule::string => ExprKind::Str(self.string(pair)?),
             Rule::triple_string => ExprKind::Text(self.text_block(pair)),
-            Rule::list => {
-                ExprKind::List(pair.into_inner().map(|e| self.expr(e)).collect::<R<_>>()?)
-            }
+            Rule::list => ExprKind::List(pair.into_inner().map(|e| self.expr(e)).collect::<R<_>>()?),
             Rule::paren => {
-                let mut items: Vec<Expr> =
-                    pair.into_inner().map(|e| self.expr(e)).collect::<R<_>>()?;
+                let mut items: Vec<Expr> = pair.into_inner().map(|e| self.expr(e)).collect::<R<_>>()?;
                 if items.len() == 1 {
                     let mut inner = items.remove(0);
                     inner.span = span;
@@ -608,14 +571,9 @@ impl Builder {
                 Some((j, other)) => {
                     let start = span.start as usize + 1 + i;
                     let end = span.start as usize + 1 + j + other.len_utf8();
-                    return Err(
-                        Diagnostic::error("E0008", format!("unknown escape `\\{other}`"))
-                            .at(
-                                Span::new(self.file, start, end),
-                                "not an escape reach knows",
-                            )
-                            .help("the escapes are \\n \\t \\r \\0 \\\" and \\\\"),
-                    );
+                    return Err(Diagnostic::error("E0008", format!("unknown escape `\\{other}`"))
+                        .at(Span::new(self.file, start, end), "not an escape reach knows")
+                        .help("the escapes are \\n \\t \\r \\0 \\\" and \\\\"));
                 }
                 None => {}
             }
@@ -701,7 +659,7 @@ fn token_at(text: &str, at: usize) -> (String, usize) {
             .map(|(i, _)| i)
             .unwrap_or(rest.len());
         let word = &rest[..len.min(40)];
-        return (format!("`{word}`"), len.min(40).max(1));
+        return (format!("`{word}`"), len.clamp(1, 40));
     }
     for op in ["<->", "->", "::", "..", "==", "!=", "<=", ">=", "\"\"\""] {
         if rest.starts_with(op) {
@@ -730,7 +688,10 @@ fn describe_expected(positives: &[Rule], found: &str) -> (String, Option<String>
     }
     let has = |r: Rule| positives.contains(&r);
     let help = if has(Rule::item) || has(Rule::EOI) && names.len() <= 1 {
-        Some("a file is a list of items: `use`, `let`, `maze`, `road`, `arena`, `env`, `rewards`, `agent`, `experiment`".to_string())
+        Some(
+            "a file is a list of items: `use`, `let`, `maze`, `road`, `arena`, `env`, `rewards`, `agent`, `experiment`"
+                .to_string(),
+        )
     } else if has(Rule::entry) {
         Some("a block holds entries such as `key: value`; entries are separated by new lines or commas".to_string())
     } else if found == "`=`" {
@@ -742,10 +703,7 @@ fn describe_expected(positives: &[Rule], found: &str) -> (String, Option<String>
         0 => String::new(),
         1 => names[0].to_string(),
         _ => {
-            let (last, rest) = names
-                .split_last()
-                .map(|(l, r)| (*l, r))
-                .unwrap_or(("", &[]));
+            let (last, rest) = names.split_last().map(|(l, r)| (*l, r)).unwrap_or(("", &[]));
             format!("{} or {}", rest.join(", "), last)
         }
     };

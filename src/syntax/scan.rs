@@ -121,7 +121,9 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
                             None | Some(b'\n') => {
                                 return Err(Diagnostic::error("E0002", "unterminated string")
                                     .at(span(start, i), "this string is never closed")
-                                    .help("close it with `\"` on the same line; use `\"\"\"` for text over several lines"))
+                                    .help(
+                                        "close it with `\"` on the same line; use `\"\"\"` for text over several lines",
+                                    ))
                             }
                             Some(b'\\') => i += 2,
                             Some(b'"') => {
@@ -148,20 +150,14 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
                 };
                 match stack.pop() {
                     None => {
-                        return Err(Diagnostic::error(
-                            "E0004",
-                            format!("unmatched `{}`", b as char),
-                        )
-                        .at(span(i, i + 1), "nothing opened this")
-                        .help("remove it, or add the opening bracket it belongs to"))
+                        return Err(Diagnostic::error("E0004", format!("unmatched `{}`", b as char))
+                            .at(span(i, i + 1), "nothing opened this")
+                            .help("remove it, or add the opening bracket it belongs to"))
                     }
                     Some((open, at, _)) if open != want => {
                         return Err(Diagnostic::error(
                             "E0004",
-                            format!(
-                                "mismatched brackets: `{}` closed by `{}`",
-                                open as char, b as char
-                            ),
+                            format!("mismatched brackets: `{}` closed by `{}`", open as char, b as char),
                         )
                         .at(span(i, i + 1), format!("expected `{}` here", closer(open)))
                         .also(span(at, at + 1), "opened here"))
@@ -212,15 +208,9 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
         i += 1;
     }
     if let Some(&(open, at, _)) = stack.last() {
-        return Err(
-            Diagnostic::error("E0004", format!("unclosed `{}`", open as char))
-                .at(span(at, at + 1), "opened here and never closed")
-                .help(format!(
-                    "add `{}` where this {} ends",
-                    closer(open),
-                    bracket_name(open)
-                )),
-        );
+        return Err(Diagnostic::error("E0004", format!("unclosed `{}`", open as char))
+            .at(span(at, at + 1), "opened here and never closed")
+            .help(format!("add `{}` where this {} ends", closer(open), bracket_name(open))));
     }
     Ok(Scan { item_starts })
 }

@@ -1,0 +1,224 @@
+//! The checker end to end: the shipped scripts check, specs round-trip,
+//! imports resolve, and the CLI keeps its exit-code contract.
+
+use std::path::Path;
+use std::process::Command;
+
+use reach::check::{check_path, check_source, DiskLoader, MemoryLoader};
+use reach::spec::{Spec, Value};
+
+fn reach() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_reach"))
+}
+
+fn scripts(dir: &str) -> Vec<std::path::PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .expect("directory exists")
+        .map(|e| e.expect("readable entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "reach"))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn every_experiment_and_stdlib_file_passes_reach_check() {
+    let mut files = scripts("experiments");
+    files.extend(scripts("stdlib"));
+    assert!(
+        files.len() >= 9,
+        "expected the shipped experiments and stdlib, found {files:?}"
+    );
+    for file in files {
+        let out = reach().arg("check").arg(&file).output().expect("reach runs");
+        assert!(
+            out.status.success(),
+            "`reach check {}` failed:\n{}",
+            file.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            out.stderr.is_empty(),
+            "warnings for {}: {}",
+            file.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
+#[test]
+fn compiled_specs_round_trip_through_ron_and_json() {
+    for file in scripts("experiments") {
+        let checked = check_path(&file, &DiskLoader).expect("readable");
+        let spec = checked.spec.unwrap_or_else(|| panic!("{} has errors", file.display()));
+        let ron = spec.to_ron().expect("serialises");
+        assert_eq!(
+            Spec::from_ron(&ron).expect("parses back"),
+            spec,
+            "RON round trip of {}",
+            file.display()
+        );
+        let json = spec.to_json().expect("serialises");
+        let back: Spec = serde_json::from_str(&json).expect("JSON parses back");
+        assert_eq!(back, spec, "JSON round trip of {}", file.display());
+    }
+}
+
+#[test]
+fn compile_prints_the_spec_and_exit_codes_follow_the_contract() {
+    let ok = reach()
+        .args(["compile", "experiments/four_rooms.reach"])
+        .output()
+        .expect("runs");
+    assert_eq!(ok.status.code(), Some(0));
+    let text = String::from_utf8(ok.stdout).expect("utf-8");
+    let spec = Spec::from_ron(&text).expect("stdout is the RON spec");
+    assert!(spec.experiments.contains_key("four_rooms_rgl"));
+
+    let json = reach()
+        .args(["compile", "--emit", "json", "experiments/four_rooms.reach"])
+        .output()
+        .expect("runs");
+    let value: serde_json::Value = serde_json::from_slice(&json.stdout).expect("stdout is JSON");
+    assert_eq!(value["version"], 1);
+
+    let dir = std::env::temp_dir().join(format!("reach-exit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let bad = dir.join("bad.reach");
+    std::fs::write(&bad, "agent a { policy: dqn(gama: 0.9) }\n").expect("write");
+    let out = reach().arg("check").arg(&bad).output().expect("runs");
+    assert_eq!(out.status.code(), Some(1), "script errors exit 1");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("error[E0206]: `dqn` has no parameter `gama`"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("did you mean `gamma`?"), "{stderr}");
+    assert!(!stderr.contains('\u{1b}'), "no colour when stderr is not a terminal");
+
+    let json = reach()
+        .args(["check", "--message-format", "json"])
+        .arg(&bad)
+        .output()
+        .expect("runs");
+    let line = String::from_utf8_lossy(&json.stderr);
+    let first: serde_json::Value = serde_json::from_str(line.lines().next().expect("one line")).expect("JSON line");
+    assert_eq!(first["code"], "E0206");
+    assert_eq!(first["line"], 1);
+    assert_eq!(first["labels"][0]["column"], 23);
+
+    let missing = reach().args(["check", "no/such/file.reach"]).output().expect("runs");
+    assert_eq!(missing.status.code(), Some(2), "I/O errors exit 2");
+    let usage = reach().args(["frobnicate"]).output().expect("runs");
+    assert_eq!(usage.status.code(), Some(2), "usage errors exit 2");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn help_lists_the_registry_and_describes_one_component() {
+    let all = reach().arg("help").output().expect("runs");
+    let text = String::from_utf8_lossy(&all.stdout);
+    for name in ["grid_maze", "point_maze", "dqn", "sac", "rgl", "sgm", "aco", "accuracy"] {
+        assert!(text.contains(name), "`reach help` lists {name}:\n{text}");
+    }
+    let one = reach().args(["help", "rgl"]).output().expect("runs");
+    let text = String::from_utf8_lossy(&one.stdout);
+    assert!(text.contains("eta_node: a number = 0.5"), "{text}");
+    let unknown = reach().args(["help", "rgll"]).output().expect("runs");
+    assert_eq!(unknown.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&unknown.stderr).contains("did you mean `rgl`?"));
+}
+
+const MAZES: &str = r#"
+maze corridor {
+  map: """
+    #####
+    #S.G#
+    #####
+  """
+}
+maze unused {
+  size: (4, 4)
+  wall (0, 2) -> (3, 2)
+}
+"#;
+
+#[test]
+fn relative_imports_resolve_against_the_importing_file_and_ids_are_qualified() {
+    let mut loader = MemoryLoader::new();
+    loader.insert("lab/worlds/mazes.reach", MAZES);
+    let main = r#"
+use "./worlds/mazes.reach"
+env e = grid_maze(corridor)
+agent a { policy: dqn }
+experiment x { env: e, agents: [a], budget: 10 steps }
+"#;
+    let checked = check_source("lab/main.reach", main, &loader);
+    assert!(checked.diagnostics.is_empty(), "{:?}", checked.diagnostics);
+    let spec = checked.spec.expect("no errors");
+    // Only what the root uses is in the spec, under a qualified id.
+    assert_eq!(spec.mazes.keys().collect::<Vec<_>>(), ["worlds/mazes.reach::corridor"]);
+    assert_eq!(
+        spec.envs["e"].kind.params["world"],
+        Value::Ref("worlds/mazes.reach::corridor".into())
+    );
+    assert_eq!(spec.experiments["x"].seeds, vec![0]);
+    assert_eq!(spec.experiments["x"].budget_steps, 10);
+}
+
+#[test]
+fn lets_are_typed_at_their_use_and_defaults_are_filled() {
+    let script = r#"
+let eta = 0.1
+let wide = [128, 128]
+agent a {
+  policy: dqn(hidden: wide)
+  planner: rgl(eta_node: eta, eta_edge: 2 * eta)
+}
+"#;
+    let checked = check_source("a.reach", script, &MemoryLoader::new());
+    let spec = checked.spec.expect("checks");
+    let agent = &spec.agents["a"];
+    let planner = agent.planner.as_ref().expect("planner");
+    assert_eq!(planner.params["eta_node"], Value::Float(0.1));
+    assert_eq!(planner.params["eta_edge"], Value::Float(0.2));
+    assert_eq!(planner.params["reach_steps"], Value::Int(50), "defaults are filled in");
+    let policy = agent.policy.as_ref().expect("policy");
+    assert_eq!(
+        policy.params["hidden"],
+        Value::List(vec![Value::Int(128), Value::Int(128)])
+    );
+    match &policy.params["her"] {
+        Value::Call(c) => assert_eq!((c.name.as_str(), &c.params["k"]), ("future", &Value::Int(4))),
+        other => panic!("her default is future(4), found {other:?}"),
+    }
+}
+
+#[test]
+fn the_same_script_compiles_to_the_same_bytes() {
+    let a = check_path(Path::new("experiments/road_grid.reach"), &DiskLoader).expect("readable");
+    let b = check_path(Path::new("experiments/road_grid.reach"), &DiskLoader).expect("readable");
+    let (a, b) = (a.spec.expect("ok"), b.spec.expect("ok"));
+    assert_eq!(a.to_ron().expect("ron"), b.to_ron().expect("ron"));
+}
+
+#[test]
+fn the_readme_tour_checks() {
+    let readme = std::fs::read_to_string("README.md").expect("README.md");
+    let mut loader = MemoryLoader::new();
+    loader.insert("my_mazes.reach", "maze mine { size: (3, 3) }\n");
+    let blocks: Vec<&str> = readme
+        .split("```reach")
+        .skip(1)
+        .filter_map(|b| b.split("```").next())
+        .collect();
+    assert!(blocks.len() >= 2, "the README shows reach code");
+    for block in blocks {
+        let checked = check_source("README.md", block, &loader);
+        let rendered = reach::diag::render_human(&checked.sources, &checked.diagnostics, reach::diag::ColorMode::Never);
+        assert!(
+            checked.spec.is_some(),
+            "a README example does not check:\n{rendered}\n{block}"
+        );
+    }
+}

@@ -19,7 +19,9 @@
 mod items;
 mod load;
 mod maps;
+mod rewards;
 mod value;
+mod worlds;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -190,7 +192,7 @@ pub(crate) struct Lowered {
     pub roads: HashMap<Binding, Option<spec::Road>>,
     pub arenas: HashMap<Binding, Option<spec::Arena>>,
     pub envs: HashMap<Binding, Option<spec::Env>>,
-    pub rewards: HashMap<Binding, Option<items::CheckedRewards>>,
+    pub rewards: HashMap<Binding, Option<rewards::CheckedRewards>>,
     pub agents: HashMap<Binding, Option<spec::Agent>>,
     pub experiments: HashMap<Binding, Option<spec::Experiment>>,
 }

@@ -2,10 +2,13 @@
 //!
 //! See `ARCHITECTURE.md` for the layers and their invariants.
 
+pub mod build;
 pub mod check;
 pub mod diag;
+pub mod env;
 pub mod registry;
 pub mod span;
 pub mod spec;
 pub mod stdlib;
 pub mod syntax;
+pub mod world;

@@ -25,13 +25,7 @@ const GOOD: &str = "tests/good";
 /// Cases whose mistake the checker does not report yet. They are kept so that
 /// the fix has a test: once the checker reports the mistake, this test fails
 /// until the case is removed from the list (and its snapshot re-reviewed).
-const KNOWN_MISSED: &[&str] = &[
-    "arena_fixed_goal_outside",
-    "env_point_maze_fixed_start_outside",
-    "let_unused_unknown_name",
-    "range_budget_zero_steps",
-    "range_c51_support_reversed",
-];
+const KNOWN_MISSED: &[&str] = &[];
 
 /// The top-level `*.reach` files of `dir`, sorted, as paths relative to the
 /// crate root.

@@ -139,6 +139,42 @@ impl Checker<'_> {
                 }
             }
         }
+        self.check_unused_lets();
+    }
+
+    /// Lets nothing uses are still checked: their constant arithmetic must
+    /// evaluate (a typo in an unused `let` is still a typo).
+    fn check_unused_lets(&mut self) {
+        let mut roots: Vec<(usize, Expr)> = Vec::new();
+        for (m, module) in self.modules.iter().enumerate() {
+            for (i, item) in module.items.iter().enumerate() {
+                let b = Binding { module: m, item: i };
+                let ast::ItemKind::Let { value, .. } = &item.kind else {
+                    continue;
+                };
+                if self.used_lets.contains(&b) || self.cyclic_lets.contains(&b) {
+                    continue;
+                }
+                let mut stack = vec![value];
+                while let Some(e) = stack.pop() {
+                    match &e.kind {
+                        ExprKind::Binary(op, ..) if op.is_arithmetic() => roots.push((m, e.clone())),
+                        ExprKind::Unary(ast::UnaryOp::Neg | ast::UnaryOp::Pos, _) => roots.push((m, e.clone())),
+                        ExprKind::List(items) | ExprKind::Tuple(items) => stack.extend(items),
+                        ExprKind::Call(c) => stack.extend(c.args.iter().map(|a| &a.value)),
+                        ExprKind::Count(inner, _) => stack.push(inner),
+                        ExprKind::Range(a, b) => {
+                            stack.push(a);
+                            stack.push(b);
+                        }
+                        _ => {}
+                    }
+                }
+            }
+        }
+        for (m, e) in roots {
+            self.number(m, &e);
+        }
     }
 
     /// Report each cycle of lets once, at definition, and silence its uses.
@@ -237,7 +273,7 @@ impl Checker<'_> {
                             } else {
                                 format!(
                                     "the fields of {} are {}",
-                                    super::value::a(def.kind.keyword()),
+                                    super::value::a(def.kind.noun()),
                                     one_of(allowed)
                                 )
                             })
@@ -268,7 +304,7 @@ impl Checker<'_> {
                                 format!(
                                     "{} cannot appear in {}",
                                     super::value::a(&other.describe()),
-                                    super::value::a(def.kind.keyword())
+                                    super::value::a(def.kind.noun())
                                 ),
                             )
                             .at(entry.span, "not allowed here")
@@ -329,12 +365,12 @@ impl Checker<'_> {
         }
         let kind = self.component_call(m, &call.callee, &args, call.span, Family::Env)?;
         let env = spec::Env { doc, kind };
-        self.env_needs(m, def, &args, &env).then_some(env)
+        self.env_needs(def, &args, &env).then_some(env)
     }
 
     /// Map-dependent env checks: `from_map` needs S/G tiles; `fixed` tiles
     /// lie in the maze.
-    fn env_needs(&mut self, m: usize, def: &Def, args: &[ast::Arg], env: &spec::Env) -> bool {
+    fn env_needs(&mut self, def: &Def, args: &[ast::Arg], env: &spec::Env) -> bool {
         let Some(Value::Ref(world)) = env.kind.params.get("world") else {
             return true;
         };
@@ -344,75 +380,96 @@ impl Checker<'_> {
         let Some(Some(maze)) = self.lowered.mazes.get(&b).cloned() else {
             return true;
         };
+        let world = self.item(b).name().map(|n| n.name.clone()).unwrap_or_default();
         let span_of = |key: &str| -> Span {
             args.iter()
                 .find(|a| a.name.as_ref().is_some_and(|n| n.name == key))
                 .map(|a| a.span())
                 .unwrap_or(def.name.span)
         };
+        let frame = match env.kind.params.get("frame") {
+            Some(Value::Call(c)) => c.name.clone(),
+            _ => "centered".to_string(),
+        };
+        let (w, h) = (f64::from(maze.width), f64::from(maze.height));
         let mut ok = true;
         for (key, glyph, have) in [
-            ("start", "S", !maze.starts.is_empty()),
-            ("goals", "G", !maze.goals.is_empty()),
+            ("start", "an `S`", !maze.starts.is_empty()),
+            ("goals", "a `G`", !maze.goals.is_empty()),
         ] {
-            match env.kind.params.get(key) {
-                Some(Value::Call(c)) if c.name == "from_map" && !have => {
-                    let defaulted = !args.iter().any(|a| a.name.as_ref().is_some_and(|n| n.name == key));
-                    let field = if key == "start" { "start" } else { "goal" };
-                    let mut d = Diagnostic::error(
+            let Some(Value::Call(c)) = env.kind.params.get(key) else {
+                continue;
+            };
+            let field = if key == "start" { "start" } else { "goal" };
+            if c.name == "from_map" && !have {
+                let defaulted = !args.iter().any(|a| a.name.as_ref().is_some_and(|n| n.name == key));
+                let label = if defaulted {
+                    format!("`{key}: from_map` is the default")
+                } else {
+                    format!("`{key}: from_map`")
+                };
+                self.report(
+                    Diagnostic::error(
                         "E0310",
                         format!(
                             "env `{}` takes its {field} from maze `{world}`, which has none",
                             def.name.name
                         ),
                     )
-                    .at(
-                        span_of(key),
-                        if defaulted {
-                            format!("`{key}: from_map` is the default")
-                        } else {
-                            format!("`{key}: from_map`")
-                        },
-                    );
-                    d = d.help(format!("draw a `{glyph}` tile or give `{field}: (x, y)` in the maze, or set `{key}: uniform_free` here"));
-                    self.report(d);
-                    ok = false;
-                }
-                Some(Value::Call(c)) if c.name == "fixed" && env.kind.name == "grid_maze" => {
-                    let get = |k: &str| match c.params.get(k) {
-                        Some(Value::Int(n)) => *n as f64,
-                        Some(Value::Float(x)) => *x,
-                        _ => 0.0,
-                    };
-                    let (x, y) = (get("x"), get("y"));
-                    let outside = x >= f64::from(maze.width) || y >= f64::from(maze.height);
-                    let wall = match &maze.layout {
-                        spec::Layout::Blocks { rows } => {
-                            rows.get(y as usize).and_then(|r| r.as_bytes().get(x as usize)) == Some(&b'#')
-                        }
-                        spec::Layout::Walls { .. } => false,
-                    };
-                    if outside || wall {
-                        let why = if outside {
-                            format!("lies outside maze `{world}` ({} x {})", maze.width, maze.height)
-                        } else {
-                            format!("is a wall tile of maze `{world}`")
-                        };
-                        self.report(
-                            Diagnostic::error(
-                                if outside { "E0307" } else { "E0308" },
-                                format!("{key} ({x}, {y}) {why}"),
-                            )
-                            .at(span_of(key), "here")
-                            .help("tiles are (column, row) from 0, and must be free"),
-                        );
-                        ok = false;
+                    .at(span_of(key), label)
+                    .help(format!(
+                        "draw {glyph} tile or give `{field}: (x, y)` in the maze, or set `{key}: uniform_free` here"
+                    )),
+                );
+                ok = false;
+                continue;
+            }
+            if c.name != "fixed" {
+                continue;
+            }
+            let get = |k: &str| match c.params.get(k) {
+                Some(Value::Int(n)) => *n as f64,
+                Some(Value::Float(x)) => *x,
+                _ => 0.0,
+            };
+            let (x, y) = (get("x"), get("y"));
+            // Grid envs name tiles (col, row); point envs name points in their frame.
+            let (mx, my, what) = if env.kind.name == "grid_maze" {
+                (x + 0.5, y + 0.5, "tiles are (column, row) from 0")
+            } else if frame == "row_col" {
+                (y, x, "points are (row, col) in the `row_col` frame")
+            } else {
+                (
+                    x + w / 2.0,
+                    h / 2.0 - y,
+                    "points are in the centred frame: origin at the maze centre, y up",
+                )
+            };
+            let outside = !(0.0..w).contains(&mx) || !(0.0..h).contains(&my);
+            let wall = !outside
+                && match &maze.layout {
+                    spec::Layout::Blocks { rows } => {
+                        rows.get(my as usize).and_then(|r| r.as_bytes().get(mx as usize)) == Some(&b'#')
                     }
-                }
-                _ => {}
+                    spec::Layout::Walls { .. } => false,
+                };
+            if outside || wall {
+                let (code, why) = if outside {
+                    (
+                        "E0307",
+                        format!("lies outside maze `{world}` ({} x {})", maze.width, maze.height),
+                    )
+                } else {
+                    ("E0308", format!("is in a wall of maze `{world}`"))
+                };
+                self.report(
+                    Diagnostic::error(code, format!("{field} ({x}, {y}) {why}"))
+                        .at(span_of(key), "here")
+                        .help(format!("{what}, and must be free")),
+                );
+                ok = false;
             }
         }
-        let _ = m;
         ok
     }
 
@@ -608,49 +665,12 @@ impl Checker<'_> {
             ok &= r.is_some();
             r
         });
-        let mut agents = Vec::new();
-        match self.require(def, &fields, "agents", "[rgl]") {
-            Some(e) => match &e.kind {
-                ExprKind::List(items) if !items.is_empty() => {
-                    let mut seen: HashMap<Binding, Span> = HashMap::new();
-                    for item in items {
-                        match self.reference(m, item, DefKind::Agent) {
-                            Some(b) => {
-                                if let Some(first) = seen.get(&b) {
-                                    self.report(
-                                        Diagnostic::error(
-                                            "E0605",
-                                            format!("agent `{}` is listed twice", self.sources.text(item.span)),
-                                        )
-                                        .at(item.span, "again here")
-                                        .also(*first, "first here"),
-                                    );
-                                    ok = false;
-                                } else {
-                                    seen.insert(b, item.span);
-                                    agents.push((b, item.span));
-                                }
-                            }
-                            None => ok = false,
-                        }
-                    }
-                }
-                ExprKind::List(_) => {
-                    self.report(
-                        Diagnostic::error("E0604", "an experiment needs at least one agent").at(e.span, "empty list"),
-                    );
-                    ok = false;
-                }
-                _ => {
-                    if let Some(b) = self.reference(m, &e, DefKind::Agent) {
-                        agents.push((b, e.span));
-                    } else {
-                        ok = false;
-                    }
-                }
-            },
-            None => ok = false,
-        }
+        let agents = match self.require(def, &fields, "agents", "[rgl]") {
+            Some(e) => self.agent_list(m, &e),
+            None => None,
+        };
+        ok &= agents.is_some();
+        let agents = agents.unwrap_or_default();
         let seeds = match fields.get("seeds").cloned() {
             Some(e) => match self.int_set(m, &e) {
                 Some(s) => s.into_iter().map(|n| n as u64).collect(),
@@ -661,9 +681,17 @@ impl Checker<'_> {
             },
             None => vec![0],
         };
-        let budget = self
-            .require(def, &fields, "budget", "100_000 steps")
-            .and_then(|e| self.count(m, &e, ast::Unit::Steps));
+        let budget = self.require(def, &fields, "budget", "100_000 steps").and_then(|e| {
+            let n = self.count(m, &e, ast::Unit::Steps)?;
+            if n == 0 {
+                self.report(
+                    Diagnostic::error("E0204", "a budget of 0 steps runs nothing")
+                        .at(e.span, "must be at least 1 step"),
+                );
+                return None;
+            }
+            Some(n)
+        });
         ok &= budget.is_some();
         let output = fields.get("output").cloned().and_then(|e| {
             let s = self.string(m, &e);
@@ -752,6 +780,50 @@ impl Checker<'_> {
             output,
             publish,
         })
+    }
+
+    /// `[a, b]` (or one name, or a let holding either) of distinct agents.
+    fn agent_list(&mut self, m: usize, e: &Expr) -> Option<Vec<(Binding, Span)>> {
+        if let ExprKind::Name(n) = &e.kind {
+            if let Lookup::Found(b) = self.lookup(m, n) {
+                if self.kind(b) == Kind::Let {
+                    return self.through_let(b, e.span, |c, m, x| c.agent_list(m, x));
+                }
+            }
+        }
+        let items = match &e.kind {
+            ExprKind::List(items) if items.is_empty() => {
+                self.report(
+                    Diagnostic::error("E0604", "an experiment needs at least one agent").at(e.span, "empty list"),
+                );
+                return None;
+            }
+            ExprKind::List(items) => items.clone(),
+            _ => vec![e.clone()],
+        };
+        let mut ok = true;
+        let mut agents: Vec<(Binding, Span)> = Vec::new();
+        for item in &items {
+            let Some(b) = self.reference(m, item, DefKind::Agent) else {
+                ok = false;
+                continue;
+            };
+            if let Some((_, first)) = agents.iter().find(|(x, _)| *x == b) {
+                let first = *first;
+                self.report(
+                    Diagnostic::error(
+                        "E0605",
+                        format!("agent `{}` is listed twice", self.sources.text(item.span)),
+                    )
+                    .at(item.span, "again here")
+                    .also(first, "first here"),
+                );
+                ok = false;
+            } else {
+                agents.push((b, item.span));
+            }
+        }
+        ok.then_some(agents)
     }
 
     fn action(&mut self, m: usize, action: &ast::Action) -> Option<spec::Action> {

@@ -331,9 +331,12 @@ impl Checker<'_> {
                         if let Some(other) = other {
                             d = d.also(other, "the other definition");
                         }
-                        diags.push(
-                            d.help("rename your item, or import only the names you need: `use std::mazes::{a, b}`"),
-                        );
+                        let help = if target.dir.is_some() {
+                            "rename one of the two items; a file import brings in every item of the file"
+                        } else {
+                            "rename your item, or import only the names you need: `use std::mazes::{a, b}`"
+                        };
+                        diags.push(d.help(help));
                     }
                     None => {
                         scope.insert(name, binding);

@@ -104,11 +104,7 @@ pub fn block_map(
                     row.push('.');
                 }
                 other => {
-                    let shown = if other == ' ' {
-                        "a space".to_string()
-                    } else {
-                        format!("`{}`", other.escape_default())
-                    };
+                    let shown = show(other);
                     out.push(
                         Diagnostic::error(
                             "E0302",
@@ -359,7 +355,7 @@ pub fn thin_map(name: &str, file: FileId, block: &TextBlock, whole: Span, out: &
 
 fn show(c: char) -> String {
     if c == ' ' {
-        "a space".into()
+        "` ` (a space)".into()
     } else {
         format!("`{}`", c.escape_default())
     }

@@ -122,7 +122,9 @@ fn check_bytes(display: &str, path: &Path, bytes: Vec<u8>, loader: &dyn Loader) 
     checker.load_root(display, path, bytes);
     checker.check_items();
     let spec = checker.collect_spec(display);
-    let Checker { sources, diags, .. } = checker;
+    let Checker { sources, mut diags, .. } = checker;
+    // Source order: file by file in load order, then by position.
+    diags.sort_by_key(|d| d.primary_span().map(|s| (s.file, s.start, s.end)));
     let has_errors = diags.iter().any(Diagnostic::is_error);
     Checked {
         sources,
@@ -164,7 +166,7 @@ impl Kind {
     pub fn describe(self) -> &'static str {
         match self {
             Kind::Let => "let",
-            Kind::Def(kind) => kind.keyword(),
+            Kind::Def(kind) => kind.noun(),
         }
     }
 }
@@ -179,6 +181,8 @@ pub(crate) struct Checker<'l> {
     let_stack: Vec<(Binding, Span)>,
     /// Lets in a definition cycle: reported once, silent where used.
     cyclic_lets: HashSet<Binding>,
+    /// Lets expanded somewhere; the others are checked on their own.
+    used_lets: HashSet<Binding>,
     /// The item being lowered, for dependency tracking.
     current: Option<Binding>,
     deps: BTreeMap<Binding, BTreeSet<Binding>>,
@@ -207,6 +211,7 @@ impl<'l> Checker<'l> {
             modules: Vec::new(),
             let_stack: Vec::new(),
             cyclic_lets: HashSet::new(),
+            used_lets: HashSet::new(),
             current: None,
             deps: BTreeMap::new(),
             lowered: Lowered::default(),

@@ -378,33 +378,60 @@ impl Checker<'_> {
             return true;
         };
         let env_name = self.item(env).name().map(|n| n.name.clone()).unwrap_or_default();
-        let mut ok = true;
-        for (event, span) in &r.events {
-            let fits = signature.events.iter().any(|s| {
-                s.name == event.name
-                    && event.object.as_deref().is_none_or(|o| s.objects.contains(&o))
-                    && event.arg.as_deref().is_none_or(|a| s.args.contains(&a))
-                    && event.at.as_deref().is_none_or(|a| s.at.contains(&a))
-            });
-            if !fits {
-                let text = self.sources.text(*span).to_string();
-                let forms: Vec<String> = signature.events.iter().map(event_form).collect();
-                self.report(
-                    Diagnostic::error("E0403", format!("`{}` envs never emit `{text}`", e.kind.name))
-                        .at(*span, "this rule would never fire")
-                        .also(use_span, format!("these rewards are used with env `{env_name}`"))
-                        .help(format!("`{}` emits {}", e.kind.name, one_of(&forms))),
-                );
-                ok = false;
+        let rewards_name = self.item(rewards).name().map(|n| n.name.clone()).unwrap_or_default();
+        let misfits: Vec<Span> = r
+            .events
+            .iter()
+            .filter(|(event, _)| {
+                !signature.events.iter().any(|s| {
+                    s.name == event.name
+                        && event.object.as_deref().is_none_or(|o| s.objects.contains(&o))
+                        && event.arg.as_deref().is_none_or(|a| s.args.contains(&a))
+                        && event.at.as_deref().is_none_or(|a| s.at.contains(&a))
+                })
+            })
+            .map(|(_, span)| *span)
+            .collect();
+        let kind = &e.kind.name;
+        let forms: Vec<String> = signature.events.iter().map(event_form).collect();
+        let used_with = format!("rewards `{rewards_name}` are used with env `{env_name}`, a `{kind}`");
+        if let [span] = misfits[..] {
+            let text = self.sources.text(span).to_string();
+            self.report(
+                Diagnostic::error("E0403", format!("`{kind}` envs never emit `{text}`"))
+                    .at(span, "this rule would never fire")
+                    .also(use_span, used_with.clone())
+                    .help(format!("`{kind}` emits {}", one_of(&forms))),
+            );
+        } else if !misfits.is_empty() {
+            // One error where the mismatch was made, not one per rule.
+            let mut d = Diagnostic::error(
+                "E0403",
+                format!(
+                    "{} rules of rewards `{rewards_name}` would never fire with a `{kind}` env",
+                    misfits.len()
+                ),
+            )
+            .at(use_span, used_with.clone());
+            for span in misfits.iter().take(3) {
+                d = d.also(*span, "never emitted");
             }
+            if misfits.len() > 3 {
+                d = d.note(format!("and {} more", misfits.len() - 3));
+            }
+            self.report(d.help(format!(
+                "`{kind}` emits {}; pick rewards written for this env",
+                one_of(&forms)
+            )));
         }
+        let mut ok = misfits.is_empty();
         for (signal, span) in &r.signals {
             if !signature.signals.contains(&signal.as_str()) {
                 self.report(
-                    Diagnostic::error("E0408", format!("`{}` envs have no signal `{signal}`", e.kind.name))
+                    Diagnostic::error("E0408", format!("`{kind}` envs have no signal `{signal}`"))
                         .at(*span, "not provided by this env")
-                        .also(use_span, format!("these rewards are used with env `{env_name}`"))
-                        .help(format!("`{}` provides {}", e.kind.name, one_of(&signature.signals))),
+                        .also(use_span, used_with.clone())
+                        .help(format!("`{kind}` provides {}", one_of(&signature.signals))),
                 );
                 ok = false;
             }

@@ -112,7 +112,12 @@ fn int_range_text(min: i64, max: i64) -> String {
 
 /// "a maze", "an env".
 pub fn a(word: &str) -> String {
-    let vowel = word.starts_with(['a', 'e', 'i', 'o', 'u']);
+    let bare = word.trim_start_matches('`');
+    // Letters named with a vowel sound: "an `S` tile", "an `every` schedule".
+    let vowel =
+        bare.starts_with([
+            'a', 'e', 'i', 'o', 'u', 'A', 'E', 'F', 'H', 'I', 'L', 'M', 'N', 'O', 'R', 'S', 'X',
+        ]) && !(bare.len() > 1 && bare.starts_with(char::is_uppercase) && bare[1..].starts_with(char::is_lowercase));
     format!("{} {word}", if vowel { "an" } else { "a" })
 }
 
@@ -193,6 +198,7 @@ impl Checker<'_> {
             ast::ItemKind::Let { value, .. } => value.clone(),
             _ => return None,
         };
+        self.used_lets.insert(b);
         self.let_stack.push((b, span));
         let out = f(self, b.module, &expr);
         self.let_stack.pop();
@@ -397,7 +403,7 @@ impl Checker<'_> {
     /// A name that must refer to an item of `kind`.
     pub fn reference(&mut self, m: usize, e: &Expr, kind: DefKind) -> Option<Binding> {
         let ExprKind::Name(name) = &e.kind else {
-            self.mismatch(e, &format!("the name of {}", a(kind.keyword())));
+            self.mismatch(e, &format!("the name of {}", a(kind.noun())));
             return None;
         };
         match self.lookup(m, name) {
@@ -414,18 +420,18 @@ impl Checker<'_> {
                         format!(
                             "`{name}` is {}, but {} is expected here",
                             a(other.describe()),
-                            a(kind.keyword())
+                            a(kind.noun())
                         ),
                     )
-                    .at(e.span, format!("expected {}", a(kind.keyword())));
+                    .at(e.span, format!("expected {}", a(kind.noun())));
                     if let Some(def) = def {
                         d = d.also(def, format!("`{name}` is defined here"));
                     }
                     let of_kind = self.names_of(m, Some(Kind::Def(kind)));
                     if !of_kind.is_empty() && of_kind.len() <= 8 {
                         d = d.help(format!(
-                            "the {}s in scope: {}",
-                            kind.keyword(),
+                            "the {} in scope: {}",
+                            kind.plural(),
                             of_kind.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
                         ));
                     }
@@ -436,7 +442,7 @@ impl Checker<'_> {
             Lookup::Broken => None,
             Lookup::Missing => {
                 let candidates = self.names_of(m, Some(Kind::Def(kind)));
-                self.unknown_name(e.span, name, kind.keyword(), &candidates);
+                self.unknown_name(e.span, name, kind.noun(), &candidates);
                 None
             }
         }
@@ -590,6 +596,9 @@ impl Checker<'_> {
 
     /// `0..10` or `[1, 2, 3]`.
     pub fn int_set(&mut self, m: usize, e: &Expr) -> Option<Vec<i64>> {
+        if let Some(b) = self.let_of(m, e) {
+            return self.through_let(b, e.span, |c, m, x| c.int_set(m, x));
+        }
         match &e.kind {
             ExprKind::Range(a, b) => {
                 let lo = self.int_in(m, a, 0, i64::from(u32::MAX));
@@ -698,26 +707,48 @@ impl Checker<'_> {
             let elsewhere = Family::all()
                 .into_iter()
                 .find(|f| *f != family && registry.find(*f, &callee.name).is_some());
-            let help = match elsewhere {
-                Some(f) => Some(format!(
-                    "`{}` is {}, not {}; the {}s are {}",
-                    callee.name,
-                    a(f.describe()),
-                    a(family.describe()),
-                    family.describe(),
-                    one_of(&names)
-                )),
-                None => did_you_mean(&callee.name, names.iter().copied())
-                    .or_else(|| Some(format!("the {}s are {}", family.describe(), one_of(&names)))),
-            };
-            self.report(
-                Diagnostic::error("E0213", format!("unknown {} `{}`", family.describe(), callee.name))
+            let d = match elsewhere {
+                Some(f) => Diagnostic::error(
+                    "E0202",
+                    format!(
+                        "`{}` is {}, but {} is expected here",
+                        callee.name,
+                        a(f.describe()),
+                        a(family.describe())
+                    ),
+                )
+                .at(callee.span, format!("expected {}", a(family.describe())))
+                .help(format!("the {}s are {}", family.describe(), one_of(&names))),
+                None => Diagnostic::error("E0213", format!("unknown {} `{}`", family.describe(), callee.name))
                     .at(callee.span, format!("not a registered {}", family.describe()))
-                    .maybe_help(help),
-            );
+                    .help(
+                        did_you_mean(&callee.name, names.iter().copied())
+                            .unwrap_or_else(|| format!("the {}s are {}", family.describe(), one_of(&names))),
+                    ),
+            };
+            self.report(d);
             return None;
         };
         let params = self.args(m, &signature.params, args, span, signature.name)?;
+        for (lo, hi) in &signature.less_than {
+            if let (Some(a), Some(b)) = (as_f64(params.get(*lo)), as_f64(params.get(*hi))) {
+                if a >= b {
+                    let at = args
+                        .iter()
+                        .find(|x| x.name.as_ref().is_some_and(|n| n.name == *lo || n.name == *hi))
+                        .map(|x| x.span())
+                        .unwrap_or(span);
+                    self.report(
+                        Diagnostic::error(
+                            "E0204",
+                            format!("`{}` needs `{lo}` below `{hi}`, found {a} and {b}", signature.name),
+                        )
+                        .at(at, format!("`{lo}` must be less than `{hi}`")),
+                    );
+                    return None;
+                }
+            }
+        }
         Some(Component {
             name: signature.name.to_string(),
             params,
@@ -820,7 +851,7 @@ impl Checker<'_> {
                 },
             }
         }
-        if !missing.is_empty() {
+        if !missing.is_empty() && ok {
             let list = one_of(&missing);
             let s = if missing.len() == 1 { "" } else { "s" };
             self.report(
@@ -831,6 +862,14 @@ impl Checker<'_> {
             ok = false;
         }
         ok.then_some(out)
+    }
+}
+
+fn as_f64(v: Option<&Value>) -> Option<f64> {
+    match v? {
+        Value::Int(n) => Some(*n as f64),
+        Value::Float(x) => Some(*x),
+        _ => None,
     }
 }
 

@@ -345,6 +345,10 @@ impl Checker<'_> {
 
     fn size_maze(&mut self, m: usize, name: &str, fields: &Fields, walls: &[&Entry]) -> Option<MapOut> {
         let e = fields.get("size")?.clone();
+        if !matches!(e.kind, ExprKind::Tuple(_) | ExprKind::Name(_)) {
+            self.mismatch(&e, "a size `(width, height)`");
+            return None;
+        }
         let (w, h) = self.point(m, &e)?;
         if w.fract() != 0.0 || h.fract() != 0.0 || w < 1.0 || h < 1.0 || w > 10_000.0 || h > 10_000.0 {
             self.report(
@@ -631,6 +635,16 @@ impl Checker<'_> {
         let start = match fields.get("start").cloned() {
             Some(e) => match &e.kind {
                 ExprKind::Name(n) if index.contains_key(n) => Some(Value::Word(n.clone())),
+                ExprKind::Name(n) if n != "random_free" => {
+                    let hint = did_you_mean(n, names.iter().map(String::as_str).chain(["random_free"]));
+                    self.report(
+                        Diagnostic::error("E0701", format!("road `{name}` has no node `{n}`"))
+                            .at(e.span, "expected a node name or `random_free`")
+                            .maybe_help(hint),
+                    );
+                    ok = false;
+                    None
+                }
                 _ => {
                     let ty = Ty::Choice(vec![Variant {
                         name: "random_free",
@@ -749,6 +763,16 @@ impl Checker<'_> {
         let robot = opt(self, "robot", arena_robot_ty());
         let lidar = opt(self, "lidar", arena_lidar_ty());
         let goals = opt(self, "goals", arena_goals_ty());
+        if let (Some(Value::Call(c)), Some(e)) = (&goals, fields.get("goals")) {
+            if c.name == "fixed" {
+                let get = |k: &str| match c.params.get(k) {
+                    Some(Value::Float(x)) => *x,
+                    Some(Value::Int(n)) => *n as f64,
+                    _ => 0.0,
+                };
+                ok &= inside(self, (get("x"), get("y")), e);
+            }
+        }
         let start = match fields.get("start").cloned() {
             Some(e) => match self.point(m, &e) {
                 Some(p) => {

@@ -117,6 +117,10 @@ impl Diagnostic {
 /// "did you mean `x`?" for a misspelt name, from the candidates given.
 pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<String> {
     let mut best: Option<(f64, &str)> = None;
+    // One- and two-letter names are too short for a suggestion to mean anything.
+    if name.chars().count() < 3 {
+        return None;
+    }
     for candidate in candidates {
         if candidate == name {
             continue;

@@ -116,8 +116,43 @@ struct ViewLine {
     view_start: usize,
     view_end: usize,
     line: usize,
-    original_start: usize,
-    prefix: usize,
+    /// The parts of the original line shown, in order, with "…" between.
+    pieces: Vec<Piece>,
+}
+
+/// Original bytes `original` shown at view byte `view_start`.
+struct Piece {
+    original: Range<usize>,
+    view_start: usize,
+}
+
+impl ViewLine {
+    /// The view byte showing original byte `byte` of this line.
+    fn to_view(&self, byte: usize) -> usize {
+        for piece in &self.pieces {
+            if byte <= piece.original.end {
+                let offset = byte.saturating_sub(piece.original.start);
+                return (piece.view_start + offset).min(self.view_end);
+            }
+        }
+        self.view_end
+    }
+
+    /// The original byte shown at view byte `view`.
+    fn to_original(&self, view: usize) -> usize {
+        let mut last = self.pieces.first().map(|p| p.original.start).unwrap_or(0);
+        for piece in &self.pieces {
+            if view < piece.view_start {
+                return last;
+            }
+            let len = piece.original.len();
+            if view <= piece.view_start + len {
+                return piece.original.start + (view - piece.view_start);
+            }
+            last = piece.original.end;
+        }
+        last
+    }
 }
 
 struct View<'a> {
@@ -165,50 +200,65 @@ impl<'a> View<'a> {
                 );
                 continue;
             }
-            // Collect the windows each touched line needs.
-            let mut windows: BTreeMap<usize, Range<usize>> = BTreeMap::new();
+            // The windows each touched line needs: one around every labelled
+            // byte, merged where they overlap, so a label spanning a huge line
+            // shows both of its ends and an ellipsis between.
+            let mut points: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
             for r in &ranges {
                 for byte in [r.start, r.end] {
                     let byte = byte.min(file.text.len());
-                    let line = file.line_index(byte);
-                    let line_range = file.line_range(line);
-                    let lo = byte.saturating_sub(WINDOW_CONTEXT).max(line_range.start);
-                    let hi = (byte + WINDOW_CONTEXT).min(line_range.end);
-                    let w = windows.entry(line).or_insert(lo..hi);
-                    w.start = w.start.min(lo);
-                    w.end = w.end.max(hi);
+                    points.entry(file.line_index(byte)).or_default().push(byte);
                 }
             }
             let mut text = String::new();
             let mut lines = Vec::new();
-            for (&line, window) in &windows {
+            for (&line, bytes) in &mut points {
                 let line_range = file.line_range(line);
-                let start = floor_char(&file.text, window.start);
-                let end = floor_char(&file.text, window.end.max(start));
+                bytes.sort_unstable();
+                let mut spans: Vec<Range<usize>> = Vec::new();
+                for &b in bytes.iter() {
+                    let lo = floor_char(&file.text, b.saturating_sub(WINDOW_CONTEXT).max(line_range.start));
+                    let hi = floor_char(&file.text, (b + WINDOW_CONTEXT).min(line_range.end));
+                    match spans.last_mut() {
+                        Some(last) if lo <= last.end => last.end = last.end.max(hi),
+                        _ => spans.push(lo..hi),
+                    }
+                }
                 let view_start = text.len();
-                let prefix = if start > line_range.start { "…" } else { "" };
-                text.push_str(prefix);
-                text.push_str(&file.text[start..end]);
-                if end < line_range.end {
+                let mut pieces = Vec::new();
+                for (i, span) in spans.iter().enumerate() {
+                    if span.start > line_range.start && (i == 0 || span.start > spans[i - 1].end) {
+                        text.push('…');
+                    }
+                    pieces.push(Piece {
+                        original: span.clone(),
+                        view_start: text.len(),
+                    });
+                    text.push_str(&file.text[span.clone()]);
+                }
+                if spans.last().is_some_and(|s| s.end < line_range.end) {
                     text.push('…');
                 }
-                lines.push(ViewLine {
+                let view_end = text.len();
+                let vl = ViewLine {
                     view_start,
-                    view_end: text.len(),
+                    view_end,
                     line,
-                    original_start: start,
-                    prefix: prefix.len(),
-                });
+                    pieces,
+                };
+                for &b in bytes.iter() {
+                    view.mapped.insert((file_id, b as u32), vl.to_view(b));
+                }
+                lines.push(vl);
                 text.push('\n');
             }
             for r in &ranges {
                 for byte in [r.start, r.end] {
-                    let byte_c = byte.min(file.text.len());
-                    let line = file.line_index(byte_c);
-                    if let Some(vl) = lines.iter().find(|vl| vl.line == line) {
-                        let offset = byte_c.saturating_sub(vl.original_start);
-                        let v = (vl.view_start + vl.prefix + offset).min(vl.view_end);
-                        view.mapped.insert((file_id, byte as u32), v);
+                    if byte > file.text.len() {
+                        let clamped = view.mapped.get(&(file_id, file.text.len() as u32)).copied();
+                        if let Some(v) = clamped {
+                            view.mapped.insert((file_id, byte as u32), v);
+                        }
                     }
                 }
             }
@@ -323,7 +373,7 @@ impl<'a> Files<'a> for View<'_> {
             return Ok(1);
         };
         let file = self.sources.get(FileId(index as u32)).ok_or(FilesError::FileMissing)?;
-        let original = line.original_start + byte_index.saturating_sub(line.view_start + line.prefix);
+        let original = line.to_original(byte_index);
         Ok(file.line_col(floor_char(&file.text, original)).1)
     }
 

@@ -67,6 +67,7 @@ fn component(name: &'static str, family: Family, doc: &'static str, params: Vec<
         params,
         events: Vec::new(),
         signals: Vec::new(),
+        less_than: Vec::new(),
     }
 }
 
@@ -513,7 +514,7 @@ pub(super) fn build() -> Registry {
             goal_input(),
         ],
     ));
-    c.push(component(
+    let mut c51 = component(
         "c51",
         Family::Learner,
         "distributional DQN over a fixed support (SGM's base agent)",
@@ -552,7 +553,9 @@ pub(super) fn build() -> Registry {
             her(),
             goal_input(),
         ],
-    ));
+    );
+    c51.less_than = vec![("v_min", "v_max")];
+    c.push(c51);
     c.push(component(
         "sac",
         Family::Learner,

@@ -224,6 +224,8 @@ pub struct Signature {
     /// For environments: the events and signals reward rules may use.
     pub events: Vec<EventSig>,
     pub signals: Vec<&'static str>,
+    /// Pairs `(a, b)` of parameters where `a` must be less than `b`.
+    pub less_than: Vec<(&'static str, &'static str)>,
 }
 
 /// An event an environment emits: `reach goal`, `run_red(left)`, `stop at red`.

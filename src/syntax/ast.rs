@@ -66,6 +66,26 @@ pub enum DefKind {
 }
 
 impl DefKind {
+    /// How an item of this kind is named in messages ("a rewards block").
+    pub fn noun(self) -> &'static str {
+        match self {
+            DefKind::Rewards => "rewards block",
+            other => other.keyword(),
+        }
+    }
+
+    pub fn plural(self) -> &'static str {
+        match self {
+            DefKind::Maze => "mazes",
+            DefKind::Road => "roads",
+            DefKind::Arena => "arenas",
+            DefKind::Env => "envs",
+            DefKind::Rewards => "rewards blocks",
+            DefKind::Agent => "agents",
+            DefKind::Experiment => "experiments",
+        }
+    }
+
     pub fn keyword(self) -> &'static str {
         match self {
             DefKind::Maze => "maze",
@@ -213,6 +233,13 @@ pub enum BinaryOp {
 }
 
 impl BinaryOp {
+    pub fn is_arithmetic(self) -> bool {
+        matches!(
+            self,
+            BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div | BinaryOp::Rem
+        )
+    }
+
     pub fn symbol(self) -> &'static str {
         match self {
             BinaryOp::Or => "or",

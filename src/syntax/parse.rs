@@ -128,9 +128,18 @@ impl<'i> Cursor<'i> {
 }
 
 impl Builder {
+    /// The pair's span without trailing whitespace (a sequence ending in a
+    /// failed optional part keeps the whitespace pest skipped before it).
     fn span(&self, pair: &Pair<Rule>) -> Span {
         let s = pair.as_span();
-        Span::new(self.file, self.base + s.start(), self.base + s.end())
+        let trimmed = s.as_str().trim_end_matches([' ', '\t', '\r', '\n']);
+        let end = s.start()
+            + if trimmed.is_empty() {
+                s.as_str().len()
+            } else {
+                trimmed.len()
+            };
+        Span::new(self.file, self.base + s.start(), self.base + end)
     }
 
     fn cursor<'i>(&self, pair: Pair<'i, Rule>) -> Cursor<'i> {

@@ -1,0 +1,102 @@
+//! Goal-conditioned environments.
+//!
+//! Every environment has one interface, [`GoalEnv`]: `reset` draws a start
+//! and a goal from the run's RNG, `step` applies an action and reports what
+//! happened as [`Events`] (for the reward rules) plus whether the episode was
+//! truncated; the current observation, goal and achieved goal P(s) are read
+//! into caller-owned buffers, and named signals (`goal_distance`, …) feed
+//! reward formulas. Rewards and termination by rules live in
+//! [`crate::reward`], not here.
+//!
+//! Maze environments work in map coordinates internally (see
+//! [`crate::world`]) and expose their `frame`.
+
+mod grid;
+mod point;
+
+pub use grid::{GridBatch, GridMaze, TileRule};
+pub use point::{Dynamics, Noise, PointMaze, PointRule, PointSettings};
+
+use rand_chacha::ChaCha8Rng;
+
+/// The run's random stream type: every env, learner and rule draws from one.
+pub type Rng = ChaCha8Rng;
+
+/// A set of events, one bit per entry of [`GoalEnv::event_names`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Events(pub u32);
+
+impl Events {
+    pub const NONE: Events = Events(0);
+
+    #[inline]
+    pub fn with(self, bit: u32) -> Events {
+        Events(self.0 | (1 << bit))
+    }
+
+    #[inline]
+    pub fn has(self, bit: u32) -> bool {
+        self.0 & (1 << bit) != 0
+    }
+}
+
+/// Event bits of the maze environments, in the order of [`MAZE_EVENTS`].
+pub mod maze_event {
+    pub const REACH_GOAL: u32 = 0;
+    pub const HIT_WALL: u32 = 1;
+    pub const TIMEOUT: u32 = 2;
+}
+
+/// The events maze environments emit, as reward rules name them.
+pub const MAZE_EVENTS: [&str; 3] = ["reach goal", "hit wall", "timeout"];
+/// The signals maze environments provide, in signal-index order.
+pub const MAZE_SIGNALS: [&str; 2] = ["goal_distance", "step"];
+
+/// What a step did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StepOut {
+    pub events: Events,
+    /// `max_steps` reached.
+    pub truncated: bool,
+}
+
+/// The action space of an environment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ActionSpace {
+    Discrete(usize),
+    /// A box `[-1, 1]^n`.
+    Continuous(usize),
+}
+
+/// An action for [`GoalEnv::step`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Action<'a> {
+    Discrete(usize),
+    Continuous(&'a [f64]),
+}
+
+/// The interface every goal-conditioned environment implements.
+pub trait GoalEnv {
+    fn action_space(&self) -> ActionSpace;
+    /// Length of the observation vector.
+    fn observation_dim(&self) -> usize;
+    /// Length of goals and of P(s).
+    fn goal_dim(&self) -> usize;
+    /// Start a new episode: draw a start and a goal.
+    fn reset(&mut self, rng: &mut Rng);
+    /// Apply an action. An out-of-range discrete action is a caller bug and
+    /// leaves the state unchanged.
+    fn step(&mut self, action: Action<'_>, rng: &mut Rng) -> StepOut;
+    fn observe(&self, out: &mut [f64]);
+    fn goal(&self, out: &mut [f64]);
+    /// P(s): the goal-space projection of the current state.
+    fn achieved(&self, out: &mut [f64]);
+    /// Replace the goal (planners hand out subgoals; evaluation fixes goals).
+    fn set_goal(&mut self, goal: &[f64]);
+    fn event_names(&self) -> &'static [&'static str];
+    fn signal_names(&self) -> &'static [&'static str];
+    /// The value of signal `index` (of [`GoalEnv::signal_names`]).
+    fn signal(&self, index: usize) -> f64;
+    /// Steps taken in this episode.
+    fn steps(&self) -> u32;
+}

@@ -1,0 +1,239 @@
+//! `point_maze`: a point moved by clipped, noisy actions in substeps; a
+//! substep that would touch a wall is rejected (RGL) or each axis is moved on
+//! its own so the point slides along walls (SGM/SoRB).
+
+use std::sync::Arc;
+
+use rand::Rng as _;
+use rand_distr::StandardNormal;
+
+use super::{maze_event, Action, ActionSpace, Events, GoalEnv, Rng, StepOut, MAZE_EVENTS, MAZE_SIGNALS};
+use crate::world::{Frame, MazeWorld, Point, Vector};
+
+/// Gaussian action noise, and how the sample is shared between axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Noise {
+    None,
+    /// One N(0, σ) sample added to both axes (both reference codes).
+    Scalar(f64),
+    /// An independent N(0, σ) sample per axis.
+    PerAxis(f64),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dynamics {
+    /// RGL: a substep whose movement touches a wall is rejected.
+    Reject,
+    /// SGM: x then y, each rejected on its own, so the point slides.
+    Slide,
+}
+
+/// Where a point episode starts or its goal lies.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PointRule {
+    /// The centre of one of these tiles (`S`/`G` tiles).
+    TileCentres(Vec<(u32, u32)>),
+    /// A uniform free tile plus U(−0.5, 0.5)² (RGL's "reset anywhere").
+    UniformFree,
+    /// A fixed point in map coordinates.
+    Fixed(Point),
+}
+
+impl PointRule {
+    fn draw(&self, world: &MazeWorld, rng: &mut Rng) -> Point {
+        match self {
+            PointRule::TileCentres(tiles) => {
+                let (c, r) = tiles[rng.random_range(0..tiles.len())];
+                Point::new(f64::from(c) + 0.5, f64::from(r) + 0.5)
+            }
+            PointRule::UniformFree => {
+                let free = world.free_tiles();
+                let (c, r) = free[rng.random_range(0..free.len())];
+                let dx: f64 = rng.random_range(-0.5..0.5);
+                let dy: f64 = rng.random_range(-0.5..0.5);
+                Point::new(f64::from(c) + 0.5 + dx, f64::from(r) + 0.5 + dy)
+            }
+            PointRule::Fixed(p) => *p,
+        }
+    }
+}
+
+/// Settings of a point maze (the registry's `point_maze` parameters).
+#[derive(Clone, Debug)]
+pub struct PointSettings {
+    pub frame: Frame,
+    pub noise: Noise,
+    pub dynamics: Dynamics,
+    pub substeps: u32,
+    pub dt: f64,
+    pub start: PointRule,
+    pub goals: PointRule,
+    pub goal_threshold: f64,
+    pub max_steps: u32,
+}
+
+#[derive(Clone, Debug)]
+pub struct PointMaze {
+    world: Arc<MazeWorld>,
+    s: PointSettings,
+    pos: Point,
+    goal: Point,
+    steps: u32,
+}
+
+impl PointMaze {
+    pub fn new(world: Arc<MazeWorld>, settings: PointSettings) -> PointMaze {
+        PointMaze {
+            world,
+            s: settings,
+            pos: Point::origin(),
+            goal: Point::origin(),
+            steps: 0,
+        }
+    }
+
+    pub fn world(&self) -> &Arc<MazeWorld> {
+        &self.world
+    }
+
+    /// The position in map coordinates.
+    pub fn position(&self) -> Point {
+        self.pos
+    }
+
+    /// Put the point somewhere (map coordinates) and restart the step count.
+    pub fn place(&mut self, p: Point) {
+        self.pos = p;
+        self.steps = 0;
+    }
+
+    fn to_frame(&self, p: Point) -> Point {
+        self.s
+            .frame
+            .to_frame(p, f64::from(self.world.width), f64::from(self.world.height))
+    }
+
+    /// The dynamics, without the trait's dispatch.
+    pub fn step_action(&mut self, action: [f64; 2], rng: &mut Rng) -> StepOut {
+        let mut a = Vector::new(action[0], action[1]);
+        match self.s.noise {
+            Noise::None => {}
+            Noise::Scalar(sigma) => {
+                let n: f64 = rng.sample(StandardNormal);
+                a += Vector::new(sigma * n, sigma * n);
+            }
+            Noise::PerAxis(sigma) => {
+                let nx: f64 = rng.sample(StandardNormal);
+                let ny: f64 = rng.sample(StandardNormal);
+                a += Vector::new(sigma * nx, sigma * ny);
+            }
+        }
+        // NaN actions move nowhere.
+        let clip = |v: f64| if v.is_nan() { 0.0 } else { v.clamp(-1.0, 1.0) };
+        let a = Vector::new(clip(a.x), clip(a.y));
+        let d = self.s.frame.vector_to_map(a) * self.s.dt;
+        let mut hit = false;
+        for _ in 0..self.s.substeps {
+            match self.s.dynamics {
+                Dynamics::Reject => {
+                    let q = self.pos + d;
+                    if self.world.blocked(self.pos, q) {
+                        hit = true;
+                    } else {
+                        self.pos = q;
+                    }
+                }
+                Dynamics::Slide => {
+                    for axis in [Vector::new(d.x, 0.0), Vector::new(0.0, d.y)] {
+                        let q = self.pos + axis;
+                        if self.world.blocked(self.pos, q) {
+                            hit = true;
+                        } else {
+                            self.pos = q;
+                        }
+                    }
+                }
+            }
+        }
+        self.steps += 1;
+        let mut events = Events::NONE;
+        if hit {
+            events = events.with(maze_event::HIT_WALL);
+        }
+        if (self.pos - self.goal).norm() < self.s.goal_threshold {
+            events = events.with(maze_event::REACH_GOAL);
+        }
+        let truncated = self.steps >= self.s.max_steps;
+        if truncated {
+            events = events.with(maze_event::TIMEOUT);
+        }
+        StepOut { events, truncated }
+    }
+}
+
+impl GoalEnv for PointMaze {
+    fn action_space(&self) -> ActionSpace {
+        ActionSpace::Continuous(2)
+    }
+
+    fn observation_dim(&self) -> usize {
+        2
+    }
+
+    fn goal_dim(&self) -> usize {
+        2
+    }
+
+    fn reset(&mut self, rng: &mut Rng) {
+        self.pos = self.s.start.draw(&self.world, rng);
+        self.goal = self.s.goals.draw(&self.world, rng);
+        self.steps = 0;
+    }
+
+    fn step(&mut self, action: Action<'_>, rng: &mut Rng) -> StepOut {
+        match action {
+            Action::Continuous(&[x, y, ..]) => self.step_action([x, y], rng),
+            _ => self.step_action([0.0, 0.0], rng),
+        }
+    }
+
+    fn observe(&self, out: &mut [f64]) {
+        let p = self.to_frame(self.pos);
+        out[0] = p.x;
+        out[1] = p.y;
+    }
+
+    fn goal(&self, out: &mut [f64]) {
+        let p = self.to_frame(self.goal);
+        out[0] = p.x;
+        out[1] = p.y;
+    }
+
+    fn achieved(&self, out: &mut [f64]) {
+        self.observe(out);
+    }
+
+    fn set_goal(&mut self, goal: &[f64]) {
+        let (w, h) = (f64::from(self.world.width), f64::from(self.world.height));
+        self.goal = self.s.frame.from_frame(Point::new(goal[0], goal[1]), w, h);
+    }
+
+    fn event_names(&self) -> &'static [&'static str] {
+        &MAZE_EVENTS
+    }
+
+    fn signal_names(&self) -> &'static [&'static str] {
+        &MAZE_SIGNALS
+    }
+
+    fn signal(&self, index: usize) -> f64 {
+        match index {
+            0 => (self.pos - self.goal).norm(),
+            _ => f64::from(self.steps),
+        }
+    }
+
+    fn steps(&self) -> u32 {
+        self.steps
+    }
+}

@@ -35,13 +35,19 @@ struct Params<'a> {
 
 impl<'a> Params<'a> {
     fn get(&self, key: &str) -> Result<&'a Value, BuildError> {
-        self.c.params.get(key).ok_or_else(|| fault(self.item, format!("`{}` has no parameter `{key}`", self.c.name)))
+        self.c
+            .params
+            .get(key)
+            .ok_or_else(|| fault(self.item, format!("`{}` has no parameter `{key}`", self.c.name)))
     }
 
     fn int(&self, key: &str) -> Result<i64, BuildError> {
         match self.get(key)? {
             Value::Int(n) => Ok(*n),
-            other => Err(fault(self.item, format!("`{key}` should be an integer, found {other:?}"))),
+            other => Err(fault(
+                self.item,
+                format!("`{key}` should be an integer, found {other:?}"),
+            )),
         }
     }
 
@@ -61,14 +67,20 @@ impl<'a> Params<'a> {
     fn call(&self, key: &str) -> Result<&'a Component, BuildError> {
         match self.get(key)? {
             Value::Call(c) => Ok(c),
-            other => Err(fault(self.item, format!("`{key}` should be an option, found {other:?}"))),
+            other => Err(fault(
+                self.item,
+                format!("`{key}` should be an option, found {other:?}"),
+            )),
         }
     }
 
     fn reference(&self, key: &str) -> Result<&'a str, BuildError> {
         match self.get(key)? {
             Value::Ref(id) => Ok(id),
-            other => Err(fault(self.item, format!("`{key}` should name an item, found {other:?}"))),
+            other => Err(fault(
+                self.item,
+                format!("`{key}` should name an item, found {other:?}"),
+            )),
         }
     }
 }
@@ -84,7 +96,10 @@ impl Worlds {
         if let Some(w) = self.mazes.get(id) {
             return Ok(w.clone());
         }
-        let maze = spec.mazes.get(id).ok_or_else(|| fault(id, "no such maze in the spec"))?;
+        let maze = spec
+            .mazes
+            .get(id)
+            .ok_or_else(|| fault(id, "no such maze in the spec"))?;
         let world = Arc::new(MazeWorld::new(maze, 0.0));
         self.mazes.insert(id.to_string(), world.clone());
         Ok(world)
@@ -97,7 +112,9 @@ pub fn open_field(width: u32, height: u32) -> spec::Maze {
         doc: None,
         width,
         height,
-        layout: spec::Layout::Blocks { rows: vec![".".repeat(width as usize); height as usize] },
+        layout: spec::Layout::Blocks {
+            rows: vec![".".repeat(width as usize); height as usize],
+        },
         starts: Vec::new(),
         goals: Vec::new(),
     }
@@ -117,7 +134,13 @@ pub fn env(spec: &Spec, id: &str, worlds: &mut Worlds) -> Result<Box<dyn GoalEnv
             let world = worlds.maze(spec, p.reference("world")?)?;
             let start = tile_rule(&p, "start", &world)?;
             let goals = tile_rule(&p, "goals", &world)?;
-            Ok(Box::new(GridMaze::new(world, frame(&p)?, start, goals, p.uint("max_steps")?)))
+            Ok(Box::new(GridMaze::new(
+                world,
+                frame(&p)?,
+                start,
+                goals,
+                p.uint("max_steps")?,
+            )))
         }
         "point_maze" => {
             let world = worlds.maze(spec, p.reference("world")?)?;
@@ -128,7 +151,13 @@ pub fn env(spec: &Spec, id: &str, worlds: &mut Worlds) -> Result<Box<dyn GoalEnv
             let world = Arc::new(MazeWorld::new(&open_field(p.uint("width")?, p.uint("height")?), 0.0));
             let max_steps = p.uint("max_steps")?;
             match p.call("motion")?.name.as_str() {
-                "grid" => Ok(Box::new(GridMaze::new(world, Frame::Centered, TileRule::UniformFree, TileRule::UniformFree, max_steps))),
+                "grid" => Ok(Box::new(GridMaze::new(
+                    world,
+                    Frame::Centered,
+                    TileRule::UniformFree,
+                    TileRule::UniformFree,
+                    max_steps,
+                ))),
                 _ => Ok(Box::new(PointMaze::new(
                     world,
                     PointSettings {
@@ -145,7 +174,10 @@ pub fn env(spec: &Spec, id: &str, worlds: &mut Worlds) -> Result<Box<dyn GoalEnv
                 ))),
             }
         }
-        other => Err(fault(id, format!("env kind `{other}` cannot be built yet by this version of reach"))),
+        other => Err(fault(
+            id,
+            format!("env kind `{other}` cannot be built yet by this version of reach"),
+        )),
     }
 }
 
@@ -155,7 +187,10 @@ fn tile_rule(p: &Params<'_>, key: &str, world: &MazeWorld) -> Result<TileRule, B
     match rule.name.as_str() {
         "uniform_free" => Ok(TileRule::UniformFree),
         "from_map" if !from_map.is_empty() => Ok(TileRule::OneOf(from_map.clone())),
-        "from_map" => Err(fault(p.item, format!("`{key}: from_map` but the maze has no such tile"))),
+        "from_map" => Err(fault(
+            p.item,
+            format!("`{key}: from_map` but the maze has no such tile"),
+        )),
         "fixed" => {
             let q = Params { item: p.item, c: rule };
             let tile = (q.uint("x")?, q.uint("y")?);
@@ -175,7 +210,11 @@ fn point_settings(p: &Params<'_>, world: &MazeWorld) -> Result<PointSettings, Bu
     let noise = match noise_call.name.as_str() {
         "none" => Noise::None,
         _ => {
-            let sigma = Params { item: p.item, c: noise_call }.float("sigma")?;
+            let sigma = Params {
+                item: p.item,
+                c: noise_call,
+            }
+            .float("sigma")?;
             if shared {
                 Noise::Scalar(sigma)
             } else {
@@ -193,14 +232,20 @@ fn point_settings(p: &Params<'_>, world: &MazeWorld) -> Result<PointSettings, Bu
         match rule.name.as_str() {
             "uniform_free" => Ok(PointRule::UniformFree),
             "from_map" if !from_map.is_empty() => Ok(PointRule::TileCentres(from_map.clone())),
-            "from_map" => Err(fault(p.item, format!("`{key}: from_map` but the maze has no such tile"))),
+            "from_map" => Err(fault(
+                p.item,
+                format!("`{key}: from_map` but the maze has no such tile"),
+            )),
             "fixed" => {
                 let q = Params { item: p.item, c: rule };
                 let at = Point::new(q.float("x")?, q.float("y")?);
                 let (w, h) = (f64::from(world.width), f64::from(world.height));
                 let map = frame.from_frame(at, w, h);
                 if world.inside_wall(map) {
-                    return Err(fault(p.item, format!("`{key}: fixed({}, {})` lies in a wall or outside the maze", at.x, at.y)));
+                    return Err(fault(
+                        p.item,
+                        format!("`{key}: fixed({}, {})` lies in a wall or outside the maze", at.x, at.y),
+                    ));
                 }
                 Ok(PointRule::Fixed(map))
             }

@@ -240,7 +240,7 @@ pub fn thin_map(name: &str, file: FileId, block: &TextBlock, whole: Span, out: &
                         Diagnostic::error(
                             "E0305",
                             format!(
-                                "corner `+` expected in thin-wall map `{name}` at line {}, column {}",
+                                "corner `+` expected in thin-wall map `{name}` at map line {}, column {}",
                                 r + 1,
                                 c + 1
                             ),
@@ -261,7 +261,7 @@ pub fn thin_map(name: &str, file: FileId, block: &TextBlock, whole: Span, out: &
                             Diagnostic::error(
                                 "E0306",
                                 format!(
-                                    "broken wall in thin-wall map `{name}` at line {}, column {}",
+                                    "broken wall in thin-wall map `{name}` at map line {}, column {}",
                                     r + 1,
                                     c + 2
                                 ),
@@ -292,7 +292,7 @@ pub fn thin_map(name: &str, file: FileId, block: &TextBlock, whole: Span, out: &
                         Diagnostic::error(
                             "E0305",
                             format!(
-                                "misplaced {} in thin-wall map `{name}` at line {}, column {}",
+                                "misplaced {} in thin-wall map `{name}` at map line {}, column {}",
                                 show(other),
                                 r + 1,
                                 c + 1
@@ -313,7 +313,7 @@ pub fn thin_map(name: &str, file: FileId, block: &TextBlock, whole: Span, out: &
                                 Diagnostic::error(
                                     "E0305",
                                     format!(
-                                        "misplaced {} in thin-wall map `{name}` at line {}, column {}",
+                                        "misplaced {} in thin-wall map `{name}` at map line {}, column {}",
                                         show(other),
                                         r + 1,
                                         c + 1
@@ -326,7 +326,7 @@ pub fn thin_map(name: &str, file: FileId, block: &TextBlock, whole: Span, out: &
                                 Diagnostic::error(
                                     "E0302",
                                     format!(
-                                        "unknown glyph {} in thin-wall map `{name}` at line {}, column {}",
+                                        "unknown glyph {} in thin-wall map `{name}` at map line {}, column {}",
                                         show(other),
                                         r + 1,
                                         c + 1

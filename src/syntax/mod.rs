@@ -60,7 +60,7 @@ fn parse_on_this_thread(file: FileId, text: &str) -> Parsed {
             }
         }
     };
-    match parse::parse_chunk(file, text, 0) {
+    match parse::parse_chunk(file, text, 0, "") {
         Ok(items) => Parsed {
             module: ast::Module { items },
             ..Parsed::default()
@@ -78,7 +78,7 @@ fn recover(file: FileId, text: &str, item_starts: &[usize], first: Diagnostic) -
     for pair in bounds.windows(2) {
         let (a, b) = (pair[0], pair[1]);
         let chunk = &text[a..b];
-        match parse::parse_chunk(file, chunk, a) {
+        match parse::parse_chunk(file, chunk, a, &text[b..]) {
             Ok(items) => parsed.module.items.extend(items),
             Err(d) => {
                 if let Some(name) = defined_name(chunk) {

@@ -42,9 +42,14 @@ static PRATT: LazyLock<PrattParser<Rule>> = LazyLock::new(|| {
 
 type R<T> = Result<T, Diagnostic>;
 
-/// Parse `text` (a slice of the file starting at byte `base`) as a whole file.
-pub(super) fn parse_chunk(file: FileId, text: &str, base: usize) -> R<Vec<Item>> {
-    let builder = Builder { file, base };
+/// Parse `text` (a slice of the file starting at byte `base`, followed in
+/// the file by `after`) as a whole file.
+pub(super) fn parse_chunk(file: FileId, text: &str, base: usize, after: &str) -> R<Vec<Item>> {
+    let builder = Builder {
+        file,
+        base,
+        after: after.to_string(),
+    };
     match ReachParser::parse(Rule::file, text) {
         Ok(mut pairs) => {
             let Some(file_pair) = pairs.next() else {
@@ -59,6 +64,9 @@ pub(super) fn parse_chunk(file: FileId, text: &str, base: usize) -> R<Vec<Item>>
 struct Builder {
     file: FileId,
     base: usize,
+    /// What follows the chunk in the file, so an error at the chunk's end
+    /// names the real next token rather than "end of file".
+    after: String,
 }
 
 /// Walks the children of one pair, keyword tokens left out.
@@ -69,13 +77,25 @@ struct Cursor<'i> {
 
 /// The children of a pair that carry meaning: keyword tokens are dropped.
 fn children(pair: Pair<Rule>) -> Vec<Pair<Rule>> {
-    pair.into_inner().filter(|p| !is_keyword_token(p.as_rule())).collect()
+    meaningful(pair).collect()
+}
+
+/// The children of a pair without keyword and punctuation tokens.
+fn meaningful(pair: Pair<'_, Rule>) -> impl Iterator<Item = Pair<'_, Rule>> {
+    pair.into_inner().filter(|p| !is_keyword_token(p.as_rule()))
 }
 
 fn is_keyword_token(rule: Rule) -> bool {
     matches!(
         rule,
-        Rule::kw_agent
+        Rule::colon
+            | Rule::equals
+            | Rule::comma
+            | Rule::arrow
+            | Rule::close_paren
+            | Rule::close_bracket
+            | Rule::close_brace
+            | Rule::kw_agent
             | Rule::kw_arena
             | Rule::kw_at
             | Rule::kw_box
@@ -222,7 +242,7 @@ impl Builder {
                 for child in children(target) {
                     match child.as_rule() {
                         Rule::ident => segments.push(self.ident(child)),
-                        Rule::use_group => group = Some(child.into_inner().map(|p| self.ident(p)).collect()),
+                        Rule::use_group => group = Some(meaningful(child).map(|p| self.ident(p)).collect()),
                         other => return Err(self.internal(self.span(&child), &format!("unexpected {other:?} in use"))),
                     }
                 }
@@ -254,7 +274,7 @@ impl Builder {
     }
 
     fn block(&self, pair: Pair<Rule>) -> R<Vec<Entry>> {
-        pair.into_inner().map(|entry| self.entry(entry)).collect()
+        meaningful(pair).map(|entry| self.entry(entry)).collect()
     }
 
     fn entry(&self, pair: Pair<Rule>) -> R<Entry> {
@@ -381,7 +401,7 @@ impl Builder {
         for child in children(pair) {
             match child.as_rule() {
                 Rule::ident => words.push(self.ident(child)),
-                Rule::event_args => args = child.into_inner().map(|p| self.ident(p)).collect(),
+                Rule::event_args => args = meaningful(child).map(|p| self.ident(p)).collect(),
                 Rule::event_at => at = children(child).into_iter().next().map(|p| self.ident(p)),
                 other => return Err(self.internal(self.span(&child), &format!("unexpected {other:?} in event"))),
             }
@@ -447,7 +467,7 @@ impl Builder {
             .map_postfix(|lhs, op| {
                 let lhs = lhs?;
                 let mut op_span = self.span(&op);
-                let unit_pair = op.into_inner().next();
+                let unit_pair = meaningful(op).next();
                 if let Some(u) = &unit_pair {
                     // Only the unit word: `unit_suffix` also spans the whitespace before its lookahead.
                     op_span = self.span(u);
@@ -487,7 +507,7 @@ impl Builder {
                     kind: ExprKind::Binary(binary, Box::new(lhs), Box::new(rhs)),
                 })
             })
-            .parse(pair.into_inner())
+            .parse(meaningful(pair))
     }
 
     fn primary(&self, pair: Pair<Rule>) -> R<Expr> {
@@ -522,9 +542,9 @@ impl Builder {
             Rule::bool => ExprKind::Bool(pair.as_str() == "true"),
             Rule::string => ExprKind::Str(self.string(pair)?),
             Rule::triple_string => ExprKind::Text(self.text_block(pair)),
-            Rule::list => ExprKind::List(pair.into_inner().map(|e| self.expr(e)).collect::<R<_>>()?),
+            Rule::list => ExprKind::List(meaningful(pair).map(|e| self.expr(e)).collect::<R<_>>()?),
             Rule::paren => {
-                let mut items: Vec<Expr> = pair.into_inner().map(|e| self.expr(e)).collect::<R<_>>()?;
+                let mut items: Vec<Expr> = meaningful(pair).map(|e| self.expr(e)).collect::<R<_>>()?;
                 if items.len() == 1 {
                     let mut inner = items.remove(0);
                     inner.span = span;
@@ -562,7 +582,7 @@ impl Builder {
 
     fn string(&self, pair: Pair<Rule>) -> R<String> {
         let span = self.span(&pair);
-        let inner = pair.into_inner().next().map(|p| p.as_str()).unwrap_or("");
+        let inner = meaningful(pair).next().map(|p| p.as_str()).unwrap_or("");
         let mut out = String::with_capacity(inner.len());
         let mut chars = inner.char_indices();
         while let Some((i, c)) = chars.next() {
@@ -592,7 +612,7 @@ impl Builder {
 
     fn text_block(&self, pair: Pair<Rule>) -> TextBlock {
         let start = self.span(&pair).start as usize + 3;
-        let raw = pair.into_inner().next().map(|p| p.as_str()).unwrap_or("");
+        let raw = meaningful(pair).next().map(|p| p.as_str()).unwrap_or("");
         let mut lines: Vec<(usize, &str)> = Vec::new();
         let mut offset = 0;
         for line in raw.split('\n') {
@@ -631,7 +651,15 @@ impl Builder {
             InputLocation::Pos(p) => p,
             InputLocation::Span((a, _)) => a,
         };
-        let (found, len) = token_at(text, at);
+        // At the end of a chunk, the token that follows it in the file.
+        let (found, at, len) = if at >= text.len() && !self.after.trim().is_empty() {
+            let skipped = self.after.len() - self.after.trim_start().len();
+            let (found, len) = token_at(self.after.trim_start(), 0);
+            (found, text.len() + skipped, len)
+        } else {
+            let (found, len) = token_at(text, at);
+            (found, at, len)
+        };
         let span = Span::new(self.file, self.base + at, self.base + at + len);
         let (expected, help) = match &error.variant {
             ErrorVariant::ParsingError { positives, .. } => describe_expected(positives, &found),
@@ -661,6 +689,22 @@ fn token_at(text: &str, at: usize) -> (String, usize) {
     let Some(first) = rest.chars().next() else {
         return ("end of file".to_string(), 0);
     };
+    if first.is_ascii_digit() {
+        let bytes = rest.as_bytes();
+        let mut len = 0;
+        while len < bytes.len() {
+            let b = bytes[len];
+            let exponent_sign = (b == b'+' || b == b'-') && len > 0 && matches!(bytes[len - 1], b'e' | b'E');
+            let dot = b == b'.' && bytes.get(len + 1).is_some_and(u8::is_ascii_digit);
+            if b.is_ascii_digit() || b == b'_' || b == b'e' || b == b'E' || dot || exponent_sign {
+                len += 1;
+            } else {
+                break;
+            }
+        }
+        let len = len.min(40);
+        return (format!("`{}`", &rest[..len]), len);
+    }
     if first.is_alphanumeric() || first == '_' {
         let len = rest
             .char_indices()
@@ -696,6 +740,31 @@ fn describe_expected(positives: &[Rule], found: &str) -> (String, Option<String>
         }
     }
     let has = |r: Rule| positives.contains(&r);
+    // A statement keyword the line was in the middle of is the one thing
+    // expected (`end with p 0.8`, `pretrain: 5 episodes in field`).
+    const STATEMENT_WORDS: [Rule; 6] = [
+        Rule::kw_p,
+        Rule::kw_in,
+        Rule::kw_size,
+        Rule::kw_radius,
+        Rule::kw_then,
+        Rule::kw_else,
+    ];
+    let statement_word = STATEMENT_WORDS.iter().find(|r| has(**r)).and_then(|r| friendly(*r));
+    if let Some(word) = statement_word {
+        names = vec![word];
+    }
+    // An entry starting with a name is a field far more often than a road edge.
+    if statement_word.is_none() && has(Rule::colon) && has(Rule::edge_arrow) {
+        names.retain(|n| *n != "`->` or `<->`");
+        names.push("`->` (a road edge)");
+    }
+    // When a separator or closing bracket would do, "an operator" or "a
+    // unit" are technically possible continuations but only noise.
+    const PUNCTUATION: [&str; 7] = ["`:`", "`=`", "`,`", "`->`", "`)`", "`]`", "`}`"];
+    if names.iter().any(|n| PUNCTUATION.contains(n)) {
+        names.retain(|n| *n != "an operator" && *n != "a unit (`steps` or `episodes`)");
+    }
     let help = if has(Rule::item) || has(Rule::EOI) && names.len() <= 1 {
         Some(
             "a file is a list of items: `use`, `let`, `maze`, `road`, `arena`, `env`, `rewards`, `agent`, `experiment`"
@@ -722,6 +791,21 @@ fn describe_expected(positives: &[Rule], found: &str) -> (String, Option<String>
 fn friendly(rule: Rule) -> Option<&'static str> {
     Some(match rule {
         Rule::item => "an item",
+        Rule::colon => "`:`",
+        Rule::equals => "`=`",
+        Rule::comma => "`,`",
+        Rule::arrow => "`->`",
+        Rule::close_paren => "`)`",
+        Rule::close_bracket => "`]`",
+        Rule::close_brace => "`}`",
+        Rule::kw_in => "`in`",
+        Rule::kw_size => "`size`",
+        Rule::kw_radius => "`radius`",
+        Rule::kw_p => "`p`",
+        Rule::kw_with => "`with`",
+        Rule::kw_at => "`at`",
+        Rule::kw_end => "`end`",
+        Rule::kw_step => "`step`",
         Rule::EOI => "the end of the file",
         Rule::ident | Rule::path => "a name",
         Rule::key => "a field name",

@@ -13,6 +13,8 @@
 
 mod grid;
 mod point;
+#[cfg(test)]
+mod tests;
 
 pub use grid::{GridBatch, GridMaze, TileRule};
 pub use point::{Dynamics, Noise, PointMaze, PointRule, PointSettings};

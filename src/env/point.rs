@@ -47,11 +47,18 @@ impl PointRule {
                 Point::new(f64::from(c) + 0.5, f64::from(r) + 0.5)
             }
             PointRule::UniformFree => {
+                // Redrawn while it lands inside a wall of some thickness (thin
+                // walls drawn as boxes reach into the tiles they separate).
                 let free = world.free_tiles();
-                let (c, r) = free[rng.random_range(0..free.len())];
-                let dx: f64 = rng.random_range(-0.5..0.5);
-                let dy: f64 = rng.random_range(-0.5..0.5);
-                Point::new(f64::from(c) + 0.5 + dx, f64::from(r) + 0.5 + dy)
+                loop {
+                    let (c, r) = free[rng.random_range(0..free.len())];
+                    let dx: f64 = rng.random_range(-0.5..0.5);
+                    let dy: f64 = rng.random_range(-0.5..0.5);
+                    let p = Point::new(f64::from(c) + 0.5 + dx, f64::from(r) + 0.5 + dy);
+                    if !world.inside_wall(p) {
+                        return p;
+                    }
+                }
             }
             PointRule::Fixed(p) => *p,
         }
@@ -133,7 +140,17 @@ impl PointMaze {
         let a = Vector::new(clip(a.x), clip(a.y));
         let d = self.s.frame.vector_to_map(a) * self.s.dt;
         let mut hit = false;
+        // Far from walls, the whole step is free: the same additions, no tests.
+        let end = self.pos + d * f64::from(self.s.substeps);
+        let margin = Vector::new(1e-9, 1e-9);
+        let lo = Point::new(self.pos.x.min(end.x), self.pos.y.min(end.y)) - margin;
+        let hi = Point::new(self.pos.x.max(end.x), self.pos.y.max(end.y)) + margin;
+        let clear = self.world.clear_box(lo, hi);
         for _ in 0..self.s.substeps {
+            if clear {
+                self.pos += d;
+                continue;
+            }
             match self.s.dynamics {
                 Dynamics::Reject => {
                     let q = self.pos + d;

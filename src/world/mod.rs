@@ -254,16 +254,45 @@ impl MazeWorld {
         false
     }
 
+    /// Whether no obstacle can touch the box `[min, max]`: every tile cell it
+    /// overlaps has an empty obstacle list and it lies inside the map. A
+    /// movement whose path stays in such a box needs no wall tests.
+    #[inline]
+    pub fn clear_box(&self, min: Point, max: Point) -> bool {
+        let (w, h) = (self.width as i64, self.height as i64);
+        if min.x <= 0.0 || min.y <= 0.0 || max.x >= w as f64 || max.y >= h as f64 {
+            return false;
+        }
+        let (c0, c1) = (min.x.floor() as i64, max.x.floor() as i64);
+        let (r0, r1) = (min.y.floor() as i64, max.y.floor() as i64);
+        for r in r0..=r1 {
+            for c in c0..=c1 {
+                let i = (r * w + c) as usize;
+                if self.cell_start[i] != self.cell_start[i + 1] {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
     /// Whether a point lies inside a wall (on its boundary counts) or outside the map.
     pub fn inside_wall(&self, p: Point) -> bool {
-        if !(0.0..=f64::from(self.width)).contains(&p.x) || !(0.0..=f64::from(self.height)).contains(&p.y) {
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        if !(0.0..=w).contains(&p.x) || !(0.0..=h).contains(&p.y) {
             return true;
         }
         let pp = parry2d_f64::math::Point::new(p.x, p.y);
-        self.obstacles.iter().any(|o| match o {
-            Obstacle::Block(b) => b.contains_local_point(&pp),
-            Obstacle::Thin(_) => false,
-        })
+        let c = (p.x.floor() as usize).min(self.width as usize - 1);
+        let r = (p.y.floor() as usize).min(self.height as usize - 1);
+        let i = r * self.width as usize + c;
+        let (a, b) = (self.cell_start[i] as usize, self.cell_start[i + 1] as usize);
+        self.cell_items[a..b]
+            .iter()
+            .any(|&o| match &self.obstacles[o as usize] {
+                Obstacle::Block(bx) => bx.contains_local_point(&pp),
+                Obstacle::Thin(_) => false,
+            })
     }
 }
 

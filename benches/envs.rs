@@ -1,0 +1,144 @@
+//! Environment stepping speed, single thread.
+//!
+//! - `grid_maze` on four_rooms: one env, and a batch of 8 copies;
+//! - `point_maze` on hard, RGL dynamics (reject) with σ = 1 scalar noise.
+//!
+//! Run with `cargo bench --bench envs`. Reference figures quoted in the
+//! issue for the same machine: a hand-written Python grid env 1.03 M steps/s,
+//! MiniGrid FourRooms 7.0 k steps/s, gymnasium-robotics PointMaze 37 k
+//! steps/s (not re-measured by this bench).
+
+use std::hint::black_box;
+use std::sync::Arc;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use rand::{Rng as _, SeedableRng};
+
+use reach::check::{check_source, MemoryLoader};
+use reach::env::{
+    Dynamics, GoalEnv, GridBatch, GridMaze, Noise, PointMaze, PointRule, PointSettings, Rng, StepOut, TileRule,
+};
+use reach::spec::Maze;
+use reach::world::{Frame, MazeWorld};
+
+fn stdlib_maze(name: &str) -> Maze {
+    let text = format!("use std::mazes::{{{name}}}\nenv e = point_maze({name})\n");
+    let spec = check_source("bench.reach", &text, &MemoryLoader::new())
+        .spec
+        .expect("stdlib maze checks");
+    spec.mazes.into_values().next().expect("one maze")
+}
+
+/// Pseudo-random actions, drawn before timing.
+fn actions(n: usize, seed: u64) -> Vec<usize> {
+    let mut rng = Rng::seed_from_u64(seed);
+    (0..n).map(|_| rng.random_range(0..4)).collect()
+}
+
+fn grid(c: &mut Criterion) {
+    let world = Arc::new(MazeWorld::new(&stdlib_maze("four_rooms"), 0.0));
+    let acts = actions(1 << 16, 1);
+    let mut group = c.benchmark_group("grid_maze four_rooms");
+    const STEPS: usize = 1 << 20;
+    group.throughput(Throughput::Elements(STEPS as u64));
+    group.bench_function("single env", |b| {
+        let mut env = GridMaze::new(
+            world.clone(),
+            Frame::Centered,
+            TileRule::UniformFree,
+            TileRule::UniformFree,
+            100,
+        );
+        let mut rng = Rng::seed_from_u64(2);
+        env.reset(&mut rng);
+        b.iter(|| {
+            let mut reached = 0u32;
+            for i in 0..STEPS {
+                let out = env.step_move(acts[i & (acts.len() - 1)]);
+                reached += out.events.0 & 1;
+                if out.truncated {
+                    env.reset(&mut rng);
+                }
+            }
+            black_box(reached)
+        })
+    });
+    group.bench_function("batch of 8", |b| {
+        let mut batch = GridBatch::new(world.clone(), 8, 100);
+        let mut rng = Rng::seed_from_u64(3);
+        for i in 0..8 {
+            batch.reset(i, &TileRule::UniformFree, &TileRule::UniformFree, &mut rng);
+        }
+        let mut out = [StepOut {
+            events: reach::env::Events::NONE,
+            truncated: false,
+        }; 8];
+        b.iter(|| {
+            let mut reached = 0u32;
+            for t in 0..STEPS / 8 {
+                let base = (t * 8) & (acts.len() - 1);
+                batch.step(&acts[base..base + 8], &mut out);
+                for (i, o) in out.iter().enumerate() {
+                    reached += o.events.0 & 1;
+                    if o.truncated {
+                        batch.reset(i, &TileRule::UniformFree, &TileRule::UniformFree, &mut rng);
+                    }
+                }
+            }
+            black_box(reached)
+        })
+    });
+    group.finish();
+}
+
+fn point(c: &mut Criterion) {
+    let world = Arc::new(MazeWorld::new(&stdlib_maze("hard"), 0.0));
+    let mut rng = Rng::seed_from_u64(4);
+    let acts: Vec<[f64; 2]> = (0..1 << 16)
+        .map(|_| [rng.random_range(-1.0..=1.0), rng.random_range(-1.0..=1.0)])
+        .collect();
+    let mut group = c.benchmark_group("point_maze hard");
+    const STEPS: usize = 1 << 16;
+    group.throughput(Throughput::Elements(STEPS as u64));
+    for (name, dynamics) in [("reject", Dynamics::Reject), ("slide", Dynamics::Slide)] {
+        group.bench_function(name, |b| {
+            let mut env = PointMaze::new(
+                world.clone(),
+                PointSettings {
+                    frame: Frame::Centered,
+                    noise: Noise::Scalar(1.0),
+                    dynamics,
+                    substeps: 10,
+                    dt: 0.1,
+                    start: PointRule::UniformFree,
+                    goals: PointRule::UniformFree,
+                    goal_threshold: 0.7,
+                    max_steps: 500,
+                },
+            );
+            let mut rng = Rng::seed_from_u64(5);
+            env.reset(&mut rng);
+            b.iter(|| {
+                let mut reached = 0u32;
+                for a in &acts {
+                    let out = env.step_action(*a, &mut rng);
+                    reached += out.events.0 & 1;
+                    if out.truncated {
+                        env.reset(&mut rng);
+                    }
+                }
+                black_box(reached)
+            })
+        });
+    }
+    group.finish();
+}
+
+fn cores(c: &mut Criterion) {
+    let n = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    println!("machine: {n} cores; all benches single-threaded");
+    let _ = c;
+}
+
+criterion_group!(benches, cores, grid, point);
+criterion_main!(benches);

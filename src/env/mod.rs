@@ -17,7 +17,7 @@ mod point;
 mod tests;
 
 pub use grid::{GridBatch, GridMaze, TileRule};
-pub use point::{Dynamics, Noise, PointMaze, PointRule, PointSettings};
+pub use point::{Dynamics, Noise, PointBatch, PointMaze, PointRule, PointSettings};
 
 use rand_chacha::ChaCha8Rng;
 

@@ -122,69 +122,121 @@ impl PointMaze {
 
     /// The dynamics, without the trait's dispatch.
     pub fn step_action(&mut self, action: [f64; 2], rng: &mut Rng) -> StepOut {
-        let mut a = Vector::new(action[0], action[1]);
-        match self.s.noise {
-            Noise::None => {}
-            Noise::Scalar(sigma) => {
-                let n: f64 = rng.sample(StandardNormal);
-                a += Vector::new(sigma * n, sigma * n);
-            }
-            Noise::PerAxis(sigma) => {
-                let nx: f64 = rng.sample(StandardNormal);
-                let ny: f64 = rng.sample(StandardNormal);
-                a += Vector::new(sigma * nx, sigma * ny);
-            }
+        let hit = advance(&self.world, &self.s, &mut self.pos, action, rng);
+        self.steps += 1;
+        outcome(&self.s, self.pos, self.goal, self.steps, hit)
+    }
+}
+
+/// Move `pos` by one noisy, clipped action in substeps; whether a wall stopped a substep.
+#[inline]
+fn advance(world: &MazeWorld, s: &PointSettings, pos: &mut Point, action: [f64; 2], rng: &mut Rng) -> bool {
+    let mut a = Vector::new(action[0], action[1]);
+    match s.noise {
+        Noise::None => {}
+        Noise::Scalar(sigma) => {
+            let n: f64 = rng.sample(StandardNormal);
+            a += Vector::new(sigma * n, sigma * n);
         }
-        // NaN actions move nowhere.
-        let clip = |v: f64| if v.is_nan() { 0.0 } else { v.clamp(-1.0, 1.0) };
-        let a = Vector::new(clip(a.x), clip(a.y));
-        let d = self.s.frame.vector_to_map(a) * self.s.dt;
-        let mut hit = false;
-        // Far from walls, the whole step is free: the same additions, no tests.
-        let end = self.pos + d * f64::from(self.s.substeps);
-        let margin = Vector::new(1e-9, 1e-9);
-        let lo = Point::new(self.pos.x.min(end.x), self.pos.y.min(end.y)) - margin;
-        let hi = Point::new(self.pos.x.max(end.x), self.pos.y.max(end.y)) + margin;
-        let clear = self.world.clear_box(lo, hi);
-        for _ in 0..self.s.substeps {
-            if clear {
-                self.pos += d;
-                continue;
+        Noise::PerAxis(sigma) => {
+            let nx: f64 = rng.sample(StandardNormal);
+            let ny: f64 = rng.sample(StandardNormal);
+            a += Vector::new(sigma * nx, sigma * ny);
+        }
+    }
+    // NaN actions move nowhere.
+    let clip = |v: f64| if v.is_nan() { 0.0 } else { v.clamp(-1.0, 1.0) };
+    let a = Vector::new(clip(a.x), clip(a.y));
+    let d = s.frame.vector_to_map(a) * s.dt;
+    // Far from walls, the whole step is free: the same additions, no tests.
+    let end = *pos + d * f64::from(s.substeps);
+    let margin = Vector::new(1e-9, 1e-9);
+    let lo = Point::new(pos.x.min(end.x), pos.y.min(end.y)) - margin;
+    let hi = Point::new(pos.x.max(end.x), pos.y.max(end.y)) + margin;
+    if world.clear_box(lo, hi) {
+        for _ in 0..s.substeps {
+            *pos += d;
+        }
+        return false;
+    }
+    let mut hit = false;
+    for _ in 0..s.substeps {
+        match s.dynamics {
+            Dynamics::Reject => {
+                let q = *pos + d;
+                if world.blocked(*pos, q) {
+                    hit = true;
+                } else {
+                    *pos = q;
+                }
             }
-            match self.s.dynamics {
-                Dynamics::Reject => {
-                    let q = self.pos + d;
-                    if self.world.blocked(self.pos, q) {
+            Dynamics::Slide => {
+                for axis in [Vector::new(d.x, 0.0), Vector::new(0.0, d.y)] {
+                    let q = *pos + axis;
+                    if world.blocked(*pos, q) {
                         hit = true;
                     } else {
-                        self.pos = q;
-                    }
-                }
-                Dynamics::Slide => {
-                    for axis in [Vector::new(d.x, 0.0), Vector::new(0.0, d.y)] {
-                        let q = self.pos + axis;
-                        if self.world.blocked(self.pos, q) {
-                            hit = true;
-                        } else {
-                            self.pos = q;
-                        }
+                        *pos = q;
                     }
                 }
             }
         }
-        self.steps += 1;
-        let mut events = Events::NONE;
-        if hit {
-            events = events.with(maze_event::HIT_WALL);
+    }
+    hit
+}
+
+#[inline]
+fn outcome(s: &PointSettings, pos: Point, goal: Point, steps: u32, hit: bool) -> StepOut {
+    let mut events = Events::NONE;
+    if hit {
+        events = events.with(maze_event::HIT_WALL);
+    }
+    if (pos - goal).norm() < s.goal_threshold {
+        events = events.with(maze_event::REACH_GOAL);
+    }
+    let truncated = steps >= s.max_steps;
+    if truncated {
+        events = events.with(maze_event::TIMEOUT);
+    }
+    StepOut { events, truncated }
+}
+
+/// N point mazes over one world and one set of settings, stepped together,
+/// state as flat arrays (map coordinates).
+#[derive(Clone, Debug)]
+pub struct PointBatch {
+    world: Arc<MazeWorld>,
+    s: PointSettings,
+    pub pos: Vec<Point>,
+    pub goal: Vec<Point>,
+    pub steps: Vec<u32>,
+}
+
+impl PointBatch {
+    pub fn new(world: Arc<MazeWorld>, settings: PointSettings, copies: usize) -> PointBatch {
+        PointBatch {
+            world,
+            s: settings,
+            pos: vec![Point::origin(); copies],
+            goal: vec![Point::origin(); copies],
+            steps: vec![0; copies],
         }
-        if (self.pos - self.goal).norm() < self.s.goal_threshold {
-            events = events.with(maze_event::REACH_GOAL);
+    }
+
+    /// Reset copy `i`.
+    pub fn reset(&mut self, i: usize, rng: &mut Rng) {
+        self.pos[i] = self.s.start.draw(&self.world, rng);
+        self.goal[i] = self.s.goals.draw(&self.world, rng);
+        self.steps[i] = 0;
+    }
+
+    /// Step every copy with one shared random stream, copies in order; no allocation.
+    pub fn step(&mut self, actions: &[[f64; 2]], rng: &mut Rng, out: &mut [StepOut]) {
+        for (i, (a, o)) in actions.iter().zip(out.iter_mut()).enumerate() {
+            let hit = advance(&self.world, &self.s, &mut self.pos[i], *a, rng);
+            self.steps[i] += 1;
+            *o = outcome(&self.s, self.pos[i], self.goal[i], self.steps[i], hit);
         }
-        let truncated = self.steps >= self.s.max_steps;
-        if truncated {
-            events = events.with(maze_event::TIMEOUT);
-        }
-        StepOut { events, truncated }
     }
 }
 

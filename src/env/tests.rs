@@ -284,3 +284,43 @@ fn point_goal_is_reached_within_the_threshold() {
     assert_eq!(d, [3.5 - 4.0, 2.0 - 3.5]);
     assert!((env.signal(0) - 0.5).abs() < 1e-12);
 }
+
+#[test]
+fn point_batch_matches_single_envs_on_one_stream() {
+    let world = maze(&ROOM);
+    let settings = point::PointSettings {
+        frame: Frame::Centered,
+        noise: Noise::Scalar(1.0),
+        dynamics: Dynamics::Reject,
+        substeps: 10,
+        dt: 0.1,
+        start: PointRule::UniformFree,
+        goals: PointRule::UniformFree,
+        goal_threshold: 0.7,
+        max_steps: 1000,
+    };
+    let mut batch = PointBatch::new(world.clone(), settings.clone(), 4);
+    let mut singles: Vec<PointMaze> = (0..4)
+        .map(|_| PointMaze::new(world.clone(), settings.clone()))
+        .collect();
+    let (mut r1, mut r2) = (rng(11), rng(11));
+    for (i, s) in singles.iter_mut().enumerate() {
+        batch.reset(i, &mut r1);
+        s.reset(&mut r2);
+    }
+    let mut out = vec![
+        StepOut {
+            events: Events::NONE,
+            truncated: false
+        };
+        4
+    ];
+    for t in 0..200 {
+        let actions: Vec<[f64; 2]> = (0..4).map(|i| [((t + i) % 3) as f64 - 1.0, 0.5]).collect();
+        batch.step(&actions, &mut r1, &mut out);
+        for (i, s) in singles.iter_mut().enumerate() {
+            assert_eq!(s.step_action(actions[i], &mut r2), out[i]);
+            assert_eq!(s.position(), batch.pos[i], "copy {i} at step {t}");
+        }
+    }
+}

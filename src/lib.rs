@@ -7,6 +7,7 @@ pub mod check;
 pub mod diag;
 pub mod env;
 pub mod registry;
+pub mod render;
 pub mod span;
 pub mod spec;
 pub mod stdlib;

@@ -3,7 +3,7 @@
 //! Exit codes: 0 success, 1 the script has errors, 2 usage or I/O errors.
 
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use reach::check::{self, Checked, DiskLoader};
 use reach::diag::{render_human, render_json, ColorMode};
 use reach::registry::{describe_signature, Family, Registry};
+use reach::render::{image_size, Format, Options, RenderError, Scene};
 
 #[derive(Parser)]
 #[command(
@@ -45,6 +46,18 @@ enum Command {
     },
     /// List the registered components, or describe one with its parameters.
     Help { name: Option<String> },
+    /// Draw a maze (or the maze world of an env) to PNG or SVG, or as ASCII.
+    Render {
+        file: PathBuf,
+        /// A maze or env of the script, an imported name, or an id such as `std::mazes::hard`.
+        item: String,
+        /// The picture to write: `.png` or `.svg`.
+        #[arg(short, long, required_unless_present = "ascii", conflicts_with = "ascii")]
+        output: Option<PathBuf>,
+        /// Print the map as text instead (`#`/`.`/`S`/`G` rows, or `+--+` thin walls).
+        #[arg(long)]
+        ascii: bool,
+    },
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -103,7 +116,48 @@ fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Help { name } => help(name.as_deref()),
+        Command::Render {
+            file,
+            item,
+            output,
+            ascii,
+        } => render(cli, file, item, output.as_deref(), *ascii),
     }
+}
+
+fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool) -> anyhow::Result<ExitCode> {
+    if let Some(path) = output {
+        if Format::from_path(path).is_none() {
+            anyhow::bail!(RenderError::UnknownFormat(path.to_path_buf()));
+        }
+    }
+    let checked = check::check_path(file, &DiskLoader)?;
+    report(cli, &checked)?;
+    if checked.spec.is_none() {
+        return Ok(ExitCode::from(1));
+    }
+    let found = reach::render::find(&checked, item, &DiskLoader)?;
+    match output {
+        Some(path) if !ascii => {
+            let options = Options::default();
+            let (w, h) = image_size(&found.maze, &options)?;
+            reach::render::write(&Scene::new(found.maze.clone()), &options, path)?;
+            let (tw, th) = (found.maze.width, found.maze.height);
+            println!(
+                "wrote `{}`: {}, {tw} x {th} tiles, {w} x {h} px",
+                path.display(),
+                found.what
+            );
+        }
+        _ => {
+            let text = reach::render::ascii(&found.maze);
+            for note in &text.notes {
+                eprintln!("warning: {note}");
+            }
+            std::io::stdout().lock().write_all(text.text.as_bytes())?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Print diagnostics to stderr in the chosen format.

@@ -155,9 +155,14 @@ experiment x { env: e, agents: [a], budget: 10 steps }
 "#;
     let checked = check_source("lab/main.reach", main, &loader);
     assert!(checked.diagnostics.is_empty(), "{:?}", checked.diagnostics);
-    let spec = checked.spec.expect("no errors");
-    // Only what the root uses is in the spec, under a qualified id.
-    assert_eq!(spec.mazes.keys().collect::<Vec<_>>(), ["worlds/mazes.reach::corridor"]);
+    let spec = checked.spec.clone().expect("no errors");
+    // What the root can name is in the spec, under qualified ids.
+    assert_eq!(
+        spec.mazes.keys().collect::<Vec<_>>(),
+        ["worlds/mazes.reach::corridor", "worlds/mazes.reach::unused"]
+    );
+    assert_eq!(checked.names["corridor"], "worlds/mazes.reach::corridor");
+    assert_eq!(checked.names["e"], "e");
     assert_eq!(
         spec.envs["e"].kind.params["world"],
         Value::Ref("worlds/mazes.reach::corridor".into())

@@ -79,6 +79,10 @@ pub struct Checked {
     pub diagnostics: Vec<Diagnostic>,
     /// Present exactly when there are no errors.
     pub spec: Option<Spec>,
+    /// Every item name the root script can use — its own items and what it
+    /// imports — with the item's spec id (`four_rooms` →
+    /// `std::mazes::four_rooms`). Lets are not items and are not listed.
+    pub names: BTreeMap<String, String>,
 }
 
 impl Checked {
@@ -122,6 +126,7 @@ fn check_bytes(display: &str, path: &Path, bytes: Vec<u8>, loader: &dyn Loader) 
     checker.load_root(display, path, bytes);
     checker.check_items();
     let spec = checker.collect_spec(display);
+    let names = checker.root_names();
     let Checker { sources, mut diags, .. } = checker;
     // Source order: file by file in load order, then by position.
     diags.sort_by_key(|d| d.primary_span().map(|s| (s.file, s.start, s.end)));
@@ -130,6 +135,7 @@ fn check_bytes(display: &str, path: &Path, bytes: Vec<u8>, loader: &dyn Loader) 
         sources,
         diagnostics: diags,
         spec: if has_errors { None } else { Some(spec) },
+        names,
     }
 }
 
@@ -257,19 +263,24 @@ impl<'l> Checker<'l> {
         }
     }
 
+    /// The root module's scope, items only.
+    fn root_bindings(&self) -> impl Iterator<Item = (&String, Binding)> + '_ {
+        self.modules
+            .iter()
+            .filter(|m| m.root)
+            .flat_map(|m| m.scope.iter().map(|(n, b)| (n, *b)))
+            .filter(|(_, b)| matches!(self.item(*b).kind, ast::ItemKind::Def(_)))
+    }
+
+    fn root_names(&self) -> BTreeMap<String, String> {
+        self.root_bindings().map(|(n, b)| (n.clone(), self.id(b))).collect()
+    }
+
     fn collect_spec(&self, source: &str) -> Spec {
-        // The root module's items and, transitively, what they use.
+        // What the root script can name (its items and its imports) and,
+        // transitively, what those use.
         let mut wanted: BTreeSet<Binding> = BTreeSet::new();
-        let mut queue: Vec<Binding> = Vec::new();
-        for (m, module) in self.modules.iter().enumerate() {
-            if module.root {
-                for (i, item) in module.items.iter().enumerate() {
-                    if matches!(item.kind, ast::ItemKind::Def(_)) {
-                        queue.push(Binding { module: m, item: i });
-                    }
-                }
-            }
-        }
+        let mut queue: Vec<Binding> = self.root_bindings().map(|(_, b)| b).collect();
         while let Some(b) = queue.pop() {
             if wanted.insert(b) {
                 if let Some(deps) = self.deps.get(&b) {

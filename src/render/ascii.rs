@@ -1,0 +1,175 @@
+//! Mazes back to text, in the language's own map syntax: a block map prints
+//! as `#` `.` `S` `G` rows, a thin-wall maze as `+--+` corner lines and `|`
+//! cell lines. Pasted into `map: """…"""` or `thin: """…"""`, the text checks
+//! back to the same maze.
+
+use crate::spec::{Layout, Maze, Point, Segment};
+
+/// A maze as text, and what the text could not show.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ascii {
+    /// One line per map line, each ending in a newline.
+    pub text: String,
+    /// Walls off the tile grid, start and goal on one block tile, and the
+    /// like: one sentence each, for a warning.
+    pub notes: Vec<String>,
+}
+
+/// Print `maze` in map syntax.
+pub fn ascii(maze: &Maze) -> Ascii {
+    let (w, h) = (maze.width as usize, maze.height as usize);
+    let mut notes = Vec::new();
+    let mut starts = vec![false; w * h];
+    let mut goals = vec![false; w * h];
+    for (list, marks, what) in [(&maze.starts, &mut starts, "start"), (&maze.goals, &mut goals, "goal")] {
+        for p in list {
+            match tile(p, w, h) {
+                Some((c, r)) => marks[r * w + c] = true,
+                None => notes.push(format!("the {what} ({}, {}) is not a tile of the map", p.x, p.y)),
+            }
+        }
+    }
+    let text = match &maze.layout {
+        Layout::Blocks { rows } => {
+            let mut text = String::with_capacity((w + 1) * h);
+            for r in 0..h {
+                let row = rows.get(r).map(|s| s.as_bytes()).unwrap_or(&[]);
+                for c in 0..w {
+                    let i = r * w + c;
+                    let glyph = match (starts[i], goals[i]) {
+                        (true, true) => {
+                            notes.push(format!(
+                                "tile ({c}, {r}) is both a start and a goal; a block map shows it as `S`"
+                            ));
+                            'S'
+                        }
+                        (true, false) => 'S',
+                        (false, true) => 'G',
+                        (false, false) if row.get(c) == Some(&b'#') => '#',
+                        (false, false) => '.',
+                    };
+                    text.push(glyph);
+                }
+                text.push('\n');
+            }
+            text
+        }
+        Layout::Walls { segments } => thin(w, h, segments, &starts, &goals, &mut notes),
+    };
+    Ascii { text, notes }
+}
+
+/// The tile `(col, row)` a point names, when it is a whole tile of the map.
+fn tile(p: &Point, w: usize, h: usize) -> Option<(usize, usize)> {
+    let ok = |v: f64, n: usize| v.is_finite() && v >= 0.0 && v < n as f64;
+    (ok(p.x, w) && ok(p.y, h)).then_some((p.x as usize, p.y as usize))
+}
+
+fn thin(w: usize, h: usize, segments: &[Segment], starts: &[bool], goals: &[bool], notes: &mut Vec<String>) -> String {
+    // horizontal[y * w + k]: the edge from (k, y) to (k + 1, y), y in 0..=h.
+    // vertical[r * (w + 1) + x]: the edge from (x, r) to (x, r + 1), x in 0..=w.
+    let mut horizontal = vec![false; w * (h + 1)];
+    let mut vertical = vec![false; (w + 1) * h];
+    let grid = |v: f64, n: usize| v.is_finite() && v.fract() == 0.0 && v >= 0.0 && v <= n as f64;
+    for s in segments {
+        let (a, b) = (s.from, s.to);
+        let on_grid = grid(a.x, w) && grid(b.x, w) && grid(a.y, h) && grid(b.y, h);
+        if on_grid && a.y == b.y && a.x != b.x {
+            let y = a.y as usize;
+            for k in a.x.min(b.x) as usize..a.x.max(b.x) as usize {
+                horizontal[y * w + k] = true;
+            }
+        } else if on_grid && a.x == b.x && a.y != b.y {
+            let x = a.x as usize;
+            for r in a.y.min(b.y) as usize..a.y.max(b.y) as usize {
+                vertical[r * (w + 1) + x] = true;
+            }
+        } else {
+            notes.push(format!(
+                "the wall ({}, {}) -> ({}, {}) does not run along tile edges and is left out",
+                a.x, a.y, b.x, b.y
+            ));
+        }
+    }
+    let mut text = String::with_capacity((3 * w + 2) * (2 * h + 1));
+    for y in 0..=h {
+        let mut line = String::with_capacity(3 * w + 1);
+        line.push('+');
+        for k in 0..w {
+            line.push_str(if horizontal[y * w + k] { "--+" } else { "  +" });
+        }
+        text.push_str(&line);
+        text.push('\n');
+        if y == h {
+            break;
+        }
+        line.clear();
+        for x in 0..=w {
+            line.push(if vertical[y * (w + 1) + x] { '|' } else { ' ' });
+            if x < w {
+                let i = y * w + x;
+                line.push_str(match (starts[i], goals[i]) {
+                    (true, true) => "SG",
+                    (true, false) => "S ",
+                    (false, true) => "G ",
+                    (false, false) => "  ",
+                });
+            }
+        }
+        text.push_str(line.trim_end());
+        text.push('\n');
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point { x, y }
+    }
+
+    #[test]
+    fn block_maps_print_their_glyphs() {
+        let maze = Maze {
+            doc: None,
+            width: 4,
+            height: 2,
+            layout: Layout::Blocks {
+                rows: vec!["#..#".into(), "...".into()],
+            },
+            starts: vec![p(1.0, 0.0)],
+            goals: vec![p(2.0, 1.0), p(9.0, 9.0)],
+        };
+        let out = ascii(&maze);
+        assert_eq!(out.text, "#S.#\n..G.\n");
+        assert_eq!(out.notes.len(), 1, "{:?}", out.notes);
+    }
+
+    #[test]
+    fn thin_walls_print_as_corners_and_bars() {
+        let seg = |a: (f64, f64), b: (f64, f64)| Segment {
+            from: p(a.0, a.1),
+            to: p(b.0, b.1),
+        };
+        let maze = Maze {
+            doc: None,
+            width: 2,
+            height: 2,
+            layout: Layout::Walls {
+                segments: vec![
+                    seg((0.0, 0.0), (2.0, 0.0)),
+                    seg((2.0, 0.0), (2.0, 2.0)),
+                    seg((1.0, 1.0), (2.0, 1.0)),
+                    seg((0.5, 0.0), (1.5, 2.0)),
+                ],
+            },
+            starts: vec![p(0.0, 0.0)],
+            goals: vec![p(0.0, 0.0), p(1.0, 1.0)],
+        };
+        let out = ascii(&maze);
+        assert_eq!(out.text, "+--+--+\n SG   |\n+  +--+\n    G |\n+  +  +\n");
+        assert_eq!(out.notes.len(), 1, "the diagonal wall: {:?}", out.notes);
+    }
+}

@@ -1,0 +1,735 @@
+//! Pictures of mazes: PNG and SVG through plotters, and ASCII for the
+//! terminal.
+//!
+//! What is drawn is a [`Scene`]: a [`spec::Maze`] plus optional overlays the
+//! runtime fills in (trajectories, a planner's graph). Everything is plain
+//! data in **map coordinates** (tile units, x to the right, y down from the
+//! top-left corner, as in the spec); an env working in another frame converts
+//! with [`crate::world::Frame::from_frame`] before handing points over.
+//!
+//! A scene is first laid out as a list of pixel shapes ([`layout`]), then
+//! painted on a plotters backend chosen by the output's extension. Nothing
+//! depends on time, randomness or hash order, so the same scene gives the
+//! same bytes.
+//!
+//! - Free tiles are white; wall tiles are filled dark squares, thin walls
+//!   (`thin:` maps and `wall` segments) dark bars of a quarter tile with
+//!   square ends. The map's edge, always a boundary, is a light grey outline.
+//! - Start tiles are green squares, goal candidate tiles orange discs.
+//! - Graph edges are grey lines, pruned or failed ones red; nodes are indigo
+//!   dots. Trajectories are coloured polylines (one colour each, cycling),
+//!   with a dot at their first point and a diamond at their goal.
+//!
+//! [`find`] resolves the item a user names on the command line; [`ascii`]
+//! writes the maps back in the language's own map syntax.
+
+mod ascii;
+mod find;
+
+pub use ascii::{ascii, Ascii};
+pub use find::{find, FindError, Found};
+
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::{
+    BitMapBackend, Circle, DrawingArea, DrawingBackend, IntoDrawingArea, PathElement, Polygon, RGBColor, Rectangle,
+    SVGBackend, ShapeStyle,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::spec::{self, Layout};
+
+/// What to draw: a maze and the overlays on it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    pub maze: spec::Maze,
+    /// Paths taken, drawn on top of everything, in list order.
+    pub trajectories: Vec<Trajectory>,
+    /// A planner's graph (RGL's reachability graph, SGM's, SoRB's).
+    pub graph: Option<Graph>,
+}
+
+impl Scene {
+    /// The maze alone.
+    pub fn new(maze: spec::Maze) -> Scene {
+        Scene {
+            maze,
+            trajectories: Vec::new(),
+            graph: None,
+        }
+    }
+}
+
+/// A path through the maze, in map coordinates.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    pub points: Vec<spec::Point>,
+    /// The goal the episode was given, if any: drawn as a diamond.
+    pub goal: Option<spec::Point>,
+}
+
+/// A graph over the maze: nodes in map coordinates, edges by node index.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Graph {
+    pub nodes: Vec<spec::Point>,
+    pub edges: Vec<Edge>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Edge {
+    pub from: usize,
+    pub to: usize,
+    /// Pruned, or failed when the agent tried it: drawn in red.
+    pub failed: bool,
+}
+
+/// Pixel scale and size limits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Options {
+    /// Pixels per tile when the picture fits in `max_px`.
+    pub tile_px: u32,
+    /// The longest side of the map in pixels; larger mazes get fewer pixels
+    /// per tile (a whole number while at least 1). Thin-wall maps add a
+    /// margin of one wall thickness on each side.
+    pub max_px: u32,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            tile_px: 12,
+            max_px: 4096,
+        }
+    }
+}
+
+/// The output formats, chosen by file extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Png,
+    Svg,
+}
+
+impl Format {
+    /// `.png` or `.svg` (any case).
+    pub fn from_path(path: &Path) -> Option<Format> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "png" => Some(Format::Png),
+            "svg" => Some(Format::Svg),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Debug)]
+pub enum RenderError {
+    /// The maze has no tiles.
+    Empty { width: u32, height: u32 },
+    /// A graph edge names a node that does not exist.
+    BadEdge { edge: usize, node: usize, nodes: usize },
+    /// The output extension is neither `.png` nor `.svg`.
+    UnknownFormat(PathBuf),
+    /// Writing the file failed.
+    Write { path: PathBuf, reason: String },
+    /// The drawing backend failed.
+    Draw(String),
+}
+
+impl std::fmt::Display for RenderError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RenderError::Empty { width, height } => {
+                write!(f, "the maze is {width} x {height} tiles: there is nothing to draw")
+            }
+            RenderError::BadEdge { edge, node, nodes } => write!(
+                f,
+                "graph edge {edge} refers to node {node}, but the graph has {nodes} node(s)"
+            ),
+            RenderError::UnknownFormat(path) => write!(
+                f,
+                "cannot tell the picture format of `{}`: use a `.png` or `.svg` file name",
+                path.display()
+            ),
+            RenderError::Write { path, reason } => write!(f, "cannot write `{}`: {reason}", path.display()),
+            RenderError::Draw(reason) => write!(f, "drawing failed: {reason}"),
+        }
+    }
+}
+
+impl std::error::Error for RenderError {}
+
+// ------------------------------------------------------------ colours
+
+/// Free tiles and the background.
+pub const FREE: (u8, u8, u8) = (0xFF, 0xFF, 0xFF);
+/// Wall tiles and thin walls.
+pub const WALL: (u8, u8, u8) = (0x26, 0x32, 0x38);
+/// The map's edge.
+pub const EDGE: (u8, u8, u8) = (0xB0, 0xBE, 0xC5);
+pub const START: (u8, u8, u8) = (0x2E, 0x9D, 0x46);
+pub const GOAL: (u8, u8, u8) = (0xF5, 0x7C, 0x00);
+pub const GRAPH_EDGE: (u8, u8, u8) = (0x90, 0xA4, 0xAE);
+pub const FAILED_EDGE: (u8, u8, u8) = (0xE5, 0x39, 0x35);
+pub const NODE: (u8, u8, u8) = (0x39, 0x49, 0xAB);
+/// Trajectory colours, used in turn.
+pub const TRAJECTORY: [(u8, u8, u8); 6] = [
+    (0x1E, 0x88, 0xE5),
+    (0x8E, 0x24, 0xAA),
+    (0x00, 0xAC, 0xC1),
+    (0x6D, 0x4C, 0x41),
+    (0xD8, 0x1B, 0x60),
+    (0x7C, 0xB3, 0x42),
+];
+
+// ------------------------------------------------------------ layout
+
+/// One pixel shape. Rectangles are half-open: `x0..x1` × `y0..y1`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    Rect {
+        x0: i32,
+        y0: i32,
+        x1: i32,
+        y1: i32,
+        color: (u8, u8, u8),
+        filled: bool,
+    },
+    Polygon {
+        points: Vec<(i32, i32)>,
+        color: (u8, u8, u8),
+    },
+    Circle {
+        centre: (i32, i32),
+        radius: u32,
+        color: (u8, u8, u8),
+    },
+    Line {
+        points: Vec<(i32, i32)>,
+        color: (u8, u8, u8),
+        width: u32,
+    },
+}
+
+/// A scene laid out in pixels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Picture {
+    pub width: u32,
+    pub height: u32,
+    pub shapes: Vec<Shape>,
+}
+
+/// Map → pixel mapping.
+#[derive(Clone, Copy)]
+struct Pixels {
+    scale: f64,
+    pad: i32,
+}
+
+impl Pixels {
+    fn at(self, v: f64) -> i32 {
+        // Far-off points (a hand-edited spec, a diverged trajectory) are
+        // clamped well outside the picture, so pixel arithmetic cannot overflow.
+        const FAR: f64 = (1 << 24) as f64;
+        self.pad + (v * self.scale).round().clamp(-FAR, FAR) as i32
+    }
+
+    fn point(self, p: spec::Point) -> Option<(i32, i32)> {
+        (p.x.is_finite() && p.y.is_finite()).then(|| (self.at(p.x), self.at(p.y)))
+    }
+
+    /// A length of `fraction` tiles, at least `min` pixels.
+    fn len(self, fraction: f64, min: u32) -> u32 {
+        ((self.scale * fraction).round() as u32).max(min)
+    }
+}
+
+fn pixels(maze: &spec::Maze, options: &Options) -> Result<(Pixels, u32, u32), RenderError> {
+    let (w, h) = (maze.width, maze.height);
+    if w == 0 || h == 0 {
+        return Err(RenderError::Empty { width: w, height: h });
+    }
+    let fit = f64::from(options.max_px.max(1)) / f64::from(w.max(h));
+    let tile = f64::from(options.tile_px.max(1));
+    let scale = if fit >= tile {
+        tile
+    } else if fit >= 1.0 {
+        fit.floor()
+    } else {
+        fit
+    };
+    let pad = match maze.layout {
+        Layout::Blocks { .. } => 0,
+        Layout::Walls { .. } => wall_thickness(scale) as i32,
+    };
+    let px = Pixels { scale, pad };
+    let side = |n: u32| (f64::from(n) * scale).round() as u32 + 2 * pad as u32;
+    Ok((px, side(w), side(h)))
+}
+
+fn wall_thickness(scale: f64) -> u32 {
+    ((scale / 4.0).round() as u32).max(1)
+}
+
+/// The picture's size in pixels for `maze`.
+pub fn image_size(maze: &spec::Maze, options: &Options) -> Result<(u32, u32), RenderError> {
+    pixels(maze, options).map(|(_, w, h)| (w, h))
+}
+
+/// A tile `(col, row)` from a point, when it lies on the map.
+fn tile_of(p: &spec::Point, maze: &spec::Maze) -> Option<(u32, u32)> {
+    let inside = |v: f64, n: u32| v.is_finite() && v >= 0.0 && v < f64::from(n);
+    (inside(p.x, maze.width) && inside(p.y, maze.height)).then_some((p.x as u32, p.y as u32))
+}
+
+/// Lay the scene out in pixels: the shapes, back to front.
+pub fn layout(scene: &Scene, options: &Options) -> Result<Picture, RenderError> {
+    let maze = &scene.maze;
+    let (px, width, height) = pixels(maze, options)?;
+    let mut shapes = vec![Shape::Rect {
+        x0: 0,
+        y0: 0,
+        x1: width as i32,
+        y1: height as i32,
+        color: FREE,
+        filled: true,
+    }];
+    let (mx1, my1) = (px.at(f64::from(maze.width)), px.at(f64::from(maze.height)));
+    shapes.push(Shape::Rect {
+        x0: px.pad,
+        y0: px.pad,
+        x1: mx1 - 1,
+        y1: my1 - 1,
+        color: EDGE,
+        filled: false,
+    });
+    // A tile's pixel box, at least one pixel wide even when tiles are smaller.
+    let tile_box = |c: u32, r: u32| {
+        let (x0, y0) = (px.at(f64::from(c)), px.at(f64::from(r)));
+        let x1 = px.at(f64::from(c) + 1.0).max(x0 + 1);
+        let y1 = px.at(f64::from(r) + 1.0).max(y0 + 1);
+        (x0, y0, x1, y1)
+    };
+    match &maze.layout {
+        Layout::Blocks { rows } => {
+            for (r, row) in rows.iter().enumerate().take(maze.height as usize) {
+                for (c, b) in row.bytes().enumerate().take(maze.width as usize) {
+                    if b == b'#' {
+                        let (x0, y0, x1, y1) = tile_box(c as u32, r as u32);
+                        shapes.push(Shape::Rect {
+                            x0,
+                            y0,
+                            x1,
+                            y1,
+                            color: WALL,
+                            filled: true,
+                        });
+                    }
+                }
+            }
+        }
+        Layout::Walls { segments } => {
+            let t = wall_thickness(px.scale);
+            for s in segments {
+                if let Some(shape) = thin_wall(px, s, t) {
+                    shapes.push(shape);
+                }
+            }
+        }
+    }
+    let inset = if px.scale >= 6.0 { px.len(0.1, 1) as i32 } else { 0 };
+    for p in &maze.starts {
+        if let Some((c, r)) = tile_of(p, maze) {
+            let (x0, y0, x1, y1) = tile_box(c, r);
+            shapes.push(Shape::Rect {
+                x0: x0 + inset,
+                y0: y0 + inset,
+                x1: x1 - inset,
+                y1: y1 - inset,
+                color: START,
+                filled: true,
+            });
+        }
+    }
+    for p in &maze.goals {
+        if let Some((c, r)) = tile_of(p, maze) {
+            if px.scale >= 4.0 {
+                let centre = (px.at(f64::from(c) + 0.5), px.at(f64::from(r) + 0.5));
+                shapes.push(Shape::Circle {
+                    centre,
+                    radius: px.len(0.4, 1),
+                    color: GOAL,
+                });
+            } else {
+                let (x0, y0, x1, y1) = tile_box(c, r);
+                shapes.push(Shape::Rect {
+                    x0,
+                    y0,
+                    x1,
+                    y1,
+                    color: GOAL,
+                    filled: true,
+                });
+            }
+        }
+    }
+    if let Some(graph) = &scene.graph {
+        let width = px.len(1.0 / 8.0, 1);
+        // Kept edges first, so a failed edge is never hidden under a kept one.
+        let ordered = graph
+            .edges
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| !e.failed)
+            .chain(graph.edges.iter().enumerate().filter(|(_, e)| e.failed));
+        for (i, e) in ordered {
+            let node = |n: usize| {
+                graph.nodes.get(n).copied().ok_or(RenderError::BadEdge {
+                    edge: i,
+                    node: n,
+                    nodes: graph.nodes.len(),
+                })
+            };
+            let (a, b) = (node(e.from)?, node(e.to)?);
+            if let (Some(a), Some(b)) = (px.point(a), px.point(b)) {
+                shapes.push(Shape::Line {
+                    points: vec![a, b],
+                    color: if e.failed { FAILED_EDGE } else { GRAPH_EDGE },
+                    width,
+                });
+            }
+        }
+        let radius = px.len(0.25, 2);
+        for p in &graph.nodes {
+            if let Some(centre) = px.point(*p) {
+                shapes.push(Shape::Circle {
+                    centre,
+                    radius,
+                    color: NODE,
+                });
+            }
+        }
+    }
+    for (i, t) in scene.trajectories.iter().enumerate() {
+        let color = TRAJECTORY[i % TRAJECTORY.len()];
+        let points: Vec<(i32, i32)> = t.points.iter().filter_map(|p| px.point(*p)).collect();
+        if let Some(&first) = points.first() {
+            shapes.push(Shape::Circle {
+                centre: first,
+                radius: px.len(0.2, 1),
+                color,
+            });
+        }
+        if points.len() > 1 {
+            shapes.push(Shape::Line {
+                points,
+                color,
+                width: px.len(1.0 / 6.0, 1),
+            });
+        }
+        if let Some((x, y)) = t.goal.and_then(|g| px.point(g)) {
+            let r = px.len(0.35, 2) as i32;
+            shapes.push(Shape::Polygon {
+                points: vec![(x, y - r), (x + r, y), (x, y + r), (x - r, y)],
+                color,
+            });
+        }
+    }
+    Ok(Picture { width, height, shapes })
+}
+
+/// A thin wall `t` pixels thick with square ends: a rectangle when it is
+/// axis-aligned, a quadrilateral otherwise.
+fn thin_wall(px: Pixels, s: &spec::Segment, t: u32) -> Option<Shape> {
+    let (a, b) = (px.point(s.from)?, px.point(s.to)?);
+    let t = t as i32;
+    let (lo, hi) = (t / 2, t - t / 2);
+    if a.0 == b.0 || a.1 == b.1 {
+        return Some(Shape::Rect {
+            x0: a.0.min(b.0) - lo,
+            y0: a.1.min(b.1) - lo,
+            x1: a.0.max(b.0) + hi,
+            y1: a.1.max(b.1) + hi,
+            color: WALL,
+            filled: true,
+        });
+    }
+    let (dx, dy) = (f64::from(b.0 - a.0), f64::from(b.1 - a.1));
+    let len = dx.hypot(dy);
+    let half = f64::from(t) / 2.0;
+    // Unit direction scaled to half the thickness, and its normal.
+    let (ux, uy) = (dx / len * half, dy / len * half);
+    let (nx, ny) = (-uy, ux);
+    let corner = |p: (i32, i32), along: f64, across: f64| {
+        (
+            (f64::from(p.0) + along * ux + across * nx).round() as i32,
+            (f64::from(p.1) + along * uy + across * ny).round() as i32,
+        )
+    };
+    Some(Shape::Polygon {
+        points: vec![
+            corner(a, -1.0, 1.0),
+            corner(b, 1.0, 1.0),
+            corner(b, 1.0, -1.0),
+            corner(a, -1.0, -1.0),
+        ],
+        color: WALL,
+    })
+}
+
+// ------------------------------------------------------------ painting
+
+fn style(color: (u8, u8, u8), filled: bool, width: u32) -> ShapeStyle {
+    ShapeStyle {
+        color: RGBColor(color.0, color.1, color.2).into(),
+        filled,
+        stroke_width: width,
+    }
+}
+
+fn paint<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, picture: &Picture) -> Result<(), RenderError> {
+    let fail = |e: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| RenderError::Draw(e.to_string());
+    for shape in &picture.shapes {
+        match shape {
+            Shape::Rect {
+                x0,
+                y0,
+                x1,
+                y1,
+                color,
+                filled,
+            } => area
+                .draw(&Rectangle::new([(*x0, *y0), (*x1, *y1)], style(*color, *filled, 1)))
+                .map_err(fail)?,
+            Shape::Polygon { points, color } => area
+                .draw(&Polygon::new(points.clone(), style(*color, true, 0)))
+                .map_err(fail)?,
+            Shape::Circle { centre, radius, color } => area
+                .draw(&Circle::new(*centre, *radius, style(*color, true, 0)))
+                .map_err(fail)?,
+            Shape::Line { points, color, width } => area
+                .draw(&PathElement::new(points.clone(), style(*color, false, *width)))
+                .map_err(fail)?,
+        }
+    }
+    Ok(())
+}
+
+/// The scene as an SVG document.
+pub fn svg(scene: &Scene, options: &Options) -> Result<String, RenderError> {
+    let picture = layout(scene, options)?;
+    let mut text = String::new();
+    {
+        let area = SVGBackend::with_string(&mut text, (picture.width, picture.height)).into_drawing_area();
+        paint(&area, &picture)?;
+        area.present().map_err(|e| RenderError::Draw(e.to_string()))?;
+    }
+    Ok(text)
+}
+
+/// The scene as RGB pixels, row by row from the top: `(pixels, width, height)`.
+pub fn rgb(scene: &Scene, options: &Options) -> Result<(Vec<u8>, u32, u32), RenderError> {
+    let picture = layout(scene, options)?;
+    let (w, h) = (picture.width, picture.height);
+    let mut pixels = vec![0u8; 3 * w as usize * h as usize];
+    {
+        let area = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+        paint(&area, &picture)?;
+        area.present().map_err(|e| RenderError::Draw(e.to_string()))?;
+    }
+    Ok((pixels, w, h))
+}
+
+/// Write the scene to `path` as PNG or SVG, by its extension.
+pub fn write(scene: &Scene, options: &Options, path: &Path) -> Result<(), RenderError> {
+    let format = Format::from_path(path).ok_or_else(|| RenderError::UnknownFormat(path.to_path_buf()))?;
+    let write_error = |reason: String| RenderError::Write {
+        path: path.to_path_buf(),
+        reason,
+    };
+    match format {
+        Format::Svg => {
+            let text = svg(scene, options)?;
+            std::fs::write(path, text).map_err(|e| write_error(e.to_string()))
+        }
+        Format::Png => {
+            let picture = layout(scene, options)?;
+            // Open the file first, so an unwritable path is reported as such
+            // rather than as an image-encoder failure.
+            std::fs::File::create(path).map_err(|e| write_error(e.to_string()))?;
+            let area = BitMapBackend::new(path, (picture.width, picture.height)).into_drawing_area();
+            paint(&area, &picture)?;
+            area.present().map_err(|e| write_error(e.to_string()))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::{Maze, Point, Segment};
+
+    fn blocks(rows: &[&str]) -> Maze {
+        Maze {
+            doc: None,
+            width: rows[0].len() as u32,
+            height: rows.len() as u32,
+            layout: Layout::Blocks {
+                rows: rows.iter().map(|r| r.to_string()).collect(),
+            },
+            starts: vec![Point { x: 1.0, y: 1.0 }],
+            goals: vec![Point { x: 3.0, y: 1.0 }],
+        }
+    }
+
+    #[test]
+    fn one_rect_per_wall_tile_and_fixed_scale() {
+        let maze = blocks(&["#####", "#...#", "#####"]);
+        let picture = layout(&Scene::new(maze), &Options::default()).expect("lays out");
+        assert_eq!((picture.width, picture.height), (60, 36));
+        let walls = picture
+            .shapes
+            .iter()
+            .filter(|s| matches!(s, Shape::Rect { color, .. } if *color == WALL))
+            .count();
+        assert_eq!(walls, 12);
+    }
+
+    #[test]
+    fn big_mazes_shrink_to_the_maximum_size() {
+        let rows = vec![".".repeat(1000); 10];
+        let maze = Maze {
+            doc: None,
+            width: 1000,
+            height: 10,
+            layout: Layout::Blocks { rows },
+            starts: vec![],
+            goals: vec![],
+        };
+        let options = Options::default();
+        assert_eq!(image_size(&maze, &options).expect("size"), (4000, 40));
+        let tiny = Options {
+            tile_px: 12,
+            max_px: 500,
+        };
+        assert_eq!(image_size(&maze, &tiny).expect("size"), (500, 5));
+    }
+
+    #[test]
+    fn bad_input_is_an_error_not_a_panic() {
+        let mut maze = blocks(&["..."]);
+        maze.width = 0;
+        assert!(matches!(
+            layout(&Scene::new(maze), &Options::default()),
+            Err(RenderError::Empty { .. })
+        ));
+        let mut scene = Scene::new(blocks(&["...", "..."]));
+        scene.graph = Some(Graph {
+            nodes: vec![Point { x: 0.5, y: 0.5 }],
+            edges: vec![Edge {
+                from: 0,
+                to: 3,
+                failed: false,
+            }],
+        });
+        assert!(matches!(
+            layout(&scene, &Options::default()),
+            Err(RenderError::BadEdge { node: 3, .. })
+        ));
+        // Points off the map, non-finite points and short rows are skipped.
+        let mut maze = blocks(&["...", "."]);
+        maze.starts.push(Point { x: f64::NAN, y: 1.0 });
+        maze.goals.push(Point { x: -4.0, y: 99.0 });
+        let mut scene = Scene::new(maze);
+        scene.trajectories.push(Trajectory {
+            points: vec![
+                Point { x: 0.5, y: 0.5 },
+                Point {
+                    x: f64::INFINITY,
+                    y: 0.0,
+                },
+                Point { x: 1e12, y: -1e12 },
+            ],
+            goal: Some(Point { x: 1e300, y: 0.5 }),
+        });
+        assert!(rgb(&scene, &Options::default()).is_ok());
+    }
+
+    #[test]
+    fn overlays_are_drawn_in_their_colours() {
+        let maze = Maze {
+            doc: None,
+            width: 4,
+            height: 3,
+            layout: Layout::Walls {
+                segments: vec![
+                    Segment {
+                        from: Point { x: 2.0, y: 0.0 },
+                        to: Point { x: 2.0, y: 2.0 },
+                    },
+                    Segment {
+                        from: Point { x: 0.0, y: 3.0 },
+                        to: Point { x: 1.0, y: 2.0 },
+                    },
+                ],
+            },
+            starts: vec![Point { x: 0.0, y: 0.0 }],
+            goals: vec![Point { x: 3.0, y: 2.0 }],
+        };
+        let mut scene = Scene::new(maze);
+        scene.graph = Some(Graph {
+            nodes: vec![Point { x: 0.5, y: 0.5 }, Point { x: 3.5, y: 0.5 }],
+            edges: vec![
+                Edge {
+                    from: 0,
+                    to: 1,
+                    failed: true,
+                },
+                Edge {
+                    from: 1,
+                    to: 0,
+                    failed: false,
+                },
+            ],
+        });
+        scene.trajectories.push(Trajectory {
+            points: vec![Point { x: 0.5, y: 2.5 }, Point { x: 3.5, y: 2.5 }],
+            goal: Some(Point { x: 3.5, y: 2.5 }),
+        });
+        let options = Options::default();
+        let (pixels, w, h) = rgb(&scene, &options).expect("renders");
+        let pad = 3;
+        assert_eq!((w, h), (4 * 12 + 2 * pad, 3 * 12 + 2 * pad));
+        let at = |x: u32, y: u32| {
+            let i = 3 * (y * w + x) as usize;
+            (pixels[i], pixels[i + 1], pixels[i + 2])
+        };
+        let map = |v: f64| (f64::from(pad) + v * 12.0) as u32;
+        assert_eq!(at(map(2.0), map(1.0)), WALL, "the vertical thin wall");
+        assert_eq!(at(map(0.0) + 3, map(0.0) + 3), START);
+        assert_eq!(
+            at(map(1.5), map(0.5)),
+            FAILED_EDGE,
+            "a failed edge is drawn over a kept one"
+        );
+        assert_eq!(at(map(0.5), map(0.5)), NODE);
+        assert_eq!(
+            at(map(3.5), map(2.5)),
+            TRAJECTORY[0],
+            "the goal diamond on the goal disc"
+        );
+        assert_eq!(at(map(1.5), map(1.5)), FREE);
+        let svg = svg(&scene, &options).expect("renders");
+        assert!(svg.contains("<polygon"), "the diagonal wall");
+        assert!(svg.contains("#E53935"), "the failed edge");
+    }
+
+    #[test]
+    fn formats_follow_the_extension() {
+        assert_eq!(Format::from_path(Path::new("a/b.PNG")), Some(Format::Png));
+        assert_eq!(Format::from_path(Path::new("b.svg")), Some(Format::Svg));
+        assert_eq!(Format::from_path(Path::new("b.jpg")), None);
+        assert_eq!(Format::from_path(Path::new("png")), None);
+    }
+}

@@ -1,0 +1,318 @@
+//! `reach render` end to end: pictures with the right size and pixels, SVG
+//! with one rect per wall tile, byte-identical output, ASCII that checks back
+//! to the same maze, and the exit-code contract for bad items and paths.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use reach::check::{check_source, MemoryLoader};
+use reach::spec::{Layout, Maze};
+
+fn reach() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_reach"))
+}
+
+/// A fresh directory for one test.
+fn scratch(test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("render").join(test);
+    // A leftover from an earlier run is removed; a missing one is fine.
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch directory");
+    dir
+}
+
+const SCRIPT: &str = r#"use std::mazes::{four_rooms}
+
+/// Asymmetric on purpose: S top-left, G bottom-right, a wall tile at (3, 1).
+maze small {
+  map: """
+    ######
+    #S.#.#
+    #....#
+    #..#G#
+    ######
+  """
+}
+
+maze two_rooms {
+  thin: """
+    +--+--+--+--+
+    |S    |     |
+    +  +  +--+  +
+    |     |    G|
+    +--+--+--+--+
+  """
+}
+
+env grid = grid_maze(four_rooms)
+"#;
+
+/// The test script in `dir`.
+fn script(dir: &Path) -> PathBuf {
+    let path = dir.join("mazes.reach");
+    std::fs::write(&path, SCRIPT).expect("write script");
+    path
+}
+
+fn run(args: &[&std::ffi::OsStr]) -> Output {
+    reach().args(args).output().expect("reach runs")
+}
+
+fn render(file: &Path, item: &str, rest: &[&str]) -> Output {
+    let mut cmd = reach();
+    cmd.arg("render").arg(file).arg(item).args(rest);
+    cmd.output().expect("reach runs")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Decode a PNG into (width, height, RGB bytes).
+fn decode(path: &Path) -> (u32, u32, Vec<u8>) {
+    let file = std::fs::File::open(path).expect("the PNG exists");
+    let mut reader = png::Decoder::new(file).read_info().expect("a PNG header");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).expect("a PNG frame");
+    assert_eq!(info.color_type, png::ColorType::Rgb, "RGB pixels");
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+fn checked_maze(text: &str, name: &str) -> Maze {
+    let checked = check_source("roundtrip.reach", text, &MemoryLoader::new());
+    let spec = checked
+        .spec
+        .unwrap_or_else(|| panic!("the ASCII does not check:\n{text}\n{:?}", checked.diagnostics));
+    spec.mazes[name].clone()
+}
+
+/// A maze item with the given map field, each line indented.
+fn maze_item(name: &str, key: &str, ascii: &str) -> String {
+    let body: String = ascii.lines().map(|l| format!("    {l}\n")).collect();
+    format!("maze {name} {{\n  {key}: \"\"\"\n{body}  \"\"\"\n}}\n")
+}
+
+#[test]
+fn png_has_the_fixed_scale_and_row_zero_at_the_top() {
+    let dir = scratch("png");
+    let file = script(&dir);
+    let out_path = dir.join("small.png");
+    let out = render(&file, "small", &["-o", out_path.to_str().expect("utf-8 path")]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stdout(&out).contains("6 x 5 tiles, 72 x 60 px"), "{}", stdout(&out));
+    let (w, h, pixels) = decode(&out_path);
+    assert_eq!((w, h), (6 * 12, 5 * 12));
+    let at = |col: u32, row: u32| {
+        // The centre of a tile.
+        let (x, y) = (col * 12 + 6, row * 12 + 6);
+        let i = 3 * (y * w + x) as usize;
+        (pixels[i], pixels[i + 1], pixels[i + 2])
+    };
+    assert_eq!(at(0, 0), reach::render::WALL);
+    assert_eq!(at(3, 1), reach::render::WALL, "the wall tile in row 1");
+    assert_eq!(at(3, 2), reach::render::FREE, "row 2 is open below it");
+    assert_eq!(at(1, 1), reach::render::START, "S at the top left");
+    assert_eq!(at(4, 3), reach::render::GOAL, "G at the bottom right");
+}
+
+#[test]
+fn svg_has_one_rect_per_wall_tile() {
+    let dir = scratch("svg");
+    let file = script(&dir);
+    let out_path = dir.join("small.svg");
+    let out = render(&file, "small", &["-o", out_path.to_str().expect("utf-8 path")]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let svg = std::fs::read_to_string(&out_path).expect("the SVG exists");
+    assert!(svg.starts_with("<svg width=\"72\" height=\"60\""), "{svg}");
+    let walls = SCRIPT
+        .split("maze two_rooms")
+        .next()
+        .map(|small| small.matches('#').count())
+        .expect("the small maze");
+    assert_eq!(walls, 20);
+    let wall_rects = svg
+        .lines()
+        .filter(|l| l.starts_with("<rect") && l.contains("fill=\"#263238\""))
+        .count();
+    assert_eq!(wall_rects, walls, "{svg}");
+    assert_eq!(svg.matches("<circle").count(), 1, "one goal");
+}
+
+#[test]
+fn the_same_maze_gives_the_same_bytes() {
+    let dir = scratch("deterministic");
+    let file = script(&dir);
+    for ext in ["png", "svg"] {
+        let mut outputs = Vec::new();
+        for i in 0..2 {
+            let path = dir.join(format!("hard_{i}.{ext}"));
+            let out = render(&file, "std::mazes::hard", &["-o", path.to_str().expect("utf-8 path")]);
+            assert!(out.status.success(), "{}", stderr(&out));
+            outputs.push(std::fs::read(&path).expect("written"));
+        }
+        assert_eq!(outputs[0], outputs[1], "{ext} output differs between runs");
+    }
+    let thin = dir.join("thin.svg");
+    let out = render(&file, "two_rooms", &["-o", thin.to_str().expect("utf-8 path")]);
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
+#[test]
+fn ascii_checks_back_to_the_same_maze() {
+    let dir = scratch("ascii");
+    let file = script(&dir);
+    let original = reach::check::check_path(&file, &reach::check::DiskLoader)
+        .expect("readable")
+        .spec
+        .expect("the script checks");
+    for (name, key) in [("two_rooms", "thin"), ("small", "map")] {
+        let out = render(&file, name, &["--ascii"]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        assert!(out.stderr.is_empty(), "no warnings: {}", stderr(&out));
+        let text = stdout(&out);
+        let back = checked_maze(&maze_item(name, key, &text), name);
+        let mut want = original.mazes[name].clone();
+        want.doc = None;
+        assert_eq!(back, want, "{name} through --ascii:\n{text}");
+    }
+    let thin = stdout(&render(&file, "two_rooms", &["--ascii"]));
+    assert_eq!(
+        thin,
+        "+--+--+--+--+\n|S    |     |\n+  +  +--+  +\n|     |   G |\n+--+--+--+--+\n"
+    );
+    // An env prints its world.
+    let grid = render(&file, "grid", &["--ascii"]);
+    let four = render(&file, "four_rooms", &["--ascii"]);
+    assert!(grid.status.success() && four.status.success());
+    assert_eq!(grid.stdout, four.stdout);
+    assert!(stdout(&four).starts_with("#########################################\n#...................#"));
+}
+
+#[test]
+fn every_stdlib_maze_survives_ascii() {
+    let (file, text) = reach::stdlib::module("std::mazes").expect("std::mazes");
+    let spec = check_source(file, text, &MemoryLoader::new()).spec.expect("checks");
+    for (name, maze) in &spec.mazes {
+        let key = match maze.layout {
+            Layout::Blocks { .. } => "map",
+            Layout::Walls { .. } => "thin",
+        };
+        let ascii = reach::render::ascii(maze);
+        assert!(ascii.notes.is_empty(), "{name}: {:?}", ascii.notes);
+        let mut want = maze.clone();
+        want.doc = None;
+        assert_eq!(checked_maze(&maze_item(name, key, &ascii.text), name), want, "{name}");
+    }
+}
+
+#[test]
+fn unknown_items_exit_2_with_a_suggestion() {
+    let dir = scratch("unknown");
+    let file = script(&dir);
+    let out = render(&file, "two_room", &["--ascii"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.starts_with("error: no maze or env named `two_room`; did you mean `two_rooms`?"),
+        "{err}"
+    );
+    assert!(
+        err.contains("mazes in the script: `four_rooms`, `small` or `two_rooms`"),
+        "{err}"
+    );
+    assert!(err.contains("envs in the script: `grid`"), "{err}");
+    assert!(err.contains("stdlib mazes: std::mazes::{four_rooms,"), "{err}");
+    assert!(out.stdout.is_empty());
+
+    let out = render(&file, "std::mazes::hardd", &["--ascii"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("did you mean `std::mazes::hard`?"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn bad_output_paths_exit_2_and_write_nothing() {
+    let dir = scratch("paths");
+    let file = script(&dir);
+    let missing = dir.join("no_such_dir").join("x.png");
+    let out = render(&file, "small", &["-o", missing.to_str().expect("utf-8 path")]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.starts_with(&format!("error: cannot write `{}`", missing.display())),
+        "{err}"
+    );
+    assert!(!missing.exists());
+
+    // A directory is not a file either.
+    let taken = dir.join("taken.svg");
+    std::fs::create_dir_all(&taken).expect("a directory");
+    let out = render(&file, "small", &["-o", taken.to_str().expect("utf-8 path")]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("cannot write"), "{}", stderr(&out));
+
+    let jpg = dir.join("x.jpg");
+    let out = render(&file, "small", &["-o", jpg.to_str().expect("utf-8 path")]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("use a `.png` or `.svg` file name"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!jpg.exists());
+
+    // Neither `-o` nor `--ascii`: a usage error.
+    let out = render(&file, "small", &[]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn script_errors_are_reported_and_exit_1() {
+    let dir = scratch("errors");
+    let file = dir.join("broken.reach");
+    std::fs::write(&file, "maze m {\n  map: \"\"\"\n    #S#\n    ##\n  \"\"\"\n}\n").expect("write");
+    let out = run(&[
+        "render".as_ref(),
+        file.as_os_str(),
+        "m".as_ref(),
+        "--ascii".as_ref(),
+        "--color".as_ref(),
+        "never".as_ref(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert!(err.contains("error[E0301]"), "{err}");
+    assert!(err.contains("could not check the script: 1 error"), "{err}");
+    assert!(out.stdout.is_empty());
+
+    let out = render(&dir.join("missing.reach"), "m", &["--ascii"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn the_readme_pictures_are_up_to_date() {
+    let dir = scratch("docs");
+    for name in ["four_rooms", "medium", "hard", "mixed"] {
+        let path = dir.join(format!("{name}.png"));
+        let out = render(
+            Path::new("stdlib/mazes.reach"),
+            name,
+            &["-o", path.to_str().expect("utf-8 path")],
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+        let committed = std::fs::read(format!("docs/mazes/{name}.png")).expect("docs/mazes has the picture");
+        assert!(
+            std::fs::read(&path).expect("written") == committed,
+            "docs/mazes/{name}.png is stale: redraw it with \
+             `cargo run -- render stdlib/mazes.reach {name} -o docs/mazes/{name}.png`"
+        );
+    }
+}

@@ -8,6 +8,7 @@ pub mod diag;
 pub mod env;
 pub mod registry;
 pub mod render;
+pub mod reward;
 pub mod span;
 pub mod spec;
 pub mod stdlib;

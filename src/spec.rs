@@ -153,8 +153,11 @@ pub struct Env {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Rewards {
     pub doc: Option<String>,
-    /// Summed every step.
+    /// Summed on every step where no event rule fires.
     pub each_step: Vec<Formula>,
+    /// On a step where rules fire, the reward is the sum of theirs and
+    /// replaces the `each step` formulas (so `sparse` gives 0 at the goal,
+    /// as the RGL code does, and a collision gives exactly its penalty).
     pub rules: Vec<RewardRule>,
 }
 

@@ -115,3 +115,42 @@ fn a_hand_edited_spec_is_a_build_error_not_a_panic() {
         .expect("unknown env");
     assert!(err.to_string().contains("nope"), "{err}");
 }
+
+#[test]
+fn a_grid_episode_under_sparse_rewards_scores_minus_the_steps_before_the_goal() {
+    use reach::reward::RewardProgram;
+    let script = r#"
+use std::rewards::{sparse}
+maze corridor {
+  map: """
+    #######
+    #S...G#
+    #######
+  """
+}
+env line = grid_maze(corridor) { goals: from_map, max_steps: 50 }
+"#;
+    let checked = check_source("episode.reach", script, &MemoryLoader::new());
+    let spec = checked.spec.clone().expect("checks");
+    let mut env = build::env(&spec, "line", &mut Worlds::default()).expect("builds");
+    let rewards = &spec.rewards[&checked.names["sparse"]];
+    let mut program = RewardProgram::compile(rewards, env.event_names(), env.signal_names()).expect("compiles");
+    let mut rng = Rng::seed_from_u64(0);
+    env.reset(&mut rng);
+    let signals = |env: &dyn GoalEnv| -> Vec<f64> { (0..env.signal_names().len()).map(|i| env.signal(i)).collect() };
+    program.begin_episode(&signals(env.as_ref()));
+    let mut rewards_seen = Vec::new();
+    // LEFT into the wall once, then RIGHT four times to the goal.
+    for action in [2, 3, 3, 3, 3] {
+        let out = env.step(Action::Discrete(action), &mut rng);
+        let o = program.step(out.events, &signals(env.as_ref()), &mut rng);
+        rewards_seen.push((o.reward, o.end));
+        if o.end {
+            break;
+        }
+    }
+    assert_eq!(
+        rewards_seen,
+        [(-1.0, false), (-1.0, false), (-1.0, false), (-1.0, false), (0.0, true)]
+    );
+}

@@ -90,7 +90,11 @@ impl Checker<'_> {
                 let bad = e.as_bytes()[at];
                 self.report(
                     Diagnostic::error("E0103", format!("`{display}` is not valid UTF-8"))
-                        .at(Span::new(file, at, at + 1), format!("byte 0x{bad:02x} is not UTF-8"))
+                        // The stored text shows the byte as U+FFFD, three bytes long.
+                        .at(
+                            Span::new(file, at, at + '\u{FFFD}'.len_utf8()),
+                            format!("byte 0x{bad:02x} is not UTF-8"),
+                        )
                         .help("reach scripts are UTF-8 text; re-save the file as UTF-8"),
                 );
                 return None;

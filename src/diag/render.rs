@@ -177,10 +177,10 @@ impl<'a> View<'a> {
             let Some(file) = sources.get(file_id) else {
                 continue;
             };
+            // Any long line a label touches, its ends or the lines between.
             let long = ranges.iter().any(|r| {
-                let a = file.line_range(file.line_index(r.start));
-                let b = file.line_range(file.line_index(r.end));
-                a.len() > LONG_LINE || b.len() > LONG_LINE
+                let (a, b) = (file.line_index(r.start), file.line_index(r.end.min(file.text.len())));
+                (a..=b).any(|line| file.line_range(line).len() > LONG_LINE)
             });
             if !long {
                 for r in &ranges {

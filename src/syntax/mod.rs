@@ -74,6 +74,14 @@ fn recover(file: FileId, text: &str, item_starts: &[usize], first: Diagnostic) -
     let mut bounds: Vec<usize> = std::iter::once(0).chain(item_starts.iter().copied()).collect();
     bounds.push(text.len());
     bounds.dedup();
+    if bounds.len() <= 2 {
+        // One chunk: parsing it again would only repeat the first error.
+        return Parsed {
+            diagnostics: vec![first],
+            broken_names: defined_name(text).into_iter().collect(),
+            ..Parsed::default()
+        };
+    }
     let mut parsed = Parsed::default();
     for pair in bounds.windows(2) {
         let (a, b) = (pair[0], pair[1]);

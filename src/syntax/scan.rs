@@ -26,6 +26,16 @@ const ITEM_KEYWORDS: [&str; 9] = [
     "experiment",
 ];
 
+/// Block comments nest; deeper than this is refused.
+pub const MAX_COMMENT_NESTING: usize = 256;
+
+/// Operators in one statement (up to its next top-level `,` or `:`) beyond
+/// which the scanner refuses the text without parsing it: far above what
+/// the parser accepts in one expression ([`super::MAX_OPERATORS`]), so that
+/// limit is what real scripts meet, but low enough that a 10 MB line of
+/// `1 + 1 + …` is refused in linear time.
+const MAX_STATEMENT_OPERATORS: usize = 16 * super::MAX_OPERATORS;
+
 pub struct Scan {
     /// Byte offsets of top-level item keywords (or of the doc comment before them).
     pub item_starts: Vec<usize>,
@@ -42,6 +52,7 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
     let mut top_ifs = 0usize;
     let mut open_ifs = 0usize;
     let mut prefix_run = 0usize;
+    let mut operators = 0usize;
     let mut item_starts = Vec::new();
     // Whether only whitespace has been seen since the last newline.
     let mut line_start = true;
@@ -85,6 +96,14 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
                 }
                 if bytes[i] == b'/' && bytes[i + 1] == b'*' {
                     depth += 1;
+                    if depth > MAX_COMMENT_NESTING {
+                        return Err(Diagnostic::error("E0005", "block comments nested too deeply")
+                            .at(
+                                span(i, i + 2),
+                                format!("nesting passes {MAX_COMMENT_NESTING} levels here"),
+                            )
+                            .help("block comments nest; close the inner ones with `*/`"));
+                    }
                     i += 2;
                 } else if bytes[i] == b'*' && bytes[i + 1] == b'/' {
                     depth -= 1;
@@ -119,11 +138,12 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
                     loop {
                         match bytes.get(i) {
                             None | Some(b'\n') => {
+                                // A trailing `\` steps past the end: clamp.
                                 return Err(Diagnostic::error("E0002", "unterminated string")
-                                    .at(span(start, i), "this string is never closed")
+                                    .at(span(start, i.min(bytes.len())), "this string is never closed")
                                     .help(
                                         "close it with `\"` on the same line; use `\"\"\"` for text over several lines",
-                                    ))
+                                    ));
                             }
                             Some(b'\\') => i += 2,
                             Some(b'"') => {
@@ -167,6 +187,9 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
                 prefix_run = 0;
             }
             b',' | b':' => {
+                if stack.is_empty() {
+                    operators = 0;
+                }
                 let level = stack.last_mut().map(|l| &mut l.2).unwrap_or(&mut top_ifs);
                 open_ifs -= *level;
                 *level = 0;
@@ -175,6 +198,13 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
             b'-' | b'+' if bytes.get(i + 1) != Some(&b'>') => {
                 prefix_run += 1;
                 check_depth(file, i, stack.len() + open_ifs + prefix_run)?;
+                operators += 1;
+                check_operators(file, i, operators)?;
+            }
+            b'*' | b'/' | b'%' | b'<' | b'>' | b'=' | b'!' => {
+                prefix_run = 0;
+                operators += 1;
+                check_operators(file, i, operators)?;
             }
             _ if b.is_ascii_alphabetic() || b == b'_' => {
                 let start = i;
@@ -193,12 +223,18 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
                         prefix_run += 1;
                         check_depth(file, start, stack.len() + open_ifs + prefix_run)?;
                     }
+                    "and" | "or" => {
+                        prefix_run = 0;
+                        operators += 1;
+                        check_operators(file, start, operators)?;
+                    }
                     _ => prefix_run = 0,
                 }
                 if at_line_start && stack.is_empty() && ITEM_KEYWORDS.contains(&word) {
                     item_starts.push(doc_start.take().unwrap_or(start));
                     open_ifs = 0;
                     top_ifs = 0;
+                    operators = 0;
                 }
                 doc_start = None;
                 continue;
@@ -213,6 +249,21 @@ pub fn scan(file: FileId, text: &str) -> Result<Scan, Diagnostic> {
             .help(format!("add `{}` where this {} ends", closer(open), bracket_name(open))));
     }
     Ok(Scan { item_starts })
+}
+
+fn check_operators(file: FileId, at: usize, count: usize) -> Result<(), Diagnostic> {
+    if count > MAX_STATEMENT_OPERATORS {
+        return Err(Diagnostic::error("E0006", "expression too long")
+            .at(
+                Span::new(file, at, at + 1),
+                format!("more than {MAX_STATEMENT_OPERATORS} operators before here"),
+            )
+            .help(format!(
+                "reach accepts up to {} operators in one expression; split it with `let` definitions",
+                super::MAX_OPERATORS
+            )));
+    }
+    Ok(())
 }
 
 fn check_depth(file: FileId, at: usize, depth: usize) -> Result<(), Diagnostic> {

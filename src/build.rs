@@ -106,6 +106,53 @@ impl Worlds {
     }
 }
 
+/// What the checker guarantees about a maze, checked again for specs read
+/// from RON (which may have been edited by hand).
+pub fn validate_maze(maze: &spec::Maze) -> Result<(), String> {
+    let (w, h) = (maze.width, maze.height);
+    if w == 0 || h == 0 || u64::from(w) * u64::from(h) > 100_000_000 {
+        return Err(format!("a maze of {w} x {h} tiles"));
+    }
+    let free = |t: &spec::Tile| match &maze.layout {
+        spec::Layout::Blocks { rows } => rows[t.row as usize].as_bytes()[t.col as usize] == b'.',
+        spec::Layout::Walls { .. } => true,
+    };
+    match &maze.layout {
+        spec::Layout::Blocks { rows } => {
+            if rows.len() != h as usize {
+                return Err(format!("{} rows for a height of {h}", rows.len()));
+            }
+            if let Some((r, row)) = rows
+                .iter()
+                .enumerate()
+                .find(|(_, row)| row.len() != w as usize || row.bytes().any(|b| b != b'#' && b != b'.'))
+            {
+                return Err(format!("row {r} is not {w} tiles of `#` and `.`: {row:?}"));
+            }
+        }
+        spec::Layout::Walls { segments } => {
+            let inside = |p: &spec::Point| {
+                p.x.is_finite()
+                    && p.y.is_finite()
+                    && (0.0..=f64::from(w)).contains(&p.x)
+                    && (0.0..=f64::from(h)).contains(&p.y)
+            };
+            if let Some(s) = segments.iter().find(|s| !inside(&s.from) || !inside(&s.to)) {
+                return Err(format!("the wall {:?} -> {:?} leaves the maze", s.from, s.to));
+            }
+        }
+    }
+    for (what, tiles) in [("start", &maze.starts), ("goal", &maze.goals)] {
+        if let Some(t) = tiles.iter().find(|t| t.col >= w || t.row >= h || !free(t)) {
+            return Err(format!(
+                "the {what} tile ({}, {}) is not a free tile of the maze",
+                t.col, t.row
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// An obstacle-free `width` × `height` maze (the pretraining playground).
 pub fn open_field(width: u32, height: u32) -> spec::Maze {
     spec::Maze {

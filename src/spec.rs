@@ -66,6 +66,13 @@ pub struct Point {
     pub y: f64,
 }
 
+/// A tile of a maze: column from the left, row from the top, from 0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Tile {
+    pub col: u32,
+    pub row: u32,
+}
+
 /// A wall segment between two points.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Segment {
@@ -83,9 +90,9 @@ pub struct Maze {
     pub height: u32,
     pub layout: Layout,
     /// Start tiles (`S` glyphs or `start:`), in reading order.
-    pub starts: Vec<Point>,
+    pub starts: Vec<Tile>,
     /// Goal tiles (`G` glyphs or `goal:`), in reading order.
-    pub goals: Vec<Point>,
+    pub goals: Vec<Tile>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -115,8 +115,12 @@ fn maze_grid(name: &str, maze: &Maze) -> Vec<String> {
     let mut grid: Vec<Vec<char>> = rows.iter().map(|r| r.chars().collect()).collect();
     for (list, glyph) in [(&maze.starts, 'S'), (&maze.goals, 'G')] {
         for p in list {
-            let cell = &mut grid[p.y as usize][p.x as usize];
-            assert_eq!(*cell, '.', "{name}: {glyph} at ({}, {}) is not a free tile", p.x, p.y);
+            let cell = &mut grid[p.row as usize][p.col as usize];
+            assert_eq!(
+                *cell, '.',
+                "{name}: {glyph} at ({}, {}) is not a free tile",
+                p.col, p.row
+            );
             *cell = glyph;
         }
     }
@@ -172,9 +176,8 @@ fn every_stdlib_maze_matches_its_data_file_cell_by_cell() {
             }
         }
         // Starts and goals in reading order, as the spec lists them.
-        let spec_tiles = |list: &[reach::spec::Point]| -> Vec<(u32, u32)> {
-            list.iter().map(|p| (p.x as u32, p.y as u32)).collect()
-        };
+        let spec_tiles =
+            |list: &[reach::spec::Tile]| -> Vec<(u32, u32)> { list.iter().map(|t| (t.col, t.row)).collect() };
         assert_eq!(spec_tiles(&maze.starts), tiles(&data, 'S'), "{name}: start tiles");
         assert_eq!(spec_tiles(&maze.goals), tiles(&data, 'G'), "{name}: goal tiles");
     }

@@ -3,7 +3,7 @@
 
 use crate::diag::Diagnostic;
 use crate::span::{FileId, Span};
-use crate::spec::{Point, Segment};
+use crate::spec::{Point, Segment, Tile};
 use crate::syntax::ast::TextBlock;
 
 /// A validated map in tile coordinates (x right, y down).
@@ -14,8 +14,8 @@ pub struct MapOut {
     pub rows: Vec<String>,
     pub segments: Vec<Segment>,
     /// `S` and `G` tiles with their glyph spans, in reading order.
-    pub starts: Vec<(Point, Span)>,
-    pub goals: Vec<(Point, Span)>,
+    pub starts: Vec<(Tile, Span)>,
+    pub goals: Vec<(Tile, Span)>,
 }
 
 /// A line of a thin map: its characters with byte offsets, where it starts, its text.
@@ -83,9 +83,9 @@ pub fn block_map(
         let mut row = String::with_capacity(n);
         for (c, (byte, ch)) in text.char_indices().enumerate() {
             let span = glyph_span(file, *offset, byte, ch);
-            let at = Point {
-                x: c as f64,
-                y: r as f64,
+            let at = Tile {
+                col: c as u32,
+                row: r as u32,
             };
             match ch {
                 '#' => row.push('#'),
@@ -304,7 +304,10 @@ pub fn thin_map(name: &str, file: FileId, block: &TextBlock, whole: Span, out: &
                 }
                 if k < width {
                     for c in [c + 1, c + 2] {
-                        let at_point = Point { x: k as f64, y };
+                        let at_point = Tile {
+                            col: k as u32,
+                            row: (r / 2) as u32,
+                        };
                         match at(c) {
                             ' ' => {}
                             'S' => starts.push((at_point, span_at(c))),
@@ -439,8 +442,8 @@ mod tests {
             to: Point { x: 0.0, y: 2.0 },
         };
         assert!(map.segments.contains(&left));
-        assert_eq!(map.starts[0].0, Point { x: 0.0, y: 0.0 });
-        assert_eq!(map.goals[0].0, Point { x: 1.0, y: 1.0 });
+        assert_eq!(map.starts[0].0, Tile { col: 0, row: 0 });
+        assert_eq!(map.goals[0].0, Tile { col: 1, row: 1 });
     }
 
     #[test]

@@ -8,7 +8,7 @@ use super::Checker;
 use crate::diag::{did_you_mean, Diagnostic};
 use crate::registry::{Default as D, Family, Param, Ty, Variant};
 use crate::span::Span;
-use crate::spec::{self, Point, Segment, Value};
+use crate::spec::{self, Point, Segment, Tile, Value};
 use crate::syntax::ast::{self, Def, Entry, EntryKind, Expr, ExprKind};
 
 fn light_params() -> Vec<Param> {
@@ -254,8 +254,8 @@ impl Checker<'_> {
             self.report(d);
         }
         let map = lowered?;
-        let mut starts: Vec<Point> = map.starts.iter().map(|(p, _)| *p).collect();
-        let mut goals: Vec<Point> = map.goals.iter().map(|(p, _)| *p).collect();
+        let mut starts: Vec<Tile> = map.starts.iter().map(|(t, _)| *t).collect();
+        let mut goals: Vec<Tile> = map.goals.iter().map(|(t, _)| *t).collect();
         let mut ok = true;
         for (key, from_map, list) in [("start", &map.starts, &mut starts), ("goal", &map.goals, &mut goals)] {
             let Some(e) = fields.get(key).cloned() else {
@@ -301,7 +301,7 @@ impl Checker<'_> {
     }
 
     /// A `start:`/`goal:` tile `(col, row)`: inside the maze and not a wall.
-    fn tile(&mut self, m: usize, name: &str, map: &MapOut, e: &Expr, what: &str) -> Option<Point> {
+    fn tile(&mut self, m: usize, name: &str, map: &MapOut, e: &Expr, what: &str) -> Option<Tile> {
         let (x, y) = self.point(m, e)?;
         if x.fract() != 0.0 || y.fract() != 0.0 {
             self.report(
@@ -340,7 +340,10 @@ impl Checker<'_> {
                 return None;
             }
         }
-        Some(Point { x, y })
+        Some(Tile {
+            col: x as u32,
+            row: y as u32,
+        })
     }
 
     fn size_maze(&mut self, m: usize, name: &str, fields: &Fields, walls: &[&Entry]) -> Option<MapOut> {

@@ -3,7 +3,7 @@
 //! cell lines. Pasted into `map: """…"""` or `thin: """…"""`, the text checks
 //! back to the same maze.
 
-use crate::spec::{Layout, Maze, Point, Segment};
+use crate::spec::{Layout, Maze, Segment, Tile};
 
 /// A maze as text, and what the text could not show.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,7 +25,7 @@ pub fn ascii(maze: &Maze) -> Ascii {
         for p in list {
             match tile(p, w, h) {
                 Some((c, r)) => marks[r * w + c] = true,
-                None => notes.push(format!("the {what} ({}, {}) is not a tile of the map", p.x, p.y)),
+                None => notes.push(format!("the {what} ({}, {}) is not a tile of the map", p.col, p.row)),
             }
         }
     }
@@ -60,9 +60,9 @@ pub fn ascii(maze: &Maze) -> Ascii {
 }
 
 /// The tile `(col, row)` a point names, when it is a whole tile of the map.
-fn tile(p: &Point, w: usize, h: usize) -> Option<(usize, usize)> {
-    let ok = |v: f64, n: usize| v.is_finite() && v >= 0.0 && v < n as f64;
-    (ok(p.x, w) && ok(p.y, h)).then_some((p.x as usize, p.y as usize))
+fn tile(t: &Tile, w: usize, h: usize) -> Option<(usize, usize)> {
+    let (c, r) = (t.col as usize, t.row as usize);
+    (c < w && r < h).then_some((c, r))
 }
 
 fn thin(w: usize, h: usize, segments: &[Segment], starts: &[bool], goals: &[bool], notes: &mut Vec<String>) -> String {
@@ -126,8 +126,8 @@ fn thin(w: usize, h: usize, segments: &[Segment], starts: &[bool], goals: &[bool
 mod tests {
     use super::*;
 
-    fn p(x: f64, y: f64) -> Point {
-        Point { x, y }
+    fn p(x: f64, y: f64) -> crate::spec::Point {
+        crate::spec::Point { x, y }
     }
 
     #[test]
@@ -139,8 +139,8 @@ mod tests {
             layout: Layout::Blocks {
                 rows: vec!["#..#".into(), "...".into()],
             },
-            starts: vec![p(1.0, 0.0)],
-            goals: vec![p(2.0, 1.0), p(9.0, 9.0)],
+            starts: vec![Tile { col: 1, row: 0 }],
+            goals: vec![Tile { col: 2, row: 1 }, Tile { col: 9, row: 9 }],
         };
         let out = ascii(&maze);
         assert_eq!(out.text, "#S.#\n..G.\n");
@@ -165,8 +165,8 @@ mod tests {
                     seg((0.5, 0.0), (1.5, 2.0)),
                 ],
             },
-            starts: vec![p(0.0, 0.0)],
-            goals: vec![p(0.0, 0.0), p(1.0, 1.0)],
+            starts: vec![Tile { col: 0, row: 0 }],
+            goals: vec![Tile { col: 0, row: 0 }, Tile { col: 1, row: 1 }],
         };
         let out = ascii(&maze);
         assert_eq!(out.text, "+--+--+\n SG   |\n+  +--+\n    G |\n+  +  +\n");

@@ -278,9 +278,8 @@ pub fn image_size(maze: &spec::Maze, options: &Options) -> Result<(u32, u32), Re
 }
 
 /// A tile `(col, row)` from a point, when it lies on the map.
-fn tile_of(p: &spec::Point, maze: &spec::Maze) -> Option<(u32, u32)> {
-    let inside = |v: f64, n: u32| v.is_finite() && v >= 0.0 && v < f64::from(n);
-    (inside(p.x, maze.width) && inside(p.y, maze.height)).then_some((p.x as u32, p.y as u32))
+fn tile_of(t: &spec::Tile, maze: &spec::Maze) -> Option<(u32, u32)> {
+    (t.col < maze.width && t.row < maze.height).then_some((t.col, t.row))
 }
 
 /// Lay the scene out in pixels: the shapes, back to front.
@@ -578,8 +577,8 @@ mod tests {
             layout: Layout::Blocks {
                 rows: rows.iter().map(|r| r.to_string()).collect(),
             },
-            starts: vec![Point { x: 1.0, y: 1.0 }],
-            goals: vec![Point { x: 3.0, y: 1.0 }],
+            starts: vec![spec::Tile { col: 1, row: 1 }],
+            goals: vec![spec::Tile { col: 3, row: 1 }],
         }
     }
 
@@ -639,8 +638,8 @@ mod tests {
         ));
         // Points off the map, non-finite points and short rows are skipped.
         let mut maze = blocks(&["...", "."]);
-        maze.starts.push(Point { x: f64::NAN, y: 1.0 });
-        maze.goals.push(Point { x: -4.0, y: 99.0 });
+        maze.starts.push(spec::Tile { col: 7, row: 1 });
+        maze.goals.push(spec::Tile { col: 0, row: 99 });
         let mut scene = Scene::new(maze);
         scene.trajectories.push(Trajectory {
             points: vec![
@@ -674,8 +673,8 @@ mod tests {
                     },
                 ],
             },
-            starts: vec![Point { x: 0.0, y: 0.0 }],
-            goals: vec![Point { x: 3.0, y: 2.0 }],
+            starts: vec![spec::Tile { col: 0, row: 0 }],
+            goals: vec![spec::Tile { col: 3, row: 2 }],
         };
         let mut scene = Scene::new(maze);
         scene.graph = Some(Graph {

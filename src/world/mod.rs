@@ -164,7 +164,7 @@ impl MazeWorld {
             )));
         }
         let (cell_start, cell_items) = bucket(&obstacles, w, h);
-        let tile = |p: &spec::Point| (p.x as u32, p.y as u32);
+        let tile = |t: &spec::Tile| (t.col, t.row);
         let mut world = MazeWorld {
             width: maze.width,
             height: maze.height,

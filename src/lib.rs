@@ -6,6 +6,7 @@ pub mod build;
 pub mod check;
 pub mod diag;
 pub mod env;
+pub mod learn;
 pub mod registry;
 pub mod render;
 pub mod reward;

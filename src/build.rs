@@ -100,6 +100,7 @@ impl Worlds {
             .mazes
             .get(id)
             .ok_or_else(|| fault(id, "no such maze in the spec"))?;
+        validate_maze(maze).map_err(|e| fault(id, e))?;
         let world = Arc::new(MazeWorld::new(maze, 0.0));
         self.mazes.insert(id.to_string(), world.clone());
         Ok(world)
@@ -110,7 +111,7 @@ impl Worlds {
 /// from RON (which may have been edited by hand).
 pub fn validate_maze(maze: &spec::Maze) -> Result<(), String> {
     let (w, h) = (maze.width, maze.height);
-    if w == 0 || h == 0 || u64::from(w) * u64::from(h) > 100_000_000 {
+    if w == 0 || h == 0 || u64::from(w) * u64::from(h) > spec::MAX_MAZE_TILES {
         return Err(format!("a maze of {w} x {h} tiles"));
     }
     let free = |t: &spec::Tile| match &maze.layout {

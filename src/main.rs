@@ -93,13 +93,27 @@ fn main() -> ExitCode {
 fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
     match &cli.command {
         Command::Check { files } => {
-            let mut failed = false;
+            // Every file is checked; the exit code is the worst outcome.
+            let (mut failed, mut unreadable) = (false, false);
             for file in files {
-                let checked = check::check_path(file, &DiskLoader)?;
-                report(cli, &checked)?;
-                failed |= checked.spec.is_none();
+                match check::check_path(file, &DiskLoader) {
+                    Ok(checked) => {
+                        report(cli, &checked)?;
+                        failed |= checked.spec.is_none();
+                    }
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        unreadable = true;
+                    }
+                }
             }
-            Ok(if failed { ExitCode::from(1) } else { ExitCode::SUCCESS })
+            Ok(if unreadable {
+                ExitCode::from(2)
+            } else if failed {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            })
         }
         Command::Compile { file, emit } => {
             let checked = check::check_path(file, &DiskLoader)?;

@@ -11,6 +11,9 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+/// The most tiles a maze may have: the world model keeps per-tile tables.
+pub const MAX_MAZE_TILES: u64 = 4_000_000;
+
 /// Bumped whenever a field changes meaning.
 pub const SPEC_VERSION: u32 = 1;
 
@@ -184,6 +187,10 @@ pub struct EventSpec {
     pub at: Option<String>,
 }
 
+/// The deepest nesting of a formula the checker accepts and the reward
+/// compiler runs.
+pub const MAX_FORMULA_DEPTH: usize = 256;
+
 /// A reward formula over the environment's signals.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Formula {
@@ -195,6 +202,32 @@ pub enum Formula {
     Binary(BinaryOp, Box<Formula>, Box<Formula>),
     If(Box<Formula>, Box<Formula>, Box<Formula>),
     Call(Function, Vec<Formula>),
+}
+
+impl Formula {
+    /// How deeply the formula nests (a number or signal is 1).
+    pub fn depth(&self) -> usize {
+        let mut deepest = 0;
+        let mut stack: Vec<(&Formula, usize)> = vec![(self, 1)];
+        while let Some((f, d)) = stack.pop() {
+            deepest = deepest.max(d);
+            match f {
+                Formula::Number(_) | Formula::Bool(_) | Formula::Signal(_) => {}
+                Formula::Neg(a) | Formula::Not(a) => stack.push((a, d + 1)),
+                Formula::Binary(_, a, b) => {
+                    stack.push((a, d + 1));
+                    stack.push((b, d + 1));
+                }
+                Formula::If(a, b, c) => {
+                    stack.push((a, d + 1));
+                    stack.push((b, d + 1));
+                    stack.push((c, d + 1));
+                }
+                Formula::Call(_, args) => stack.extend(args.iter().map(|x| (x, d + 1))),
+            }
+        }
+        deepest
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -301,7 +334,10 @@ impl Spec {
         let config = ron::ser::PrettyConfig::new()
             .indentor("  ".to_string())
             .struct_names(true);
-        ron::ser::to_string_pretty(self, config)
+        // Formulas nest up to `MAX_FORMULA_DEPTH`, deeper than ron's default limit.
+        ron::Options::default()
+            .without_recursion_limit()
+            .to_string_pretty(self, config)
     }
 
     pub fn to_json(&self) -> Result<String, serde_json::Error> {
@@ -309,6 +345,6 @@ impl Spec {
     }
 
     pub fn from_ron(text: &str) -> Result<Spec, ron::error::SpannedError> {
-        ron::from_str(text)
+        ron::Options::default().without_recursion_limit().from_str(text)
     }
 }

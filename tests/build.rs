@@ -114,6 +114,25 @@ fn a_hand_edited_spec_is_a_build_error_not_a_panic() {
         .err()
         .expect("unknown env");
     assert!(err.to_string().contains("nope"), "{err}");
+    // A start tile off the map, as a hand-edited RON spec could have it.
+    let script = "maze m { map: \"\"\"\n  S.\n\"\"\" }\nenv e = grid_maze(m)\n";
+    let mut spec = check_source("bad.reach", script, &MemoryLoader::new())
+        .spec
+        .expect("checks");
+    spec.mazes.get_mut("m").expect("maze").starts[0].col = 9;
+    let err = build::env(&spec, "e", &mut Worlds::default()).err().expect("bad tile");
+    assert!(err.to_string().contains("start tile (9, 0)"), "{err}");
+    spec.mazes.get_mut("m").expect("maze").starts[0].col = 0;
+    if let reach::spec::Layout::Blocks { rows } = &mut spec.mazes.get_mut("m").expect("maze").layout {
+        rows[0] = "Sx".into();
+    }
+    let err = build::env(&spec, "e", &mut Worlds::default()).err().expect("bad glyph");
+    assert!(err.to_string().contains("row 0"), "{err}");
+    spec.mazes.get_mut("m").expect("maze").width = 0;
+    let err = build::env(&spec, "e", &mut Worlds::default())
+        .err()
+        .expect("zero width");
+    assert!(err.to_string().contains("0 x 1"), "{err}");
 }
 
 #[test]

@@ -227,3 +227,16 @@ fn the_readme_tour_checks() {
         );
     }
 }
+
+#[test]
+fn deep_formulas_round_trip_and_too_deep_ones_are_refused() {
+    let sum = |n: usize| format!("rewards r {{ each step: {} }}\n", vec!["goal_distance"; n].join(" + "));
+    let spec = check_source("deep.reach", &sum(250), &MemoryLoader::new())
+        .spec
+        .expect("250 deep checks");
+    let ron = spec.to_ron().expect("serialises past ron's default depth");
+    assert_eq!(Spec::from_ron(&ron).expect("reads back"), spec);
+    let checked = check_source("deep.reach", &sum(300), &MemoryLoader::new());
+    let codes: Vec<&str> = checked.diagnostics.iter().map(|d| d.code).collect();
+    assert_eq!(codes, ["E0410"]);
+}

@@ -445,13 +445,15 @@ impl Checker<'_> {
                     "points are in the centred frame: origin at the maze centre, y up",
                 )
             };
-            let outside = !(0.0..w).contains(&mx) || !(0.0..h).contains(&my);
+            // Strictly inside the map, off every wall: a point on a wall or
+            // the border could never move.
+            let outside = !(mx > 0.0 && mx < w && my > 0.0 && my < h);
             let wall = !outside
                 && match &maze.layout {
                     spec::Layout::Blocks { rows } => {
                         rows.get(my as usize).and_then(|r| r.as_bytes().get(mx as usize)) == Some(&b'#')
                     }
-                    spec::Layout::Walls { .. } => false,
+                    spec::Layout::Walls { segments } => segments.iter().any(|s| on_segment(mx, my, s)),
                 };
             if outside || wall {
                 let (code, why) = if outside {
@@ -870,6 +872,20 @@ impl Checker<'_> {
             }
         }
     }
+}
+
+/// Whether (x, y) lies on the segment (within rounding).
+fn on_segment(x: f64, y: f64, s: &spec::Segment) -> bool {
+    let (ax, ay, bx, by) = (s.from.x, s.from.y, s.to.x, s.to.y);
+    let (dx, dy) = (bx - ax, by - ay);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((x - ax) * dx + (y - ay) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let (px, py) = (ax + t * dx - x, ay + t * dy - y);
+    px * px + py * py < 1e-18
 }
 
 /// Every name an expression mentions (for the let graph).

@@ -16,13 +16,33 @@ pub fn normalize(path: &Path) -> PathBuf {
     for component in path.components() {
         match component {
             Component::CurDir => {}
-            Component::ParentDir => {
-                if !out.pop() {
-                    out.push("..");
+            // `..` cancels a preceding name, never another `..` or a root.
+            Component::ParentDir => match out.components().next_back() {
+                Some(Component::Normal(_)) => {
+                    out.pop();
                 }
-            }
+                Some(Component::RootDir | Component::Prefix(_)) => {}
+                _ => out.push(".."),
+            },
             other => out.push(other.as_os_str()),
         }
+    }
+    out
+}
+
+/// `path` relative to `base`, both normalised: `a/x.reach` from `a/b` is
+/// `../x.reach`. Module labels use it, so two files never share a label and
+/// a label does not depend on the directory reach runs in.
+pub fn relative(path: &Path, base: &Path) -> PathBuf {
+    let p: Vec<Component> = path.components().collect();
+    let b: Vec<Component> = base.components().collect();
+    let common = p.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let mut out = PathBuf::new();
+    for _ in common..b.len() {
+        out.push("..");
+    }
+    for c in &p[common..] {
+        out.push(c.as_os_str());
     }
     out
 }
@@ -154,10 +174,7 @@ impl Checker<'_> {
                         .loader
                         .read(&full)
                         .map_err(|e| (full.display().to_string(), e))?;
-                    let label = full
-                        .strip_prefix(&root_dir)
-                        .map(|p| p.display().to_string())
-                        .unwrap_or_else(|_| full.display().to_string());
+                    let label = relative(&full, &root_dir).display().to_string();
                     let dir = full.parent().map(Path::to_path_buf).unwrap_or_default();
                     Ok((full.display().to_string(), label, Some(dir), bytes))
                 })?;
@@ -367,4 +384,36 @@ struct LoadState {
 
 fn join(segments: &[ast::Ident]) -> String {
     segments.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join("::")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parent_directories_cancel_names_only() {
+        assert_eq!(normalize(Path::new("a/b/../../lib.reach")), PathBuf::from("lib.reach"));
+        assert_eq!(
+            normalize(Path::new("../../lib.reach")),
+            PathBuf::from("../../lib.reach")
+        );
+        assert_eq!(normalize(Path::new("a/./b/../c")), PathBuf::from("a/c"));
+        assert_eq!(normalize(Path::new("/x/../../y")), PathBuf::from("/y"));
+    }
+
+    #[test]
+    fn labels_are_relative_to_the_root_directory() {
+        assert_eq!(
+            relative(Path::new("a/x.reach"), Path::new("a/b")),
+            PathBuf::from("../x.reach")
+        );
+        assert_eq!(
+            relative(Path::new("a/b/c/x.reach"), Path::new("a/b")),
+            PathBuf::from("c/x.reach")
+        );
+        assert_eq!(
+            relative(Path::new("lib.reach"), Path::new("a/b")),
+            PathBuf::from("../../lib.reach")
+        );
+    }
 }

@@ -33,8 +33,8 @@ use crate::spec::{self, Spec};
 use crate::syntax::ast::{self, DefKind};
 
 /// Where module text comes from: the disk for the CLI, memory for tests and
-/// the REPL.
-pub trait Loader {
+/// embedding.
+pub trait Loader: Sync {
     fn read(&self, path: &Path) -> std::io::Result<Vec<u8>>;
 }
 
@@ -121,9 +121,38 @@ pub fn check_source(name: &str, text: &str, loader: &dyn Loader) -> Checked {
     check_bytes(name, Path::new(name), text.as_bytes().to_vec(), loader)
 }
 
+/// Stack for the checker thread: lowering recurses over expressions, whose
+/// size the parser bounds, and lets nest them further.
+const CHECKER_STACK: usize = 256 * 1024 * 1024;
+
 fn check_bytes(display: &str, path: &Path, bytes: Vec<u8>, loader: &dyn Loader) -> Checked {
+    std::thread::scope(|scope| {
+        let run = || check_here(display, path, &bytes, loader);
+        match std::thread::Builder::new()
+            .name("reach-checker".into())
+            .stack_size(CHECKER_STACK)
+            .spawn_scoped(scope, run)
+        {
+            Ok(handle) => handle.join().unwrap_or_else(|_| {
+                let mut sources = SourceMap::default();
+                let file = sources.add(display.to_string(), String::new());
+                Checked {
+                    sources,
+                    diagnostics: vec![Diagnostic::error("E0999", "internal error: the checker crashed")
+                        .at(Span::new(file, 0, 0), "while checking this file")
+                        .help("this is a bug in reach; please report it with the script that caused it")],
+                    spec: None,
+                    names: BTreeMap::new(),
+                }
+            }),
+            Err(_) => check_here(display, path, &bytes, loader),
+        }
+    })
+}
+
+fn check_here(display: &str, path: &Path, bytes: &[u8], loader: &dyn Loader) -> Checked {
     let mut checker = Checker::new(loader);
-    checker.load_root(display, path, bytes);
+    checker.load_root(display, path, bytes.to_vec());
     checker.check_items();
     let spec = checker.collect_spec(display);
     let names = checker.root_names();
@@ -185,6 +214,9 @@ pub(crate) struct Checker<'l> {
     pub modules: Vec<Module>,
     /// Lets being expanded, innermost last, with the span of each use.
     let_stack: Vec<(Binding, Span)>,
+    /// Numeric lets already evaluated (each is evaluated, and its errors
+    /// reported, once; a chain of lets that doubles per line stays linear).
+    let_numbers: HashMap<Binding, Option<value::Num>>,
     /// Lets in a definition cycle: reported once, silent where used.
     cyclic_lets: HashSet<Binding>,
     /// Lets expanded somewhere; the others are checked on their own.
@@ -217,6 +249,7 @@ impl<'l> Checker<'l> {
             modules: Vec::new(),
             let_stack: Vec::new(),
             cyclic_lets: HashSet::new(),
+            let_numbers: HashMap::new(),
             used_lets: HashSet::new(),
             current: None,
             deps: BTreeMap::new(),

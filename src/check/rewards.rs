@@ -201,6 +201,21 @@ impl Checker<'_> {
             );
             return None;
         }
+        let depth = f.depth();
+        if depth > spec::MAX_FORMULA_DEPTH {
+            self.report(
+                Diagnostic::error(
+                    "E0410",
+                    format!(
+                        "this formula nests {depth} deep; at most {} is allowed",
+                        spec::MAX_FORMULA_DEPTH
+                    ),
+                )
+                .at(e.span, "too deep")
+                .help("name parts of it with `let`s or split it into several `each step` lines, which are summed"),
+            );
+            return None;
+        }
         Some(f)
     }
 
@@ -327,6 +342,13 @@ impl Checker<'_> {
                         );
                         return None;
                     }
+                }
+                if matches!(function, Function::Delta | Function::Prev) {
+                    // The argument names a signal, even where a let has the same name.
+                    let arg = &call.args[0].value;
+                    let ExprKind::Name(n) = &arg.kind else { return None };
+                    signals.push((n.clone(), arg.span));
+                    return Some((Formula::Call(function, vec![Formula::Signal(n.clone())]), FTy::Num));
                 }
                 let mut args = Vec::new();
                 let mut ok = true;

@@ -229,7 +229,15 @@ impl Checker<'_> {
                 self.arith(e, *op, x?, y?)
             }
             ExprKind::Name(name) => match self.lookup(m, name) {
-                Lookup::Found(b) if self.kind(b) == Kind::Let => self.through_let(b, e.span, |c, m, x| c.number(m, x)),
+                Lookup::Found(b) if self.kind(b) == Kind::Let => {
+                    if let Some(known) = self.let_numbers.get(&b) {
+                        self.used_lets.insert(b);
+                        return *known;
+                    }
+                    let n = self.through_let(b, e.span, |c, m, x| c.number(m, x));
+                    self.let_numbers.insert(b, n);
+                    n
+                }
                 Lookup::Broken => None,
                 Lookup::Missing if name == "pi" => Some(Num::Float(std::f64::consts::PI)),
                 Lookup::Found(b) => {
@@ -375,12 +383,35 @@ impl Checker<'_> {
                 );
                 None
             }
-            ExprKind::Int(_) | ExprKind::Float(_) | ExprKind::Binary(..) => {
+            // `2 * n steps` parses as `2 * (n steps)`: the unit belongs to the product.
+            ExprKind::Binary(op, a, b) if matches!(&b.kind, ExprKind::Count(..)) && op.is_arithmetic() => {
+                let ExprKind::Count(inner, u) = &b.kind else {
+                    return None;
+                };
+                let whole = Expr {
+                    kind: ExprKind::Count(
+                        Box::new(Expr {
+                            kind: ExprKind::Binary(*op, a.clone(), inner.clone()),
+                            span: a.span.to(inner.span),
+                        }),
+                        *u,
+                    ),
+                    span: e.span,
+                };
+                self.count(m, &whole, unit)
+            }
+            ExprKind::Int(_) | ExprKind::Float(_) | ExprKind::Binary(..) | ExprKind::Unary(..) => {
                 let text = self.sources.text(e.span).to_string();
+                let simple = matches!(e.kind, ExprKind::Int(_) | ExprKind::Float(_));
+                let fix = if simple {
+                    format!("{text} {}", unit.as_str())
+                } else {
+                    format!("({text}) {}", unit.as_str())
+                };
                 self.report(
                     Diagnostic::error("E0205", format!("this number needs a unit: {}", unit.as_str()))
                         .at(e.span, "a count without a unit")
-                        .help(format!("write `{text} {}`", unit.as_str())),
+                        .help(format!("write `{fix}`")),
                 );
                 None
             }

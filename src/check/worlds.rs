@@ -254,6 +254,20 @@ impl Checker<'_> {
             self.report(d);
         }
         let map = lowered?;
+        let tiles = u64::from(map.width) * u64::from(map.height);
+        if tiles > spec::MAX_MAZE_TILES {
+            self.report(
+                Diagnostic::error(
+                    "E0204",
+                    format!(
+                        "maze `{name}` has {tiles} tiles; at most {} are allowed",
+                        spec::MAX_MAZE_TILES
+                    ),
+                )
+                .at(def.name.span, format!("{} x {} tiles", map.width, map.height)),
+            );
+            return None;
+        }
         let mut starts: Vec<Tile> = map.starts.iter().map(|(t, _)| *t).collect();
         let mut goals: Vec<Tile> = map.goals.iter().map(|(t, _)| *t).collect();
         let mut ok = true;
@@ -580,20 +594,14 @@ impl Checker<'_> {
         let targets = match fields.get("targets").cloned() {
             Some(e) => match self.value(m, &e, &road_targets_ty()) {
                 Some(Value::List(words)) => {
-                    let ExprKind::List(items) = &e.kind else {
-                        return None;
+                    // The names, wherever they were written (a list here or in a let).
+                    let spans: Vec<Span> = match &e.kind {
+                        ExprKind::List(items) => items.iter().map(|i| i.span).collect(),
+                        _ => vec![e.span; words.len()],
                     };
-                    for item in items {
-                        if let ExprKind::Name(n) = &item.kind {
-                            if node_of(
-                                self,
-                                &ast::Ident {
-                                    name: n.clone(),
-                                    span: item.span,
-                                },
-                            )
-                            .is_none()
-                            {
+                    for (word, span) in words.iter().zip(spans) {
+                        if let Value::Word(n) = word {
+                            if node_of(self, &ast::Ident { name: n.clone(), span }).is_none() {
                                 ok = false;
                             }
                         }

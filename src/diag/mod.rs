@@ -127,7 +127,9 @@ pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str
         }
         let score = strsim::jaro_winkler(name, candidate);
         let close = score > 0.82 || strsim::damerau_levenshtein(name, candidate) <= 1.max(name.len() / 4);
-        if close && best.is_none_or(|(s, _)| score > s) {
+        // Ties go to the alphabetically first candidate, so suggestions do
+        // not depend on the order candidates come in.
+        if close && best.is_none_or(|(s, c)| score > s || (score == s && candidate < c)) {
             best = Some((score, candidate));
         }
     }

@@ -24,7 +24,8 @@ pub enum Noise {
 pub enum Dynamics {
     /// RGL: a substep whose movement touches a wall is rejected.
     Reject,
-    /// SGM: x then y, each rejected on its own, so the point slides.
+    /// SGM: one frame axis after the other (row, then column, in the
+    /// `row_col` frame), each rejected on its own, so the point slides.
     Slide,
 }
 
@@ -171,7 +172,14 @@ fn advance(world: &MazeWorld, s: &PointSettings, pos: &mut Point, action: [f64; 
                 }
             }
             Dynamics::Slide => {
-                for axis in [Vector::new(d.x, 0.0), Vector::new(0.0, d.y)] {
+                // Frame axis 0 first, as SGM's `for axis in range(2)` over
+                // (row, col): in the `row_col` frame that is map y.
+                let (first, second) = (Vector::new(d.x, 0.0), Vector::new(0.0, d.y));
+                let order = match s.frame {
+                    crate::world::Frame::RowCol => [second, first],
+                    crate::world::Frame::Centered => [first, second],
+                };
+                for axis in order {
                     let q = *pos + axis;
                     if world.blocked(*pos, q) {
                         hit = true;

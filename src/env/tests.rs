@@ -324,3 +324,34 @@ fn point_batch_matches_single_envs_on_one_stream() {
         }
     }
 }
+
+#[test]
+fn slide_moves_the_first_frame_axis_first() {
+    // SGM moves row then column. Map rows `....`, `..#.`, `....`, `....`;
+    // from (row 1.95, col 0.95)... in map coordinates (x 0.95, y 1.95),
+    // an action of (+1, +1) in the row_col frame with one substep of 0.1.
+    let world = maze(&["....", "..#.", "....", "...."]);
+    let settings = |frame| point::PointSettings {
+        frame,
+        noise: Noise::None,
+        dynamics: Dynamics::Slide,
+        substeps: 1,
+        dt: 0.1,
+        start: PointRule::Fixed(Point::new(1.95, 0.95)),
+        goals: PointRule::Fixed(Point::new(3.5, 3.5)),
+        goal_threshold: 0.1,
+        max_steps: 10,
+    };
+    // row_col: row (map y) first: y 0.95 → 1.05 is free (tile (1, 1)), then
+    // x 1.95 → 2.05 enters the wall tile (2, 1) and is rejected.
+    let mut env = PointMaze::new(world.clone(), settings(Frame::RowCol));
+    env.reset(&mut rng(0));
+    env.step_action([1.0, 1.0], &mut rng(0));
+    assert!(close(env.position(), Point::new(1.95, 1.05)), "{:?}", env.position());
+    // Centred: x first: x 1.95 → 2.05 is free at y 0.95 (tile (2, 0)), then
+    // y (down on the map for a negative frame y) 0.95 → 1.05 enters the wall.
+    let mut env = PointMaze::new(world, settings(Frame::Centered));
+    env.reset(&mut rng(0));
+    env.step_action([1.0, -1.0], &mut rng(0));
+    assert!(close(env.position(), Point::new(2.05, 0.95)), "{:?}", env.position());
+}

@@ -3,7 +3,7 @@
 //! Every environment kind, learner, planner, orderer and generator says here
 //! which parameters it takes: their type, default, valid range and a one-line
 //! doc. The checker validates scripts against it, and `reach help` and the
-//! REPL list it. Later layers add entries as they add components; a component
+//! REPL (to come) list it. Later layers add entries as they add components; a component
 //! that is not registered cannot be named in a script.
 
 mod entries;

@@ -14,7 +14,7 @@ use crate::spec::{self, BinaryOp, Formula, Function};
 
 /// Formulas nested deeper than this are refused (the checker's own limit on
 /// script nesting is far lower), so lowering recursion is bounded.
-pub const MAX_FORMULA_DEPTH: usize = 256;
+pub use crate::spec::MAX_FORMULA_DEPTH;
 
 /// Events beyond this index cannot be represented in [`crate::env::Events`].
 const EVENT_BITS: usize = 32;

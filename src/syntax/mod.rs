@@ -78,7 +78,7 @@ fn recover(file: FileId, text: &str, item_starts: &[usize], first: Diagnostic) -
         // One chunk: parsing it again would only repeat the first error.
         return Parsed {
             diagnostics: vec![first],
-            broken_names: defined_name(text).into_iter().collect(),
+            broken_names: defined_names(text),
             ..Parsed::default()
         };
     }
@@ -89,9 +89,7 @@ fn recover(file: FileId, text: &str, item_starts: &[usize], first: Diagnostic) -
         match parse::parse_chunk(file, chunk, a, &text[b..]) {
             Ok(items) => parsed.module.items.extend(items),
             Err(d) => {
-                if let Some(name) = defined_name(chunk) {
-                    parsed.broken_names.push(name);
-                }
+                parsed.broken_names.extend(defined_names(chunk));
                 parsed.diagnostics.push(d);
             }
         }
@@ -104,17 +102,22 @@ fn recover(file: FileId, text: &str, item_starts: &[usize], first: Diagnostic) -
 }
 
 /// `maze NAME …` → `NAME`, skipping doc comments.
-fn defined_name(chunk: &str) -> Option<String> {
-    let code = chunk
+/// The names a broken item would have brought into scope: `maze NAME …` →
+/// `NAME`; a broken `use` → every name it lists.
+fn defined_names(chunk: &str) -> Vec<String> {
+    let Some(code) = chunk
         .lines()
         .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with("//"))?;
+        .find(|l| !l.is_empty() && !l.starts_with("//"))
+    else {
+        return Vec::new();
+    };
     let mut words = code
         .split(|c: char| !(c.is_alphanumeric() || c == '_'))
         .filter(|w| !w.is_empty());
-    let keyword = words.next()?;
-    if keyword == "use" {
-        return None;
+    match words.next() {
+        Some("use") => words.filter(|w| *w != "std").map(str::to_string).collect(),
+        Some(_) => words.next().map(str::to_string).into_iter().collect(),
+        None => Vec::new(),
     }
-    words.next().map(str::to_string)
 }

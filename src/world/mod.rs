@@ -18,7 +18,7 @@
 
 use nalgebra::{Point2, Vector2};
 use parry2d_f64::bounding_volume::Aabb;
-use parry2d_f64::query::{Ray, RayCast};
+use parry2d_f64::query::{PointQuery, Ray, RayCast};
 use parry2d_f64::shape::Segment;
 
 use crate::spec::{self, Layout};
@@ -277,9 +277,10 @@ impl MazeWorld {
     }
 
     /// Whether a point lies inside a wall (on its boundary counts) or outside the map.
+    /// Thin walls and the border count: a point on them could not move.
     pub fn inside_wall(&self, p: Point) -> bool {
         let (w, h) = (f64::from(self.width), f64::from(self.height));
-        if !(0.0..=w).contains(&p.x) || !(0.0..=h).contains(&p.y) {
+        if !(p.x > 0.0 && p.x < w && p.y > 0.0 && p.y < h) {
             return true;
         }
         let pp = parry2d_f64::math::Point::new(p.x, p.y);
@@ -291,7 +292,7 @@ impl MazeWorld {
             .iter()
             .any(|&o| match &self.obstacles[o as usize] {
                 Obstacle::Block(bx) => bx.contains_local_point(&pp),
-                Obstacle::Thin(_) => false,
+                Obstacle::Thin(s) => s.distance_to_local_point(&pp, true) < 1e-9,
             })
     }
 }

@@ -264,7 +264,8 @@ fn pixels(maze: &spec::Maze, options: &Options) -> Result<(Pixels, u32, u32), Re
         Layout::Walls { .. } => wall_thickness(scale) as i32,
     };
     let px = Pixels { scale, pad };
-    let side = |n: u32| (f64::from(n) * scale).round() as u32 + 2 * pad as u32;
+    // At least one pixel per side, however thin the maze.
+    let side = |n: u32| ((f64::from(n) * scale).round() as u32).max(1) + 2 * pad as u32;
     Ok((px, side(w), side(h)))
 }
 

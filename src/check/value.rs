@@ -668,20 +668,9 @@ impl Checker<'_> {
 
     fn choice(&mut self, m: usize, e: &Expr, variants: &[Variant]) -> Option<Value> {
         let names: Vec<&str> = variants.iter().map(|v| v.name).collect();
-        let (callee, args, span) = match &e.kind {
-            ExprKind::Name(n) => (
-                ast::Ident {
-                    name: n.clone(),
-                    span: e.span,
-                },
-                &[][..],
-                e.span,
-            ),
-            ExprKind::Call(c) => (c.callee.clone(), &c.args[..], c.span),
-            _ => {
-                self.mismatch(e, &format!("one of {}", one_of(&names)));
-                return None;
-            }
+        let Some((callee, args, span)) = callee_of(e) else {
+            self.mismatch(e, &format!("one of {}", one_of(&names)));
+            return None;
         };
         let Some(variant) = variants.iter().find(|v| v.name == callee.name) else {
             let hint = did_you_mean(&callee.name, names.iter().copied());
@@ -706,20 +695,9 @@ impl Checker<'_> {
                 return self.through_let(b, e.span, |c, m, x| c.component(m, x, family));
             }
         }
-        let (callee, args, span) = match &e.kind {
-            ExprKind::Name(n) => (
-                ast::Ident {
-                    name: n.clone(),
-                    span: e.span,
-                },
-                &[][..],
-                e.span,
-            ),
-            ExprKind::Call(c) => (c.callee.clone(), &c.args[..], c.span),
-            _ => {
-                self.mismatch(e, &a(family.describe()));
-                return None;
-            }
+        let Some((callee, args, span)) = callee_of(e) else {
+            self.mismatch(e, &a(family.describe()));
+            return None;
         };
         self.component_call(m, &callee, args, span, family)
     }
@@ -893,6 +871,23 @@ impl Checker<'_> {
             ok = false;
         }
         ok.then_some(out)
+    }
+}
+
+/// A bare name (`uniform_free`) or a call (`gaussian(1.0)`), as callee,
+/// arguments and span.
+fn callee_of(e: &Expr) -> Option<(ast::Ident, &[ast::Arg], Span)> {
+    match &e.kind {
+        ExprKind::Name(n) => Some((
+            ast::Ident {
+                name: n.clone(),
+                span: e.span,
+            },
+            &[][..],
+            e.span,
+        )),
+        ExprKind::Call(c) => Some((c.callee.clone(), &c.args[..], c.span)),
+        _ => None,
     }
 }
 

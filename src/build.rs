@@ -8,7 +8,17 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use crate::env::{Dynamics, GoalEnv, GridMaze, Noise, PointMaze, PointRule, PointSettings, TileRule};
+use crate::env::{ActionSpace, Dynamics, GoalEnv, GridMaze, Noise, PointMaze, PointRule, PointSettings, TileRule};
+use crate::learn::agent::{LearnError, Learner, Spaces};
+use crate::learn::dqn::{Dqn, DqnConfig, Support, TdLoss};
+use crate::learn::her::{self, Strategy};
+use crate::learn::input::{GoalInput, Layout};
+use crate::learn::net::Activation;
+use crate::learn::optim::AdamConfig;
+use crate::learn::pg::{Pg, PgConfig, PgKind};
+use crate::learn::random::RandomLearner;
+use crate::learn::sac::{Sac, SacConfig};
+use crate::learn::schedule::Epsilon;
 use crate::spec::{self, Component, Spec, Value};
 use crate::world::{Frame, MazeWorld, Point};
 
@@ -311,4 +321,224 @@ fn point_settings(p: &Params<'_>, world: &MazeWorld) -> Result<PointSettings, Bu
         goal_threshold: p.float("goal_threshold")?,
         max_steps: p.uint("max_steps")?,
     })
+}
+
+// ------------------------------------------------------------ learners
+
+impl<'a> Params<'a> {
+    fn boolean(&self, key: &str) -> Result<bool, BuildError> {
+        match self.get(key)? {
+            Value::Bool(b) => Ok(*b),
+            other => Err(fault(
+                self.item,
+                format!("`{key}` should be true or false, found {other:?}"),
+            )),
+        }
+    }
+
+    fn ints(&self, key: &str) -> Result<Vec<usize>, BuildError> {
+        match self.get(key)? {
+            Value::List(items) => items
+                .iter()
+                .map(|v| match v {
+                    Value::Int(n) if *n > 0 => Ok(*n as usize),
+                    other => Err(fault(
+                        self.item,
+                        format!("`{key}` should list positive integers, found {other:?}"),
+                    )),
+                })
+                .collect(),
+            other => Err(fault(self.item, format!("`{key}` should be a list, found {other:?}"))),
+        }
+    }
+
+    fn size(&self, key: &str) -> Result<usize, BuildError> {
+        let n = self.int(key)?;
+        usize::try_from(n)
+            .ok()
+            .filter(|n| *n > 0)
+            .ok_or_else(|| fault(self.item, format!("`{key}` = {n} must be positive")))
+    }
+
+    fn word(&self, key: &str) -> Result<&'a str, BuildError> {
+        match self.get(key)? {
+            Value::Call(c) => Ok(&c.name),
+            Value::Word(w) => Ok(w),
+            other => Err(fault(
+                self.item,
+                format!("`{key}` should be an option, found {other:?}"),
+            )),
+        }
+    }
+}
+
+/// The shapes a learner acting in `env` needs.
+pub fn spaces(env: &dyn GoalEnv) -> Spaces {
+    Spaces {
+        layout: Layout {
+            state_dim: env.observation_dim(),
+            goal_dims: env.goal_dims(),
+        },
+        action: env.action_space(),
+    }
+}
+
+fn activation(p: &Params<'_>) -> Result<Activation, BuildError> {
+    let name = p.word("activation")?;
+    Activation::from_name(name).ok_or_else(|| fault(p.item, format!("unknown activation `{name}`")))
+}
+
+fn her_strategy(p: &Params<'_>) -> Result<Strategy, BuildError> {
+    let c = p.call("her")?;
+    let q = Params { item: p.item, c };
+    let k = || q.uint("k");
+    Ok(match c.name.as_str() {
+        "future" => Strategy::Future(k()?),
+        "episode" => Strategy::Episode(k()?),
+        "final" => Strategy::Final,
+        "none" => Strategy::None,
+        other => return Err(fault(p.item, format!("unknown `her` strategy `{other}`"))),
+    })
+}
+
+fn relabel_reward(p: &Params<'_>, threshold: f64) -> Result<her::Reward, BuildError> {
+    Ok(match p.word("relabel")? {
+        "rgl_ratio" => her::Reward::RglRatio,
+        _ => her::Reward::Reached {
+            threshold: threshold as f32,
+        },
+    })
+}
+
+fn goal_input(p: &Params<'_>) -> Result<GoalInput, BuildError> {
+    Ok(match p.word("input")? {
+        "concat" => GoalInput::Concat,
+        _ => GoalInput::Tilo,
+    })
+}
+
+/// Construct the learner `component` (of agent `item`) for an env with
+/// these spaces and goal threshold, drawing initial weights from `rng`.
+pub fn learner(
+    item: &str,
+    component: &Component,
+    spaces: Spaces,
+    reach_threshold: f64,
+    rng: &mut crate::env::Rng,
+) -> Result<Box<dyn Learner>, BuildError> {
+    let p = Params { item, c: component };
+    let learn = |e: LearnError| fault(item, e);
+    let discrete = matches!(spaces.action, ActionSpace::Discrete(_));
+    let needs = |want_discrete: bool| -> Result<(), BuildError> {
+        if want_discrete == discrete {
+            Ok(())
+        } else {
+            Err(fault(
+                item,
+                format!(
+                    "`{}` needs {} actions but the env's are {}",
+                    component.name,
+                    if want_discrete { "discrete" } else { "continuous" },
+                    if discrete { "discrete" } else { "continuous" }
+                ),
+            ))
+        }
+    };
+    match component.name.as_str() {
+        "dqn" | "c51" => {
+            needs(true)?;
+            let c51 = component.name == "c51";
+            let mut optimizer = AdamConfig::adam(p.float("lr")?);
+            optimizer.weight_decay = p.float("weight_decay")?;
+            let cfg = DqnConfig {
+                hidden: p.ints("hidden")?,
+                activation: activation(&p)?,
+                optimizer,
+                gamma: p.float("gamma")? as f32,
+                tau: p.float("tau")? as f32,
+                buffer: p.size("buffer")?,
+                batch: p.size("batch")?,
+                epsilon: if c51 {
+                    // SGM's agent explores with noise, not epsilon; reach uses RGL's schedule.
+                    Epsilon {
+                        start: 1.0,
+                        end: 0.01,
+                        delay: 20,
+                        period: 1000,
+                    }
+                } else {
+                    Epsilon {
+                        start: p.float("epsilon_start")?,
+                        end: p.float("epsilon_end")?,
+                        delay: p.uint("epsilon_delay")?,
+                        period: p.uint("epsilon_period")?,
+                    }
+                },
+                double: if c51 { false } else { p.boolean("double")? },
+                loss: if !c51 && p.word("loss")? == "huber" {
+                    TdLoss::Huber
+                } else {
+                    TdLoss::Mse
+                },
+                her: her_strategy(&p)?,
+                relabel: relabel_reward(&p, reach_threshold)?,
+                input: goal_input(&p)?,
+                support: if c51 {
+                    Some(Support {
+                        atoms: p.size("atoms")?,
+                        v_min: p.float("v_min")? as f32,
+                        v_max: p.float("v_max")? as f32,
+                    })
+                } else {
+                    None
+                },
+                ensemble: if c51 { p.size("ensemble")? } else { 1 },
+            };
+            Ok(Box::new(Dqn::new(cfg, spaces, rng).map_err(learn)?))
+        }
+        "sac" => {
+            needs(false)?;
+            let cfg = SacConfig {
+                hidden: p.ints("hidden")?,
+                activation: activation(&p)?,
+                actor_lr: p.float("actor_lr")?,
+                critic_lr: p.float("critic_lr")?,
+                alpha_critic: p.float("alpha_critic")? as f32,
+                alpha_actor: p.float("alpha_actor")? as f32,
+                gamma: p.float("gamma")? as f32,
+                tau: p.float("tau")? as f32,
+                reward_scale: p.float("reward_scale")? as f32,
+                buffer: p.size("buffer")?,
+                batch: p.size("batch")?,
+                her: her_strategy(&p)?,
+                relabel: relabel_reward(&p, reach_threshold)?,
+                input: goal_input(&p)?,
+            };
+            Ok(Box::new(Sac::new(cfg, spaces, rng).map_err(learn)?))
+        }
+        "ppo" | "a2c" => {
+            let ppo = component.name == "ppo";
+            let cfg = PgConfig {
+                kind: if ppo { PgKind::Ppo } else { PgKind::A2c },
+                hidden: p.ints("hidden")?,
+                activation: activation(&p)?,
+                lr: p.float("lr")?,
+                gamma: p.float("gamma")? as f32,
+                gae_lambda: p.float("gae_lambda")? as f32,
+                clip: if ppo { p.float("clip")? as f32 } else { 0.0 },
+                n_steps: p.size("n_steps")?,
+                epochs: if ppo { p.size("epochs")? } else { 1 },
+                batch: if ppo { p.size("batch")? } else { p.size("n_steps")? },
+                value_coef: p.float("value_coef")? as f32,
+                entropy_coef: p.float("entropy_coef")? as f32,
+                max_grad_norm: p.float("max_grad_norm")?,
+            };
+            Ok(Box::new(Pg::new(cfg, spaces, rng).map_err(learn)?))
+        }
+        "random" => Ok(Box::new(RandomLearner::new(spaces))),
+        other => Err(fault(
+            item,
+            format!("learner `{other}` cannot be built by this version of reach"),
+        )),
+    }
 }

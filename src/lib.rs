@@ -10,6 +10,7 @@ pub mod learn;
 pub mod registry;
 pub mod render;
 pub mod reward;
+pub mod run;
 pub mod span;
 pub mod spec;
 pub mod stdlib;

@@ -12,6 +12,7 @@ use reach::check::{self, Checked, DiskLoader};
 use reach::diag::{render_human, render_json, ColorMode};
 use reach::registry::{describe_signature, Family, Registry};
 use reach::render::{image_size, Format, Options, RenderError, Scene};
+use reach::run::RunOptions;
 
 #[derive(Parser)]
 #[command(
@@ -43,6 +44,24 @@ enum Command {
         file: PathBuf,
         #[arg(long, value_enum, default_value_t = Emit::Ron)]
         emit: Emit,
+    },
+    /// Run the experiments of a script: train, evaluate on schedule, write CSV.
+    Run {
+        file: PathBuf,
+        /// Run only this experiment (default: every experiment of the script).
+        experiment: Option<String>,
+        /// Write results here instead of the experiment's `output:`.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Save every (agent, seed) learner as a checkpoint in this directory.
+        #[arg(long)]
+        save: Option<PathBuf>,
+        /// (agent, seed) jobs run at once; each uses one core (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// No progress lines.
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// List the registered components, or describe one with its parameters.
     Help { name: Option<String> },
@@ -136,6 +155,22 @@ fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
             writeln!(out, "{text}")?;
             Ok(ExitCode::SUCCESS)
         }
+        Command::Run {
+            file,
+            experiment,
+            out,
+            save,
+            jobs,
+            quiet,
+        } => run_experiments(
+            cli,
+            file,
+            experiment.as_deref(),
+            out.clone(),
+            save.clone(),
+            *jobs,
+            *quiet,
+        ),
         Command::Help { name } => help(name.as_deref()),
         Command::Render {
             file,
@@ -144,6 +179,91 @@ fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
             ascii,
         } => render(cli, file, item, output.as_deref(), *ascii),
     }
+}
+
+fn run_experiments(
+    cli: &Cli,
+    file: &Path,
+    only: Option<&str>,
+    out: Option<PathBuf>,
+    save: Option<PathBuf>,
+    jobs: Option<usize>,
+    quiet: bool,
+) -> anyhow::Result<ExitCode> {
+    let checked = check::check_path(file, &DiskLoader)?;
+    report(cli, &checked)?;
+    let Some(spec) = &checked.spec else {
+        return Ok(ExitCode::from(1));
+    };
+    let root: Vec<&String> = spec.experiments.keys().filter(|id| !id.contains("::")).collect();
+    let chosen: Vec<String> = match only {
+        Some(name) => {
+            let Some(id) = root.iter().find(|id| id.as_str() == name) else {
+                let known: Vec<&str> = root.iter().map(|s| s.as_str()).collect();
+                anyhow::bail!(
+                    "`{}` has no experiment `{name}`; it has: {}",
+                    file.display(),
+                    if known.is_empty() {
+                        "none".to_string()
+                    } else {
+                        known.join(", ")
+                    }
+                );
+            };
+            vec![(*id).clone()]
+        }
+        None => root.iter().map(|s| s.to_string()).collect(),
+    };
+    if chosen.is_empty() {
+        anyhow::bail!("`{}` defines no experiment to run", file.display());
+    }
+    let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut failed = false;
+    for id in &chosen {
+        let opts = RunOptions {
+            // several experiments with one --out each get a subdirectory
+            output: out
+                .as_ref()
+                .map(|o| if chosen.len() > 1 { o.join(id) } else { o.clone() }),
+            save: save
+                .as_ref()
+                .map(|d| if chosen.len() > 1 { d.join(id) } else { d.clone() }),
+            base_dir: base_dir.clone(),
+            jobs: jobs.unwrap_or_else(reach::learn::threads::cores),
+            progress: !quiet,
+        };
+        let started = std::time::Instant::now();
+        let report = reach::run::run(spec, id, &opts)?;
+        for e in &report.errors {
+            eprintln!("error: experiment `{id}`: {e}");
+        }
+        failed |= !report.errors.is_empty();
+        let steps: u64 = report.jobs.iter().map(|j| j.steps).sum();
+        let secs = started.elapsed().as_secs_f64();
+        println!(
+            "experiment `{id}`: {} jobs, {steps} env steps in {secs:.1} s ({:.0} steps/s)",
+            report.jobs.len(),
+            steps as f64 / secs.max(1e-9)
+        );
+        for j in &report.jobs {
+            if let Some(last) = j.evals.last() {
+                println!(
+                    "  {} seed {}: {} {:.3} at step {}",
+                    j.agent, j.seed, last.metric, last.value, last.step
+                );
+            }
+            if let Some(c) = &j.checkpoint {
+                println!("    saved {}", c.display());
+            }
+        }
+        for f in &report.files {
+            println!("  wrote {}", f.display());
+        }
+        if report.output.is_none() {
+            println!("  (no `output:` and no --out: results were not written)");
+        }
+    }
+    Ok(if failed { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }
 
 fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool) -> anyhow::Result<ExitCode> {

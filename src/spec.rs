@@ -296,6 +296,8 @@ pub struct Agent {
 pub struct Pretrain {
     pub episodes: u64,
     pub env: String,
+    /// A goal curriculum (`curriculum: goal_disc(…)`).
+    pub curriculum: Option<Component>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

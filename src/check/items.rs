@@ -493,9 +493,9 @@ impl Checker<'_> {
     fn agent(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Agent> {
         let fields = self.fields(
             def,
-            &["policy", "navigator", "planner", "order", "load", "freeze"],
+            &["policy", "navigator", "planner", "order", "load", "freeze", "curriculum"],
             &[Form::Pretrain],
-            "an agent has the stages `policy:` or `navigator:`, `pretrain:`, `planner:`, `order:`, and `load:`, `freeze:`",
+            "an agent has the stages `policy:` or `navigator:`, `pretrain:` (with `curriculum:`), `planner:`, `order:`, and `load:`, `freeze:`",
         );
         let mut ok = true;
         let mut component = |checker: &mut Self, key: &str, family: Family| -> Option<Component> {
@@ -508,6 +508,7 @@ impl Checker<'_> {
         let navigator = component(self, "navigator", Family::Learner);
         let planner = component(self, "planner", Family::Planner);
         let order = component(self, "order", Family::Orderer);
+        let curriculum = component(self, "curriculum", Family::Curriculum);
         let load = match fields.get("load").cloned() {
             Some(e) => {
                 let s = self.string(m, &e);
@@ -550,6 +551,7 @@ impl Checker<'_> {
                         spec::Pretrain {
                             episodes,
                             env: self.id(env),
+                            curriculum: None,
                         },
                         env,
                         entry.span,
@@ -595,6 +597,17 @@ impl Checker<'_> {
                     .help("rename `policy:` to `navigator:`"),
             );
             ok = false;
+        }
+        if curriculum.is_some() && pretrain.is_none() {
+            self.report(
+                Diagnostic::error("E0504", format!("agent `{name}` has a curriculum but no `pretrain:`"))
+                    .at(key("curriculum"), "a curriculum shapes the pretraining goals")
+                    .help("add e.g. `pretrain: 150 episodes in field`, or remove `curriculum:`"),
+            );
+            ok = false;
+        }
+        if let Some((p, _, _)) = &mut pretrain {
+            p.curriculum = curriculum;
         }
         // The learner must be able to act in its pretraining env.
         let learner = policy.as_ref().or(navigator.as_ref());

@@ -158,6 +158,16 @@ impl GoalEnv for GridMaze {
         self.goal = self.index((c, r));
     }
 
+    fn reach_threshold(&self) -> f64 {
+        0.5
+    }
+
+    fn goal_is_free(&self, goal: &[f64]) -> bool {
+        let (w, h) = (f64::from(self.world.width), f64::from(self.world.height));
+        let p = self.frame.from_frame(Point::new(goal[0], goal[1]), w, h);
+        p.x >= 0.0 && p.y >= 0.0 && p.x < w && p.y < h && !self.world.is_wall_tile(p.x as u32, p.y as u32)
+    }
+
     fn event_names(&self) -> &'static [&'static str] {
         &MAZE_EVENTS
     }

@@ -95,6 +95,15 @@ pub trait GoalEnv {
     fn achieved(&self, out: &mut [f64]);
     /// Replace the goal (planners hand out subgoals; evaluation fixes goals).
     fn set_goal(&mut self, goal: &[f64]);
+    /// The distance between P(s) and the goal within which the goal counts
+    /// as reached (grid mazes: half a tile, i.e. the same tile).
+    fn reach_threshold(&self) -> f64;
+    /// Whether `goal` (in the env's frame) lies in free space inside the map.
+    fn goal_is_free(&self, goal: &[f64]) -> bool;
+    /// The observation entries that make up P(s), in goal order.
+    fn goal_dims(&self) -> Vec<usize> {
+        (0..self.goal_dim()).collect()
+    }
     fn event_names(&self) -> &'static [&'static str];
     fn signal_names(&self) -> &'static [&'static str];
     /// The value of signal `index` (of [`GoalEnv::signal_names`]).

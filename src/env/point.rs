@@ -295,6 +295,16 @@ impl GoalEnv for PointMaze {
         self.goal = self.s.frame.from_frame(Point::new(goal[0], goal[1]), w, h);
     }
 
+    fn reach_threshold(&self) -> f64 {
+        self.s.goal_threshold
+    }
+
+    fn goal_is_free(&self, goal: &[f64]) -> bool {
+        let (w, h) = (f64::from(self.world.width), f64::from(self.world.height));
+        let p = self.s.frame.from_frame(Point::new(goal[0], goal[1]), w, h);
+        p.x >= 0.0 && p.y >= 0.0 && p.x <= w && p.y <= h && !self.world.inside_wall(p)
+    }
+
     fn event_names(&self) -> &'static [&'static str] {
         &MAZE_EVENTS
     }

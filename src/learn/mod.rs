@@ -3,7 +3,16 @@
 //! (concatenation or TILO) and exploration schedules. The networks and
 //! update rules (candle) build on these.
 
+pub mod agent;
+pub mod checkpoint;
+pub mod dqn;
 pub mod her;
 pub mod input;
+pub mod net;
+pub mod optim;
+pub mod pg;
+pub mod random;
 pub mod replay;
+pub mod sac;
 pub mod schedule;
+pub mod threads;

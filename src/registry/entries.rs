@@ -146,6 +146,35 @@ fn her() -> Param {
     )
 }
 
+fn relabel() -> Param {
+    p(
+        "relabel",
+        choice(vec![
+            v(
+                "reached",
+                "-1 per step, 0 and terminal when P(s') is within the env's goal threshold of the new goal",
+                vec![],
+            ),
+            v(
+                "rgl_ratio",
+                "the RGL code's rule (her.py): (t + 1) / goal_index - 1, 0 and terminal only for the next state",
+                vec![],
+            ),
+        ]),
+        D::Word("reached"),
+        "reward of relabelled transitions",
+    )
+}
+
+fn weight_decay() -> Param {
+    p(
+        "weight_decay",
+        non_negative(),
+        D::Float(0.0),
+        "decoupled weight decay: above 0 the optimiser is AdamW (PyTorch's AdamW default is 0.01)",
+    )
+}
+
 fn goal_input() -> Param {
     p(
         "input",
@@ -171,14 +200,14 @@ fn hidden(default: &'static [i64]) -> Param {
     )
 }
 
-fn activation() -> Param {
+fn activation(default: &'static str) -> Param {
     p(
         "activation",
         choice(vec![
             v("relu", "rectified linear", vec![]),
             v("tanh", "hyperbolic tangent", vec![]),
         ]),
-        D::Word("relu"),
+        D::Word(default),
         "hidden-layer activation (the value head is always linear)",
     )
 }
@@ -470,8 +499,9 @@ pub(super) fn build() -> Registry {
         "DQN / Double DQN with a linear value head (discrete actions)",
         vec![
             hidden(&[64, 64]),
-            activation(),
+            activation("relu"),
             p("lr", positive(), D::Float(1e-3), "Adam learning rate"),
+            weight_decay(),
             gamma(0.95),
             p(
                 "tau",
@@ -511,6 +541,7 @@ pub(super) fn build() -> Registry {
                 "TD loss",
             ),
             her(),
+            relabel(),
             goal_input(),
         ],
     ));
@@ -533,8 +564,9 @@ pub(super) fn build() -> Registry {
                 "highest return of the support",
             ),
             hidden(&[64, 64]),
-            activation(),
+            activation("relu"),
             p("lr", positive(), D::Float(3e-4), "Adam learning rate (SGM: 3e-4)"),
+            weight_decay(),
             gamma(1.0),
             p(
                 "tau",
@@ -551,6 +583,7 @@ pub(super) fn build() -> Registry {
             p("buffer", positive_int(), D::Int(100_000), "replay buffer capacity"),
             p("batch", positive_int(), D::Int(64), "minibatch size"),
             her(),
+            relabel(),
             goal_input(),
         ],
     );
@@ -562,7 +595,7 @@ pub(super) fn build() -> Registry {
         "soft actor-critic (continuous actions), RGL table 3",
         vec![
             hidden(&[64, 64, 64]),
-            activation(),
+            activation("relu"),
             p("actor_lr", positive(), D::Float(5e-4), "actor learning rate"),
             p("critic_lr", positive(), D::Float(5e-4), "critic learning rate"),
             p(
@@ -588,6 +621,7 @@ pub(super) fn build() -> Registry {
             p("buffer", positive_int(), D::Int(1_000_000), "replay buffer capacity"),
             p("batch", positive_int(), D::Int(100), "minibatch size"),
             her(),
+            relabel(),
             goal_input(),
         ],
     ));
@@ -597,7 +631,7 @@ pub(super) fn build() -> Registry {
         "proximal policy optimisation with GAE (defaults of Stable-Baselines3, which the road paper used)",
         vec![
             hidden(&[64, 64]),
-            activation(),
+            activation("tanh"),
             p("lr", positive(), D::Float(3e-4), "Adam learning rate"),
             gamma(0.99),
             p("gae_lambda", unit_interval(), D::Float(0.95), "GAE lambda"),
@@ -621,7 +655,7 @@ pub(super) fn build() -> Registry {
         "advantage actor-critic (defaults of Stable-Baselines3)",
         vec![
             hidden(&[64, 64]),
-            activation(),
+            activation("tanh"),
             p("lr", positive(), D::Float(7e-4), "learning rate"),
             gamma(0.99),
             p(
@@ -809,6 +843,24 @@ pub(super) fn build() -> Registry {
         Family::Metric,
         "mean undiscounted episode return over test episodes",
         vec![p("episodes", positive_int(), D::Int(10), "test episodes")],
+    ));
+
+    // ------------------------------------------------------------ curricula
+    c.push(component(
+        "goal_disc",
+        Family::Curriculum,
+        "RGL appendix F: pretraining goals uniform in a disc around the agent; the radius grows by `step` \
+         after each reached goal and shrinks by `step` after each miss",
+        vec![
+            p("start", non_negative(), D::Float(0.0), "initial radius"),
+            p(
+                "step",
+                positive(),
+                D::Float(0.1),
+                "radius change per episode (RGL: 0.1)",
+            ),
+            p("max", positive(), D::Float(6.0), "largest radius (RGL: 6)"),
+        ],
     ));
 
     Registry { components: c }

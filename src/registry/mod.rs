@@ -25,6 +25,8 @@ pub enum Family {
     RoadGenerator,
     /// `every N steps: evaluate METRIC`
     Metric,
+    /// `curriculum:` of a pretraining stage
+    Curriculum,
 }
 
 impl Family {
@@ -36,10 +38,11 @@ impl Family {
             Family::Orderer => "target orderer",
             Family::RoadGenerator => "road generator",
             Family::Metric => "metric",
+            Family::Curriculum => "pretraining curriculum",
         }
     }
 
-    pub fn all() -> [Family; 6] {
+    pub fn all() -> [Family; 7] {
         [
             Family::Env,
             Family::Learner,
@@ -47,6 +50,7 @@ impl Family {
             Family::Orderer,
             Family::RoadGenerator,
             Family::Metric,
+            Family::Curriculum,
         ]
     }
 }

@@ -1,0 +1,208 @@
+//! The interface every learner implements, and what flows through it.
+//!
+//! A learner sees `f32` observations and goals, answers with an action, and
+//! is told what happened ([`Experience`]); off-policy learners store it and
+//! update from replay, on-policy learners collect rollouts. Planners query
+//! the goal-conditioned value V(s, g) for many pairs at once through
+//! [`Learner::values`].
+
+use std::fmt;
+
+use candle_core::Tensor;
+
+use super::input::Layout;
+use crate::env::{ActionSpace, Rng};
+
+/// Shapes a learner is built for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spaces {
+    pub layout: Layout,
+    pub action: ActionSpace,
+}
+
+impl Spaces {
+    pub fn observation_dim(&self) -> usize {
+        self.layout.state_dim
+    }
+
+    pub fn goal_dim(&self) -> usize {
+        self.layout.goal_dim()
+    }
+
+    /// Floats per stored action: 1 for a discrete index, n for a box.
+    pub fn action_width(&self) -> usize {
+        match self.action {
+            ActionSpace::Discrete(_) => 1,
+            ActionSpace::Continuous(n) => n,
+        }
+    }
+}
+
+/// A chosen action: an index, or a vector in `[-1, 1]^n`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActionBuf {
+    pub discrete: usize,
+    pub continuous: Vec<f64>,
+}
+
+impl ActionBuf {
+    pub fn new(space: ActionSpace) -> ActionBuf {
+        let n = match space {
+            ActionSpace::Discrete(_) => 0,
+            ActionSpace::Continuous(n) => n,
+        };
+        ActionBuf {
+            discrete: 0,
+            continuous: vec![0.0; n],
+        }
+    }
+
+    /// The action as the floats a replay buffer stores.
+    pub fn stored(&self, space: ActionSpace, out: &mut [f32]) {
+        match space {
+            ActionSpace::Discrete(_) => out[0] = self.discrete as f32,
+            ActionSpace::Continuous(_) => {
+                for (o, a) in out.iter_mut().zip(&self.continuous) {
+                    *o = *a as f32;
+                }
+            }
+        }
+    }
+}
+
+/// One step as the learner is told it.
+#[derive(Clone, Copy, Debug)]
+pub struct Experience<'a> {
+    pub observation: &'a [f32],
+    pub goal: &'a [f32],
+    /// The action as stored floats (see [`ActionBuf::stored`]).
+    pub action: &'a [f32],
+    pub reward: f32,
+    pub next_observation: &'a [f32],
+    /// P(s'), the achieved goal after the step.
+    pub achieved_next: &'a [f32],
+    /// The episode ended by a rule (no bootstrapping from s').
+    pub terminal: bool,
+    /// The episode was cut by `max_steps` (bootstrap from s').
+    pub truncated: bool,
+}
+
+/// What goes wrong while learning.
+#[derive(Debug)]
+pub enum LearnError {
+    /// A loss became NaN or infinite.
+    NonFinite {
+        learner: String,
+        update: u64,
+        loss: &'static str,
+        value: f32,
+    },
+    /// A checkpoint does not fit this learner.
+    Checkpoint(String),
+    /// candle failed (a bug, reported rather than panicking).
+    Candle(candle_core::Error),
+}
+
+impl fmt::Display for LearnError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LearnError::NonFinite {
+                learner,
+                update,
+                loss,
+                value,
+            } => write!(
+                f,
+                "learner `{learner}`: the {loss} loss became {value} at update {update}; \
+                 training stopped (lower the learning rate, scale the rewards down, or clip gradients)"
+            ),
+            LearnError::Checkpoint(m) => f.write_str(m),
+            LearnError::Candle(e) => write!(f, "network computation failed: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for LearnError {}
+
+impl From<candle_core::Error> for LearnError {
+    fn from(e: candle_core::Error) -> LearnError {
+        LearnError::Candle(e)
+    }
+}
+
+pub type LearnResult<T> = Result<T, LearnError>;
+
+/// Read a scalar loss and stop on NaN/inf.
+pub(crate) fn finite_loss(loss: &Tensor, learner: &str, update: u64, name: &'static str) -> LearnResult<f32> {
+    let value = loss.to_scalar::<f32>()?;
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(LearnError::NonFinite {
+            learner: learner.to_string(),
+            update,
+            loss: name,
+            value,
+        })
+    }
+}
+
+/// A named tensor of a learner's state, for checkpoints.
+pub type Named = (String, Tensor);
+
+/// The interface the runtime and the planners use.
+pub trait Learner: Send {
+    /// The registry name (`dqn`, `sac`, …).
+    fn algorithm(&self) -> &'static str;
+
+    fn spaces(&self) -> &Spaces;
+
+    /// Choose an action. `explore: false` is the greedy (evaluation) action.
+    fn act(&mut self, observation: &[f32], goal: &[f32], explore: bool, rng: &mut Rng, out: &mut ActionBuf);
+
+    /// Learn from one step taken with the last `act(explore: true)`. Frozen
+    /// learners ignore it.
+    fn observe(&mut self, step: &Experience<'_>, rng: &mut Rng) -> LearnResult<()>;
+
+    /// The episode ended (after its last `observe`).
+    fn end_episode(&mut self);
+
+    /// V(s, g) for `n` pairs (row-major `observations` and `goals`) in one pass.
+    fn values(&mut self, observations: &[f32], goals: &[f32], n: usize, out: &mut [f32]);
+
+    /// Gradient updates performed so far.
+    fn updates(&self) -> u64;
+
+    /// Stop (or resume) learning; acting and values are unaffected.
+    fn set_frozen(&mut self, frozen: bool);
+
+    fn frozen(&self) -> bool;
+
+    /// Every network weight, by stable name (checkpoints).
+    fn weights(&self) -> Vec<Named>;
+
+    /// Replace the weights with `weights` (same names and shapes).
+    fn load_weights(&mut self, weights: &[Named]) -> LearnResult<()>;
+}
+
+/// Write the named tensors of `weights` into the learner's variables,
+/// checking names and shapes (shared by every learner's `load_weights`).
+pub(crate) fn assign(algorithm: &str, vars: &[(String, candle_core::Var)], weights: &[Named]) -> LearnResult<()> {
+    for (name, var) in vars {
+        let Some((_, t)) = weights.iter().find(|(n, _)| n == name) else {
+            return Err(LearnError::Checkpoint(format!(
+                "the checkpoint has no tensor `{name}` that a `{algorithm}` learner needs"
+            )));
+        };
+        if t.dims() != var.dims() {
+            return Err(LearnError::Checkpoint(format!(
+                "checkpoint tensor `{name}` has shape {:?} but this `{algorithm}` learner's is {:?} \
+                 (different hidden sizes, input or action space?)",
+                t.dims(),
+                var.dims()
+            )));
+        }
+        var.set(&t.to_dtype(candle_core::DType::F32)?)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,111 @@
+//! Checkpoints: a learner's weights as safetensors, with a RON header beside
+//! them (`NAME.safetensors` + `NAME.ron`) saying what they are.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use candle_core::Device;
+use serde::{Deserialize, Serialize};
+
+use super::agent::{LearnError, Learner};
+
+/// Bumped when the tensor naming or header changes incompatibly.
+pub const FORMAT_VERSION: u32 = 1;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    pub format: String,
+    pub version: u32,
+    pub reach_version: String,
+    pub algorithm: String,
+    /// FNV-1a of the learner's spec (RON), to spot a changed configuration.
+    pub spec_hash: String,
+    /// Environment steps the learner had taken.
+    pub step: u64,
+    pub updates: u64,
+    /// Every tensor with its shape.
+    pub tensors: Vec<(String, Vec<usize>)>,
+}
+
+/// 64-bit FNV-1a, stable across platforms and releases (unlike `DefaultHasher`).
+pub fn fnv1a(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+fn paths(path: &Path) -> (PathBuf, PathBuf) {
+    let base = if path.extension().is_some_and(|e| e == "safetensors" || e == "ron") {
+        path.with_extension("")
+    } else {
+        path.to_path_buf()
+    };
+    (base.with_extension("safetensors"), base.with_extension("ron"))
+}
+
+/// Write `learner`'s weights to `path` (`.safetensors` and `.ron`).
+pub fn save(path: &Path, learner: &dyn Learner, spec_hash: &str, step: u64) -> Result<(), LearnError> {
+    let (weights_path, header_path) = paths(path);
+    let weights = learner.weights();
+    let header = Header {
+        format: "reach-checkpoint".into(),
+        version: FORMAT_VERSION,
+        reach_version: env!("CARGO_PKG_VERSION").into(),
+        algorithm: learner.algorithm().into(),
+        spec_hash: spec_hash.into(),
+        step,
+        updates: learner.updates(),
+        tensors: weights.iter().map(|(n, t)| (n.clone(), t.dims().to_vec())).collect(),
+    };
+    if let Some(dir) = weights_path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| LearnError::Checkpoint(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    let map: HashMap<String, candle_core::Tensor> = weights.into_iter().collect();
+    candle_core::safetensors::save(&map, &weights_path)
+        .map_err(|e| LearnError::Checkpoint(format!("cannot write {}: {e}", weights_path.display())))?;
+    let text = ron::ser::to_string_pretty(&header, ron::ser::PrettyConfig::new())
+        .map_err(|e| LearnError::Checkpoint(format!("cannot encode the checkpoint header: {e}")))?;
+    std::fs::write(&header_path, text + "\n")
+        .map_err(|e| LearnError::Checkpoint(format!("cannot write {}: {e}", header_path.display())))?;
+    Ok(())
+}
+
+/// Load weights saved by [`save`] into `learner`. The header must name the
+/// same algorithm; every tensor must have the learner's shape. Returns the
+/// header (callers may warn when `spec_hash` differs).
+pub fn load(path: &Path, learner: &mut dyn Learner) -> Result<Header, LearnError> {
+    let (weights_path, header_path) = paths(path);
+    let text = std::fs::read_to_string(&header_path)
+        .map_err(|e| LearnError::Checkpoint(format!("cannot read checkpoint header {}: {e}", header_path.display())))?;
+    let header: Header = ron::from_str(&text).map_err(|e| {
+        LearnError::Checkpoint(format!("{}: not a reach checkpoint header: {e}", header_path.display()))
+    })?;
+    if header.format != "reach-checkpoint" || header.version != FORMAT_VERSION {
+        return Err(LearnError::Checkpoint(format!(
+            "{}: checkpoint format `{}` version {} is not the version {FORMAT_VERSION} this reach reads",
+            header_path.display(),
+            header.format,
+            header.version
+        )));
+    }
+    if header.algorithm != learner.algorithm() {
+        return Err(LearnError::Checkpoint(format!(
+            "{} holds a `{}` learner, but the agent's learner is `{}`",
+            weights_path.display(),
+            header.algorithm,
+            learner.algorithm()
+        )));
+    }
+    let map = candle_core::safetensors::load(&weights_path, &Device::Cpu)
+        .map_err(|e| LearnError::Checkpoint(format!("cannot read {}: {e}", weights_path.display())))?;
+    let mut weights: Vec<_> = map.into_iter().collect();
+    weights.sort_by(|a, b| a.0.cmp(&b.0));
+    learner
+        .load_weights(&weights)
+        .map_err(|e| LearnError::Checkpoint(format!("{}: {e}", weights_path.display())))?;
+    Ok(header)
+}

@@ -1,0 +1,421 @@
+//! Value-based learners for discrete actions: DQN, Double DQN and C51
+//! (distributional, with an ensemble of critics as SGM's base agent has).
+//!
+//! One update: sample a minibatch from replay, relabel it with hindsight
+//! goals, compute TD targets with the target network's plain-f32 copy (no
+//! autodiff graph for the target side), take one Adam step on the online
+//! network and move the target toward it by Polyak averaging. The value head
+//! is linear: the RGL code's tanh output caps Q inside (−1, 1) while every
+//! step costs −1, which stops it learning (REFERENCE.md §1).
+
+use candle_core::{Device, Tensor, D};
+use rand::Rng as _;
+
+use super::agent::{assign, finite_loss, ActionBuf, Experience, LearnResult, Learner, Named, Spaces};
+use super::her::{self, Strategy};
+use super::input::GoalInput;
+use super::net::{Activation, FastMlp, Init, Mlp};
+use super::optim::{Adam, AdamConfig};
+use super::replay::{Batch, Dims, Replay, Transition};
+use super::schedule::Epsilon;
+use crate::env::{ActionSpace, Rng};
+
+/// The TD loss.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TdLoss {
+    Mse,
+    Huber,
+}
+
+/// C51's fixed support.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Support {
+    pub atoms: usize,
+    pub v_min: f32,
+    pub v_max: f32,
+}
+
+impl Support {
+    fn z(&self, j: usize) -> f32 {
+        self.v_min + (self.v_max - self.v_min) * j as f32 / (self.atoms - 1) as f32
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct DqnConfig {
+    pub hidden: Vec<usize>,
+    pub activation: Activation,
+    pub optimizer: AdamConfig,
+    pub gamma: f32,
+    pub tau: f32,
+    pub buffer: usize,
+    pub batch: usize,
+    pub epsilon: Epsilon,
+    pub double: bool,
+    pub loss: TdLoss,
+    pub her: Strategy,
+    pub relabel: her::Reward,
+    pub input: GoalInput,
+    /// `Some` makes it C51.
+    pub support: Option<Support>,
+    /// Critics trained side by side (values take the most pessimistic).
+    pub ensemble: usize,
+}
+
+struct Member {
+    q: Mlp,
+    online: FastMlp,
+    target: FastMlp,
+    opt: Adam,
+}
+
+/// DQN, Double DQN or C51 (see [`DqnConfig::support`]).
+pub struct Dqn {
+    cfg: DqnConfig,
+    spaces: Spaces,
+    actions: usize,
+    atoms: usize,
+    members: Vec<Member>,
+    replay: Replay,
+    batch: Batch,
+    x: Vec<f32>,
+    x2: Vec<f32>,
+    out: Vec<f32>,
+    out2: Vec<f32>,
+    input_row: Vec<f32>,
+    q_row: Vec<f32>,
+    episodes: u32,
+    updates: u64,
+    frozen: bool,
+}
+
+impl Dqn {
+    pub fn new(cfg: DqnConfig, spaces: Spaces, rng: &mut Rng) -> LearnResult<Dqn> {
+        let ActionSpace::Discrete(actions) = spaces.action else {
+            return Err(super::agent::LearnError::Checkpoint(
+                "DQN and C51 need a discrete action space".into(),
+            ));
+        };
+        let atoms = cfg.support.map_or(1, |s| s.atoms);
+        let input = spaces.layout.input_dim(cfg.input);
+        let mut sizes = vec![input];
+        sizes.extend(&cfg.hidden);
+        sizes.push(actions * atoms);
+        let mut members = Vec::new();
+        for _ in 0..cfg.ensemble.max(1) {
+            let q = Mlp::new(&sizes, cfg.activation, Init::Torch, rng)?;
+            let online = q.to_fast()?;
+            let target = q.to_fast()?;
+            let opt = Adam::new(q.vars(), cfg.optimizer);
+            members.push(Member { q, online, target, opt });
+        }
+        let dims = Dims {
+            observation: spaces.observation_dim(),
+            goal: spaces.goal_dim(),
+            action: 1,
+        };
+        let n = cfg.batch;
+        Ok(Dqn {
+            replay: Replay::new(dims, cfg.buffer),
+            batch: Batch::new(dims, n),
+            x: vec![0.0; n * input],
+            x2: vec![0.0; n * input],
+            out: vec![0.0; n * actions * atoms],
+            out2: vec![0.0; n * actions * atoms],
+            input_row: vec![0.0; input],
+            q_row: vec![0.0; actions * atoms],
+            cfg,
+            spaces,
+            actions,
+            atoms,
+            members,
+            episodes: 0,
+            updates: 0,
+            frozen: false,
+        })
+    }
+
+    fn name(&self) -> &'static str {
+        if self.cfg.support.is_some() {
+            "c51"
+        } else {
+            "dqn"
+        }
+    }
+
+    /// Expected Q per action from one output row (logits for C51).
+    fn expected(&self, row: &[f32], q: &mut [f32]) {
+        match self.cfg.support {
+            None => q.copy_from_slice(row),
+            Some(s) => {
+                for (a, qa) in q.iter_mut().enumerate() {
+                    let logits = &row[a * s.atoms..(a + 1) * s.atoms];
+                    let m = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                    let (mut num, mut den) = (0.0, 0.0);
+                    for (j, &l) in logits.iter().enumerate() {
+                        let e = (l - m).exp();
+                        num += e * s.z(j);
+                        den += e;
+                    }
+                    *qa = num / den;
+                }
+            }
+        }
+    }
+
+    fn argmax(q: &[f32]) -> usize {
+        let mut best = 0;
+        for (a, &v) in q.iter().enumerate() {
+            if v > q[best] {
+                best = a;
+            }
+        }
+        best
+    }
+
+    fn update(&mut self, rng: &mut Rng) -> LearnResult<()> {
+        self.replay.sample(&mut self.batch, rng);
+        her::relabel(&mut self.batch, &self.replay, self.cfg.her, self.cfg.relabel, rng);
+        let b = &self.batch;
+        let n = b.rows;
+        let layout = &self.spaces.layout;
+        layout.write_batch(
+            self.cfg.input,
+            &b.observation[..n * layout.state_dim],
+            &b.goal,
+            &mut self.x,
+        );
+        layout.write_batch(
+            self.cfg.input,
+            &b.next_observation[..n * layout.state_dim],
+            &b.goal,
+            &mut self.x2,
+        );
+        let input = self.x.len() / n;
+        let (na, atoms) = (self.actions, self.atoms);
+        let width = na * atoms;
+        let x = Tensor::from_slice(&self.x, (n, input), &Device::Cpu)?;
+        let update = self.updates;
+        let name = self.name();
+        let mut q_online = vec![0f32; na];
+        for m in 0..self.members.len() {
+            // next action: argmax of the online net (Double) or the target net
+            self.members[m].target.forward_batch(&self.x2, n, &mut self.out2);
+            if self.cfg.double {
+                self.members[m].online.forward_batch(&self.x2, n, &mut self.out);
+            }
+            let loss = match self.cfg.support {
+                None => {
+                    let mut y = vec![0f32; n];
+                    let mut chosen = vec![0u32; n];
+                    for k in 0..n {
+                        let next = &self.out2[k * width..(k + 1) * width];
+                        let best = if self.cfg.double {
+                            next[Self::argmax(&self.out[k * width..(k + 1) * width])]
+                        } else {
+                            next.iter().copied().fold(f32::NEG_INFINITY, f32::max)
+                        };
+                        let cont = if b.terminal[k] { 0.0 } else { 1.0 };
+                        y[k] = b.reward[k] + self.cfg.gamma * cont * best;
+                        chosen[k] = b.action[k] as u32;
+                    }
+                    let a = Tensor::from_vec(chosen, (n, 1), &Device::Cpu)?;
+                    let y = Tensor::from_vec(y, (n, 1), &Device::Cpu)?;
+                    let q_sa = self.members[m].q.forward(&x)?.gather(&a, 1)?;
+                    match self.cfg.loss {
+                        TdLoss::Mse => candle_nn::loss::mse(&q_sa, &y)?,
+                        TdLoss::Huber => candle_nn::loss::huber(&q_sa, &y, 1.0)?,
+                    }
+                }
+                Some(s) => {
+                    // projected target distribution, placed in the taken action's block
+                    let mut target = vec![0f32; n * width];
+                    let mut p = vec![0f32; atoms];
+                    for k in 0..n {
+                        let next = &self.out2[k * width..(k + 1) * width];
+                        let pick = if self.cfg.double {
+                            &self.out[k * width..(k + 1) * width]
+                        } else {
+                            next
+                        };
+                        self.expected(pick, &mut q_online);
+                        let a_next = Self::argmax(&q_online);
+                        let logits = &next[a_next * atoms..(a_next + 1) * atoms];
+                        let mx = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                        let mut den = 0.0;
+                        for (pj, &l) in p.iter_mut().zip(logits) {
+                            *pj = (l - mx).exp();
+                            den += *pj;
+                        }
+                        let a = b.action[k] as usize;
+                        let row = &mut target[k * width + a * atoms..k * width + (a + 1) * atoms];
+                        let cont = if b.terminal[k] { 0.0 } else { 1.0 };
+                        let dz = (s.v_max - s.v_min) / (atoms - 1) as f32;
+                        for (j, &pj) in p.iter().enumerate() {
+                            let tz = (b.reward[k] + self.cfg.gamma * cont * s.z(j)).clamp(s.v_min, s.v_max);
+                            let pos = (tz - s.v_min) / dz;
+                            let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+                            let w = pj / den;
+                            if lo == hi {
+                                row[lo] += w;
+                            } else {
+                                row[lo] += w * (hi as f32 - pos);
+                                row[hi.min(atoms - 1)] += w * (pos - lo as f32);
+                            }
+                        }
+                    }
+                    let target = Tensor::from_vec(target, (n, na, atoms), &Device::Cpu)?;
+                    let logits = self.members[m].q.forward(&x)?.reshape((n, na, atoms))?;
+                    let logp = candle_nn::ops::log_softmax(&logits, D::Minus1)?;
+                    ((target * logp)?.sum_all()? * (-1.0 / n as f64))?
+                }
+            };
+            finite_loss(&loss, name, update, "TD")?;
+            let grads = loss.backward()?;
+            let member = &mut self.members[m];
+            member.opt.step(&grads)?;
+            member.target.polyak_from(&member.q, self.cfg.tau)?;
+            member.q.refresh(&mut member.online)?;
+        }
+        self.updates += 1;
+        Ok(())
+    }
+}
+
+impl Learner for Dqn {
+    fn algorithm(&self) -> &'static str {
+        self.name()
+    }
+
+    fn spaces(&self) -> &Spaces {
+        &self.spaces
+    }
+
+    fn act(&mut self, observation: &[f32], goal: &[f32], explore: bool, rng: &mut Rng, out: &mut ActionBuf) {
+        if explore && rng.random_bool(self.cfg.epsilon.at(self.episodes).clamp(0.0, 1.0)) {
+            out.discrete = rng.random_range(0..self.actions);
+            return;
+        }
+        self.spaces
+            .layout
+            .write(self.cfg.input, observation, goal, &mut self.input_row);
+        let mut total = vec![0f32; self.actions];
+        let mut q = vec![0f32; self.actions];
+        for m in 0..self.members.len() {
+            self.members[m].online.forward1(&self.input_row, &mut self.q_row);
+            let row = std::mem::take(&mut self.q_row);
+            self.expected(&row, &mut q);
+            self.q_row = row;
+            for (t, v) in total.iter_mut().zip(&q) {
+                *t += v;
+            }
+        }
+        out.discrete = Self::argmax(&total);
+    }
+
+    fn observe(&mut self, step: &Experience<'_>, rng: &mut Rng) -> LearnResult<()> {
+        if self.frozen {
+            return Ok(());
+        }
+        self.replay.push(Transition {
+            observation: step.observation,
+            achieved_next: step.achieved_next,
+            next_observation: step.next_observation,
+            goal: step.goal,
+            action: step.action,
+            reward: step.reward,
+            terminal: step.terminal,
+        });
+        if self.replay.len() >= self.cfg.batch {
+            self.update(rng)?;
+        }
+        Ok(())
+    }
+
+    fn end_episode(&mut self) {
+        if !self.frozen {
+            self.replay.end_episode();
+            self.episodes += 1;
+        }
+    }
+
+    fn values(&mut self, observations: &[f32], goals: &[f32], n: usize, out: &mut [f32]) {
+        let input = self.input_row.len();
+        let width = self.actions * self.atoms;
+        let mut x = vec![0f32; n * input];
+        let mut y = vec![0f32; n * width];
+        self.spaces
+            .layout
+            .write_batch(self.cfg.input, observations, goals, &mut x);
+        let mut q = vec![0f32; self.actions];
+        out[..n].fill(f32::INFINITY);
+        for m in 0..self.members.len() {
+            self.members[m].online.forward_batch(&x, n, &mut y);
+            for k in 0..n {
+                self.expected(&y[k * width..(k + 1) * width], &mut q);
+                let v = q.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                out[k] = out[k].min(v);
+            }
+        }
+    }
+
+    fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    fn set_frozen(&mut self, frozen: bool) {
+        self.frozen = frozen;
+    }
+
+    fn frozen(&self) -> bool {
+        self.frozen
+    }
+
+    fn weights(&self) -> Vec<Named> {
+        let mut out = Vec::new();
+        for (m, member) in self.members.iter().enumerate() {
+            for (k, v) in member.q.vars().iter().enumerate() {
+                out.push((param_name("q", m, k), v.as_tensor().clone()));
+            }
+            if let Ok(t) = member.target.tensors() {
+                for (k, v) in t.into_iter().enumerate() {
+                    out.push((param_name("q_target", m, k), v));
+                }
+            }
+        }
+        out
+    }
+
+    fn load_weights(&mut self, weights: &[Named]) -> LearnResult<()> {
+        let name = self.name();
+        for (m, member) in self.members.iter_mut().enumerate() {
+            let vars: Vec<_> = member
+                .q
+                .vars()
+                .into_iter()
+                .enumerate()
+                .map(|(k, v)| (param_name("q", m, k), v))
+                .collect();
+            assign(name, &vars, weights)?;
+            member.q.refresh(&mut member.online)?;
+            let targets: Vec<Tensor> = (0..vars.len())
+                .map(|k| {
+                    let key = param_name("q_target", m, k);
+                    weights
+                        .iter()
+                        .find(|(n, _)| *n == key)
+                        .map(|(_, t)| t.clone())
+                        .unwrap_or_else(|| vars[k].1.as_tensor().clone())
+                })
+                .collect();
+            member.target.load_tensors(&targets)?;
+        }
+        Ok(())
+    }
+}
+
+/// `q.0.w1`: network, ensemble member, layer and kind.
+pub(crate) fn param_name(net: &str, member: usize, k: usize) -> String {
+    let kind = if k % 2 == 0 { "w" } else { "b" };
+    format!("{net}.{member}.{kind}{}", k / 2)
+}

@@ -1,0 +1,350 @@
+//! Optimisers and parameter updates, applied in place to candle `Var`s.
+//!
+//! Adam / AdamW as one fused pass per parameter tensor (moment updates, bias
+//! correction, decoupled weight decay and the step) through a candle in-place
+//! op, with optional clipping by the global gradient norm computed over the
+//! same gradients. candle_nn's `AdamW` builds about ten temporary tensors per
+//! parameter per step; fused, an optimiser step of a 4-64-64-4 MLP drops from
+//! ≈ 20 µs to ≈ 5 µs here.
+
+use candle_core::backprop::GradStore;
+use candle_core::{bail, CpuStorage, InplaceOp2, Layout, Result, Storage, Tensor, Var};
+use std::cell::RefCell;
+
+fn slice_mut<'a>(s: &'a mut CpuStorage, l: &Layout) -> Result<&'a mut [f32]> {
+    let Some((a, b)) = l.contiguous_offsets() else {
+        bail!("optimiser: parameter is not contiguous")
+    };
+    match s {
+        CpuStorage::F32(v) => Ok(&mut v[a..b]),
+        _ => bail!("optimiser: parameters must be f32"),
+    }
+}
+
+fn slice<'a>(s: &'a CpuStorage, l: &Layout) -> Result<&'a [f32]> {
+    let Some((a, b)) = l.contiguous_offsets() else {
+        bail!("optimiser: gradient is not contiguous")
+    };
+    Ok(&s.as_slice::<f32>()?[a..b])
+}
+
+/// Adam hyperparameters. `weight_decay > 0` makes it AdamW (decoupled).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdamConfig {
+    pub lr: f64,
+    pub beta1: f64,
+    pub beta2: f64,
+    pub eps: f64,
+    pub weight_decay: f64,
+    /// Clip the global gradient norm to this value.
+    pub max_grad_norm: Option<f64>,
+}
+
+impl AdamConfig {
+    /// PyTorch's `Adam` defaults with the given learning rate.
+    pub fn adam(lr: f64) -> AdamConfig {
+        AdamConfig {
+            lr,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            weight_decay: 0.0,
+            max_grad_norm: None,
+        }
+    }
+}
+
+struct AdamKernel<'a> {
+    m: RefCell<&'a mut [f32]>,
+    v: RefCell<&'a mut [f32]>,
+    step: f32,
+    beta1: f32,
+    beta2: f32,
+    eps: f32,
+    inv_sqrt_bc2: f32,
+    decay: f32,
+    grad_scale: f32,
+}
+
+impl InplaceOp2 for AdamKernel<'_> {
+    fn name(&self) -> &'static str {
+        "reach-adam"
+    }
+
+    fn cpu_fwd(&self, s1: &mut CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<()> {
+        let p = slice_mut(s1, l1)?;
+        let g = slice(s2, l2)?;
+        let mut m = self.m.borrow_mut();
+        let mut v = self.v.borrow_mut();
+        if p.len() != g.len() || p.len() != m.len() {
+            bail!("optimiser: gradient shape differs from its parameter");
+        }
+        let (b1, b2) = (self.beta1, self.beta2);
+        for j in 0..p.len() {
+            let gj = g[j] * self.grad_scale;
+            let mj = b1 * m[j] + (1.0 - b1) * gj;
+            let vj = b2 * v[j] + (1.0 - b2) * gj * gj;
+            m[j] = mj;
+            v[j] = vj;
+            p[j] = p[j] * self.decay - self.step * mj / (vj.sqrt() * self.inv_sqrt_bc2 + self.eps);
+        }
+        Ok(())
+    }
+}
+
+/// Adam / AdamW over a fixed set of parameters.
+pub struct Adam {
+    vars: Vec<Var>,
+    m: Vec<Vec<f32>>,
+    v: Vec<Vec<f32>>,
+    pub config: AdamConfig,
+    t: i32,
+}
+
+impl Adam {
+    pub fn new(vars: Vec<Var>, config: AdamConfig) -> Adam {
+        let m = vars.iter().map(|v| vec![0f32; v.elem_count()]).collect();
+        let v = vars.iter().map(|v| vec![0f32; v.elem_count()]).collect();
+        Adam {
+            vars,
+            m,
+            v,
+            config,
+            t: 0,
+        }
+    }
+
+    /// Steps taken so far.
+    pub fn steps(&self) -> i32 {
+        self.t
+    }
+
+    /// The first and second moments, per parameter (checkpoints).
+    pub fn moments(&self) -> (&[Vec<f32>], &[Vec<f32>]) {
+        (&self.m, &self.v)
+    }
+
+    /// Restore moments and the step count saved by [`Adam::moments`].
+    pub fn restore(&mut self, m: Vec<Vec<f32>>, v: Vec<Vec<f32>>, t: i32) -> Result<()> {
+        let fits = |a: &[Vec<f32>]| a.len() == self.m.len() && a.iter().zip(&self.m).all(|(x, y)| x.len() == y.len());
+        if !fits(&m) || !fits(&v) {
+            bail!("optimiser state does not fit the network");
+        }
+        self.m = m;
+        self.v = v;
+        self.t = t;
+        Ok(())
+    }
+
+    /// One step from the gradients of a backward pass. Returns the global
+    /// gradient norm before clipping.
+    pub fn step(&mut self, grads: &GradStore) -> Result<f64> {
+        self.t += 1;
+        let c = self.config;
+        let bc1 = 1.0 - c.beta1.powi(self.t);
+        let bc2 = 1.0 - c.beta2.powi(self.t);
+        let (gs, norm, grad_scale) = gradients(&self.vars, grads, c.max_grad_norm)?;
+        for (i, var) in self.vars.iter().enumerate() {
+            if let Some(g) = &gs[i] {
+                let k = AdamKernel {
+                    m: RefCell::new(&mut self.m[i]),
+                    v: RefCell::new(&mut self.v[i]),
+                    step: (c.lr / bc1) as f32,
+                    beta1: c.beta1 as f32,
+                    beta2: c.beta2 as f32,
+                    eps: c.eps as f32,
+                    inv_sqrt_bc2: (1.0 / bc2.sqrt()) as f32,
+                    decay: (1.0 - c.lr * c.weight_decay) as f32,
+                    grad_scale,
+                };
+                var.as_tensor().inplace_op2(g, &k)?;
+            }
+        }
+        Ok(norm)
+    }
+}
+
+/// The contiguous gradients of `vars`, their global norm, and the factor
+/// that clips that norm to `max_norm`.
+fn gradients(vars: &[Var], grads: &GradStore, max_norm: Option<f64>) -> Result<(Vec<Option<Tensor>>, f64, f32)> {
+    let gs: Vec<Option<Tensor>> = vars
+        .iter()
+        .map(|v| {
+            grads
+                .get(v.as_tensor())
+                .map(|g| {
+                    if g.is_contiguous() {
+                        Ok(g.clone())
+                    } else {
+                        g.contiguous()
+                    }
+                })
+                .transpose()
+        })
+        .collect::<Result<_>>()?;
+    let mut sq = 0f64;
+    for g in gs.iter().flatten() {
+        let (s, l) = g.storage_and_layout();
+        let Storage::Cpu(s) = &*s else { bail!("CPU only") };
+        sq += slice(s, l)?.iter().map(|x| f64::from(*x) * f64::from(*x)).sum::<f64>();
+    }
+    let norm = sq.sqrt();
+    let mut scale = 1.0f32;
+    if let Some(max) = max_norm {
+        if norm > max {
+            scale = (max / (norm + 1e-6)) as f32;
+        }
+    }
+    Ok((gs, norm, scale))
+}
+
+struct RmsKernel<'a> {
+    v: RefCell<&'a mut [f32]>,
+    lr: f32,
+    alpha: f32,
+    eps: f32,
+    grad_scale: f32,
+}
+
+impl InplaceOp2 for RmsKernel<'_> {
+    fn name(&self) -> &'static str {
+        "reach-rmsprop"
+    }
+
+    fn cpu_fwd(&self, s1: &mut CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<()> {
+        let p = slice_mut(s1, l1)?;
+        let g = slice(s2, l2)?;
+        let mut v = self.v.borrow_mut();
+        if p.len() != g.len() || p.len() != v.len() {
+            bail!("optimiser: gradient shape differs from its parameter");
+        }
+        for j in 0..p.len() {
+            let gj = g[j] * self.grad_scale;
+            let vj = self.alpha * v[j] + (1.0 - self.alpha) * gj * gj;
+            v[j] = vj;
+            p[j] -= self.lr * gj / (vj.sqrt() + self.eps);
+        }
+        Ok(())
+    }
+}
+
+/// RMSprop as PyTorch computes it (not centred, no momentum); Stable-
+/// Baselines3's A2C optimiser with `alpha` 0.99 and `eps` 1e-5.
+pub struct RmsProp {
+    vars: Vec<Var>,
+    v: Vec<Vec<f32>>,
+    pub lr: f64,
+    pub alpha: f64,
+    pub eps: f64,
+    pub max_grad_norm: Option<f64>,
+}
+
+impl RmsProp {
+    pub fn new(vars: Vec<Var>, lr: f64, max_grad_norm: Option<f64>) -> RmsProp {
+        let v = vars.iter().map(|v| vec![0f32; v.elem_count()]).collect();
+        RmsProp {
+            vars,
+            v,
+            lr,
+            alpha: 0.99,
+            eps: 1e-5,
+            max_grad_norm,
+        }
+    }
+
+    /// One step; returns the gradient norm before clipping.
+    pub fn step(&mut self, grads: &GradStore) -> Result<f64> {
+        let (gs, norm, grad_scale) = gradients(&self.vars, grads, self.max_grad_norm)?;
+        for (i, var) in self.vars.iter().enumerate() {
+            if let Some(g) = &gs[i] {
+                let k = RmsKernel {
+                    v: RefCell::new(&mut self.v[i]),
+                    lr: self.lr as f32,
+                    alpha: self.alpha as f32,
+                    eps: self.eps as f32,
+                    grad_scale,
+                };
+                var.as_tensor().inplace_op2(g, &k)?;
+            }
+        }
+        Ok(norm)
+    }
+}
+
+struct PolyakKernel {
+    tau: f32,
+}
+
+impl InplaceOp2 for PolyakKernel {
+    fn name(&self) -> &'static str {
+        "reach-polyak"
+    }
+
+    fn cpu_fwd(&self, s1: &mut CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<()> {
+        let t = slice_mut(s1, l1)?;
+        let o = slice(s2, l2)?;
+        if t.len() != o.len() {
+            bail!("polyak: shapes differ");
+        }
+        for (t, o) in t.iter_mut().zip(o) {
+            *t += self.tau * (o - *t);
+        }
+        Ok(())
+    }
+}
+
+/// `target ← target + τ (online − target)`, in place.
+pub fn polyak(target: &Var, online: &Var, tau: f32) -> Result<()> {
+    target
+        .as_tensor()
+        .inplace_op2(online.as_tensor(), &PolyakKernel { tau })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use candle_core::Device;
+
+    #[test]
+    fn adam_matches_the_textbook_update() {
+        let w = Var::from_tensor(&Tensor::new(&[1.0f32, -2.0], &Device::Cpu).unwrap()).unwrap();
+        let mut opt = Adam::new(vec![w.clone()], AdamConfig::adam(0.1));
+        // loss = Σ w² → g = 2w; first Adam step moves each weight by lr·sign(g)
+        let g = w.as_tensor().sqr().unwrap().sum_all().unwrap().backward().unwrap();
+        let norm = opt.step(&g).unwrap();
+        assert!((norm - (4.0f64 + 16.0).sqrt()).abs() < 1e-5);
+        let after = w.as_tensor().to_vec1::<f32>().unwrap();
+        assert!(
+            (after[0] - 0.9).abs() < 1e-5 && (after[1] + 1.9).abs() < 1e-5,
+            "{after:?}"
+        );
+    }
+
+    #[test]
+    fn clipping_and_weight_decay_apply() {
+        let w = Var::from_tensor(&Tensor::new(&[3.0f32, 4.0], &Device::Cpu).unwrap()).unwrap();
+        let mut c = AdamConfig::adam(0.0);
+        c.weight_decay = 0.5;
+        let mut opt = Adam::new(vec![w.clone()], c);
+        let g = w.as_tensor().sqr().unwrap().sum_all().unwrap().backward().unwrap();
+        opt.step(&g).unwrap();
+        // lr 0: neither the step nor the decay moves anything
+        assert_eq!(w.as_tensor().to_vec1::<f32>().unwrap(), vec![3.0, 4.0]);
+        let mut c = AdamConfig::adam(1.0);
+        c.max_grad_norm = Some(1e-3);
+        c.eps = 1e3; // makes the step proportional to the (clipped) gradient
+        let mut opt = Adam::new(vec![w.clone()], c);
+        let g = w.as_tensor().sqr().unwrap().sum_all().unwrap().backward().unwrap();
+        opt.step(&g).unwrap();
+        let after = w.as_tensor().to_vec1::<f32>().unwrap();
+        assert!((after[0] - 3.0).abs() < 1e-5, "clipped step must be tiny: {after:?}");
+    }
+
+    #[test]
+    fn polyak_moves_toward_online() {
+        let t = Var::from_tensor(&Tensor::new(&[0.0f32, 10.0], &Device::Cpu).unwrap()).unwrap();
+        let o = Var::from_tensor(&Tensor::new(&[1.0f32, 0.0], &Device::Cpu).unwrap()).unwrap();
+        polyak(&t, &o, 0.25).unwrap();
+        assert_eq!(t.as_tensor().to_vec1::<f32>().unwrap(), vec![0.25, 7.5]);
+    }
+}

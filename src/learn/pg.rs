@@ -1,0 +1,450 @@
+//! On-policy actor-critics: PPO (clipped surrogate, GAE, epochs of shuffled
+//! minibatches) and A2C (one RMSprop step per n-step rollout), with the
+//! defaults and conventions of Stable-Baselines3, which the road-network
+//! paper used: separate policy and value MLPs with tanh, orthogonal init
+//! (gain √2, policy head 0.01, value head 1), advantage normalisation per
+//! minibatch for PPO, gradient clipping at 0.5, and bootstrapping from
+//! V(s') when an episode is cut by its step limit.
+//!
+//! Discrete actions use a categorical policy; continuous actions a Gaussian
+//! with a state-independent log-std, clipped to `[-1, 1]` when applied.
+
+use candle_core::{Device, Tensor, Var, D};
+use rand::seq::SliceRandom;
+use rand::Rng as _;
+use rand_distr::{Distribution, StandardNormal};
+
+use super::agent::{assign, finite_loss, ActionBuf, Experience, LearnResult, Learner, Named, Spaces};
+use super::dqn::param_name;
+use super::input::GoalInput;
+use super::net::{Activation, FastMlp, Init, Mlp};
+use super::optim::{Adam, AdamConfig, RmsProp};
+use crate::env::{ActionSpace, Rng};
+
+const HALF_LN_2PI: f32 = 0.918_938_5;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PgKind {
+    Ppo,
+    A2c,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PgConfig {
+    pub kind: PgKind,
+    pub hidden: Vec<usize>,
+    pub activation: Activation,
+    pub lr: f64,
+    pub gamma: f32,
+    pub gae_lambda: f32,
+    /// PPO's ratio clip.
+    pub clip: f32,
+    pub n_steps: usize,
+    /// PPO only (A2C: one pass).
+    pub epochs: usize,
+    /// PPO minibatch size (A2C: the whole rollout).
+    pub batch: usize,
+    pub value_coef: f32,
+    pub entropy_coef: f32,
+    pub max_grad_norm: f64,
+}
+
+enum Optimizer {
+    Adam(Adam),
+    RmsProp(RmsProp),
+}
+
+/// One step of the rollout.
+#[derive(Default)]
+struct Rollout {
+    x: Vec<f32>,
+    actions: Vec<f32>,
+    logp: Vec<f32>,
+    values: Vec<f32>,
+    rewards: Vec<f32>,
+    /// The episode ended after this step (terminal or cut).
+    dones: Vec<bool>,
+    len: usize,
+}
+
+pub struct Pg {
+    cfg: PgConfig,
+    spaces: Spaces,
+    discrete: bool,
+    /// Actions (discrete) or action dimensions (continuous).
+    width: usize,
+    pi: Mlp,
+    vf: Mlp,
+    log_std: Option<Var>,
+    pi_fast: FastMlp,
+    vf_fast: FastMlp,
+    opt: Optimizer,
+    rollout: Rollout,
+    /// What the last exploring `act` computed: log-prob and value.
+    pending: (f32, f32),
+    input_row: Vec<f32>,
+    /// The unclipped Gaussian sample of the last `act` (continuous).
+    sample: Vec<f32>,
+    out_row: Vec<f32>,
+    updates: u64,
+    frozen: bool,
+}
+
+impl Pg {
+    pub fn new(cfg: PgConfig, spaces: Spaces, rng: &mut Rng) -> LearnResult<Pg> {
+        let (discrete, width) = match spaces.action {
+            ActionSpace::Discrete(n) => (true, n),
+            ActionSpace::Continuous(n) => (false, n),
+        };
+        let input = spaces.layout.input_dim(GoalInput::Concat);
+        let sizes = |o: usize| {
+            let mut s = vec![input];
+            s.extend(&cfg.hidden);
+            s.push(o);
+            s
+        };
+        let pi = Mlp::new(&sizes(width), cfg.activation, Init::Orthogonal { head_gain: 0.01 }, rng)?;
+        let vf = Mlp::new(&sizes(1), cfg.activation, Init::Orthogonal { head_gain: 1.0 }, rng)?;
+        let log_std = if discrete {
+            None
+        } else {
+            Some(Var::from_tensor(&Tensor::zeros(
+                width,
+                candle_core::DType::F32,
+                &Device::Cpu,
+            )?)?)
+        };
+        let mut vars: Vec<Var> = pi.vars().into_iter().chain(vf.vars()).collect();
+        vars.extend(log_std.clone());
+        let opt = match cfg.kind {
+            PgKind::Ppo => {
+                let mut c = AdamConfig::adam(cfg.lr);
+                c.eps = 1e-5;
+                c.max_grad_norm = Some(cfg.max_grad_norm);
+                Optimizer::Adam(Adam::new(vars, c))
+            }
+            PgKind::A2c => Optimizer::RmsProp(RmsProp::new(vars, cfg.lr, Some(cfg.max_grad_norm))),
+        };
+        Ok(Pg {
+            pi_fast: pi.to_fast()?,
+            vf_fast: vf.to_fast()?,
+            pi,
+            vf,
+            log_std,
+            opt,
+            rollout: Rollout::default(),
+            pending: (0.0, 0.0),
+            input_row: vec![0.0; input],
+            sample: vec![0.0; width],
+            out_row: vec![0.0; width],
+            discrete,
+            width,
+            cfg,
+            spaces,
+            updates: 0,
+            frozen: false,
+        })
+    }
+
+    fn name(&self) -> &'static str {
+        match self.cfg.kind {
+            PgKind::Ppo => "ppo",
+            PgKind::A2c => "a2c",
+        }
+    }
+
+    fn log_std_host(&self) -> Vec<f32> {
+        match &self.log_std {
+            Some(v) => v.as_tensor().to_vec1::<f32>().unwrap_or_else(|_| vec![0.0; self.width]),
+            None => Vec::new(),
+        }
+    }
+
+    fn value1(&self, row: &[f32]) -> f32 {
+        let mut v = [0f32];
+        self.vf_fast.forward1(row, &mut v);
+        v[0]
+    }
+
+    /// GAE advantages and returns of the full rollout, bootstrapping the
+    /// last step from `last_value`.
+    fn advantages(&self, last_value: f32) -> (Vec<f32>, Vec<f32>) {
+        let r = &self.rollout;
+        let n = r.len;
+        let mut adv = vec![0f32; n];
+        let mut gae = 0.0;
+        for t in (0..n).rev() {
+            let (next_value, cont) = if r.dones[t] {
+                (0.0, 0.0)
+            } else if t + 1 == n {
+                (last_value, 1.0)
+            } else {
+                (r.values[t + 1], 1.0)
+            };
+            let delta = r.rewards[t] + self.cfg.gamma * next_value * cont - r.values[t];
+            gae = delta + self.cfg.gamma * self.cfg.gae_lambda * cont * gae;
+            adv[t] = gae;
+        }
+        let ret = adv.iter().zip(&r.values).map(|(a, v)| a + v).collect();
+        (adv, ret)
+    }
+
+    /// The loss of the rows `idx` of the rollout.
+    fn loss(&self, idx: &[usize], adv: &[f32], ret: &[f32], normalize: bool) -> candle_core::Result<Tensor> {
+        let m = idx.len();
+        let input = self.input_row.len();
+        let r = &self.rollout;
+        let aw = if self.discrete { 1 } else { self.width };
+        let mut x = Vec::with_capacity(m * input);
+        let mut act = Vec::with_capacity(m * aw);
+        let mut old = Vec::with_capacity(m);
+        let mut a = Vec::with_capacity(m);
+        let mut rt = Vec::with_capacity(m);
+        for &k in idx {
+            x.extend_from_slice(&r.x[k * input..(k + 1) * input]);
+            act.extend_from_slice(&r.actions[k * aw..(k + 1) * aw]);
+            old.push(r.logp[k]);
+            a.push(adv[k]);
+            rt.push(ret[k]);
+        }
+        if normalize && m > 1 {
+            let mean = a.iter().sum::<f32>() / m as f32;
+            let var = a.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / (m - 1) as f32;
+            let sd = var.sqrt() + 1e-8;
+            a.iter_mut().for_each(|v| *v = (*v - mean) / sd);
+        }
+        let dev = &Device::Cpu;
+        let x = Tensor::from_vec(x, (m, input), dev)?;
+        let adv = Tensor::from_vec(a, (m, 1), dev)?;
+        let ret = Tensor::from_vec(rt, (m, 1), dev)?;
+        let out = self.pi.forward(&x)?;
+        let (logp, entropy) = if self.discrete {
+            let idx: Vec<u32> = act.iter().map(|&v| v as u32).collect();
+            let idx = Tensor::from_vec(idx, (m, 1), dev)?;
+            let all = candle_nn::ops::log_softmax(&out, D::Minus1)?;
+            let logp = all.gather(&idx, 1)?;
+            let ent = (all.exp()? * &all)?.sum_keepdim(1)?.neg()?;
+            (logp, ent)
+        } else {
+            let log_std = match &self.log_std {
+                Some(v) => v.as_tensor().unsqueeze(0)?,
+                None => candle_core::bail!("continuous policy without log-std"),
+            };
+            let a = Tensor::from_vec(act, (m, self.width), dev)?;
+            let z = ((a - &out)?.broadcast_div(&log_std.exp()?))?;
+            let per = ((z.sqr()? * -0.5)?
+                .broadcast_sub(&log_std)?
+                .affine(1.0, -f64::from(HALF_LN_2PI)))?;
+            let logp = per.sum_keepdim(1)?;
+            let ent = log_std
+                .affine(1.0, 0.5 + f64::from(HALF_LN_2PI))?
+                .sum_keepdim(1)?
+                .broadcast_as((m, 1))?;
+            (logp, ent.contiguous()?)
+        };
+        let policy_loss = match self.cfg.kind {
+            PgKind::Ppo => {
+                let old = Tensor::from_vec(old, (m, 1), dev)?;
+                let ratio = (&logp - old)?.exp()?;
+                let s1 = (&ratio * &adv)?;
+                let c = f64::from(self.cfg.clip);
+                let s2 = (ratio.clamp(1.0 - c, 1.0 + c)? * &adv)?;
+                s1.minimum(&s2)?.mean_all()?.neg()?
+            }
+            PgKind::A2c => (&logp * &adv)?.mean_all()?.neg()?,
+        };
+        let v = self.vf.forward(&x)?;
+        let value_loss = candle_nn::loss::mse(&v, &ret)?;
+        let loss = ((policy_loss + (value_loss * f64::from(self.cfg.value_coef))?)?
+            - (entropy.mean_all()? * f64::from(self.cfg.entropy_coef))?)?;
+        Ok(loss)
+    }
+
+    fn train(&mut self, last_value: f32, rng: &mut Rng) -> LearnResult<()> {
+        let (adv, ret) = self.advantages(last_value);
+        let n = self.rollout.len;
+        let name = self.name();
+        let mut order: Vec<usize> = (0..n).collect();
+        let (epochs, mb, normalize) = match self.cfg.kind {
+            PgKind::Ppo => (self.cfg.epochs, self.cfg.batch.min(n), true),
+            PgKind::A2c => (1, n, false),
+        };
+        for _ in 0..epochs {
+            if self.cfg.kind == PgKind::Ppo {
+                order.shuffle(rng);
+            }
+            for chunk in order.chunks(mb) {
+                let loss = self.loss(chunk, &adv, &ret, normalize)?;
+                finite_loss(&loss, name, self.updates, "actor-critic")?;
+                let grads = loss.backward()?;
+                match &mut self.opt {
+                    Optimizer::Adam(o) => o.step(&grads)?,
+                    Optimizer::RmsProp(o) => o.step(&grads)?,
+                };
+                self.updates += 1;
+            }
+        }
+        self.pi.refresh(&mut self.pi_fast)?;
+        self.vf.refresh(&mut self.vf_fast)?;
+        self.rollout = Rollout::default();
+        Ok(())
+    }
+}
+
+impl Learner for Pg {
+    fn algorithm(&self) -> &'static str {
+        self.name()
+    }
+
+    fn spaces(&self) -> &Spaces {
+        &self.spaces
+    }
+
+    fn act(&mut self, observation: &[f32], goal: &[f32], explore: bool, rng: &mut Rng, out: &mut ActionBuf) {
+        self.spaces
+            .layout
+            .write(GoalInput::Concat, observation, goal, &mut self.input_row);
+        self.pi_fast.forward1(&self.input_row, &mut self.out_row);
+        let o = &self.out_row;
+        let logp = if self.discrete {
+            let mx = o.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            let z: f32 = o.iter().map(|v| (v - mx).exp()).sum();
+            let a = if explore {
+                let mut u = rng.random::<f32>() * z;
+                let mut pick = o.len() - 1;
+                for (k, v) in o.iter().enumerate() {
+                    u -= (v - mx).exp();
+                    if u <= 0.0 {
+                        pick = k;
+                        break;
+                    }
+                }
+                pick
+            } else {
+                let mut best = 0;
+                for (k, v) in o.iter().enumerate() {
+                    if *v > o[best] {
+                        best = k;
+                    }
+                }
+                best
+            };
+            out.discrete = a;
+            o[a] - mx - z.ln()
+        } else {
+            let log_std = self.log_std_host();
+            let mut lp = 0.0;
+            for j in 0..self.width {
+                let a = if explore {
+                    let eps: f32 = StandardNormal.sample(rng);
+                    lp += -0.5 * eps * eps - log_std[j] - HALF_LN_2PI;
+                    o[j] + log_std[j].exp() * eps
+                } else {
+                    o[j]
+                };
+                out.continuous[j] = f64::from(a.clamp(-1.0, 1.0));
+                // the rollout stores the unclipped sample
+                self.sample[j] = a;
+            }
+            lp
+        };
+        if explore {
+            self.pending = (logp, self.value1(&self.input_row));
+        }
+    }
+
+    fn observe(&mut self, step: &Experience<'_>, rng: &mut Rng) -> LearnResult<()> {
+        if self.frozen {
+            return Ok(());
+        }
+        let input = self.input_row.len();
+        self.spaces
+            .layout
+            .write(GoalInput::Concat, step.observation, step.goal, &mut self.input_row);
+        let mut reward = step.reward;
+        if step.truncated && !step.terminal {
+            // a cut episode did not end: bootstrap from V(s') as SB3 does
+            let mut row = vec![0f32; input];
+            self.spaces
+                .layout
+                .write(GoalInput::Concat, step.next_observation, step.goal, &mut row);
+            reward += self.cfg.gamma * self.value1(&row);
+        }
+        let r = &mut self.rollout;
+        r.x.extend_from_slice(&self.input_row);
+        if self.discrete {
+            r.actions.push(step.action[0]);
+        } else {
+            // the unclipped Gaussian sample drawn by `act`
+            r.actions.extend_from_slice(&self.sample);
+        }
+        r.logp.push(self.pending.0);
+        r.values.push(self.pending.1);
+        r.rewards.push(reward);
+        r.dones.push(step.terminal || step.truncated);
+        r.len += 1;
+        if r.len >= self.cfg.n_steps {
+            let mut row = vec![0f32; input];
+            self.spaces
+                .layout
+                .write(GoalInput::Concat, step.next_observation, step.goal, &mut row);
+            let last = self.value1(&row);
+            self.train(last, rng)?;
+        }
+        Ok(())
+    }
+
+    fn end_episode(&mut self) {}
+
+    fn values(&mut self, observations: &[f32], goals: &[f32], n: usize, out: &mut [f32]) {
+        let input = self.input_row.len();
+        let mut x = vec![0f32; n * input];
+        self.spaces
+            .layout
+            .write_batch(GoalInput::Concat, observations, goals, &mut x);
+        self.vf_fast.forward_batch(&x, n, out);
+    }
+
+    fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    fn set_frozen(&mut self, frozen: bool) {
+        self.frozen = frozen;
+    }
+
+    fn frozen(&self) -> bool {
+        self.frozen
+    }
+
+    fn weights(&self) -> Vec<Named> {
+        let mut out = Vec::new();
+        for (k, v) in self.pi.vars().iter().enumerate() {
+            out.push((param_name("pi", 0, k), v.as_tensor().clone()));
+        }
+        for (k, v) in self.vf.vars().iter().enumerate() {
+            out.push((param_name("vf", 0, k), v.as_tensor().clone()));
+        }
+        if let Some(v) = &self.log_std {
+            out.push(("pi.log_std".into(), v.as_tensor().clone()));
+        }
+        out
+    }
+
+    fn load_weights(&mut self, weights: &[Named]) -> LearnResult<()> {
+        let mut vars = Vec::new();
+        for (k, v) in self.pi.vars().into_iter().enumerate() {
+            vars.push((param_name("pi", 0, k), v));
+        }
+        for (k, v) in self.vf.vars().into_iter().enumerate() {
+            vars.push((param_name("vf", 0, k), v));
+        }
+        if let Some(v) = &self.log_std {
+            vars.push(("pi.log_std".into(), v.clone()));
+        }
+        assign(self.name(), &vars, weights)?;
+        self.pi.refresh(&mut self.pi_fast)?;
+        self.vf.refresh(&mut self.vf_fast)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,513 @@
+//! One (agent, seed) job: pretraining, training for the budget, scheduled
+//! evaluations.
+
+use rand::SeedableRng;
+
+use super::{resolve, RunOptions};
+use crate::build::{self, Worlds};
+use crate::env::{Action, ActionSpace, GoalEnv, Rng};
+use crate::learn::agent::{ActionBuf, Experience, Learner};
+use crate::learn::checkpoint;
+use crate::reward::RewardProgram;
+use crate::spec::{self, Component, Spec};
+
+pub(crate) struct Job {
+    pub experiment: String,
+    pub agent: String,
+    /// The agent's name in results (its id without the module path when unique).
+    pub label: String,
+    pub seed: u64,
+}
+
+/// One evaluation result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalRow {
+    /// Environment steps taken when it was measured (pretraining included).
+    pub step: u64,
+    pub metric: String,
+    pub value: f64,
+}
+
+/// One training episode.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeRow {
+    pub phase: &'static str,
+    pub episode: u64,
+    /// Environment steps taken when the episode ended.
+    pub step: u64,
+    pub length: u32,
+    pub reward: f64,
+    pub reached: bool,
+}
+
+/// Everything a job produced, also when it failed part-way.
+#[derive(Clone, Debug, Default)]
+pub struct JobOutput {
+    pub agent: String,
+    pub seed: u64,
+    pub evals: Vec<EvalRow>,
+    pub episodes: Vec<EpisodeRow>,
+    pub steps: u64,
+    pub updates: u64,
+    pub checkpoint: Option<std::path::PathBuf>,
+    pub error: Option<String>,
+}
+
+/// RGL-style goal curriculum for pretraining (RGL appendix F): goals drawn
+/// uniformly in a disc around the agent whose radius grows by `step` after
+/// each reached goal and shrinks by `step` after each miss, up to `max`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Curriculum {
+    pub radius: f64,
+    pub step: f64,
+    pub max: f64,
+}
+
+/// Random streams of a job, all from its seed.
+fn stream(seed: u64, k: u64) -> Rng {
+    let mut r = Rng::seed_from_u64(seed);
+    r.set_stream(k);
+    r
+}
+
+/// The maze envs' own reward when an experiment names none: −1 per step,
+/// 0 and the end on reaching the goal (as `std::rewards::sparse`).
+fn default_rewards() -> spec::Rewards {
+    spec::Rewards {
+        doc: None,
+        each_step: vec![spec::Formula::Number(-1.0)],
+        rules: vec![spec::RewardRule {
+            event: spec::EventSpec {
+                name: "reach".into(),
+                object: Some("goal".into()),
+                arg: None,
+                at: None,
+            },
+            reward: spec::Formula::Number(0.0),
+            end: Some(1.0),
+        }],
+    }
+}
+
+/// An env with its compiled rewards and step buffers.
+struct Stage {
+    env: Box<dyn GoalEnv + Send>,
+    rewards: RewardProgram,
+    rewards_id: String,
+    reach_bit: Option<u32>,
+    signals: Vec<f64>,
+}
+
+impl Stage {
+    fn new(
+        spec: &Spec,
+        env_id: &str,
+        rewards: &spec::Rewards,
+        rewards_id: &str,
+        worlds: &mut Worlds,
+    ) -> Result<Stage, String> {
+        let env = build::env(spec, env_id, worlds).map_err(|e| e.to_string())?;
+        let program = RewardProgram::compile(rewards, env.event_names(), env.signal_names())
+            .map_err(|e| format!("rewards `{rewards_id}` in env `{env_id}`: {e}"))?;
+        let reach_bit = env
+            .event_names()
+            .iter()
+            .position(|n| n.starts_with("reach"))
+            .map(|b| b as u32);
+        let signals = vec![0.0; env.signal_names().len()];
+        Ok(Stage {
+            env,
+            rewards: program,
+            rewards_id: rewards_id.to_string(),
+            reach_bit,
+            signals,
+        })
+    }
+
+    fn read_signals(&mut self) {
+        for (i, s) in self.signals.iter_mut().enumerate() {
+            *s = self.env.signal(i);
+        }
+    }
+}
+
+/// The state of one running job.
+struct Trainer<'a> {
+    learner: Box<dyn Learner>,
+    space: ActionSpace,
+    eval: Stage,
+    metrics: Vec<(u64, &'a Component)>,
+    budget: u64,
+    step: u64,
+    episode: u64,
+    rng_learn: Rng,
+    rng_env: Rng,
+    rng_eval: Rng,
+    out: &'a mut JobOutput,
+    progress: Option<String>,
+    // step buffers
+    obs: Vec<f64>,
+    goal: Vec<f64>,
+    achieved: Vec<f64>,
+    obs32: Vec<f32>,
+    next32: Vec<f32>,
+    goal32: Vec<f32>,
+    achieved32: Vec<f32>,
+    stored: Vec<f32>,
+    action: ActionBuf,
+}
+
+fn to_f32(from: &[f64], to: &mut [f32]) {
+    for (t, f) in to.iter_mut().zip(from) {
+        *t = *f as f32;
+    }
+}
+
+impl Trainer<'_> {
+    /// One episode in `stage`; `learn: false` is a greedy test episode.
+    /// Returns (length, return, reached).
+    fn episode(
+        &mut self,
+        stage: &mut Stage,
+        phase: &'static str,
+        curriculum: Option<&mut Curriculum>,
+    ) -> Result<(), String> {
+        stage.env.reset(&mut self.rng_env);
+        if let Some(c) = curriculum.as_deref() {
+            self.curriculum_goal(stage, c.radius);
+        }
+        stage.read_signals();
+        stage.rewards.begin_episode(&stage.signals);
+        stage.env.observe(&mut self.obs);
+        stage.env.goal(&mut self.goal);
+        to_f32(&self.obs, &mut self.obs32);
+        to_f32(&self.goal, &mut self.goal32);
+        let (mut length, mut total, mut reached) = (0u32, 0.0, false);
+        loop {
+            self.learner
+                .act(&self.obs32, &self.goal32, true, &mut self.rng_learn, &mut self.action);
+            let action = match self.space {
+                ActionSpace::Discrete(_) => Action::Discrete(self.action.discrete),
+                ActionSpace::Continuous(_) => Action::Continuous(&self.action.continuous),
+            };
+            let out = stage.env.step(action, &mut self.rng_env);
+            stage.read_signals();
+            let o = stage
+                .rewards
+                .step(out.events, &stage.signals, &mut self.rng_env)
+                .finite(&stage.rewards_id)
+                .map_err(|e| e.to_string())?;
+            stage.env.observe(&mut self.obs);
+            stage.env.achieved(&mut self.achieved);
+            to_f32(&self.obs, &mut self.next32);
+            to_f32(&self.achieved, &mut self.achieved32);
+            self.action.stored(self.space, &mut self.stored);
+            let truncated = out.truncated && !o.end;
+            self.learner
+                .observe(
+                    &Experience {
+                        observation: &self.obs32,
+                        goal: &self.goal32,
+                        action: &self.stored,
+                        reward: o.reward as f32,
+                        next_observation: &self.next32,
+                        achieved_next: &self.achieved32,
+                        terminal: o.end,
+                        truncated,
+                    },
+                    &mut self.rng_learn,
+                )
+                .map_err(|e| e.to_string())?;
+            std::mem::swap(&mut self.obs32, &mut self.next32);
+            length += 1;
+            total += o.reward;
+            reached |= stage.reach_bit.is_some_and(|b| out.events.has(b));
+            self.step += 1;
+            self.evaluate_due()?;
+            if o.end || out.truncated || self.step >= self.budget {
+                break;
+            }
+        }
+        self.learner.end_episode();
+        if let Some(c) = curriculum {
+            let delta = if reached { c.step } else { -c.step };
+            c.radius = (c.radius + delta).clamp(0.0, c.max);
+        }
+        self.episode += 1;
+        self.out.episodes.push(EpisodeRow {
+            phase,
+            episode: self.episode,
+            step: self.step,
+            length,
+            reward: total,
+            reached,
+        });
+        Ok(())
+    }
+
+    /// Replace the episode's goal by a free one within `radius` of the agent.
+    fn curriculum_goal(&mut self, stage: &mut Stage, radius: f64) {
+        use rand::Rng as _;
+        stage.env.achieved(&mut self.achieved);
+        let mut g = self.achieved.clone();
+        for _ in 0..64 {
+            let r = radius * self.rng_env.random::<f64>().sqrt();
+            let a = self.rng_env.random_range(0.0..std::f64::consts::TAU);
+            g[0] = self.achieved[0] + r * a.cos();
+            if g.len() > 1 {
+                g[1] = self.achieved[1] + r * a.sin();
+            }
+            if stage.env.goal_is_free(&g) {
+                stage.env.set_goal(&g);
+                return;
+            }
+        }
+    }
+
+    fn evaluate_due(&mut self) -> Result<(), String> {
+        for k in 0..self.metrics.len() {
+            let (every, metric) = self.metrics[k];
+            if self.step % every == 0 {
+                let value = self.evaluate(metric)?;
+                if let Some(label) = &self.progress {
+                    eprintln!("{label} step {:>8}: {} {value:.3}", self.step, metric.name);
+                }
+                self.out.evals.push(EvalRow {
+                    step: self.step,
+                    metric: metric.name.clone(),
+                    value,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// One greedy episode in the evaluation env: (return, rewards, reached).
+    fn test_episode(&mut self, rewards: &mut Vec<f64>) -> Result<bool, String> {
+        let stage = &mut self.eval;
+        stage.env.reset(&mut self.rng_eval);
+        stage.read_signals();
+        stage.rewards.begin_episode(&stage.signals);
+        stage.env.goal(&mut self.goal);
+        to_f32(&self.goal, &mut self.goal32);
+        let mut reached = false;
+        rewards.clear();
+        loop {
+            stage.env.observe(&mut self.obs);
+            to_f32(&self.obs, &mut self.obs32);
+            self.learner
+                .act(&self.obs32, &self.goal32, false, &mut self.rng_eval, &mut self.action);
+            let action = match self.space {
+                ActionSpace::Discrete(_) => Action::Discrete(self.action.discrete),
+                ActionSpace::Continuous(_) => Action::Continuous(&self.action.continuous),
+            };
+            let out = stage.env.step(action, &mut self.rng_eval);
+            stage.read_signals();
+            let o = stage
+                .rewards
+                .step(out.events, &stage.signals, &mut self.rng_eval)
+                .finite(&stage.rewards_id)
+                .map_err(|e| e.to_string())?;
+            rewards.push(o.reward);
+            reached |= stage.reach_bit.is_some_and(|b| out.events.has(b));
+            if o.end || out.truncated {
+                return Ok(reached);
+            }
+        }
+    }
+
+    fn evaluate(&mut self, metric: &Component) -> Result<f64, String> {
+        let count = |key: &str| match metric.params.get(key) {
+            Some(spec::Value::Int(n)) if *n > 0 => Ok(*n as u64),
+            _ => Err(format!("metric `{}` lacks a positive `{key}`", metric.name)),
+        };
+        let mut rewards = Vec::new();
+        match metric.name.as_str() {
+            "accuracy" | "goal_rate" => {
+                let n = count(if metric.name == "accuracy" { "goals" } else { "episodes" })?;
+                let mut hits = 0;
+                for _ in 0..n {
+                    hits += u64::from(self.test_episode(&mut rewards)?);
+                }
+                Ok(hits as f64 / n as f64)
+            }
+            "mean_reward" => {
+                let n = count("episodes")?;
+                let mut total = 0.0;
+                for _ in 0..n {
+                    self.test_episode(&mut rewards)?;
+                    total += rewards.iter().sum::<f64>();
+                }
+                Ok(total / n as f64)
+            }
+            "score" => {
+                let n = count("episodes")?;
+                let mut total = 0.0;
+                for _ in 0..n {
+                    self.test_episode(&mut rewards)?;
+                    let nz: Vec<f64> = rewards.iter().copied().filter(|r| *r != 0.0).collect();
+                    if !nz.is_empty() {
+                        total += nz.iter().sum::<f64>() / nz.len() as f64;
+                    }
+                }
+                Ok(total)
+            }
+            other => Err(format!("metric `{other}` cannot be measured by this version of reach")),
+        }
+    }
+}
+
+fn curriculum_of(c: &Component) -> Result<Curriculum, String> {
+    let num = |k: &str| match c.params.get(k) {
+        Some(spec::Value::Float(x)) => Ok(*x),
+        Some(spec::Value::Int(n)) => Ok(*n as f64),
+        _ => Err(format!("curriculum `{}` lacks `{k}`", c.name)),
+    };
+    Ok(Curriculum {
+        radius: num("start")?,
+        step: num("step")?,
+        max: num("max")?,
+    })
+}
+
+/// Run one job; the learner comes back too when it could be built.
+pub(crate) fn run_job(spec: &Spec, job: &Job, opts: &RunOptions) -> (JobOutput, Option<Box<dyn Learner>>) {
+    let mut out = JobOutput {
+        agent: job.label.clone(),
+        seed: job.seed,
+        ..JobOutput::default()
+    };
+    let mut learner = None;
+    if let Err(e) = run_inner(spec, job, opts, &mut out, &mut learner) {
+        out.error = Some(e);
+    }
+    (out, learner)
+}
+
+fn run_inner(
+    spec: &Spec,
+    job: &Job,
+    opts: &RunOptions,
+    out: &mut JobOutput,
+    keep: &mut Option<Box<dyn Learner>>,
+) -> Result<(), String> {
+    let exp = &spec.experiments[&job.experiment];
+    let agent = &spec.agents[&job.agent];
+    let (rewards, rewards_id) = match &exp.rewards {
+        Some(id) => (
+            spec.rewards
+                .get(id)
+                .cloned()
+                .ok_or_else(|| format!("the spec has no rewards `{id}`"))?,
+            id.clone(),
+        ),
+        None => (
+            default_rewards(),
+            "(the env's default: -1 per step, 0 and end on reach goal)".to_string(),
+        ),
+    };
+    let mut worlds = Worlds::default();
+    let mut main = Stage::new(spec, &exp.env, &rewards, &rewards_id, &mut worlds)?;
+    let eval = Stage::new(spec, &exp.env, &rewards, &rewards_id, &mut worlds)?;
+    let component = agent
+        .policy
+        .as_ref()
+        .or(agent.navigator.as_ref())
+        .ok_or_else(|| format!("agent `{}` has no learner", job.agent))?;
+    let spaces = build::spaces(main.env.as_ref());
+    let mut rng_learn = stream(job.seed, 1);
+    let mut learner = build::learner(
+        &job.agent,
+        component,
+        spaces.clone(),
+        main.env.reach_threshold(),
+        &mut rng_learn,
+    )
+    .map_err(|e| e.to_string())?;
+    let learner_ron = ron::to_string(component).unwrap_or_default();
+    let spec_hash = checkpoint::fnv1a(&learner_ron);
+    if let Some(path) = &agent.load {
+        let path = resolve(&opts.base_dir, path);
+        let header = checkpoint::load(&path, learner.as_mut()).map_err(|e| e.to_string())?;
+        if header.spec_hash != spec_hash && opts.progress {
+            eprintln!(
+                "note: {} was saved from a differently configured `{}` learner; its weights fit and are used",
+                path.display(),
+                header.algorithm
+            );
+        }
+    }
+    let metrics = exp
+        .schedules
+        .iter()
+        .filter_map(|s| match &s.action {
+            spec::Action::Evaluate(c) if s.every_steps > 0 => Some((s.every_steps, c)),
+            _ => None,
+        })
+        .collect();
+    let (obs, goal) = (spaces.observation_dim(), spaces.goal_dim());
+    let space = spaces.action;
+    let mut t = Trainer {
+        learner,
+        space,
+        eval,
+        metrics,
+        budget: exp.budget_steps,
+        step: 0,
+        episode: 0,
+        rng_learn,
+        rng_env: stream(job.seed, 2),
+        rng_eval: stream(job.seed, 3),
+        out,
+        progress: opts.progress.then(|| format!("{} seed {}", job.label, job.seed)),
+        obs: vec![0.0; obs],
+        goal: vec![0.0; goal],
+        achieved: vec![0.0; goal],
+        obs32: vec![0.0; obs],
+        next32: vec![0.0; obs],
+        goal32: vec![0.0; goal],
+        achieved32: vec![0.0; goal],
+        stored: vec![0.0; spaces.action_width()],
+        action: ActionBuf::new(space),
+    };
+    let result = (|| -> Result<(), String> {
+        t.evaluate_due()?;
+        if let Some(pre) = &agent.pretrain {
+            let mut stage = Stage::new(spec, &pre.env, &rewards, &rewards_id, &mut worlds)?;
+            let pspaces = build::spaces(stage.env.as_ref());
+            if pspaces != spaces {
+                return Err(format!(
+                    "agent `{}` pretrains in `{}`, whose observations, goals or actions ({:?}) differ from \
+                     those of the experiment's env `{}` ({:?})",
+                    job.agent, pre.env, pspaces, exp.env, spaces
+                ));
+            }
+            let mut curriculum = match &pre.curriculum {
+                Some(c) => Some(curriculum_of(c)?),
+                None => None,
+            };
+            for _ in 0..pre.episodes {
+                if t.step >= t.budget {
+                    break;
+                }
+                t.episode(&mut stage, "pretrain", curriculum.as_mut())?;
+            }
+            if agent.freeze {
+                t.learner.set_frozen(true);
+            }
+        }
+        while t.step < t.budget {
+            t.episode(&mut main, "train", None)?;
+        }
+        Ok(())
+    })();
+    t.out.steps = t.step;
+    t.out.updates = t.learner.updates();
+    if let Some(dir) = &opts.save {
+        let path = dir.join(format!("{}-seed{}", job.label, job.seed));
+        checkpoint::save(&path, t.learner.as_ref(), &spec_hash, t.step).map_err(|e| e.to_string())?;
+        t.out.checkpoint = Some(path.with_extension("safetensors"));
+    }
+    *keep = Some(t.learner);
+    result
+}

@@ -1,0 +1,191 @@
+//! The experiment runtime: train agents in environments under reward rules,
+//! evaluate them on a schedule, and write tidy CSV.
+//!
+//! One job is one (agent, seed) pair. Jobs are independent and run on
+//! separate cores (each learner computes on one thread, see
+//! [`crate::learn::threads`]); every random draw of a job comes from streams
+//! of its seed, so results do not depend on scheduling and the same script
+//! and seed give the same bytes. Results are gathered and written sorted,
+//! including the rows of a job that failed part-way.
+
+mod csv;
+mod job;
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+pub use job::{Curriculum, EpisodeRow, EvalRow, JobOutput};
+
+use crate::spec::Spec;
+
+/// How to run an experiment.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Where results go; overrides the experiment's `output:`.
+    pub output: Option<PathBuf>,
+    /// Save each job's learner here as a checkpoint.
+    pub save: Option<PathBuf>,
+    /// Directory that relative `load:` paths are resolved against (the script's).
+    pub base_dir: PathBuf,
+    /// Jobs run at once (default: the machine's cores).
+    pub jobs: usize,
+    /// Print a progress line per evaluation to stderr.
+    pub progress: bool,
+}
+
+/// What a run produced.
+#[derive(Debug, Default)]
+pub struct Report {
+    pub output: Option<PathBuf>,
+    pub files: Vec<PathBuf>,
+    pub jobs: Vec<JobOutput>,
+    /// Faults of failed jobs, in job order.
+    pub errors: Vec<String>,
+}
+
+/// A fault that stops the whole run before or after the jobs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunError(pub String);
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// Run experiment `id` of `spec`.
+pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError> {
+    crate::learn::threads::tune_allocator();
+    let exp = spec
+        .experiments
+        .get(id)
+        .ok_or_else(|| RunError(format!("the spec has no experiment `{id}`")))?;
+    let mut jobs = Vec::new();
+    for agent in &exp.agents {
+        let a = spec
+            .agents
+            .get(agent)
+            .ok_or_else(|| RunError(format!("experiment `{id}` names agent `{agent}`, which the spec lacks")))?;
+        if let Some(planner) = &a.planner {
+            return Err(RunError(format!(
+                "agent `{agent}` plans with `{}`, but this build of reach runs flat agents only \
+                 (graph planners are not implemented yet); run an experiment whose agents have no `planner:`",
+                planner.name
+            )));
+        }
+        if let Some(order) = &a.order {
+            return Err(RunError(format!(
+                "agent `{agent}` orders targets with `{}`, which this build of reach cannot run yet",
+                order.name
+            )));
+        }
+        for &seed in &exp.seeds {
+            jobs.push(job::Job {
+                experiment: id.to_string(),
+                agent: agent.clone(),
+                label: label(&exp.agents, agent),
+                seed,
+            });
+        }
+    }
+    let output = opts.output.clone().or_else(|| exp.output.as_ref().map(PathBuf::from));
+    if let Some(dir) = &output {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| RunError(format!("cannot create the output directory {}: {e}", dir.display())))?;
+        // Fail now, not after hours of training, if results cannot be written.
+        let probe = dir.join(".reach-write-test");
+        std::fs::write(&probe, b"")
+            .and_then(|()| std::fs::remove_file(&probe))
+            .map_err(|e| RunError(format!("cannot write to the output directory {}: {e}", dir.display())))?;
+    }
+
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<(usize, JobOutput)>> = Mutex::new(Vec::new());
+    let workers = opts.jobs.max(1).min(jobs.len().max(1));
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                let Some(j) = jobs.get(k) else { break };
+                let (out, _) = job::run_job(spec, j, opts);
+                if let Ok(mut r) = results.lock() {
+                    r.push((k, out));
+                }
+            });
+        }
+    });
+    let mut results = results.into_inner().unwrap_or_default();
+    results.sort_by_key(|(k, _)| *k);
+    let mut report = Report {
+        output: output.clone(),
+        ..Report::default()
+    };
+    for (_, out) in results {
+        if let Some(e) = &out.error {
+            report
+                .errors
+                .push(format!("agent `{}` seed {}: {e}", out.agent, out.seed));
+        }
+        report.jobs.push(out);
+    }
+    if let Some(dir) = &output {
+        report.files = csv::write_all(dir, &report.jobs)?;
+    }
+    Ok(report)
+}
+
+/// An agent's name in results: `dqn_her` for `std::agents::dqn_her`,
+/// unless another agent of the experiment ends the same way.
+fn label(agents: &[String], id: &str) -> String {
+    let short = |a: &str| a.rsplit("::").next().unwrap_or(a).to_string();
+    let mine = short(id);
+    if agents.iter().filter(|a| short(a) == mine).count() > 1 {
+        id.to_string()
+    } else {
+        mine
+    }
+}
+
+/// Train one (agent, seed) job of experiment `id` on the calling thread and
+/// hand back its learner with the results (tests, the REPL, benches).
+pub fn train(
+    spec: &Spec,
+    id: &str,
+    agent: &str,
+    seed: u64,
+    opts: &RunOptions,
+) -> Result<(JobOutput, Box<dyn crate::learn::agent::Learner>), RunError> {
+    crate::learn::threads::tune_allocator();
+    let exp = spec
+        .experiments
+        .get(id)
+        .ok_or_else(|| RunError(format!("the spec has no experiment `{id}`")))?;
+    if !spec.agents.contains_key(agent) {
+        return Err(RunError(format!("the spec has no agent `{agent}`")));
+    }
+    let j = job::Job {
+        experiment: id.to_string(),
+        agent: agent.to_string(),
+        label: label(&exp.agents, agent),
+        seed,
+    };
+    match job::run_job(spec, &j, opts) {
+        (out, Some(learner)) if out.error.is_none() => Ok((out, learner)),
+        (out, _) => Err(RunError(
+            out.error.unwrap_or_else(|| "the job produced no learner".into()),
+        )),
+    }
+}
+
+/// Resolve a script-relative path.
+pub(crate) fn resolve(base: &Path, path: &str) -> PathBuf {
+    let p = Path::new(path);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.join(p)
+    }
+}

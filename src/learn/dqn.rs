@@ -173,7 +173,21 @@ impl Dqn {
         best
     }
 
-    fn update(&mut self, rng: &mut Rng) -> LearnResult<()> {
+    /// Store a step without learning from it (filling replay, benches).
+    pub fn remember(&mut self, step: &Experience<'_>) {
+        self.replay.push(Transition {
+            observation: step.observation,
+            achieved_next: step.achieved_next,
+            next_observation: step.next_observation,
+            goal: step.goal,
+            action: step.action,
+            reward: step.reward,
+            terminal: step.terminal,
+        });
+    }
+
+    /// One gradient update from a replay minibatch (what `observe` does per step).
+    pub fn update(&mut self, rng: &mut Rng) -> LearnResult<()> {
         self.replay.sample(&mut self.batch, rng);
         her::relabel(&mut self.batch, &self.replay, self.cfg.her, self.cfg.relabel, rng);
         let b = &self.batch;
@@ -317,15 +331,7 @@ impl Learner for Dqn {
         if self.frozen {
             return Ok(());
         }
-        self.replay.push(Transition {
-            observation: step.observation,
-            achieved_next: step.achieved_next,
-            next_observation: step.next_observation,
-            goal: step.goal,
-            action: step.action,
-            reward: step.reward,
-            terminal: step.terminal,
-        });
+        self.remember(step);
         if self.replay.len() >= self.cfg.batch {
             self.update(rng)?;
         }

@@ -260,7 +260,14 @@ impl Pg {
         Ok(loss)
     }
 
-    fn train(&mut self, last_value: f32, rng: &mut Rng) -> LearnResult<()> {
+    /// Steps collected towards the next update.
+    pub fn rollout_len(&self) -> usize {
+        self.rollout.len
+    }
+
+    /// Run the update on the collected rollout without discarding it
+    /// (benches); `train` is this followed by a fresh rollout.
+    pub fn update(&mut self, last_value: f32, rng: &mut Rng) -> LearnResult<()> {
         let (adv, ret) = self.advantages(last_value);
         let n = self.rollout.len;
         let name = self.name();
@@ -286,6 +293,11 @@ impl Pg {
         }
         self.pi.refresh(&mut self.pi_fast)?;
         self.vf.refresh(&mut self.vf_fast)?;
+        Ok(())
+    }
+
+    fn train(&mut self, last_value: f32, rng: &mut Rng) -> LearnResult<()> {
+        self.update(last_value, rng)?;
         self.rollout = Rollout::default();
         Ok(())
     }

@@ -135,7 +135,21 @@ impl Sac {
         out
     }
 
-    fn update(&mut self, rng: &mut Rng) -> LearnResult<()> {
+    /// Store a step without learning from it (filling replay, benches).
+    pub fn remember(&mut self, step: &Experience<'_>) {
+        self.replay.push(Transition {
+            observation: step.observation,
+            achieved_next: step.achieved_next,
+            next_observation: step.next_observation,
+            goal: step.goal,
+            action: step.action,
+            reward: step.reward,
+            terminal: step.terminal,
+        });
+    }
+
+    /// One critic, actor and target update from a replay minibatch.
+    pub fn update(&mut self, rng: &mut Rng) -> LearnResult<()> {
         self.replay.sample(&mut self.batch, rng);
         her::relabel(&mut self.batch, &self.replay, self.cfg.her, self.cfg.relabel, rng);
         let b = &self.batch;
@@ -239,15 +253,7 @@ impl Learner for Sac {
         if self.frozen {
             return Ok(());
         }
-        self.replay.push(Transition {
-            observation: step.observation,
-            achieved_next: step.achieved_next,
-            next_observation: step.next_observation,
-            goal: step.goal,
-            action: step.action,
-            reward: step.reward,
-            terminal: step.terminal,
-        });
+        self.remember(step);
         if self.replay.len() >= self.cfg.batch {
             self.update(rng)?;
         }

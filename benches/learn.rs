@@ -1,0 +1,225 @@
+//! Learner micro-benchmarks: one update of DQN, SAC and PPO, forward passes
+//! of 1 and 1,000 inputs, batched V(s, g) — each with one compute thread and
+//! with two. Run with `cargo bench --bench learn`; the core count is printed.
+//!
+//! `forward1000/candle_nn_linear` is candle as-is (candle_nn::Linear layers,
+//! candle's thread pool as `RAYON_NUM_THREADS` sets it), the anchor for
+//! `forward1000/fast` (reach's plain-f32 path) and `forward1000/graph`
+//! (reach's fused candle op, as used inside updates).
+
+use std::hint::black_box;
+
+use candle_core::{DType, Device, Module, Tensor};
+use candle_nn::{VarBuilder, VarMap};
+use criterion::{criterion_group, criterion_main, Criterion};
+use rand::{Rng as _, SeedableRng};
+use reach::env::{ActionSpace, Rng};
+use reach::learn::agent::{Experience, Learner, Spaces};
+use reach::learn::dqn::{Dqn, DqnConfig, TdLoss};
+use reach::learn::her::{Reward, Strategy};
+use reach::learn::input::{GoalInput, Layout};
+use reach::learn::net::{Activation, Init, Mlp};
+use reach::learn::optim::AdamConfig;
+use reach::learn::pg::{Pg, PgConfig, PgKind};
+use reach::learn::sac::{Sac, SacConfig};
+use reach::learn::schedule::Epsilon;
+use reach::learn::threads;
+
+fn spaces(action: ActionSpace) -> Spaces {
+    Spaces {
+        layout: Layout::position(2),
+        action,
+    }
+}
+
+/// Feed `n` random transitions (2-d positions and goals) to `f`.
+fn transitions(n: usize, action_dim: usize, discrete: Option<usize>, mut f: impl FnMut(&Experience<'_>)) {
+    let mut rng = Rng::seed_from_u64(1);
+    for k in 0..n {
+        let mut r = || rng.random_range(-10.0f32..10.0);
+        let (o, o2, g) = ([r(), r()], [r(), r()], [r(), r()]);
+        let a: Vec<f32> = match discrete {
+            Some(na) => vec![(k % na) as f32],
+            None => (0..action_dim).map(|j| ((k + j) % 7) as f32 / 3.5 - 1.0).collect(),
+        };
+        f(&Experience {
+            observation: &o,
+            goal: &g,
+            action: &a,
+            reward: -1.0,
+            next_observation: &o2,
+            achieved_next: &o2,
+            terminal: k % 50 == 49,
+            truncated: false,
+        });
+    }
+}
+
+fn dqn() -> Dqn {
+    let cfg = DqnConfig {
+        hidden: vec![64, 64],
+        activation: Activation::Relu,
+        optimizer: AdamConfig::adam(1e-3),
+        gamma: 0.95,
+        tau: 1e-3,
+        buffer: 100_000,
+        batch: 100,
+        epsilon: Epsilon {
+            start: 1.0,
+            end: 0.01,
+            delay: 20,
+            period: 1000,
+        },
+        double: true,
+        loss: TdLoss::Mse,
+        her: Strategy::Future(4),
+        relabel: Reward::Reached { threshold: 0.5 },
+        input: GoalInput::Concat,
+        support: None,
+        ensemble: 1,
+    };
+    let mut rng = Rng::seed_from_u64(0);
+    let mut d = Dqn::new(cfg, spaces(ActionSpace::Discrete(4)), &mut rng).unwrap();
+    transitions(10_000, 1, Some(4), |e| d.remember(e));
+    d
+}
+
+fn sac() -> Sac {
+    let cfg = SacConfig {
+        hidden: vec![64, 64, 64],
+        activation: Activation::Relu,
+        actor_lr: 5e-4,
+        critic_lr: 5e-4,
+        alpha_critic: 0.6,
+        alpha_actor: 0.05,
+        gamma: 0.99,
+        tau: 5e-3,
+        reward_scale: 15.0,
+        buffer: 100_000,
+        batch: 100,
+        her: Strategy::Future(4),
+        relabel: Reward::Reached { threshold: 0.7 },
+        input: GoalInput::Tilo,
+    };
+    let mut rng = Rng::seed_from_u64(0);
+    let mut s = Sac::new(cfg, spaces(ActionSpace::Continuous(2)), &mut rng).unwrap();
+    transitions(10_000, 2, None, |e| s.remember(e));
+    s
+}
+
+/// PPO with SB3's defaults holding a full rollout of 2,048 steps.
+fn ppo() -> Pg {
+    let cfg = PgConfig {
+        kind: PgKind::Ppo,
+        hidden: vec![64, 64],
+        activation: Activation::Tanh,
+        lr: 3e-4,
+        gamma: 0.99,
+        gae_lambda: 0.95,
+        clip: 0.2,
+        // one more than we feed, so that the update is ours to time
+        n_steps: 2049,
+        epochs: 10,
+        batch: 64,
+        value_coef: 0.5,
+        entropy_coef: 0.0,
+        max_grad_norm: 0.5,
+    };
+    let mut rng = Rng::seed_from_u64(0);
+    let mut p = Pg::new(cfg, spaces(ActionSpace::Discrete(4)), &mut rng).unwrap();
+    let mut act = reach::learn::agent::ActionBuf::new(ActionSpace::Discrete(4));
+    let mut r2 = Rng::seed_from_u64(3);
+    transitions(2048, 1, Some(4), |e| {
+        p.act(e.observation, e.goal, true, &mut r2, &mut act);
+        p.observe(e, &mut r2).unwrap();
+    });
+    assert_eq!(p.rollout_len(), 2048);
+    p
+}
+
+fn inputs(n: usize) -> Vec<f32> {
+    (0..n * 4).map(|k| ((k * 7919) % 1000) as f32 / 100.0 - 5.0).collect()
+}
+
+fn bench(c: &mut Criterion) {
+    threads::tune_allocator();
+    eprintln!(
+        "cores: {}; candle's own pool: {} threads",
+        threads::cores(),
+        candle_core::utils::get_num_threads()
+    );
+    let mut rng = Rng::seed_from_u64(0);
+    let net = Mlp::new(&[4, 64, 64, 4], Activation::Relu, Init::Torch, &mut rng).unwrap();
+    let fast = net.to_fast().unwrap();
+    let x1000 = inputs(1000);
+    let t1000 = Tensor::from_slice(&x1000, (1000, 4), &Device::Cpu).unwrap();
+    let mut out = vec![0f32; 4000];
+
+    // candle as-is: candle_nn::Linear layers
+    let vm = VarMap::new();
+    let vb = VarBuilder::from_varmap(&vm, DType::F32, &Device::Cpu);
+    let l1 = candle_nn::linear(4, 64, vb.pp("l1")).unwrap();
+    let l2 = candle_nn::linear(64, 64, vb.pp("l2")).unwrap();
+    let l3 = candle_nn::linear(64, 4, vb.pp("l3")).unwrap();
+    c.bench_function(
+        &format!(
+            "forward1000/candle_nn_linear ({} candle threads)",
+            candle_core::utils::get_num_threads()
+        ),
+        |b| {
+            b.iter(|| {
+                let h = l1.forward(&t1000).unwrap().relu().unwrap();
+                let h = l2.forward(&h).unwrap().relu().unwrap();
+                black_box(l3.forward(&h).unwrap())
+            })
+        },
+    );
+
+    for t in [1, 2] {
+        threads::set_compute_threads(t);
+        c.bench_function(&format!("forward1000/fast t{t}"), |b| {
+            b.iter(|| fast.forward_batch(black_box(&x1000), 1000, &mut out))
+        });
+        c.bench_function(&format!("forward1000/graph t{t}"), |b| {
+            b.iter(|| black_box(net.forward(&t1000).unwrap()))
+        });
+        c.bench_function(&format!("forward1/fast t{t}"), |b| {
+            let mut o = [0f32; 4];
+            b.iter(|| fast.forward1(black_box(&x1000[..4]), &mut o))
+        });
+        let mut d = dqn();
+        let mut r = Rng::seed_from_u64(9);
+        c.bench_function(&format!("dqn_update/4-64-64-4 batch 100 t{t}"), |b| {
+            b.iter(|| d.update(&mut r).unwrap())
+        });
+        let states: Vec<f32> = x1000[..2000].to_vec();
+        let goals: Vec<f32> = x1000[2000..].to_vec();
+        let mut v = vec![0f32; 1000];
+        c.bench_function(&format!("values1000/dqn t{t}"), |b| {
+            b.iter(|| d.values(black_box(&states), &goals, 1000, &mut v))
+        });
+        let mut s = sac();
+        c.bench_function(&format!("sac_update/64-64-64 batch 100 t{t}"), |b| {
+            b.iter(|| s.update(&mut r).unwrap())
+        });
+    }
+    threads::set_compute_threads(1);
+    let mut g = c.benchmark_group("ppo");
+    g.sample_size(10);
+    for t in [1, 2] {
+        threads::set_compute_threads(t);
+        let mut p = ppo();
+        let mut r = Rng::seed_from_u64(9);
+        g.bench_function(&format!("ppo_update/2048 steps, 10 epochs, minibatch 64 t{t}"), |b| {
+            b.iter(|| p.update(0.0, &mut r).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(3));
+    targets = bench
+}
+criterion_main!(benches);

@@ -1,0 +1,81 @@
+//! Whole-training throughput: environment steps per second of flat training
+//! on the four-rooms grid maze, learner updates included, one job on one
+//! core — median of 5 runs. `cargo bench --bench train`.
+//!
+//! The anchors are the issue's Stable-Baselines3 figures for the same network
+//! sizes and settings, measured by the issue's author on this machine kind
+//! (they are not re-measured by this binary): DQN (batch 100, an update
+//! every step) 636 steps/s, PPO (n_steps 2048) 1,747/s, A2C 1,395/s.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use reach::check::{check_source, MemoryLoader};
+use reach::run::{self, RunOptions};
+
+const SCRIPT: &str = r#"
+use std::mazes::{four_rooms}
+use std::rewards::{sparse}
+env maze = grid_maze(four_rooms) {
+  actions: nsew
+  start: from_map
+  goals: uniform_free
+  max_steps: 100
+}
+agent dqn_sb3 {
+  policy: dqn(hidden: [64, 64], batch: 100, buffer: 100_000, her: none, input: concat)
+}
+agent dqn_her {
+  policy: dqn(hidden: [64, 64], batch: 100, buffer: 100_000, her: future(4), input: tilo)
+}
+agent ppo_sb3 {
+  policy: ppo(hidden: [64, 64], activation: tanh, n_steps: 2048, batch: 64, epochs: 10)
+}
+agent a2c_sb3 {
+  policy: a2c(hidden: [64, 64], activation: tanh, n_steps: 5)
+}
+experiment dqn { env: maze rewards: sparse agents: [dqn_sb3, dqn_her] seeds: [0] budget: 20_000 steps }
+experiment ppo { env: maze rewards: sparse agents: [ppo_sb3] seeds: [0] budget: 40_960 steps }
+experiment a2c { env: maze rewards: sparse agents: [a2c_sb3] seeds: [0] budget: 40_000 steps }
+"#;
+
+fn main() {
+    // `cargo bench` passes `--bench`; any other argument filters by name
+    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
+    let checked = check_source("train.reach", SCRIPT, &MemoryLoader::default());
+    let spec = checked.spec.expect("the bench script checks");
+    let opts = RunOptions {
+        output: None,
+        save: None,
+        base_dir: PathBuf::from("."),
+        jobs: 1,
+        progress: false,
+    };
+    println!(
+        "whole-training throughput, four_rooms grid maze, 1 job; cores: {}",
+        reach::learn::threads::cores()
+    );
+    for (exp, agent, anchor) in [
+        ("dqn", "dqn_sb3", 636.0),
+        ("dqn", "dqn_her", 636.0),
+        ("ppo", "ppo_sb3", 1747.0),
+        ("a2c", "a2c_sb3", 1395.0),
+    ] {
+        if filter.as_ref().is_some_and(|f| !agent.contains(f.as_str())) {
+            continue;
+        }
+        let mut rates = Vec::new();
+        for seed in 0..5 {
+            let t = Instant::now();
+            let (out, _) = run::train(&spec, exp, agent, seed, &opts).expect("training runs");
+            rates.push(out.steps as f64 / t.elapsed().as_secs_f64());
+        }
+        rates.sort_by(f64::total_cmp);
+        let median = rates[rates.len() / 2];
+        println!(
+            "{agent:>8}: median {median:>8.0} env steps/s (runs: {}) = {:.1}x the SB3 anchor {anchor}",
+            rates.iter().map(|r| format!("{r:.0}")).collect::<Vec<_>>().join(", "),
+            median / anchor
+        );
+    }
+}

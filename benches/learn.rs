@@ -210,7 +210,7 @@ fn bench(c: &mut Criterion) {
         threads::set_compute_threads(t);
         let mut p = ppo();
         let mut r = Rng::seed_from_u64(9);
-        g.bench_function(&format!("ppo_update/2048 steps, 10 epochs, minibatch 64 t{t}"), |b| {
+        g.bench_function(format!("ppo_update/2048 steps, 10 epochs, minibatch 64 t{t}"), |b| {
             b.iter(|| p.update(0.0, &mut r).unwrap())
         });
     }

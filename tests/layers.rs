@@ -1,5 +1,6 @@
 //! Layering rules that keep the code base honest: pest stays inside
-//! `src/syntax/`, and only `src/diag/` formats diagnostics for people.
+//! `src/syntax/`, candle inside `src/learn/`, and only `src/diag/` formats
+//! diagnostics for people.
 
 use std::path::{Path, PathBuf};
 
@@ -33,6 +34,17 @@ fn pest_is_used_only_in_the_syntax_layer() {
         assert!(
             !text.contains("pest::") && !text.contains("pest_derive"),
             "{} uses pest",
+            path.display()
+        );
+    }
+}
+
+#[test]
+fn candle_is_used_only_in_the_learn_layer() {
+    for (path, text) in files_outside("src/learn") {
+        assert!(
+            !text.contains("candle_core") && !text.contains("candle_nn") && !text.contains("gemm::"),
+            "{} uses candle",
             path.display()
         );
     }

@@ -1,0 +1,181 @@
+//! `reach run` end to end, as a user runs it.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn reach() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_reach"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("reach-run-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const SCRIPT: &str = r#"
+use std::rewards::{sparse}
+env field = playground(8, 8) {
+  motion: grid
+  max_steps: 20
+}
+agent quick {
+  policy: dqn(batch: 16, her: future(4), input: tilo)
+  pretrain: 5 episodes in field
+}
+agent coin {
+  policy: random
+}
+experiment small {
+  env: field
+  rewards: sparse
+  agents: [quick, coin]
+  seeds: 0..2
+  budget: 600 steps
+  every 200 steps: evaluate accuracy(goals: 5)
+  output: "out"
+}
+"#;
+
+fn write_script(dir: &Path, text: &str) -> PathBuf {
+    let path = dir.join("small.reach");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn run_trains_every_agent_and_seed_and_writes_tidy_csv() {
+    let dir = temp_dir("ok");
+    write_script(&dir, SCRIPT);
+    let out = reach()
+        .current_dir(&dir)
+        .args(["run", "small.reach", "--save", "ckpt", "-q"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("experiment `small`: 4 jobs, 2400 env steps"),
+        "{stdout}"
+    );
+    let csv = std::fs::read_to_string(dir.join("out/evaluations.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "agent,seed,step,metric,value");
+    // 2 agents x 2 seeds x evaluations at steps 0, 200, 400, 600
+    assert_eq!(lines.len(), 1 + 16, "{csv}");
+    assert!(lines[1].starts_with("quick,0,0,accuracy,"), "{csv}");
+    assert!(lines.iter().any(|l| l.starts_with("coin,1,600,accuracy,")), "{csv}");
+    let episodes = std::fs::read_to_string(dir.join("out/episodes.csv")).unwrap();
+    assert!(episodes.starts_with("agent,seed,phase,episode,step,length,reward,reached\n"));
+    assert_eq!(
+        episodes.lines().filter(|l| l.starts_with("quick,0,pretrain,")).count(),
+        5
+    );
+    assert!(dir.join("ckpt/quick-seed1.safetensors").exists() && dir.join("ckpt/quick-seed1.ron").exists());
+}
+
+#[test]
+fn an_unwritable_output_fails_before_training() {
+    let dir = temp_dir("unwritable");
+    std::fs::write(dir.join("out"), "a file, not a directory").unwrap();
+    write_script(&dir, SCRIPT);
+    let out = reach()
+        .current_dir(&dir)
+        .args(["run", "small.reach", "-q"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("cannot create the output directory out"), "{stderr}");
+}
+
+#[test]
+fn an_unknown_experiment_lists_the_ones_there_are() {
+    let dir = temp_dir("unknown");
+    write_script(&dir, SCRIPT);
+    let out = reach()
+        .current_dir(&dir)
+        .args(["run", "small.reach", "big"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr.contains("has no experiment `big`; it has: small"), "{stderr}");
+}
+
+#[test]
+fn a_script_with_errors_is_not_run() {
+    let dir = temp_dir("bad");
+    write_script(&dir, &SCRIPT.replace("batch: 16", "batch: -16"));
+    let out = reach().current_dir(&dir).args(["run", "small.reach"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(!dir.join("out").exists(), "nothing ran");
+}
+
+#[test]
+fn a_planning_agent_is_refused_with_a_clear_message() {
+    let out = reach()
+        .args(["run", "experiments/four_rooms.reach", "-q"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("agent `rgl` plans with `rgl`") && stderr.contains("not implemented yet"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_goal_curriculum_starts_pretraining_on_near_goals() {
+    let dir = temp_dir("curriculum");
+    let base = SCRIPT
+        .replace("playground(8, 8)", "playground(30, 30)")
+        .replace("max_steps: 20", "max_steps: 60")
+        .replace("pretrain: 5 episodes in field", "pretrain: 30 episodes in field")
+        .replace("agents: [quick, coin]", "agents: [quick]")
+        .replace("budget: 600 steps", "budget: 3000 steps");
+    let with = base.replace(
+        "pretrain: 30 episodes in field",
+        "pretrain: 30 episodes in field\n  curriculum: goal_disc(start: 1, step: 0.5, max: 3)",
+    );
+    let pretraining = |text: &str, name: &str| -> (f64, f64) {
+        let d = dir.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        write_script(&d, text);
+        let out = reach()
+            .current_dir(&d)
+            .args(["run", "small.reach", "-q"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let csv = std::fs::read_to_string(d.join("out/episodes.csv")).unwrap();
+        let lengths: Vec<f64> = csv
+            .lines()
+            .filter(|l| l.contains(",pretrain,"))
+            .map(|l| l.split(',').nth(5).unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(lengths.len(), 60, "30 pretraining episodes per seed");
+        let reached = csv
+            .lines()
+            .filter(|l| l.contains(",pretrain,") && l.ends_with(",true"))
+            .count();
+        (
+            lengths.iter().sum::<f64>() / lengths.len() as f64,
+            reached as f64 / 60.0,
+        )
+    };
+    let (near, near_hits) = pretraining(&with, "with");
+    let (far, far_hits) = pretraining(&base, "without");
+    // mostly random moves this early: a goal within 3 tiles is found far more often
+    assert!(
+        near < 0.7 * far && near_hits > far_hits + 0.3,
+        "goals within 3 tiles: {near:.1} steps per episode, {near_hits:.2} reached; \
+         uniform goals: {far:.1} steps, {far_hits:.2} reached"
+    );
+}

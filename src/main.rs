@@ -241,8 +241,9 @@ fn run_experiments(
         let steps: u64 = report.jobs.iter().map(|j| j.steps).sum();
         let secs = started.elapsed().as_secs_f64();
         println!(
-            "experiment `{id}`: {} jobs, {steps} env steps in {secs:.1} s ({:.0} steps/s)",
+            "experiment `{id}`: {} job{}, {steps} env steps in {secs:.1} s ({:.0} steps/s)",
             report.jobs.len(),
+            if report.jobs.len() == 1 { "" } else { "s" },
             steps as f64 / secs.max(1e-9)
         );
         for j in &report.jobs {
@@ -335,7 +336,12 @@ fn help(name: Option<&str>) -> anyhow::Result<ExitCode> {
         None => {
             out.push_str("reach components (`reach help NAME` for parameters):\n");
             for family in Family::all() {
-                out.push_str(&format!("\n{}s:\n", family.describe()));
+                let what = family.describe();
+                let plural = match what.strip_suffix("um") {
+                    Some(stem) => format!("{stem}a"),
+                    None => format!("{what}s"),
+                };
+                out.push_str(&format!("\n{plural}:\n"));
                 for sig in registry.family(family) {
                     out.push_str(&format!("  {:<18} {}\n", sig.name, sig.doc));
                 }

@@ -348,3 +348,41 @@ fn checkpoints_round_trip_and_a_wrong_shape_names_both_shapes() {
     assert!(e.contains("[2, 64]") && e.contains("[2, 32]"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn ppo_and_a2c_learn_continuous_goal_reaching() {
+    let spec = spec_of(
+        r#"
+use std::rewards::{sparse}
+env field = playground(6, 6) {
+  motion: point
+  max_steps: 30
+}
+agent ppo_box {
+  policy: ppo(n_steps: 1024, batch: 64)
+}
+agent a2c_box {
+  policy: a2c(n_steps: 8)
+}
+agent random_box {
+  policy: random
+}
+experiment box {
+  env: field
+  rewards: sparse
+  agents: [ppo_box, a2c_box, random_box]
+  seeds: [0]
+  budget: 20_000 steps
+  every 20_000 steps: evaluate accuracy(goals: 100)
+}
+"#,
+    );
+    let accuracy = |agent: &str| {
+        let (out, _) = run::train(&spec, "box", agent, 0, &opts()).expect("training runs");
+        out.evals.last().expect("a final evaluation").value
+    };
+    let (ppo, a2c, random) = (accuracy("ppo_box"), accuracy("a2c_box"), accuracy("random_box"));
+    eprintln!("continuous playground: ppo {ppo:.2}, a2c {a2c:.2}, random {random:.2}");
+    assert!(ppo >= 0.9 && a2c >= 0.9, "ppo {ppo:.2}, a2c {a2c:.2}");
+    assert!(random < 0.6, "random {random:.2}: the task must not be trivial");
+}

@@ -217,7 +217,7 @@ impl Trainer<'_> {
                     },
                     &mut self.rng_learn,
                 )
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| format!("at env step {} ({phase}): {e}", self.step + 1))?;
             std::mem::swap(&mut self.obs32, &mut self.next32);
             length += 1;
             total += o.reward;

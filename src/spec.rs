@@ -288,7 +288,7 @@ pub struct Agent {
     pub order: Option<Component>,
     /// A checkpoint to start from.
     pub load: Option<String>,
-    /// Whether the pretrained policy stays fixed afterwards.
+    /// Whether the policy stops learning after pretraining (from the start when there is none).
     pub freeze: bool,
 }
 

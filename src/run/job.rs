@@ -492,9 +492,10 @@ fn run_inner(
                 }
                 t.episode(&mut stage, "pretrain", curriculum.as_mut())?;
             }
-            if agent.freeze {
-                t.learner.set_frozen(true);
-            }
+        }
+        // frozen after pretraining, or from the start for a loaded policy
+        if agent.freeze {
+            t.learner.set_frozen(true);
         }
         while t.step < t.budget {
             t.episode(&mut main, "train", None)?;

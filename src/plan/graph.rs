@@ -1,0 +1,365 @@
+//! The reachability graph RGL learns (Algorithm 1 of the RGL paper): nodes
+//! are goal-space waypoints, directed edges say "the policy gets from here
+//! to there", weighted by the policy's distance d^π.
+//!
+//! Invariants the planner relies on:
+//! - a failed traversal sets its edge's cost to +∞; the edge is kept, so it
+//!   is never created again, and paths only use finite edges;
+//! - `grow` adds a candidate only if it is farther than `eta_node` from
+//!   every node in both directions and has at least one incoming edge
+//!   (a node nothing can reach would be useless for planning);
+//! - everything is deterministic: ties go to the lowest node index.
+
+use petgraph::graph::{DiGraph, EdgeIndex, NodeIndex};
+use petgraph::visit::{Bfs, EdgeFiltered, EdgeRef};
+use petgraph::Direction;
+
+/// A waypoint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Node {
+    pub goal: Vec<f32>,
+    /// Times this node was selected for exploration.
+    pub explored: u32,
+}
+
+/// A directed edge; `cost` is +∞ once a traversal failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Edge {
+    pub cost: f64,
+}
+
+/// Batched distances d(from_k, to_k) for `n` pairs of goals (row-major).
+pub trait Distance {
+    fn distances(&mut self, from: &[f32], to: &[f32], n: usize, out: &mut [f32]);
+}
+
+impl<F: FnMut(&[f32], &[f32]) -> f32> Distance for F {
+    fn distances(&mut self, from: &[f32], to: &[f32], n: usize, out: &mut [f32]) {
+        let d = from.len() / n.max(1);
+        for k in 0..n {
+            out[k] = self(&from[k * d..(k + 1) * d], &to[k * d..(k + 1) * d]);
+        }
+    }
+}
+
+/// Thresholds of `grow`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GrowRule {
+    /// A candidate farther than this from every node (both ways) is new.
+    pub eta_node: f32,
+    /// Edges link a new node to nodes within this distance.
+    pub eta_edge: f32,
+}
+
+/// The graph.
+#[derive(Clone, Debug, Default)]
+pub struct ReachGraph {
+    g: DiGraph<Node, Edge>,
+}
+
+impl ReachGraph {
+    pub fn new() -> ReachGraph {
+        ReachGraph::default()
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.g.node_count()
+    }
+
+    pub fn edge_count(&self) -> usize {
+        self.g.edge_count()
+    }
+
+    /// Edges that have not been pruned.
+    pub fn finite_edge_count(&self) -> usize {
+        self.g.edge_weights().filter(|e| e.cost.is_finite()).count()
+    }
+
+    pub fn node(&self, v: NodeIndex) -> &Node {
+        &self.g[v]
+    }
+
+    pub fn nodes(&self) -> impl Iterator<Item = (NodeIndex, &Node)> {
+        self.g.node_indices().map(|i| (i, &self.g[i]))
+    }
+
+    /// Every edge as (from, to, cost).
+    pub fn edges(&self) -> impl Iterator<Item = (NodeIndex, NodeIndex, f64)> + '_ {
+        self.g
+            .edge_references()
+            .map(|e| (e.source(), e.target(), e.weight().cost))
+    }
+
+    pub fn add_node(&mut self, goal: Vec<f32>) -> NodeIndex {
+        self.g.add_node(Node { goal, explored: 0 })
+    }
+
+    fn find_edge(&self, a: NodeIndex, b: NodeIndex) -> Option<EdgeIndex> {
+        self.g.find_edge(a, b)
+    }
+
+    /// The cost of edge a → b, if there is one.
+    pub fn cost(&self, a: NodeIndex, b: NodeIndex) -> Option<f64> {
+        self.find_edge(a, b).map(|e| self.g[e].cost)
+    }
+
+    /// Create edge a → b with `cost` unless an edge a → b exists already
+    /// (a pruned one included: pruned edges are never re-created). Returns
+    /// whether an edge was created.
+    pub fn link(&mut self, a: NodeIndex, b: NodeIndex, cost: f64) -> bool {
+        if a == b || self.find_edge(a, b).is_some() {
+            return false;
+        }
+        self.g.add_edge(a, b, Edge { cost });
+        true
+    }
+
+    /// A traversal a → b failed: its cost becomes +∞ for good.
+    pub fn prune(&mut self, a: NodeIndex, b: NodeIndex) {
+        if let Some(e) = self.find_edge(a, b) {
+            self.g[e].cost = f64::INFINITY;
+        }
+    }
+
+    /// The cheapest path a → … → b through finite edges (Dijkstra via
+    /// petgraph's A* with a zero heuristic), nodes included at both ends.
+    pub fn shortest_path(&self, a: NodeIndex, b: NodeIndex) -> Option<(f64, Vec<NodeIndex>)> {
+        let finite = EdgeFiltered::from_fn(&self.g, |e: petgraph::graph::EdgeReference<'_, Edge>| {
+            e.weight().cost.is_finite()
+        });
+        petgraph::algo::astar(&finite, a, |n| n == b, |e| e.weight().cost, |_| 0.0)
+    }
+
+    /// The least explored node reachable from `from` through finite edges
+    /// (`from` itself included), counting the selection.
+    pub fn select_exploration_node(&mut self, from: NodeIndex) -> NodeIndex {
+        let finite = EdgeFiltered::from_fn(&self.g, |e: petgraph::graph::EdgeReference<'_, Edge>| {
+            e.weight().cost.is_finite()
+        });
+        let mut bfs = Bfs::new(&finite, from);
+        let mut best = from;
+        while let Some(v) = bfs.next(&finite) {
+            let (ev, eb) = (self.g[v].explored, self.g[best].explored);
+            if ev < eb || (ev == eb && v.index() < best.index()) {
+                best = v;
+            }
+        }
+        self.g[best].explored += 1;
+        best
+    }
+
+    /// The node nearest to `goal` by `distance` (from the goal to the node
+    /// when `towards` is false, from the node to the goal otherwise), with
+    /// that distance; `None` for an empty graph.
+    pub fn nearest(&self, goal: &[f32], towards: bool, distance: &mut dyn Distance) -> Option<(NodeIndex, f32)> {
+        let n = self.g.node_count();
+        if n == 0 {
+            return None;
+        }
+        let (from, to) = self.pairs(goal, towards);
+        let mut out = vec![0f32; n];
+        distance.distances(&from, &to, n, &mut out);
+        let mut best = 0;
+        for k in 1..n {
+            if out[k] < out[best] {
+                best = k;
+            }
+        }
+        Some((NodeIndex::new(best), out[best]))
+    }
+
+    /// Rows pairing `goal` with every node: (node, goal) when `towards`,
+    /// (goal, node) otherwise.
+    fn pairs(&self, goal: &[f32], towards: bool) -> (Vec<f32>, Vec<f32>) {
+        let n = self.g.node_count();
+        let mut nodes = Vec::with_capacity(n * goal.len());
+        for v in self.g.node_indices() {
+            nodes.extend_from_slice(&self.g[v].goal);
+        }
+        let repeated: Vec<f32> = goal.iter().copied().cycle().take(n * goal.len()).collect();
+        if towards {
+            (nodes, repeated)
+        } else {
+            (repeated, nodes)
+        }
+    }
+
+    /// Grow the graph from the goals `candidates` visited while exploring
+    /// (row-major, in visit order). Each candidate costs one batched call of
+    /// 2·|V| distances (to and from every node). Returns the nodes added.
+    pub fn grow(
+        &mut self,
+        candidates: &[f32],
+        goal_dim: usize,
+        rule: GrowRule,
+        distance: &mut dyn Distance,
+    ) -> Vec<NodeIndex> {
+        let mut added = Vec::new();
+        for c in candidates.chunks_exact(goal_dim) {
+            let n = self.g.node_count();
+            if n == 0 {
+                added.push(self.add_node(c.to_vec()));
+                continue;
+            }
+            // one call: rows 0..n are node → c, rows n..2n are c → node
+            let (into_from, into_to) = self.pairs(c, true);
+            let (out_from, out_to) = self.pairs(c, false);
+            let from = [into_from, out_from].concat();
+            let to = [into_to, out_to].concat();
+            let mut d = vec![0f32; 2 * n];
+            distance.distances(&from, &to, 2 * n, &mut d);
+            let (d_in, d_out) = d.split_at(n);
+            let near = d_in.iter().chain(d_out).any(|&x| x <= rule.eta_node);
+            if near {
+                continue;
+            }
+            let ins: Vec<usize> = (0..n).filter(|&k| d_in[k] < rule.eta_edge).collect();
+            if ins.is_empty() {
+                continue;
+            }
+            let v = self.add_node(c.to_vec());
+            for k in ins {
+                self.link(NodeIndex::new(k), v, f64::from(d_in[k]));
+            }
+            for k in (0..n).filter(|&k| d_out[k] < rule.eta_edge) {
+                self.link(v, NodeIndex::new(k), f64::from(d_out[k]));
+            }
+            added.push(v);
+        }
+        added
+    }
+
+    /// Nodes with an edge into `v`.
+    pub fn predecessors(&self, v: NodeIndex) -> Vec<NodeIndex> {
+        let mut p: Vec<NodeIndex> = self.g.neighbors_directed(v, Direction::Incoming).collect();
+        p.sort();
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Euclidean distance in a world with a wall on x = 0 that d^π cannot
+    /// see (as a value function smooths over thin walls).
+    fn euclid(a: &[f32], b: &[f32]) -> f32 {
+        a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt()
+    }
+
+    #[test]
+    fn a_wall_between_two_nodes_gets_its_edge_pruned_after_one_failed_traversal() {
+        let mut g = ReachGraph::new();
+        let a = g.add_node(vec![-0.5, 0.0]);
+        let b = g.add_node(vec![0.5, 0.0]);
+        let c = g.add_node(vec![-0.5, 2.0]);
+        let d = g.add_node(vec![0.5, 2.0]);
+        // the value function links a and b across the wall; the detour goes through the gap at y = 2
+        for (x, y, w) in [(a, b, 1.0), (a, c, 2.0), (c, d, 1.0), (d, b, 2.0)] {
+            assert!(g.link(x, y, w));
+        }
+        assert_eq!(g.shortest_path(a, b).unwrap().1, vec![a, b]);
+        // the policy fails to cross the wall once
+        g.prune(a, b);
+        assert_eq!(g.cost(a, b), Some(f64::INFINITY));
+        let (cost, path) = g.shortest_path(a, b).expect("the detour");
+        assert_eq!(path, vec![a, c, d, b]);
+        assert_eq!(cost, 5.0);
+        assert_eq!((g.edge_count(), g.finite_edge_count()), (4, 3));
+    }
+
+    #[test]
+    fn pruned_edges_are_never_recreated() {
+        let mut g = ReachGraph::new();
+        let a = g.add_node(vec![0.0]);
+        let b = g.add_node(vec![1.0]);
+        assert!(g.link(a, b, 0.3));
+        g.prune(a, b);
+        assert!(!g.link(a, b, 0.1), "a pruned edge must stay pruned");
+        assert_eq!(g.cost(a, b), Some(f64::INFINITY));
+        assert!(g.shortest_path(a, b).is_none());
+        // grow near b does not resurrect it either
+        let mut dist = |x: &[f32], y: &[f32]| euclid(x, y);
+        g.grow(
+            &[5.0],
+            1,
+            GrowRule {
+                eta_node: 0.5,
+                eta_edge: 10.0,
+            },
+            &mut dist,
+        );
+        assert_eq!(g.cost(a, b), Some(f64::INFINITY));
+    }
+
+    #[test]
+    fn no_node_is_added_without_an_incoming_edge() {
+        let mut g = ReachGraph::new();
+        g.add_node(vec![0.0, 0.0]);
+        // a one-way world: nothing can reach a candidate, though it can reach the node
+        let mut one_way = |from: &[f32], to: &[f32]| if to[0] > from[0] { 100.0 } else { 0.2 * euclid(from, to) };
+        let rule = GrowRule {
+            eta_node: 0.1,
+            eta_edge: 0.5,
+        };
+        let added = g.grow(&[1.0, 0.0], 2, rule, &mut one_way);
+        assert!(added.is_empty() && g.node_count() == 1, "no in-edge, no node");
+        // the reverse world reaches it: added, with an in-edge
+        let mut reachable = |from: &[f32], to: &[f32]| 0.2 * euclid(from, to);
+        let added = g.grow(&[1.0, 0.0], 2, rule, &mut reachable);
+        assert_eq!(added.len(), 1);
+        assert_eq!(g.predecessors(added[0]), vec![NodeIndex::new(0)]);
+    }
+
+    #[test]
+    fn grow_adds_only_candidates_farther_than_eta_node_from_every_node() {
+        let mut g = ReachGraph::new();
+        let mut dist = |x: &[f32], y: &[f32]| euclid(x, y);
+        let rule = GrowRule {
+            eta_node: 1.0,
+            eta_edge: 2.0,
+        };
+        // a trajectory along a line, every 0.5
+        let path: Vec<f32> = (0..=10).map(|k| k as f32 * 0.5).collect();
+        let added = g.grow(&path, 1, rule, &mut dist);
+        let goals: Vec<f32> = added.iter().map(|&v| g.node(v).goal[0]).collect();
+        assert_eq!(goals, vec![0.0, 1.5, 3.0, 4.5]);
+        // consecutive nodes are linked both ways, far ones not at all
+        assert!(g.cost(NodeIndex::new(0), NodeIndex::new(1)).is_some());
+        assert!(g.cost(NodeIndex::new(1), NodeIndex::new(0)).is_some());
+        assert!(g.cost(NodeIndex::new(0), NodeIndex::new(2)).is_none());
+    }
+
+    #[test]
+    fn exploration_picks_the_least_explored_reachable_node() {
+        let mut g = ReachGraph::new();
+        let a = g.add_node(vec![0.0]);
+        let b = g.add_node(vec![1.0]);
+        let c = g.add_node(vec![2.0]);
+        let island = g.add_node(vec![9.0]);
+        g.link(a, b, 1.0);
+        g.link(b, c, 1.0);
+        g.link(a, island, 1.0);
+        g.prune(a, island);
+        let picks: Vec<NodeIndex> = (0..6).map(|_| g.select_exploration_node(a)).collect();
+        assert_eq!(
+            picks,
+            vec![a, b, c, a, b, c],
+            "round robin by counts, never the unreachable island"
+        );
+        assert_eq!(g.node(island).explored, 0);
+    }
+
+    #[test]
+    fn nearest_uses_the_direction_asked_for() {
+        let mut g = ReachGraph::new();
+        g.add_node(vec![0.0]);
+        g.add_node(vec![3.0]);
+        let mut one_way = |from: &[f32], to: &[f32]| if to[0] >= from[0] { to[0] - from[0] } else { 10.0 };
+        // from the goal 2.0 to the nodes: only 3.0 is ahead
+        assert_eq!(g.nearest(&[2.0], false, &mut one_way), Some((NodeIndex::new(1), 1.0)));
+        // from the nodes to the goal: 0.0 reaches it in 2
+        assert_eq!(g.nearest(&[2.0], true, &mut one_way), Some((NodeIndex::new(0), 2.0)));
+        assert!(ReachGraph::new().nearest(&[0.0], true, &mut one_way).is_none());
+    }
+}

@@ -444,6 +444,16 @@ pub fn learner(
             ))
         }
     };
+    if let (Some(Value::Int(buffer)), Some(Value::Int(batch))) =
+        (component.params.get("buffer"), component.params.get("batch"))
+    {
+        if buffer < batch {
+            return Err(fault(
+                item,
+                format!("`{}` has a buffer of {buffer} transitions, smaller than its batch of {batch}: it would never learn", component.name),
+            ));
+        }
+    }
     match component.name.as_str() {
         "dqn" | "c51" => {
             needs(true)?;
@@ -459,7 +469,7 @@ pub fn learner(
                 buffer: p.size("buffer")?,
                 batch: p.size("batch")?,
                 epsilon: if c51 {
-                    // SGM's agent explores with noise, not epsilon; reach uses RGL's schedule.
+                    // hrl_dev's distributional DQN: the same schedule as its DQN (steps).
                     Epsilon {
                         start: 1.0,
                         end: 0.01,

@@ -100,7 +100,7 @@ env field = playground(20, 20) {
 }
 agent dqn_tilo {
   policy: dqn(hidden: [64, 64], lr: 1e-3, gamma: 0.95, tau: 5e-3, buffer: 100_000, batch: 64,
-              epsilon_delay: 0, epsilon_period: 50, her: future(4), input: tilo)
+              her: future(4), input: tilo)
 }
 agent c51_tilo {
   policy: c51(atoms: 41, v_min: -40, v_max: 0, hidden: [64, 64], lr: 1e-3, gamma: 0.95, tau: 5e-3,
@@ -385,4 +385,48 @@ experiment box {
     eprintln!("continuous playground: ppo {ppo:.2}, a2c {a2c:.2}, random {random:.2}");
     assert!(ppo >= 0.9 && a2c >= 0.9, "ppo {ppo:.2}, a2c {a2c:.2}");
     assert!(random < 0.6, "random {random:.2}: the task must not be trivial");
+}
+
+#[test]
+fn evaluations_do_not_disturb_training() {
+    // evaluations fall mid-episode; training must not see their observations or goals
+    let episodes = |every: &str| {
+        let spec = spec_of(&GRID.replace("budget: 5_000 steps", &format!("budget: 600 steps\n  {every}")));
+        let (out, learner) = run::train(&spec, "grid", "dqn_tilo", 3, &opts()).expect("training runs");
+        let w: Vec<Vec<f32>> = learner
+            .weights()
+            .into_iter()
+            .map(|(_, t)| t.flatten_all().unwrap().to_vec1::<f32>().unwrap())
+            .collect();
+        (out.episodes, w)
+    };
+    let (quiet, w1) = episodes("every 1_000 steps: evaluate accuracy(goals: 1)");
+    let (busy, w2) = episodes("every 7 steps: evaluate accuracy(goals: 3)");
+    assert_eq!(quiet, busy);
+    assert_eq!(w1, w2);
+}
+
+#[test]
+fn a_buffer_smaller_than_the_batch_is_refused() {
+    let spec = spec_of(&GRID.replace(
+        "buffer: 100_000, batch: 64,\n              her",
+        "buffer: 10, batch: 64,\n              her",
+    ));
+    let e = run::train(&spec, "grid", "dqn_tilo", 0, &opts())
+        .err()
+        .expect("refused")
+        .0;
+    assert!(
+        e.contains("buffer of 10 transitions, smaller than its batch of 64"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_agent_listed_twice_in_a_hand_edited_spec_is_refused() {
+    // the checker refuses it in scripts; a spec edited by hand reaches the runtime
+    let mut spec = spec_of(GRID);
+    spec.experiments.get_mut("grid").unwrap().agents.push("dqn_tilo".into());
+    let e = run::run(&spec, "grid", &opts()).err().expect("refused").0;
+    assert!(e.contains("lists agent `dqn_tilo` twice"), "{e}");
 }

@@ -37,13 +37,25 @@ pub fn fnv1a(text: &str) -> String {
     format!("{h:016x}")
 }
 
+/// `NAME.safetensors` and `NAME.ron` for `NAME`, `NAME.safetensors` or
+/// `NAME.ron` (other dots in NAME are kept: `dqn.v2` → `dqn.v2.safetensors`).
 fn paths(path: &Path) -> (PathBuf, PathBuf) {
     let base = if path.extension().is_some_and(|e| e == "safetensors" || e == "ron") {
         path.with_extension("")
     } else {
         path.to_path_buf()
     };
-    (base.with_extension("safetensors"), base.with_extension("ron"))
+    let with = |ext: &str| {
+        let mut s = base.clone().into_os_string();
+        s.push(ext);
+        PathBuf::from(s)
+    };
+    (with(".safetensors"), with(".ron"))
+}
+
+/// Where [`save`] puts the weights for `path`.
+pub fn weights_path(path: &Path) -> PathBuf {
+    paths(path).0
 }
 
 /// Write `learner`'s weights to `path` (`.safetensors` and `.ron`).
@@ -108,4 +120,27 @@ pub fn load(path: &Path, learner: &mut dyn Learner) -> Result<Header, LearnError
         .load_weights(&weights)
         .map_err(|e| LearnError::Checkpoint(format!("{}: {e}", weights_path.display())))?;
     Ok(header)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_keep_their_dots() {
+        let (w, h) = paths(Path::new("models/dqn.v2"));
+        assert_eq!(
+            (w.to_str(), h.to_str()),
+            (Some("models/dqn.v2.safetensors"), Some("models/dqn.v2.ron"))
+        );
+        let (w, h) = paths(Path::new("a/b.safetensors"));
+        assert_eq!((w.to_str(), h.to_str()), (Some("a/b.safetensors"), Some("a/b.ron")));
+        assert_eq!(paths(Path::new("a/b.ron")).0, PathBuf::from("a/b.safetensors"));
+    }
+
+    #[test]
+    fn fnv1a_is_the_published_function() {
+        assert_eq!(fnv1a(""), "cbf29ce484222325");
+        assert_eq!(fnv1a("a"), "af63dc4c8601ec8c");
+    }
 }

@@ -1,5 +1,9 @@
 //! Value-based learners for discrete actions: DQN, Double DQN and C51
 //! (distributional, with an ensemble of critics as SGM's base agent has).
+//! C51 here is Bellemare et al.'s γ-projected target per ensemble member,
+//! with values taking the members' minimum; the RGL code's distributional
+//! DQN uses SoRB's shifted-bin target (no γ) on the ensemble's mean
+//! distribution instead.
 //!
 //! One update: sample a minibatch from replay, relabel it with hindsight
 //! goals, compute TD targets with the target network's plain-f32 copy (no
@@ -84,7 +88,8 @@ pub struct Dqn {
     out2: Vec<f32>,
     input_row: Vec<f32>,
     q_row: Vec<f32>,
-    episodes: u32,
+    /// Exploring interactions so far (the ε schedule's clock).
+    steps: u64,
     updates: u64,
     frozen: bool,
 }
@@ -129,7 +134,7 @@ impl Dqn {
             actions,
             atoms,
             members,
-            episodes: 0,
+            steps: 0,
             updates: 0,
             frozen: false,
         })
@@ -306,7 +311,7 @@ impl Learner for Dqn {
     }
 
     fn act(&mut self, observation: &[f32], goal: &[f32], explore: bool, rng: &mut Rng, out: &mut ActionBuf) {
-        if explore && rng.random_bool(self.cfg.epsilon.at(self.episodes).clamp(0.0, 1.0)) {
+        if explore && rng.random_bool(self.cfg.epsilon.at(self.steps).clamp(0.0, 1.0)) {
             out.discrete = rng.random_range(0..self.actions);
             return;
         }
@@ -332,6 +337,7 @@ impl Learner for Dqn {
             return Ok(());
         }
         self.remember(step);
+        self.steps += 1;
         if self.replay.len() >= self.cfg.batch {
             self.update(rng)?;
         }
@@ -341,7 +347,6 @@ impl Learner for Dqn {
     fn end_episode(&mut self) {
         if !self.frozen {
             self.replay.end_episode();
-            self.episodes += 1;
         }
     }
 

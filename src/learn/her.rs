@@ -27,7 +27,7 @@ pub enum Strategy {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Reward {
     /// −1 per step, 0 and terminal when the relabelled goal is within
-    /// `threshold` of the achieved goal P(s') (Euclidean).
+    /// `threshold` of the achieved goal P(s') (Euclidean, strictly less, as the point env tests).
     Reached { threshold: f32 },
     /// The RGL code's rule (`her.py`): relabelling the transition at episode
     /// position t with the goal achieved at position `goal_idx` − 1 gives
@@ -40,7 +40,7 @@ pub enum Reward {
 pub fn relabel(batch: &mut Batch, replay: &Replay, strategy: Strategy, reward: Reward, rng: &mut Rng) {
     let probability = match strategy {
         Strategy::None => return,
-        Strategy::Future(k) | Strategy::Episode(k) => f64::from(k) / f64::from(k + 1),
+        Strategy::Future(k) | Strategy::Episode(k) => f64::from(k) / (f64::from(k) + 1.0),
         Strategy::Final => 0.5,
     };
     let g = batch.dims().goal;
@@ -63,7 +63,7 @@ pub fn relabel(batch: &mut Batch, replay: &Replay, strategy: Strategy, reward: R
             Reward::Reached { threshold } => {
                 let now = batch.achieved_next_row(k);
                 let d2: f32 = (0..g).map(|i| (now[i] - achieved[i]).powi(2)).sum();
-                if d2.sqrt() <= threshold {
+                if d2.sqrt() < threshold {
                     (0.0, true)
                 } else {
                     (-1.0, false)
@@ -184,5 +184,21 @@ mod tests {
         );
         assert!(batch.goal.iter().all(|&g| g == 100.0 || g == 6.0));
         assert!(batch.goal.contains(&6.0));
+    }
+
+    #[test]
+    fn a_huge_k_relabels_almost_always_without_overflow() {
+        let replay = line(10);
+        let mut batch = Batch::new(replay.dims(), 64);
+        let mut rng = Rng::seed_from_u64(2);
+        replay.sample(&mut batch, &mut rng);
+        relabel(
+            &mut batch,
+            &replay,
+            Strategy::Future(u32::MAX),
+            Reward::RglRatio,
+            &mut rng,
+        );
+        assert!(batch.goal.iter().all(|&g| g != 100.0), "every row relabelled");
     }
 }

@@ -508,8 +508,11 @@ impl FastMlp {
         let n = self.layers.len();
         SCRATCH.with(|s| {
             let (a, b) = &mut *s.borrow_mut();
-            a.resize(self.widest, 0.0);
-            b.resize(self.widest, 0.0);
+            // grow only: batched calls share these buffers
+            if a.len() < self.widest {
+                a.resize(self.widest, 0.0);
+                b.resize(self.widest, 0.0);
+            }
             a[..x.len()].copy_from_slice(x);
             for (li, l) in self.layers.iter().enumerate() {
                 let y = &mut b[..l.o];

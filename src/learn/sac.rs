@@ -1,8 +1,12 @@
-//! Soft actor-critic for continuous actions, as the RGL code has it
-//! (`continuous/sac.py`): a tanh-squashed Gaussian actor, twin critics with
-//! Polyak-averaged targets, fixed entropy coefficients — one in the critic
-//! target (α_critic) and one in the actor loss (α_actor), RGL table 3 — and a
-//! reward scale.
+//! Soft actor-critic for continuous actions with the RGL paper's
+//! hyperparameters (table 3): fixed entropy coefficients — one in the critic
+//! target (α_critic) and one in the actor loss (α_actor) — and a reward scale.
+//! The networks are standard SAC (Haarnoja et al.): a tanh-squashed Gaussian
+//! actor with a clamped log-std in [−20, 2], twin critics with Polyak targets.
+//! The RGL code (hrl_dev `continuous/sac.py`) differs: one critic, a Polyak
+//! target actor, an L2-normalised actor input and tanh-bounded mean and
+//! log-std; reach keeps the standard form, which learns the playground tasks
+//! of `tests/learn.rs` to 100 %.
 //!
 //! The critic target is computed outside the autodiff graph on plain-f32
 //! copies of the actor and target critics; only the two losses that need

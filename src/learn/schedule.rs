@@ -1,8 +1,10 @@
 //! Exploration schedules.
 
-/// ε-greedy exploration as the RGL DQN has it (`discrete/dqn.py`): ε stays at
-/// `start` for `delay` episodes, then decays linearly to `end` over `period`
-/// episodes, and stays there.
+/// ε-greedy exploration as the RGL code has it (hrl_dev `discrete/dqn.py`
+/// and `distributional_dqn.py`, hbrl `dqn.py`): ε stays at `start` for
+/// `delay` interactions, then decays linearly to `end` over `period`
+/// interactions, and stays there. The counter is global to the learner (it
+/// is not reset per episode).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Epsilon {
     pub start: f64,
@@ -12,12 +14,13 @@ pub struct Epsilon {
 }
 
 impl Epsilon {
-    /// ε after `episodes` finished episodes.
-    pub fn at(&self, episodes: u32) -> f64 {
-        if episodes <= self.delay {
+    /// ε after `steps` exploring interactions.
+    pub fn at(&self, steps: u64) -> f64 {
+        let delay = u64::from(self.delay);
+        if steps <= delay {
             return self.start;
         }
-        let progress = f64::from(episodes - self.delay) / f64::from(self.period.max(1));
+        let progress = (steps - delay) as f64 / f64::from(self.period.max(1));
         if progress >= 1.0 {
             self.end
         } else {
@@ -31,7 +34,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn epsilon_waits_then_decays_linearly_then_stays() {
+    fn epsilon_waits_then_decays_linearly_over_interactions_then_stays() {
         let e = Epsilon {
             start: 1.0,
             end: 0.01,

@@ -522,13 +522,13 @@ pub(super) fn build() -> Registry {
                 "epsilon_delay",
                 int(0, i64::from(u32::MAX)),
                 D::Int(20),
-                "episodes before epsilon starts to decay",
+                "interactions before epsilon starts to decay",
             ),
             p(
                 "epsilon_period",
                 positive_int(),
                 D::Int(1000),
-                "episodes over which epsilon decays",
+                "interactions over which epsilon decays (the RGL code counts steps)",
             ),
             p("double", Ty::Bool, D::Bool(true), "Double-DQN targets"),
             p(

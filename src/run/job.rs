@@ -284,22 +284,27 @@ impl Trainer<'_> {
 
     /// One greedy episode in the evaluation env: (return, rewards, reached).
     fn test_episode(&mut self, rewards: &mut Vec<f64>) -> Result<bool, String> {
+        // Own buffers: an evaluation may fall in the middle of a training
+        // episode, whose observation and goal must survive it.
+        let (mut obs, mut goal) = (vec![0.0; self.obs.len()], vec![0.0; self.goal.len()]);
+        let (mut obs32, mut goal32) = (vec![0f32; obs.len()], vec![0f32; goal.len()]);
+        let mut chosen = ActionBuf::new(self.space);
         let stage = &mut self.eval;
         stage.env.reset(&mut self.rng_eval);
         stage.read_signals();
         stage.rewards.begin_episode(&stage.signals);
-        stage.env.goal(&mut self.goal);
-        to_f32(&self.goal, &mut self.goal32);
+        stage.env.goal(&mut goal);
+        to_f32(&goal, &mut goal32);
         let mut reached = false;
         rewards.clear();
         loop {
-            stage.env.observe(&mut self.obs);
-            to_f32(&self.obs, &mut self.obs32);
+            stage.env.observe(&mut obs);
+            to_f32(&obs, &mut obs32);
             self.learner
-                .act(&self.obs32, &self.goal32, false, &mut self.rng_eval, &mut self.action);
+                .act(&obs32, &goal32, false, &mut self.rng_eval, &mut chosen);
             let action = match self.space {
-                ActionSpace::Discrete(_) => Action::Discrete(self.action.discrete),
-                ActionSpace::Continuous(_) => Action::Continuous(&self.action.continuous),
+                ActionSpace::Discrete(_) => Action::Discrete(chosen.discrete),
+                ActionSpace::Continuous(_) => Action::Continuous(&chosen.continuous),
             };
             let out = stage.env.step(action, &mut self.rng_eval);
             stage.read_signals();
@@ -504,11 +509,16 @@ fn run_inner(
     })();
     t.out.steps = t.step;
     t.out.updates = t.learner.updates();
-    if let Some(dir) = &opts.save {
-        let path = dir.join(format!("{}-seed{}", job.label, job.seed));
-        checkpoint::save(&path, t.learner.as_ref(), &spec_hash, t.step).map_err(|e| e.to_string())?;
-        t.out.checkpoint = Some(path.with_extension("safetensors"));
-    }
+    // A failed job saves nothing: its weights may be NaN.
+    let saved = match (&opts.save, &result) {
+        (Some(dir), Ok(())) => {
+            let path = dir.join(format!("{}-seed{}", job.label, job.seed));
+            checkpoint::save(&path, t.learner.as_ref(), &spec_hash, t.step)
+                .map(|()| t.out.checkpoint = Some(checkpoint::weights_path(&path)))
+                .map_err(|e| e.to_string())
+        }
+        _ => Ok(()),
+    };
     *keep = Some(t.learner);
-    result
+    result.and(saved)
 }

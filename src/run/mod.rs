@@ -64,7 +64,12 @@ pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError>
         .get(id)
         .ok_or_else(|| RunError(format!("the spec has no experiment `{id}`")))?;
     let mut jobs = Vec::new();
-    for agent in &exp.agents {
+    for (k, agent) in exp.agents.iter().enumerate() {
+        if exp.agents[..k].contains(agent) {
+            return Err(RunError(format!(
+                "experiment `{id}` lists agent `{agent}` twice; its results and checkpoints would collide"
+            )));
+        }
         let a = spec
             .agents
             .get(agent)
@@ -110,7 +115,21 @@ pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError>
             s.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(j) = jobs.get(k) else { break };
-                let (out, _) = job::run_job(spec, j, opts);
+                // a panic (a bug) fails its job, not the run and its results
+                let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job::run_job(spec, j, opts).0))
+                    .unwrap_or_else(|p| {
+                        let what = p
+                            .downcast_ref::<&str>()
+                            .map(|s| s.to_string())
+                            .or_else(|| p.downcast_ref::<String>().cloned())
+                            .unwrap_or_default();
+                        JobOutput {
+                            agent: j.label.clone(),
+                            seed: j.seed,
+                            error: Some(format!("internal error (please report it): {what}")),
+                            ..JobOutput::default()
+                        }
+                    });
                 if let Ok(mut r) = results.lock() {
                     r.push((k, out));
                 }

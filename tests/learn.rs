@@ -427,6 +427,6 @@ fn an_agent_listed_twice_in_a_hand_edited_spec_is_refused() {
     // the checker refuses it in scripts; a spec edited by hand reaches the runtime
     let mut spec = spec_of(GRID);
     spec.experiments.get_mut("grid").unwrap().agents.push("dqn_tilo".into());
-    let e = run::run(&spec, "grid", &opts()).err().expect("refused").0;
+    let e = run::run(&spec, "grid", &opts()).expect_err("refused").0;
     assert!(e.contains("lists agent `dqn_tilo` twice"), "{e}");
 }

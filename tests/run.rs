@@ -126,7 +126,7 @@ fn a_planning_agent_is_refused_with_a_clear_message() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
-        stderr.contains("agent `rgl` plans with `rgl`") && stderr.contains("not implemented yet"),
+        stderr.contains("agent `rgl` plans with `rgl`") && stderr.contains("runs only agents without"),
         "{stderr}"
     );
 }

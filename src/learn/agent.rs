@@ -87,6 +87,20 @@ pub struct Experience<'a> {
     pub truncated: bool,
 }
 
+impl<'a> From<&Experience<'a>> for super::replay::Transition<'a> {
+    fn from(e: &Experience<'a>) -> Self {
+        super::replay::Transition {
+            observation: e.observation,
+            achieved_next: e.achieved_next,
+            next_observation: e.next_observation,
+            goal: e.goal,
+            action: e.action,
+            reward: e.reward,
+            terminal: e.terminal,
+        }
+    }
+}
+
 /// What goes wrong while learning.
 #[derive(Debug)]
 pub enum LearnError {

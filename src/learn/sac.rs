@@ -21,7 +21,7 @@ use super::her::{self, Strategy};
 use super::input::GoalInput;
 use super::net::{Activation, FastMlp, Init, Mlp};
 use super::optim::{Adam, AdamConfig};
-use super::replay::{Batch, Dims, Replay, Transition};
+use super::replay::{Batch, Dims, Replay};
 use crate::env::{ActionSpace, Rng};
 
 const LOG_STD_MIN: f32 = -20.0;
@@ -141,15 +141,7 @@ impl Sac {
 
     /// Store a step without learning from it (filling replay, benches).
     pub fn remember(&mut self, step: &Experience<'_>) {
-        self.replay.push(Transition {
-            observation: step.observation,
-            achieved_next: step.achieved_next,
-            next_observation: step.next_observation,
-            goal: step.goal,
-            action: step.action,
-            reward: step.reward,
-            terminal: step.terminal,
-        });
+        self.replay.push(step.into());
     }
 
     /// One critic, actor and target update from a replay minibatch.

@@ -76,8 +76,8 @@ pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError>
             .ok_or_else(|| RunError(format!("experiment `{id}` names agent `{agent}`, which the spec lacks")))?;
         if let Some(planner) = &a.planner {
             return Err(RunError(format!(
-                "agent `{agent}` plans with `{}`, but this build of reach runs flat agents only \
-                 (graph planners are not implemented yet); run an experiment whose agents have no `planner:`",
+                "agent `{agent}` plans with `{}`, but this version of reach runs only agents without \
+                 `planner:` (flat learners); run an experiment whose agents have no planner",
                 planner.name
             )));
         }

@@ -164,8 +164,8 @@ fn to_f32(from: &[f64], to: &mut [f32]) {
 }
 
 impl Trainer<'_> {
-    /// One episode in `stage`; `learn: false` is a greedy test episode.
-    /// Returns (length, return, reached).
+    /// One exploring, learning episode in `stage`, recorded as an [`EpisodeRow`];
+    /// evaluations fall due inside it.
     fn episode(
         &mut self,
         stage: &mut Stage,
@@ -282,7 +282,8 @@ impl Trainer<'_> {
         Ok(())
     }
 
-    /// One greedy episode in the evaluation env: (return, rewards, reached).
+    /// One greedy episode in the evaluation env: whether the goal was
+    /// reached; `rewards` receives the step rewards.
     fn test_episode(&mut self, rewards: &mut Vec<f64>) -> Result<bool, String> {
         // Own buffers: an evaluation may fall in the middle of a training
         // episode, whose observation and goal must survive it.

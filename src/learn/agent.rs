@@ -220,3 +220,53 @@ pub(crate) fn assign(algorithm: &str, vars: &[(String, candle_core::Var)], weigh
     }
     Ok(())
 }
+
+/// `q.0.w1`: network, ensemble member, layer and kind.
+pub(crate) fn param_name(net: &str, member: usize, k: usize) -> String {
+    let kind = if k % 2 == 0 { "w" } else { "b" };
+    format!("{net}.{member}.{kind}{}", k / 2)
+}
+
+/// An MLP's variables under their checkpoint names.
+pub(crate) fn named(net: &str, member: usize, mlp: &super::net::Mlp) -> Vec<(String, candle_core::Var)> {
+    mlp.vars()
+        .into_iter()
+        .enumerate()
+        .map(|(k, v)| (param_name(net, member, k), v))
+        .collect()
+}
+
+/// The current values of named variables.
+pub(crate) fn snapshot(vars: Vec<(String, candle_core::Var)>) -> Vec<Named> {
+    vars.into_iter().map(|(n, v)| (n, v.as_tensor().clone())).collect()
+}
+
+/// A plain-f32 target network's weights under their checkpoint names.
+pub(crate) fn named_target(net: &str, member: usize, target: &super::net::FastMlp) -> Vec<Named> {
+    target
+        .tensors()
+        .map(|ts| {
+            ts.into_iter()
+                .enumerate()
+                .map(|(k, t)| (param_name(net, member, k), t))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// The target network `net.member` from `weights`, layer by layer; a layer
+/// the checkpoint lacks starts from the online network's.
+pub(crate) fn target_from(weights: &[Named], net: &str, member: usize, online: &super::net::Mlp) -> Vec<Tensor> {
+    online
+        .vars()
+        .iter()
+        .enumerate()
+        .map(|(k, v)| {
+            let key = param_name(net, member, k);
+            weights
+                .iter()
+                .find(|(n, _)| *n == key)
+                .map_or_else(|| v.as_tensor().clone(), |(_, t)| t.clone())
+        })
+        .collect()
+}

@@ -15,12 +15,15 @@
 use candle_core::{Device, Tensor, D};
 use rand::Rng as _;
 
-use super::agent::{assign, finite_loss, ActionBuf, Experience, LearnResult, Learner, Named, Spaces};
+use super::agent::{
+    assign, finite_loss, named, named_target, snapshot, target_from, ActionBuf, Experience, LearnResult, Learner,
+    Named, Spaces,
+};
 use super::her::{self, Strategy};
 use super::input::GoalInput;
 use super::net::{Activation, FastMlp, Init, Mlp};
+use super::offpolicy::Minibatches;
 use super::optim::{Adam, AdamConfig};
-use super::replay::{Batch, Dims, Replay};
 use super::schedule::Epsilon;
 use crate::env::{ActionSpace, Rng};
 
@@ -80,10 +83,7 @@ pub struct Dqn {
     actions: usize,
     atoms: usize,
     members: Vec<Member>,
-    replay: Replay,
-    batch: Batch,
-    x: Vec<f32>,
-    x2: Vec<f32>,
+    data: Minibatches,
     out: Vec<f32>,
     out2: Vec<f32>,
     input_row: Vec<f32>,
@@ -114,17 +114,9 @@ impl Dqn {
             let opt = Adam::new(q.vars(), cfg.optimizer);
             members.push(Member { q, online, target, opt });
         }
-        let dims = Dims {
-            observation: spaces.observation_dim(),
-            goal: spaces.goal_dim(),
-            action: 1,
-        };
         let n = cfg.batch;
         Ok(Dqn {
-            replay: Replay::new(dims, cfg.buffer),
-            batch: Batch::new(dims, n),
-            x: vec![0.0; n * input],
-            x2: vec![0.0; n * input],
+            data: Minibatches::new(&spaces, cfg.buffer, n, cfg.input, cfg.her, cfg.relabel),
             out: vec![0.0; n * actions * atoms],
             out2: vec![0.0; n * actions * atoms],
             input_row: vec![0.0; input],
@@ -178,42 +170,36 @@ impl Dqn {
         best
     }
 
+    /// The online networks' variables under their checkpoint names.
+    fn trainable(&self) -> Vec<(String, candle_core::Var)> {
+        self.members
+            .iter()
+            .enumerate()
+            .flat_map(|(m, mb)| named("q", m, &mb.q))
+            .collect()
+    }
+
     /// Store a step without learning from it (filling replay, benches).
     pub fn remember(&mut self, step: &Experience<'_>) {
-        self.replay.push(step.into());
+        self.data.remember(step);
     }
 
     /// One gradient update from a replay minibatch (what `observe` does per step).
     pub fn update(&mut self, rng: &mut Rng) -> LearnResult<()> {
-        self.replay.sample(&mut self.batch, rng);
-        her::relabel(&mut self.batch, &self.replay, self.cfg.her, self.cfg.relabel, rng);
-        let b = &self.batch;
-        let n = b.rows;
-        let layout = &self.spaces.layout;
-        layout.write_batch(
-            self.cfg.input,
-            &b.observation[..n * layout.state_dim],
-            &b.goal,
-            &mut self.x,
-        );
-        layout.write_batch(
-            self.cfg.input,
-            &b.next_observation[..n * layout.state_dim],
-            &b.goal,
-            &mut self.x2,
-        );
-        let input = self.x.len() / n;
+        let n = self.data.draw(rng);
+        let b = &self.data.batch;
+        let input = self.data.x.len() / n;
         let (na, atoms) = (self.actions, self.atoms);
         let width = na * atoms;
-        let x = Tensor::from_slice(&self.x, (n, input), &Device::Cpu)?;
+        let x = Tensor::from_slice(&self.data.x, (n, input), &Device::Cpu)?;
         let update = self.updates;
         let name = self.name();
         let mut q_online = vec![0f32; na];
         for m in 0..self.members.len() {
             // next action: argmax of the online net (Double) or the target net
-            self.members[m].target.forward_batch(&self.x2, n, &mut self.out2);
+            self.members[m].target.forward_batch(&self.data.x2, n, &mut self.out2);
             if self.cfg.double {
-                self.members[m].online.forward_batch(&self.x2, n, &mut self.out);
+                self.members[m].online.forward_batch(&self.data.x2, n, &mut self.out);
             }
             let loss = match self.cfg.support {
                 None => {
@@ -330,7 +316,7 @@ impl Learner for Dqn {
         }
         self.remember(step);
         self.steps += 1;
-        if self.replay.len() >= self.cfg.batch {
+        if self.data.ready() {
             self.update(rng)?;
         }
         Ok(())
@@ -338,7 +324,7 @@ impl Learner for Dqn {
 
     fn end_episode(&mut self) {
         if !self.frozen {
-            self.replay.end_episode();
+            self.data.end_episode();
         }
     }
 
@@ -375,50 +361,21 @@ impl Learner for Dqn {
     }
 
     fn weights(&self) -> Vec<Named> {
-        let mut out = Vec::new();
+        let mut out = snapshot(self.trainable());
         for (m, member) in self.members.iter().enumerate() {
-            for (k, v) in member.q.vars().iter().enumerate() {
-                out.push((param_name("q", m, k), v.as_tensor().clone()));
-            }
-            if let Ok(t) = member.target.tensors() {
-                for (k, v) in t.into_iter().enumerate() {
-                    out.push((param_name("q_target", m, k), v));
-                }
-            }
+            out.extend(named_target("q_target", m, &member.target));
         }
         out
     }
 
     fn load_weights(&mut self, weights: &[Named]) -> LearnResult<()> {
-        let name = self.name();
+        assign(self.name(), &self.trainable(), weights)?;
         for (m, member) in self.members.iter_mut().enumerate() {
-            let vars: Vec<_> = member
-                .q
-                .vars()
-                .into_iter()
-                .enumerate()
-                .map(|(k, v)| (param_name("q", m, k), v))
-                .collect();
-            assign(name, &vars, weights)?;
             member.q.refresh(&mut member.online)?;
-            let targets: Vec<Tensor> = (0..vars.len())
-                .map(|k| {
-                    let key = param_name("q_target", m, k);
-                    weights
-                        .iter()
-                        .find(|(n, _)| *n == key)
-                        .map(|(_, t)| t.clone())
-                        .unwrap_or_else(|| vars[k].1.as_tensor().clone())
-                })
-                .collect();
-            member.target.load_tensors(&targets)?;
+            member
+                .target
+                .load_tensors(&target_from(weights, "q_target", m, &member.q))?;
         }
         Ok(())
     }
-}
-
-/// `q.0.w1`: network, ensemble member, layer and kind.
-pub(crate) fn param_name(net: &str, member: usize, k: usize) -> String {
-    let kind = if k % 2 == 0 { "w" } else { "b" };
-    format!("{net}.{member}.{kind}{}", k / 2)
 }

@@ -9,6 +9,7 @@ pub mod dqn;
 pub mod her;
 pub mod input;
 pub mod net;
+mod offpolicy;
 pub mod optim;
 pub mod pg;
 pub mod random;

@@ -14,8 +14,7 @@ use rand::seq::SliceRandom;
 use rand::Rng as _;
 use rand_distr::{Distribution, StandardNormal};
 
-use super::agent::{assign, finite_loss, ActionBuf, Experience, LearnResult, Learner, Named, Spaces};
-use super::dqn::param_name;
+use super::agent::{assign, finite_loss, named, snapshot, ActionBuf, Experience, LearnResult, Learner, Named, Spaces};
 use super::input::GoalInput;
 use super::net::{Activation, FastMlp, Init, Mlp};
 use super::optim::{Adam, AdamConfig, RmsProp};
@@ -151,6 +150,14 @@ impl Pg {
             PgKind::Ppo => "ppo",
             PgKind::A2c => "a2c",
         }
+    }
+
+    /// The policy's and value's variables under their checkpoint names.
+    fn trainable(&self) -> Vec<(String, Var)> {
+        let mut vars = named("pi", 0, &self.pi);
+        vars.extend(named("vf", 0, &self.vf));
+        vars.extend(self.log_std.iter().map(|v| ("pi.log_std".to_string(), v.clone())));
+        vars
     }
 
     fn log_std_host(&self) -> Vec<f32> {
@@ -430,31 +437,11 @@ impl Learner for Pg {
     }
 
     fn weights(&self) -> Vec<Named> {
-        let mut out = Vec::new();
-        for (k, v) in self.pi.vars().iter().enumerate() {
-            out.push((param_name("pi", 0, k), v.as_tensor().clone()));
-        }
-        for (k, v) in self.vf.vars().iter().enumerate() {
-            out.push((param_name("vf", 0, k), v.as_tensor().clone()));
-        }
-        if let Some(v) = &self.log_std {
-            out.push(("pi.log_std".into(), v.as_tensor().clone()));
-        }
-        out
+        snapshot(self.trainable())
     }
 
     fn load_weights(&mut self, weights: &[Named]) -> LearnResult<()> {
-        let mut vars = Vec::new();
-        for (k, v) in self.pi.vars().into_iter().enumerate() {
-            vars.push((param_name("pi", 0, k), v));
-        }
-        for (k, v) in self.vf.vars().into_iter().enumerate() {
-            vars.push((param_name("vf", 0, k), v));
-        }
-        if let Some(v) = &self.log_std {
-            vars.push(("pi.log_std".into(), v.clone()));
-        }
-        assign(self.name(), &vars, weights)?;
+        assign(self.name(), &self.trainable(), weights)?;
         self.pi.refresh(&mut self.pi_fast)?;
         self.vf.refresh(&mut self.vf_fast)?;
         Ok(())

@@ -15,13 +15,15 @@
 use candle_core::{Device, Tensor};
 use rand_distr::{Distribution, StandardNormal};
 
-use super::agent::{assign, finite_loss, ActionBuf, Experience, LearnError, LearnResult, Learner, Named, Spaces};
-use super::dqn::param_name;
+use super::agent::{
+    assign, finite_loss, named, named_target, snapshot, target_from, ActionBuf, Experience, LearnError, LearnResult,
+    Learner, Named, Spaces,
+};
 use super::her::{self, Strategy};
 use super::input::GoalInput;
 use super::net::{Activation, FastMlp, Init, Mlp};
+use super::offpolicy::Minibatches;
 use super::optim::{Adam, AdamConfig};
-use super::replay::{Batch, Dims, Replay};
 use crate::env::{ActionSpace, Rng};
 
 const LOG_STD_MIN: f32 = -20.0;
@@ -57,10 +59,7 @@ pub struct Sac {
     targets: [FastMlp; 2],
     actor_opt: Adam,
     critic_opt: Adam,
-    replay: Replay,
-    batch: Batch,
-    x: Vec<f32>,
-    x2: Vec<f32>,
+    data: Minibatches,
     input_row: Vec<f32>,
     out_row: Vec<f32>,
     updates: u64,
@@ -100,12 +99,6 @@ impl Sac {
         let c1 = Mlp::new(&sizes(input + act_dim, 1), cfg.activation, Init::Torch, rng)?;
         let c2 = Mlp::new(&sizes(input + act_dim, 1), cfg.activation, Init::Torch, rng)?;
         let critic_vars = c1.vars().into_iter().chain(c2.vars()).collect();
-        let dims = Dims {
-            observation: spaces.observation_dim(),
-            goal: spaces.goal_dim(),
-            action: act_dim,
-        };
-        let n = cfg.batch;
         Ok(Sac {
             actor_fast: actor.to_fast()?,
             critics_fast: [c1.to_fast()?, c2.to_fast()?],
@@ -114,10 +107,7 @@ impl Sac {
             critic_opt: Adam::new(critic_vars, AdamConfig::adam(cfg.critic_lr)),
             actor,
             critics: [c1, c2],
-            replay: Replay::new(dims, cfg.buffer),
-            batch: Batch::new(dims, n),
-            x: vec![0.0; n * input],
-            x2: vec![0.0; n * input],
+            data: Minibatches::new(&spaces, cfg.buffer, cfg.batch, cfg.input, cfg.her, cfg.relabel),
             input_row: vec![0.0; input],
             out_row: vec![0.0; 2 * act_dim],
             act_dim,
@@ -141,29 +131,24 @@ impl Sac {
 
     /// Store a step without learning from it (filling replay, benches).
     pub fn remember(&mut self, step: &Experience<'_>) {
-        self.replay.push(step.into());
+        self.data.remember(step);
     }
 
     /// One critic, actor and target update from a replay minibatch.
     pub fn update(&mut self, rng: &mut Rng) -> LearnResult<()> {
-        self.replay.sample(&mut self.batch, rng);
-        her::relabel(&mut self.batch, &self.replay, self.cfg.her, self.cfg.relabel, rng);
-        let b = &self.batch;
-        let n = b.rows;
+        let n = self.data.draw(rng);
+        let b = &self.data.batch;
         let d = self.act_dim;
-        let layout = &self.spaces.layout;
-        layout.write_batch(self.cfg.input, &b.observation, &b.goal, &mut self.x);
-        layout.write_batch(self.cfg.input, &b.next_observation, &b.goal, &mut self.x2);
-        let input = self.x.len() / n;
+        let input = self.data.x.len() / n;
         let update = self.updates;
 
         // critic target, on the host
         let mut out = vec![0f32; n * 2 * d];
-        self.actor_fast.forward_batch(&self.x2, n, &mut out);
+        self.actor_fast.forward_batch(&self.data.x2, n, &mut out);
         let mut a2 = vec![0f32; n * d];
         let mut logp2 = vec![0f32; n];
         sample_host(&out, n, d, rng, &mut a2, &mut logp2);
-        let xa2 = Self::join(&self.x2, &a2, n, d);
+        let xa2 = Self::join(&self.data.x2, &a2, n, d);
         let mut q1 = vec![0f32; n];
         let mut q2 = vec![0f32; n];
         self.targets[0].forward_batch(&xa2, n, &mut q1);
@@ -176,7 +161,7 @@ impl Sac {
             })
             .collect();
         let y = Tensor::from_vec(y, (n, 1), &Device::Cpu)?;
-        let xa = Tensor::from_vec(Self::join(&self.x, &b.action, n, d), (n, input + d), &Device::Cpu)?;
+        let xa = Tensor::from_vec(Self::join(&self.data.x, &b.action, n, d), (n, input + d), &Device::Cpu)?;
         let l1 = candle_nn::loss::mse(&self.critics[0].forward(&xa)?, &y)?;
         let l2 = candle_nn::loss::mse(&self.critics[1].forward(&xa)?, &y)?;
         let critic_loss = (l1 + l2)?;
@@ -184,7 +169,7 @@ impl Sac {
         self.critic_opt.step(&critic_loss.backward()?)?;
 
         // actor, through the (just updated) critics
-        let x = Tensor::from_slice(&self.x, (n, input), &Device::Cpu)?;
+        let x = Tensor::from_slice(&self.data.x, (n, input), &Device::Cpu)?;
         let out = self.actor.forward(&x)?;
         let mean = out.narrow(1, 0, d)?;
         let log_std = out.narrow(1, d, d)?.clamp(LOG_STD_MIN, LOG_STD_MAX)?;
@@ -209,12 +194,13 @@ impl Sac {
         Ok(())
     }
 
-    fn nets(&self) -> [(&'static str, &Mlp); 3] {
-        [
-            ("actor", &self.actor),
-            ("critic", &self.critics[0]),
-            ("critic", &self.critics[1]),
-        ]
+    /// The actor's and critics' variables under their checkpoint names.
+    fn trainable(&self) -> Vec<(String, candle_core::Var)> {
+        let mut vars = named("actor", 0, &self.actor);
+        for (m, c) in self.critics.iter().enumerate() {
+            vars.extend(named("critic", m, c));
+        }
+        vars
     }
 }
 
@@ -250,7 +236,7 @@ impl Learner for Sac {
             return Ok(());
         }
         self.remember(step);
-        if self.replay.len() >= self.cfg.batch {
+        if self.data.ready() {
             self.update(rng)?;
         }
         Ok(())
@@ -258,7 +244,7 @@ impl Learner for Sac {
 
     fn end_episode(&mut self) {
         if !self.frozen {
-            self.replay.end_episode();
+            self.data.end_episode();
         }
     }
 
@@ -301,55 +287,19 @@ impl Learner for Sac {
     }
 
     fn weights(&self) -> Vec<Named> {
-        let mut out = Vec::new();
-        let mut critic = 0;
-        for (name, net) in self.nets() {
-            let m = if name == "critic" {
-                critic += 1;
-                critic - 1
-            } else {
-                0
-            };
-            for (k, v) in net.vars().iter().enumerate() {
-                out.push((param_name(name, m, k), v.as_tensor().clone()));
-            }
-        }
+        let mut out = snapshot(self.trainable());
         for (m, t) in self.targets.iter().enumerate() {
-            if let Ok(ts) = t.tensors() {
-                for (k, v) in ts.into_iter().enumerate() {
-                    out.push((param_name("critic_target", m, k), v));
-                }
-            }
+            out.extend(named_target("critic_target", m, t));
         }
         out
     }
 
     fn load_weights(&mut self, weights: &[Named]) -> LearnResult<()> {
-        let mut vars = Vec::new();
-        for (k, v) in self.actor.vars().into_iter().enumerate() {
-            vars.push((param_name("actor", 0, k), v));
-        }
-        for (m, c) in self.critics.iter().enumerate() {
-            for (k, v) in c.vars().into_iter().enumerate() {
-                vars.push((param_name("critic", m, k), v));
-            }
-        }
-        assign("sac", &vars, weights)?;
+        assign("sac", &self.trainable(), weights)?;
         self.actor.refresh(&mut self.actor_fast)?;
         for m in 0..2 {
             self.critics[m].refresh(&mut self.critics_fast[m])?;
-            let own = self.critics[m].vars();
-            let ts: Vec<Tensor> = (0..own.len())
-                .map(|k| {
-                    let key = param_name("critic_target", m, k);
-                    weights
-                        .iter()
-                        .find(|(n, _)| *n == key)
-                        .map(|(_, t)| t.clone())
-                        .unwrap_or_else(|| own[k].as_tensor().clone())
-                })
-                .collect();
-            self.targets[m].load_tensors(&ts)?;
+            self.targets[m].load_tensors(&target_from(weights, "critic_target", m, &self.critics[m]))?;
         }
         Ok(())
     }

@@ -1,0 +1,77 @@
+//! What DQN, C51 and SAC share: a replay ring, hindsight relabelling and the
+//! network inputs of a sampled minibatch.
+
+use super::agent::{Experience, Spaces};
+use super::her::{self, Strategy};
+use super::input::{GoalInput, Layout};
+use super::replay::{Batch, Dims, Replay};
+use crate::env::Rng;
+
+/// Replay plus the buffers of one minibatch, reused between updates.
+pub(crate) struct Minibatches {
+    replay: Replay,
+    /// The last drawn minibatch (relabelled).
+    pub batch: Batch,
+    /// Network inputs for (s, g) and (s', g) of `batch`, row-major.
+    pub x: Vec<f32>,
+    pub x2: Vec<f32>,
+    layout: Layout,
+    input: GoalInput,
+    her: Strategy,
+    relabel: her::Reward,
+}
+
+impl Minibatches {
+    pub fn new(
+        spaces: &Spaces,
+        buffer: usize,
+        batch: usize,
+        input: GoalInput,
+        her: Strategy,
+        relabel: her::Reward,
+    ) -> Minibatches {
+        let dims = Dims {
+            observation: spaces.observation_dim(),
+            goal: spaces.goal_dim(),
+            action: spaces.action_width(),
+        };
+        let width = spaces.layout.input_dim(input);
+        Minibatches {
+            replay: Replay::new(dims, buffer),
+            batch: Batch::new(dims, batch),
+            x: vec![0.0; batch * width],
+            x2: vec![0.0; batch * width],
+            layout: spaces.layout.clone(),
+            input,
+            her,
+            relabel,
+        }
+    }
+
+    /// Store a step.
+    pub fn remember(&mut self, step: &Experience<'_>) {
+        self.replay.push(step.into());
+    }
+
+    /// Enough is stored for a full minibatch.
+    pub fn ready(&self) -> bool {
+        self.replay.len() >= self.batch.size()
+    }
+
+    pub fn end_episode(&mut self) {
+        self.replay.end_episode();
+    }
+
+    /// Draw a minibatch, relabel it, and write its inputs into `x` and `x2`.
+    /// Returns the rows drawn.
+    pub fn draw(&mut self, rng: &mut Rng) -> usize {
+        self.replay.sample(&mut self.batch, rng);
+        her::relabel(&mut self.batch, &self.replay, self.her, self.relabel, rng);
+        let b = &self.batch;
+        self.layout
+            .write_batch(self.input, &b.observation, &b.goal, &mut self.x);
+        self.layout
+            .write_batch(self.input, &b.next_observation, &b.goal, &mut self.x2);
+        b.rows
+    }
+}

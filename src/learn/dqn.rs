@@ -88,6 +88,9 @@ pub struct Dqn {
     out2: Vec<f32>,
     input_row: Vec<f32>,
     q_row: Vec<f32>,
+    /// Per-action expected values and their ensemble sum (acting).
+    q_one: Vec<f32>,
+    q_sum: Vec<f32>,
     /// Exploring interactions so far (the ε schedule's clock).
     steps: u64,
     updates: u64,
@@ -121,6 +124,8 @@ impl Dqn {
             out2: vec![0.0; n * actions * atoms],
             input_row: vec![0.0; input],
             q_row: vec![0.0; actions * atoms],
+            q_one: vec![0.0; actions],
+            q_sum: vec![0.0; actions],
             cfg,
             spaces,
             actions,
@@ -141,8 +146,8 @@ impl Dqn {
     }
 
     /// Expected Q per action from one output row (logits for C51).
-    fn expected(&self, row: &[f32], q: &mut [f32]) {
-        match self.cfg.support {
+    fn expected(support: Option<Support>, row: &[f32], q: &mut [f32]) {
+        match support {
             None => q.copy_from_slice(row),
             Some(s) => {
                 for (a, qa) in q.iter_mut().enumerate() {
@@ -235,7 +240,7 @@ impl Dqn {
                         } else {
                             next
                         };
-                        self.expected(pick, &mut q_online);
+                        Self::expected(self.cfg.support, pick, &mut q_online);
                         let a_next = Self::argmax(&q_online);
                         let logits = &next[a_next * atoms..(a_next + 1) * atoms];
                         let mx = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
@@ -296,18 +301,15 @@ impl Learner for Dqn {
         self.spaces
             .layout
             .write(self.cfg.input, observation, goal, &mut self.input_row);
-        let mut total = vec![0f32; self.actions];
-        let mut q = vec![0f32; self.actions];
-        for m in 0..self.members.len() {
-            self.members[m].online.forward1(&self.input_row, &mut self.q_row);
-            let row = std::mem::take(&mut self.q_row);
-            self.expected(&row, &mut q);
-            self.q_row = row;
-            for (t, v) in total.iter_mut().zip(&q) {
+        self.q_sum.fill(0.0);
+        for member in &self.members {
+            member.online.forward1(&self.input_row, &mut self.q_row);
+            Self::expected(self.cfg.support, &self.q_row, &mut self.q_one);
+            for (t, v) in self.q_sum.iter_mut().zip(&self.q_one) {
                 *t += v;
             }
         }
-        out.discrete = Self::argmax(&total);
+        out.discrete = Self::argmax(&self.q_sum);
     }
 
     fn observe(&mut self, step: &Experience<'_>, rng: &mut Rng) -> LearnResult<()> {
@@ -341,7 +343,7 @@ impl Learner for Dqn {
         for m in 0..self.members.len() {
             self.members[m].online.forward_batch(&x, n, &mut y);
             for k in 0..n {
-                self.expected(&y[k * width..(k + 1) * width], &mut q);
+                Self::expected(self.cfg.support, &y[k * width..(k + 1) * width], &mut q);
                 let v = q.iter().copied().fold(f32::NEG_INFINITY, f32::max);
                 out[k] = out[k].min(v);
             }

@@ -77,6 +77,7 @@ fn dqn() -> Dqn {
         input: GoalInput::Concat,
         support: None,
         ensemble: 1,
+        updates_per_step: 1,
     };
     let mut rng = Rng::seed_from_u64(0);
     let mut d = Dqn::new(cfg, spaces(ActionSpace::Discrete(4)), &mut rng).unwrap();

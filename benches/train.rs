@@ -7,7 +7,6 @@
 //! (they are not re-measured by this binary): DQN (batch 100, an update
 //! every step) 636 steps/s, PPO (n_steps 2048) 1,747/s, A2C 1,395/s.
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use reach::check::{check_source, MemoryLoader};
@@ -45,11 +44,9 @@ fn main() {
     let checked = check_source("train.reach", SCRIPT, &MemoryLoader::default());
     let spec = checked.spec.expect("the bench script checks");
     let opts = RunOptions {
-        output: None,
-        save: None,
-        base_dir: PathBuf::from("."),
         jobs: 1,
-        progress: false,
+        plots: false,
+        ..RunOptions::new(".")
     };
     println!(
         "whole-training throughput, four_rooms grid maze, 1 job; cores: {}",

@@ -239,6 +239,23 @@ pub fn env(spec: &Spec, id: &str, worlds: &mut Worlds) -> Result<Box<dyn GoalEnv
     }
 }
 
+/// The maze an env moves in and the frame of its coordinates, for
+/// drawing (`None` for envs without a maze of the spec).
+pub fn maze_of(spec: &Spec, env_id: &str) -> Option<(spec::Maze, Frame)> {
+    let env = spec.envs.get(env_id)?;
+    let p = Params {
+        item: env_id,
+        c: &env.kind,
+    };
+    match env.kind.name.as_str() {
+        "grid_maze" | "point_maze" => {
+            let maze = spec.mazes.get(p.reference("world").ok()?)?.clone();
+            Some((maze, frame(&p).ok()?))
+        }
+        _ => None,
+    }
+}
+
 fn tile_rule(p: &Params<'_>, key: &str, world: &MazeWorld) -> Result<TileRule, BuildError> {
     let rule = p.call(key)?;
     let from_map = if key == "start" { &world.starts } else { &world.goals };
@@ -503,6 +520,7 @@ pub fn learner(
                     None
                 },
                 ensemble: if c51 { p.size("ensemble")? } else { 1 },
+                updates_per_step: p.size("updates_per_step")?,
             };
             Ok(Box::new(Dqn::new(cfg, spaces, rng).map_err(learn)?))
         }
@@ -551,4 +569,69 @@ pub fn learner(
             format!("learner `{other}` cannot be built by this version of reach"),
         )),
     }
+}
+
+/// The planner of an agent: `component` is its `planner:`, `policy` its
+/// learner (whose discount SoRB and SGM need); `reach_threshold` is the
+/// env's.
+pub fn planner(
+    item: &str,
+    component: &Component,
+    policy: &Component,
+    goal_dim: usize,
+    reach_threshold: f64,
+    seed: u64,
+) -> Result<crate::plan::Planner, BuildError> {
+    use crate::plan::{Kind, Settings, TcSettings};
+    let p = Params { item, c: component };
+    let kind = match component.name.as_str() {
+        "rgl" => Kind::Rgl,
+        "po_rgl" => Kind::PoRgl,
+        "tc_rgl" => Kind::TcRgl,
+        "sorb" => Kind::Sorb,
+        "sgm" => Kind::Sgm,
+        other => return Err(fault(item, format!("`{other}` is not a planner"))),
+    };
+    let opt = |key: &str| component.params.contains_key(key);
+    let float = |key: &str, default: f64| if opt(key) { p.float(key) } else { Ok(default) };
+    let gamma = match policy.params.get("gamma") {
+        Some(Value::Float(g)) => *g as f32,
+        _ => 0.99,
+    };
+    let tc = if kind == Kind::TcRgl {
+        Some(TcSettings {
+            hidden: p.ints("hidden")?,
+            lr: p.float("lr")?,
+            batch: p.size("batch")?,
+            edge_length: p.size("edge_length")?,
+            updates: p.size("updates")?,
+        })
+    } else {
+        None
+    };
+    let settings = Settings {
+        kind,
+        eta_node: float("eta_node", 0.0)? as f32,
+        eta_edge: float("eta_edge", 0.0)? as f32,
+        // SoRB and SGM subgoals are reached as the env reaches goals
+        eta_reach: float("eta_reach", reach_threshold)? as f32,
+        reach_steps: p.uint("reach_steps")?,
+        replans: p.uint("replans")?,
+        explore_steps: if opt("explore_steps") {
+            p.uint("explore_steps")?
+        } else {
+            0
+        },
+        explore_range: float("explore_range", 0.0)? as f32,
+        nodes: if opt("nodes") { p.size("nodes")? } else { 0 },
+        prune: float("prune", 0.0)? as f32,
+        max_edge: float("max_edge", 0.0)? as f32,
+        gamma,
+        tc,
+    };
+    Ok(crate::plan::Planner::new(
+        settings,
+        goal_dim,
+        crate::plan::planner::planner_rng(seed),
+    ))
 }

@@ -45,11 +45,19 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Emit::Ron)]
         emit: Emit,
     },
-    /// Run the experiments of a script: train, evaluate on schedule, write CSV.
+    /// Run the experiments of a script (or of a run's `spec.ron`): train,
+    /// plan, evaluate on schedule, write CSV and plots.
     Run {
         file: PathBuf,
         /// Run only this experiment (default: every experiment of the script).
+        #[arg(conflicts_with = "experiment_flag")]
         experiment: Option<String>,
+        /// Run only this experiment (the same as the positional name).
+        #[arg(long = "experiment", value_name = "NAME")]
+        experiment_flag: Option<String>,
+        /// Run these seeds instead of the experiment's: `0..3` (end excluded), `0..=2`, or `1,4,7`.
+        #[arg(long, value_parser = parse_seeds)]
+        seeds: Option<Seeds>,
         /// Write results here instead of the experiment's `output:`.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -59,9 +67,12 @@ enum Command {
         /// (agent, seed) jobs run at once; each uses one core (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
-        /// No progress lines.
+        /// No progress bars or lines.
         #[arg(long, short)]
         quiet: bool,
+        /// Write CSV only, no plots.
+        #[arg(long)]
+        no_plots: bool,
     },
     /// List the registered components, or describe one with its parameters.
     Help { name: Option<String> },
@@ -158,6 +169,9 @@ fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
         Command::Run {
             file,
             experiment,
+            experiment_flag,
+            seeds,
+            no_plots,
             out,
             save,
             jobs,
@@ -165,11 +179,15 @@ fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
         } => run_experiments(
             cli,
             file,
-            experiment.as_deref(),
-            out.clone(),
-            save.clone(),
-            *jobs,
-            *quiet,
+            experiment.as_deref().or(experiment_flag.as_deref()),
+            RunArgs {
+                seeds: seeds.as_ref().map(|s| s.0.clone()),
+                plots: !*no_plots,
+                out: out.clone(),
+                save: save.clone(),
+                jobs: *jobs,
+                quiet: *quiet,
+            },
         ),
         Command::Help { name } => help(name.as_deref()),
         Command::Render {
@@ -181,19 +199,47 @@ fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
     }
 }
 
-fn run_experiments(
-    cli: &Cli,
-    file: &Path,
-    only: Option<&str>,
+/// The options of `reach run` besides the file and experiment.
+struct RunArgs {
+    seeds: Option<Vec<u64>>,
+    plots: bool,
     out: Option<PathBuf>,
     save: Option<PathBuf>,
     jobs: Option<usize>,
     quiet: bool,
-) -> anyhow::Result<ExitCode> {
-    let checked = check::check_path(file, &DiskLoader)?;
-    report(cli, &checked)?;
-    let Some(spec) = &checked.spec else {
-        return Ok(ExitCode::from(1));
+}
+
+fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) -> anyhow::Result<ExitCode> {
+    let RunArgs {
+        seeds,
+        plots,
+        out,
+        save,
+        jobs,
+        quiet,
+    } = args;
+    let from_ron;
+    let checked;
+    let spec = if file.extension().is_some_and(|e| e == "ron") {
+        // a run's spec.ron: the exact spec, already checked when it was written
+        let text = std::fs::read_to_string(file).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", file.display()))?;
+        from_ron = reach::spec::Spec::from_ron(&text).map_err(|e| {
+            anyhow::anyhow!(
+                "{}:{}:{}: not a reach spec: {}",
+                file.display(),
+                e.position.line,
+                e.position.col,
+                e.code
+            )
+        })?;
+        &from_ron
+    } else {
+        checked = check::check_path(file, &DiskLoader)?;
+        report(cli, &checked)?;
+        match &checked.spec {
+            Some(spec) => spec,
+            None => return Ok(ExitCode::from(1)),
+        }
     };
     let root: Vec<&String> = spec.experiments.keys().filter(|id| !id.contains("::")).collect();
     let chosen: Vec<String> = match only {
@@ -228,9 +274,11 @@ fn run_experiments(
             save: save
                 .as_ref()
                 .map(|d| if chosen.len() > 1 { d.join(id) } else { d.clone() }),
-            base_dir: base_dir.clone(),
             jobs: jobs.unwrap_or_else(reach::learn::threads::cores),
             progress: !quiet,
+            seeds: seeds.clone(),
+            plots,
+            ..RunOptions::new(base_dir.clone())
         };
         let started = std::time::Instant::now();
         let report = reach::run::run(spec, id, &opts)?;
@@ -367,4 +415,25 @@ fn help(name: Option<&str>) -> anyhow::Result<ExitCode> {
     }
     std::io::stdout().lock().write_all(out.as_bytes())?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The seeds of `--seeds`.
+#[derive(Clone, Debug)]
+struct Seeds(Vec<u64>);
+
+/// `0..3`, `0..=2` or `1,4,7`.
+fn parse_seeds(text: &str) -> Result<Seeds, String> {
+    let bad = || format!("`{text}` is not a seed range: write `0..3` (3 excluded), `0..=2` or `1,4,7`");
+    let num = |s: &str| s.trim().parse::<u64>().map_err(|_| bad());
+    let seeds: Vec<u64> = if let Some((a, b)) = text.split_once("..=") {
+        (num(a)?..=num(b)?).collect()
+    } else if let Some((a, b)) = text.split_once("..") {
+        (num(a)?..num(b)?).collect()
+    } else {
+        text.split(',').map(num).collect::<Result<_, _>>()?
+    };
+    if seeds.is_empty() {
+        return Err(format!("`{text}` names no seed"));
+    }
+    Ok(Seeds(seeds))
 }

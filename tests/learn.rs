@@ -19,11 +19,9 @@ fn spec_of(source: &str) -> Spec {
 
 fn opts() -> RunOptions {
     RunOptions {
-        output: None,
-        save: None,
-        base_dir: PathBuf::from("."),
         jobs: 1,
-        progress: false,
+        plots: false,
+        ..RunOptions::new(".")
     }
 }
 
@@ -257,7 +255,7 @@ fn the_same_script_and_seed_write_the_same_csv_bytes() {
         o.jobs = 2;
         let report = run::run(&spec, "hall_run", &o).expect("runs");
         assert!(report.errors.is_empty(), "{:?}", report.errors);
-        let evals = std::fs::read(dir.join("evaluations.csv")).unwrap();
+        let evals = std::fs::read(dir.join("metrics.csv")).unwrap();
         let episodes = std::fs::read(dir.join("episodes.csv")).unwrap();
         assert!(episodes.len() > 1000);
         bytes.push((evals, episodes));
@@ -299,7 +297,7 @@ experiment blowup {
     );
     let job = &report.jobs[0];
     assert!(job.steps < 5_000, "training stopped early");
-    let csv = std::fs::read_to_string(dir.join("evaluations.csv")).unwrap();
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     assert!(csv.lines().count() > 2, "evaluations before the fault are kept:\n{csv}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -63,13 +63,21 @@ fn run_trains_every_agent_and_seed_and_writes_tidy_csv() {
         stdout.contains("experiment `small`: 4 jobs, 2400 env steps"),
         "{stdout}"
     );
-    let csv = std::fs::read_to_string(dir.join("out/evaluations.csv")).unwrap();
+    let csv = std::fs::read_to_string(dir.join("out/metrics.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines[0], "agent,seed,step,metric,value");
+    assert_eq!(lines[0], "experiment,env,agent,seed,step,metric,value");
+    let accuracy: Vec<&&str> = lines.iter().filter(|l| l.contains(",accuracy,")).collect();
     // 2 agents x 2 seeds x evaluations at steps 0, 200, 400, 600
-    assert_eq!(lines.len(), 1 + 16, "{csv}");
-    assert!(lines[1].starts_with("quick,0,0,accuracy,"), "{csv}");
-    assert!(lines.iter().any(|l| l.starts_with("coin,1,600,accuracy,")), "{csv}");
+    assert_eq!(accuracy.len(), 16, "{csv}");
+    assert!(accuracy[0].starts_with("small,field,quick,0,0,accuracy,"), "{csv}");
+    assert!(
+        lines.iter().any(|l| l.starts_with("small,field,coin,1,600,accuracy,")),
+        "{csv}"
+    );
+    // the phases: quick pretrains then trains; coin only trains
+    assert!(lines.contains(&"small,field,quick,0,0,phase_pretrain,0"), "{csv}");
+    assert!(lines.contains(&"small,field,coin,0,0,phase_train,0"), "{csv}");
+    assert!(dir.join("out/spec.ron").exists() && dir.join("out/accuracy.png").exists());
     let episodes = std::fs::read_to_string(dir.join("out/episodes.csv")).unwrap();
     assert!(episodes.starts_with("agent,seed,phase,episode,step,length,reward,reached\n"));
     assert_eq!(
@@ -117,18 +125,116 @@ fn a_script_with_errors_is_not_run() {
     assert!(!dir.join("out").exists(), "nothing ran");
 }
 
+/// Two rooms joined by a door: a wall the value function cannot see.
+const PLANNING: &str = r#"
+use std::rewards::{sparse}
+maze rooms {
+  map: """
+    #############
+    #S....#.....#
+    #.....#.....#
+    #...........#
+    #.....#.....#
+    #.....#.....#
+    #############
+  """
+}
+env maze = grid_maze(rooms) {
+  start: from_map
+  goals: uniform_free
+  max_steps: 40
+}
+env field = playground(12, 12) {
+  motion: grid
+  max_steps: 30
+}
+agent rgl {
+  policy: dqn(batch: 32, buffer: 10_000, updates_per_step: 2, her: future(4), relabel: rgl_ratio)
+  pretrain: 40 episodes in field
+  planner: rgl(eta_node: 0.1, eta_edge: 0.2, eta_reach: 1.0, reach_steps: 15,
+               explore_steps: 30, explore_range: 3)
+}
+experiment plan {
+  env: maze
+  rewards: sparse
+  agents: [rgl]
+  seeds: 0..1
+  budget: 3000 steps
+  every 500 steps: evaluate accuracy(goals: 10)
+  every 1500 steps: snapshot graph
+  output: "out"
+}
+"#;
+
 #[test]
-fn a_planning_agent_is_refused_with_a_clear_message() {
+fn a_planner_runs_end_to_end_and_its_spec_ron_reproduces_the_metrics_byte_for_byte() {
+    let dir = temp_dir("planner");
+    write_script(&dir, PLANNING);
+    let run = |args: &[&str]| {
+        let out = reach().current_dir(&dir).args(args).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    };
+    run(&["run", "small.reach", "-q"]);
+    let metrics = std::fs::read_to_string(dir.join("out/metrics.csv")).unwrap();
+    let value = |metric: &str, step: u64| -> f64 {
+        let row = format!("plan,maze,rgl,0,{step},{metric},");
+        let line = metrics
+            .lines()
+            .find(|l| l.starts_with(&row))
+            .unwrap_or_else(|| panic!("no {metric} at {step}:\n{metrics}"));
+        line.rsplit(',').next().unwrap().parse().unwrap()
+    };
+    // graph statistics at every evaluation; the graph grows in the planning phase
+    assert_eq!(value("nodes", 0), 0.0);
+    assert!(value("nodes", 3000) >= 4.0, "{metrics}");
+    assert!(value("finite_edges", 3000) >= value("nodes", 3000) - 1.0, "{metrics}");
+    assert!(value("edges", 3000) >= value("finite_edges", 3000));
+    assert!(metrics.contains(",phase_plan,"), "{metrics}");
+    assert!(value("accuracy", 3000) >= 0.5, "{metrics}");
+    for f in [
+        "accuracy.png",
+        "accuracy.svg",
+        "graph_size.png",
+        "graphs/rgl-seed0-step3000.png",
+        "spec.ron",
+    ] {
+        assert!(dir.join("out").join(f).exists(), "{f} missing");
+    }
+    // the same spec and seed again, from the run's own spec.ron: the same bytes
+    run(&["run", "out/spec.ron", "--out", "again", "-q", "--no-plots"]);
+    let again = std::fs::read_to_string(dir.join("again/metrics.csv")).unwrap();
+    assert_eq!(metrics, again, "same spec, same seed, same metrics.csv");
+    // --seeds picks other seeds
+    run(&[
+        "run",
+        "small.reach",
+        "--experiment",
+        "plan",
+        "--seeds",
+        "3..5",
+        "--out",
+        "seeds",
+        "-q",
+        "--no-plots",
+    ]);
+    let seeds = std::fs::read_to_string(dir.join("seeds/metrics.csv")).unwrap();
+    assert!(
+        seeds.contains("plan,maze,rgl,3,0,") && seeds.contains("plan,maze,rgl,4,0,") && !seeds.contains("rgl,0,0,")
+    );
+}
+
+#[test]
+fn a_bad_seed_range_is_a_usage_error() {
+    let dir = temp_dir("seeds");
+    write_script(&dir, SCRIPT);
     let out = reach()
-        .args(["run", "experiments/four_rooms.reach", "-q"])
+        .current_dir(&dir)
+        .args(["run", "small.reach", "--seeds", "3..x"])
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("agent `rgl` plans with `rgl`") && stderr.contains("runs only agents without"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("is not a seed range"), "{stderr}");
 }
 
 #[test]

@@ -67,6 +67,8 @@ pub struct DqnConfig {
     pub support: Option<Support>,
     /// Critics trained side by side (values take the most pessimistic).
     pub ensemble: usize,
+    /// Gradient updates per env step once the buffer is ready (SB3's `gradient_steps`).
+    pub updates_per_step: usize,
 }
 
 struct Member {
@@ -319,7 +321,9 @@ impl Learner for Dqn {
         self.remember(step);
         self.steps += 1;
         if self.data.ready() {
-            self.update(rng)?;
+            for _ in 0..self.cfg.updates_per_step {
+                self.update(rng)?;
+            }
         }
         Ok(())
     }

@@ -16,4 +16,5 @@ pub mod random;
 pub mod replay;
 pub mod sac;
 pub mod schedule;
+pub mod tc;
 pub mod threads;

@@ -5,9 +5,9 @@
 //! Invariants the planner relies on:
 //! - a failed traversal sets its edge's cost to +∞; the edge is kept, so it
 //!   is never created again, and paths only use finite edges;
-//! - `grow` adds a candidate only if it is farther than `eta_node` from
-//!   every node in both directions and has at least one incoming edge
-//!   (a node nothing can reach would be useless for planning);
+//! - `grow` adds a candidate unless some node is within `eta_node` of it
+//!   in both directions, and only with at least one incoming edge (a node
+//!   nothing can reach would be useless for planning);
 //! - everything is deterministic: ties go to the lowest node index.
 
 use petgraph::graph::{DiGraph, EdgeIndex, NodeIndex};
@@ -124,8 +124,19 @@ impl ReachGraph {
     /// The cheapest path a → … → b through finite edges (Dijkstra via
     /// petgraph's A* with a zero heuristic), nodes included at both ends.
     pub fn shortest_path(&self, a: NodeIndex, b: NodeIndex) -> Option<(f64, Vec<NodeIndex>)> {
+        self.shortest_path_avoiding(a, b, &[])
+    }
+
+    /// [`ReachGraph::shortest_path`] without the edges `avoid` (a task's
+    /// own failures, which a test task must not prune).
+    pub fn shortest_path_avoiding(
+        &self,
+        a: NodeIndex,
+        b: NodeIndex,
+        avoid: &[(NodeIndex, NodeIndex)],
+    ) -> Option<(f64, Vec<NodeIndex>)> {
         let finite = EdgeFiltered::from_fn(&self.g, |e: petgraph::graph::EdgeReference<'_, Edge>| {
-            e.weight().cost.is_finite()
+            e.weight().cost.is_finite() && !avoid.contains(&(e.source(), e.target()))
         });
         petgraph::algo::astar(&finite, a, |n| n == b, |e| e.weight().cost, |_| 0.0)
     }
@@ -152,6 +163,17 @@ impl ReachGraph {
     /// when `towards` is false, from the node to the goal otherwise), with
     /// that distance; `None` for an empty graph.
     pub fn nearest(&self, goal: &[f32], towards: bool, distance: &mut dyn Distance) -> Option<(NodeIndex, f32)> {
+        self.nearest_except(goal, towards, distance, &[])
+    }
+
+    /// [`ReachGraph::nearest`] among the nodes not in `except`.
+    pub fn nearest_except(
+        &self,
+        goal: &[f32],
+        towards: bool,
+        distance: &mut dyn Distance,
+        except: &[NodeIndex],
+    ) -> Option<(NodeIndex, f32)> {
         let n = self.g.node_count();
         if n == 0 {
             return None;
@@ -159,13 +181,13 @@ impl ReachGraph {
         let (from, to) = self.pairs(goal, towards);
         let mut out = vec![0f32; n];
         distance.distances(&from, &to, n, &mut out);
-        let mut best = 0;
-        for k in 1..n {
-            if out[k] < out[best] {
-                best = k;
+        let mut best: Option<usize> = None;
+        for k in (0..n).filter(|&k| !except.contains(&NodeIndex::new(k))) {
+            if best.is_none_or(|b| out[k] < out[b]) {
+                best = Some(k);
             }
         }
-        Some((NodeIndex::new(best), out[best]))
+        best.map(|b| (NodeIndex::new(b), out[b]))
     }
 
     /// Rows pairing `goal` with every node: (node, goal) when `towards`,
@@ -209,7 +231,8 @@ impl ReachGraph {
             let mut d = vec![0f32; 2 * n];
             distance.distances(&from, &to, 2 * n, &mut d);
             let (d_in, d_out) = d.split_at(n);
-            let near = d_in.iter().chain(d_out).any(|&x| x <= rule.eta_node);
+            // Algorithm 1: a node close both ways makes the candidate redundant
+            let near = (0..n).any(|k| d_in[k] <= rule.eta_node && d_out[k] <= rule.eta_node);
             if near {
                 continue;
             }

@@ -212,8 +212,26 @@ fn activation(default: &'static str) -> Param {
     )
 }
 
+fn updates_per_step() -> Param {
+    p(
+        "updates_per_step",
+        int(1, 64),
+        D::Int(1),
+        "gradient updates per env step once the buffer holds a batch (SB3's gradient_steps; the RGL code's wrapper and inner agent both learn from every step, i.e. 2)",
+    )
+}
+
 fn gamma(default: f64) -> Param {
     p("gamma", unit_interval(), D::Float(default), "discount factor")
+}
+
+fn replans() -> Param {
+    p(
+        "replans",
+        int(0, 1000),
+        D::Int(3),
+        "evaluation: replans after a failed subgoal before giving up, avoiding what failed (reach's addition; 0 = the paper's give up at the first failure)",
+    )
 }
 
 fn rgl_params() -> Vec<Param> {
@@ -222,6 +240,7 @@ fn rgl_params() -> Vec<Param> {
         p("eta_edge", unit_interval(), D::Float(0.7), "normalised distance below which two nodes are linked (code default 0.7; table 6 grid: 0.2)"),
         p("eta_reach", positive(), D::Float(0.8), "distance at which a subgoal counts as reached (code tolerance_radius 0.8; table 6 grid: 1)"),
         p("reach_steps", positive_int(), D::Int(50), "steps allowed per subgoal before the edge fails"),
+        replans(),
         p("explore_steps", positive_int(), D::Int(90), "exploration steps from the selected node"),
         p("explore_range", positive(), D::Float(2.0), "radius of exploration goals around the node (code 2; table 6 grid: 5)"),
     ]
@@ -511,6 +530,7 @@ pub(super) fn build() -> Registry {
             ),
             p("buffer", positive_int(), D::Int(1_000_000), "replay buffer capacity"),
             p("batch", positive_int(), D::Int(100), "minibatch size"),
+            updates_per_step(),
             p(
                 "epsilon_start",
                 unit_interval(),
@@ -582,6 +602,7 @@ pub(super) fn build() -> Registry {
             ),
             p("buffer", positive_int(), D::Int(100_000), "replay buffer capacity"),
             p("batch", positive_int(), D::Int(64), "minibatch size"),
+            updates_per_step(),
             her(),
             relabel(),
             goal_input(),
@@ -715,7 +736,13 @@ pub(super) fn build() -> Registry {
             "edge_length",
             positive_int(),
             D::Int(20),
-            "targeted edge length in steps",
+            "targeted edge length: states at least this many steps apart in a trajectory are a `far` pair",
+        ),
+        p(
+            "updates",
+            positive_int(),
+            D::Int(2000),
+            "network updates on the pretraining trajectories before the graph is built (reach's choice; the paper does not give it)",
         ),
     ];
     tc.extend(rgl_params());
@@ -738,6 +765,7 @@ pub(super) fn build() -> Registry {
                 "longest edge, in predicted steps",
             ),
             p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
+            replans(),
         ],
     ));
     c.push(component(
@@ -759,6 +787,7 @@ pub(super) fn build() -> Registry {
                 "longest edge, in predicted steps",
             ),
             p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
+            replans(),
         ],
     ));
 

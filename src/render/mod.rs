@@ -16,8 +16,9 @@
 //!   (`thin:` maps and `wall` segments) dark bars of a quarter tile with
 //!   square ends. The map's edge, always a boundary, is a light grey outline.
 //! - Start tiles are green squares, goal candidate tiles orange discs.
-//! - Graph edges are grey lines, pruned or failed ones red; nodes are indigo
-//!   dots. Trajectories are coloured polylines (one colour each, cycling),
+//! - Graph edges are green lines while finite, red once pruned or failed
+//!   (as in the RGL paper's Figure 3); the current plan is a thick blue
+//!   polyline over them, and nodes are indigo dots on top. Trajectories are coloured polylines (one colour each, cycling),
 //!   with a dot at their first point and a diamond at their goal.
 //!
 //! [`find`] resolves the item a user names on the command line; [`ascii`]
@@ -25,6 +26,7 @@
 
 mod ascii;
 mod find;
+pub mod plot;
 
 pub use ascii::{ascii, Ascii};
 pub use find::{find, FindError, Found};
@@ -74,13 +76,18 @@ pub struct Trajectory {
 pub struct Graph {
     pub nodes: Vec<spec::Point>,
     pub edges: Vec<Edge>,
+    /// The current plan: node indices in the order they are visited, drawn
+    /// as a thick polyline over the edges. Empty when there is no plan.
+    #[serde(default)]
+    pub plan: Vec<usize>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Edge {
     pub from: usize,
     pub to: usize,
-    /// Pruned, or failed when the agent tried it: drawn in red.
+    /// Pruned, or failed when the agent tried it (weight +∞): drawn in red;
+    /// finite edges are green.
     pub failed: bool,
 }
 
@@ -129,6 +136,8 @@ pub enum RenderError {
     Empty { width: u32, height: u32 },
     /// A graph edge names a node that does not exist.
     BadEdge { edge: usize, node: usize, nodes: usize },
+    /// The graph's plan names a node that does not exist.
+    BadPlan { index: usize, node: usize, nodes: usize },
     /// The output extension is neither `.png` nor `.svg`.
     UnknownFormat(PathBuf),
     /// Writing the file failed.
@@ -146,6 +155,10 @@ impl std::fmt::Display for RenderError {
             RenderError::BadEdge { edge, node, nodes } => write!(
                 f,
                 "graph edge {edge} refers to node {node}, but the graph has {nodes} node(s)"
+            ),
+            RenderError::BadPlan { index, node, nodes } => write!(
+                f,
+                "graph plan step {index} refers to node {node}, but the graph has {nodes} node(s)"
             ),
             RenderError::UnknownFormat(path) => write!(
                 f,
@@ -170,8 +183,12 @@ pub const WALL: (u8, u8, u8) = (0x26, 0x32, 0x38);
 pub const EDGE: (u8, u8, u8) = (0xB0, 0xBE, 0xC5);
 pub const START: (u8, u8, u8) = (0x2E, 0x9D, 0x46);
 pub const GOAL: (u8, u8, u8) = (0xF5, 0x7C, 0x00);
-pub const GRAPH_EDGE: (u8, u8, u8) = (0x90, 0xA4, 0xAE);
+/// Finite graph edges.
+pub const GRAPH_EDGE: (u8, u8, u8) = (0x66, 0xBB, 0x6A);
+/// Pruned or failed graph edges.
 pub const FAILED_EDGE: (u8, u8, u8) = (0xE5, 0x39, 0x35);
+/// The current plan, over the edges.
+pub const PLAN: (u8, u8, u8) = (0x29, 0x62, 0xFF);
 pub const NODE: (u8, u8, u8) = (0x39, 0x49, 0xAB);
 /// Trajectory colours, used in turn.
 pub const TRAJECTORY: [(u8, u8, u8); 6] = [
@@ -399,6 +416,26 @@ pub fn layout(scene: &Scene, options: &Options) -> Result<Picture, RenderError> 
                     width,
                 });
             }
+        }
+        let plan = graph
+            .plan
+            .iter()
+            .enumerate()
+            .map(|(index, &n)| {
+                graph.nodes.get(n).copied().ok_or(RenderError::BadPlan {
+                    index,
+                    node: n,
+                    nodes: graph.nodes.len(),
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let plan: Vec<(i32, i32)> = plan.into_iter().filter_map(|p| px.point(p)).collect();
+        if plan.len() > 1 {
+            shapes.push(Shape::Line {
+                points: plan,
+                color: PLAN,
+                width: px.len(1.0 / 4.0, 3),
+            });
         }
         let radius = px.len(0.25, 2);
         for p in &graph.nodes {
@@ -632,11 +669,27 @@ mod tests {
                 to: 3,
                 failed: false,
             }],
+            plan: vec![],
         });
         assert!(matches!(
             layout(&scene, &Options::default()),
             Err(RenderError::BadEdge { node: 3, .. })
         ));
+        scene.graph = Some(Graph {
+            nodes: vec![Point { x: 0.5, y: 0.5 }, Point { x: 1.5, y: 0.5 }],
+            edges: vec![],
+            plan: vec![0, 1, 2],
+        });
+        let err = layout(&scene, &Options::default()).expect_err("a plan step past the nodes");
+        assert!(matches!(
+            err,
+            RenderError::BadPlan {
+                index: 2,
+                node: 2,
+                nodes: 2
+            }
+        ));
+        assert!(err.to_string().contains("plan step 2"), "{err}");
         // Points off the map, non-finite points and short rows are skipped.
         let mut maze = blocks(&["...", "."]);
         maze.starts.push(spec::Tile { col: 7, row: 1 });
@@ -679,7 +732,12 @@ mod tests {
         };
         let mut scene = Scene::new(maze);
         scene.graph = Some(Graph {
-            nodes: vec![Point { x: 0.5, y: 0.5 }, Point { x: 3.5, y: 0.5 }],
+            nodes: vec![
+                Point { x: 0.5, y: 0.5 },
+                Point { x: 3.5, y: 0.5 },
+                Point { x: 3.5, y: 1.25 },
+                Point { x: 0.5, y: 1.25 },
+            ],
             edges: vec![
                 Edge {
                     from: 0,
@@ -691,7 +749,13 @@ mod tests {
                     to: 0,
                     failed: false,
                 },
+                Edge {
+                    from: 3,
+                    to: 2,
+                    failed: false,
+                },
             ],
+            plan: vec![1, 2],
         });
         scene.trajectories.push(Trajectory {
             points: vec![Point { x: 0.5, y: 2.5 }, Point { x: 3.5, y: 2.5 }],
@@ -714,6 +778,9 @@ mod tests {
             "a failed edge is drawn over a kept one"
         );
         assert_eq!(at(map(0.5), map(0.5)), NODE);
+        assert_eq!(at(map(1.0), map(1.25)), GRAPH_EDGE, "a finite edge");
+        assert_eq!(at(map(3.5), map(0.9)), PLAN, "the plan over the edges");
+        assert_eq!(at(map(3.5), map(1.25)), NODE, "nodes over the plan");
         assert_eq!(
             at(map(3.5), map(2.5)),
             TRAJECTORY[0],
@@ -723,6 +790,8 @@ mod tests {
         let svg = svg(&scene, &options).expect("renders");
         assert!(svg.contains("<polygon"), "the diagonal wall");
         assert!(svg.contains("#E53935"), "the failed edge");
+        assert!(svg.contains("#66BB6A"), "the finite edges");
+        assert!(svg.contains("#2962FF"), "the plan");
     }
 
     #[test]

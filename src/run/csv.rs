@@ -1,10 +1,13 @@
-//! Tidy CSV output: one row per observation, sorted, byte-for-byte
-//! reproducible.
+//! Tidy CSV output: one row per observation, in job order, byte-for-byte
+//! reproducible. Every file is written atomically (a temporary file in the
+//! same directory, then a rename), so a reader or a killed run never sees
+//! half a file.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::{JobOutput, RunError};
+use crate::spec::Spec;
 
 /// Quote a field if it needs it (RFC 4180).
 fn field(s: &str) -> String {
@@ -15,19 +18,35 @@ fn field(s: &str) -> String {
     }
 }
 
-fn write(path: &Path, text: &str) -> Result<(), RunError> {
-    std::fs::write(path, text).map_err(|e| RunError(format!("cannot write {}: {e}", path.display())))
+/// Write `bytes` to `path` through a temporary file and a rename.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            RunError(format!("cannot write {}: {e}", path.display()))
+        })
 }
 
-/// `evaluations.csv` (agent, seed, step, metric, value) and `episodes.csv`
-/// (agent, seed, phase, episode, step, length, reward, reached).
-pub(super) fn write_all(dir: &Path, jobs: &[JobOutput]) -> Result<Vec<PathBuf>, RunError> {
-    let mut evals = String::from("agent,seed,step,metric,value\n");
+/// `metrics.csv` (experiment, env, agent, seed, step, metric, value) and
+/// `episodes.csv` (agent, seed, phase, episode, step, length, reward,
+/// reached). Metrics are the scheduled evaluations, a planner's graph
+/// statistics (`nodes`, `edges`, `finite_edges`) at each evaluation, and
+/// the step each phase began (`phase_pretrain`, `phase_train`,
+/// `phase_plan`, value = that step).
+pub(super) fn write_all(dir: &Path, jobs: &[&JobOutput]) -> Result<Vec<PathBuf>, RunError> {
+    let mut metrics = String::from("experiment,env,agent,seed,step,metric,value\n");
     let mut episodes = String::from("agent,seed,phase,episode,step,length,reward,reached\n");
     for j in jobs {
         let agent = field(&j.agent);
+        let head = format!("{},{},{agent},{}", field(&j.experiment), field(&j.env), j.seed);
+        for (phase, step) in &j.phases {
+            let _ = writeln!(metrics, "{head},{step},phase_{phase},{step}");
+        }
         for e in &j.evals {
-            let _ = writeln!(evals, "{agent},{},{},{},{}", j.seed, e.step, field(&e.metric), e.value);
+            let _ = writeln!(metrics, "{head},{},{},{}", e.step, field(&e.metric), e.value);
         }
         for e in &j.episodes {
             let _ = writeln!(
@@ -37,9 +56,19 @@ pub(super) fn write_all(dir: &Path, jobs: &[JobOutput]) -> Result<Vec<PathBuf>, 
             );
         }
     }
-    let a = dir.join("evaluations.csv");
+    let a = dir.join("metrics.csv");
     let b = dir.join("episodes.csv");
-    write(&a, &evals)?;
-    write(&b, &episodes)?;
+    write_atomic(&a, metrics.as_bytes())?;
+    write_atomic(&b, episodes.as_bytes())?;
     Ok(vec![a, b])
+}
+
+/// `spec.ron`: the spec that was run.
+pub(super) fn write_spec(dir: &Path, spec: &Spec) -> Result<PathBuf, RunError> {
+    let text = spec
+        .to_ron()
+        .map_err(|e| RunError(format!("cannot serialise the spec: {e}")))?;
+    let path = dir.join("spec.ron");
+    write_atomic(&path, text.as_bytes())?;
+    Ok(path)
 }

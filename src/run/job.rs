@@ -3,16 +3,18 @@
 
 use rand::SeedableRng;
 
-use super::{resolve, RunOptions};
+use super::{resolve, Event, RunOptions};
 use crate::build::{self, Worlds};
 use crate::env::{Action, ActionSpace, GoalEnv, Rng};
 use crate::learn::agent::{ActionBuf, Experience, Learner};
 use crate::learn::checkpoint;
+use crate::plan::{Planner, Target};
 use crate::reward::RewardProgram;
 use crate::spec::{self, Component, Spec};
 
 pub(crate) struct Job {
     pub experiment: String,
+    pub env: String,
     pub agent: String,
     /// The agent's name in results (its id without the module path when unique).
     pub label: String,
@@ -40,13 +42,29 @@ pub struct EpisodeRow {
     pub reached: bool,
 }
 
+/// A planner's graph at one step, in the env's goal coordinates.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GraphSnapshot {
+    pub step: u64,
+    pub nodes: Vec<Vec<f32>>,
+    /// (from, to, cost); cost +∞ for pruned edges.
+    pub edges: Vec<(usize, usize, f64)>,
+    /// Node indices of the training task's plan at that moment.
+    pub plan: Vec<usize>,
+}
+
 /// Everything a job produced, also when it failed part-way.
 #[derive(Clone, Debug, Default)]
 pub struct JobOutput {
+    pub experiment: String,
+    pub env: String,
     pub agent: String,
     pub seed: u64,
     pub evals: Vec<EvalRow>,
     pub episodes: Vec<EpisodeRow>,
+    /// Steps at which a phase began (`pretrain`, `train`, `plan`).
+    pub phases: Vec<(&'static str, u64)>,
+    pub snapshots: Vec<GraphSnapshot>,
     pub steps: u64,
     pub updates: u64,
     pub checkpoint: Option<std::path::PathBuf>,
@@ -137,6 +155,13 @@ struct Trainer<'a> {
     space: ActionSpace,
     eval: Stage,
     metrics: Vec<(u64, &'a Component)>,
+    /// Every how many steps the planner's graph is kept for drawing.
+    snapshot_every: Option<u64>,
+    planner: Option<Planner>,
+    /// The plan of the running training task (for snapshots).
+    plan: Vec<usize>,
+    sink: &'a dyn super::Sink,
+    id: super::JobId<'a>,
     budget: u64,
     step: u64,
     episode: u64,
@@ -144,7 +169,6 @@ struct Trainer<'a> {
     rng_env: Rng,
     rng_eval: Rng,
     out: &'a mut JobOutput,
-    progress: Option<String>,
     // step buffers
     obs: Vec<f64>,
     goal: Vec<f64>,
@@ -182,6 +206,12 @@ impl Trainer<'_> {
         stage.env.goal(&mut self.goal);
         to_f32(&self.obs, &mut self.obs32);
         to_f32(&self.goal, &mut self.goal32);
+        let start = self.planner.is_some().then(|| self.obs32.clone());
+        if let Some(p) = &mut self.planner {
+            stage.env.achieved(&mut self.achieved);
+            to_f32(&self.achieved, &mut self.achieved32);
+            p.record(&self.achieved32, true);
+        }
         let (mut length, mut total, mut reached) = (0u32, 0.0, false);
         loop {
             self.learner
@@ -201,6 +231,9 @@ impl Trainer<'_> {
             stage.env.achieved(&mut self.achieved);
             to_f32(&self.obs, &mut self.next32);
             to_f32(&self.achieved, &mut self.achieved32);
+            if let Some(p) = &mut self.planner {
+                p.record(&self.achieved32, false);
+            }
             self.action.stored(self.space, &mut self.stored);
             let truncated = out.truncated && !o.end;
             self.learner
@@ -223,25 +256,157 @@ impl Trainer<'_> {
             total += o.reward;
             reached |= stage.reach_bit.is_some_and(|b| out.events.has(b));
             self.step += 1;
+            self.sink.event(&self.id, &Event::Step { step: self.step });
             self.evaluate_due()?;
             if o.end || out.truncated || self.step >= self.budget {
                 break;
             }
         }
         self.learner.end_episode();
+        if let (Some(p), Some(start), true) = (&mut self.planner, start, reached) {
+            p.record_success(&start, &self.goal32);
+        }
         if let Some(c) = curriculum {
             let delta = if reached { c.step } else { -c.step };
             c.radius = (c.radius + delta).clamp(0.0, c.max);
         }
+        self.end_episode(phase, length, total, reached);
+        Ok(())
+    }
+
+    fn end_episode(&mut self, phase: &'static str, length: u32, reward: f64, reached: bool) {
         self.episode += 1;
-        self.out.episodes.push(EpisodeRow {
+        let row = EpisodeRow {
             phase,
             episode: self.episode,
             step: self.step,
             length,
-            reward: total,
+            reward,
             reached,
-        });
+        };
+        self.sink.event(&self.id, &Event::Episode(&row));
+        self.out.episodes.push(row);
+    }
+
+    fn phase(&mut self, phase: &'static str) {
+        self.out.phases.push((phase, self.step));
+        self.sink.event(&self.id, &Event::Phase { phase, step: self.step });
+    }
+
+    /// One training task of the planner in `stage`: RGL explores from a
+    /// node and grows its graph, the others try to reach the env's goal
+    /// through the graph. The planner ends the task; the env's time limit
+    /// and end rules do not (they are about the env's goal, which RGL's
+    /// tasks do not pursue). The policy is fixed in this phase.
+    fn plan_episode(&mut self, stage: &mut Stage) -> Result<(), String> {
+        let Some(planner) = self.planner.as_mut() else {
+            return Ok(());
+        };
+        stage.env.reset(&mut self.rng_env);
+        stage.read_signals();
+        stage.rewards.begin_episode(&stage.signals);
+        stage.env.observe(&mut self.obs);
+        stage.env.goal(&mut self.goal);
+        stage.env.achieved(&mut self.achieved);
+        to_f32(&self.obs, &mut self.obs32);
+        to_f32(&self.goal, &mut self.goal32);
+        to_f32(&self.achieved, &mut self.achieved32);
+        let grows = matches!(planner.kind(), crate::plan::Kind::Rgl | crate::plan::Kind::TcRgl);
+        let goal = (!grows).then_some(&self.goal32[..]);
+        let mut task = planner.begin(&self.achieved32, goal, true, self.learner.as_mut());
+        self.plan = task.path().iter().map(|v| v.index()).collect();
+        let mut target = vec![0f32; self.goal32.len()];
+        let (mut length, mut total, mut reached) = (0u32, 0.0, false);
+        while let Some(mode) = self
+            .planner
+            .as_mut()
+            .and_then(|p| p.next(&mut task, &self.achieved32, &mut target, self.learner.as_mut()))
+        {
+            self.learner.act(
+                &self.obs32,
+                &target,
+                mode == Target::Explore,
+                &mut self.rng_learn,
+                &mut self.action,
+            );
+            let action = match self.space {
+                ActionSpace::Discrete(_) => Action::Discrete(self.action.discrete),
+                ActionSpace::Continuous(_) => Action::Continuous(&self.action.continuous),
+            };
+            let out = stage.env.step(action, &mut self.rng_env);
+            stage.read_signals();
+            let o = stage
+                .rewards
+                .step(out.events, &stage.signals, &mut self.rng_env)
+                .finite(&stage.rewards_id)
+                .map_err(|e| e.to_string())?;
+            stage.env.observe(&mut self.obs);
+            stage.env.achieved(&mut self.achieved);
+            to_f32(&self.obs, &mut self.obs32);
+            to_f32(&self.achieved, &mut self.achieved32);
+            length += 1;
+            total += o.reward;
+            let hit = stage.reach_bit.is_some_and(|b| out.events.has(b));
+            reached |= hit;
+            self.step += 1;
+            self.sink.event(&self.id, &Event::Step { step: self.step });
+            self.evaluate_due()?;
+            if self.step >= self.budget || (hit && !grows) {
+                break;
+            }
+        }
+        if let Some(planner) = self.planner.as_mut() {
+            let change = planner.finish(task, self.learner.as_mut());
+            if change.any() {
+                let g = planner.graph();
+                self.sink.event(
+                    &self.id,
+                    &Event::Graph {
+                        step: self.step,
+                        nodes: g.node_count(),
+                        edges: g.edge_count(),
+                        finite_edges: g.finite_edge_count(),
+                    },
+                );
+            }
+        }
+        self.end_episode("plan", length, total, reached);
+        Ok(())
+    }
+
+    /// The policy is final: the planner fixes its distance and builds its
+    /// first graph. PO-RGL's nodes are goals drawn from the env's own goal
+    /// distribution (uniform over free space) on a stream of their own.
+    fn prepare_planner(&mut self, scratch: &mut Stage, seed: u64) -> Result<(), String> {
+        let Some(planner) = self.planner.as_mut() else {
+            return Ok(());
+        };
+        let mut rng = stream(seed, 5);
+        let wanted = if planner.kind() == crate::plan::Kind::PoRgl {
+            planner.settings().nodes
+        } else {
+            0
+        };
+        let mut uniform = Vec::with_capacity(wanted * self.goal.len());
+        let mut g = vec![0.0; self.goal.len()];
+        for _ in 0..wanted {
+            scratch.env.reset(&mut rng);
+            scratch.env.goal(&mut g);
+            uniform.extend(g.iter().map(|&x| x as f32));
+        }
+        planner
+            .prepare(self.learner.as_mut(), &uniform)
+            .map_err(|e| format!("preparing the planner: {e}"))?;
+        let g = planner.graph();
+        self.sink.event(
+            &self.id,
+            &Event::Graph {
+                step: self.step,
+                nodes: g.node_count(),
+                edges: g.edge_count(),
+                finite_edges: g.finite_edge_count(),
+            },
+        );
         Ok(())
     }
 
@@ -265,21 +430,57 @@ impl Trainer<'_> {
     }
 
     fn evaluate_due(&mut self) -> Result<(), String> {
+        let mut evaluated = false;
         for k in 0..self.metrics.len() {
             let (every, metric) = self.metrics[k];
             if self.step % every == 0 {
                 let value = self.evaluate(metric)?;
-                if let Some(label) = &self.progress {
-                    eprintln!("{label} step {:>8}: {} {value:.3}", self.step, metric.name);
+                self.record(&metric.name, value);
+                evaluated = true;
+            }
+        }
+        if let Some(p) = &self.planner {
+            let g = p.graph();
+            let stats = [
+                ("nodes", g.node_count()),
+                ("edges", g.edge_count()),
+                ("finite_edges", g.finite_edge_count()),
+            ];
+            if evaluated {
+                for (name, n) in stats {
+                    self.record(name, n as f64);
                 }
-                self.out.evals.push(EvalRow {
+            }
+        }
+        if let Some(p) = &self.planner {
+            if self.snapshot_every.is_some_and(|every| self.step % every == 0) {
+                let g = p.graph();
+                let snapshot = GraphSnapshot {
                     step: self.step,
-                    metric: metric.name.clone(),
-                    value,
-                });
+                    nodes: g.nodes().map(|(_, n)| n.goal.clone()).collect(),
+                    edges: g.edges().map(|(a, b, c)| (a.index(), b.index(), c)).collect(),
+                    plan: self.plan.clone(),
+                };
+                self.out.snapshots.push(snapshot);
             }
         }
         Ok(())
+    }
+
+    fn record(&mut self, metric: &str, value: f64) {
+        self.sink.event(
+            &self.id,
+            &Event::Metric {
+                step: self.step,
+                metric,
+                value,
+            },
+        );
+        self.out.evals.push(EvalRow {
+            step: self.step,
+            metric: metric.to_string(),
+            value,
+        });
     }
 
     /// One greedy episode in the evaluation env: whether the goal was
@@ -298,11 +499,29 @@ impl Trainer<'_> {
         to_f32(&goal, &mut goal32);
         let mut reached = false;
         rewards.clear();
+        // With a planner the policy pursues its subgoals; the env keeps the
+        // test goal, so its events say when that is reached, and only the
+        // planner gives up (its steps per subgoal), not the env's time limit.
+        let mut task = None;
+        let (mut achieved, mut achieved32) = (vec![0.0; goal.len()], vec![0f32; goal.len()]);
+        let mut target = goal32.clone();
+        if let Some(p) = self.planner.as_mut() {
+            stage.env.achieved(&mut achieved);
+            to_f32(&achieved, &mut achieved32);
+            task = Some(p.begin(&achieved32, Some(&goal32), false, self.learner.as_mut()));
+        }
         loop {
             stage.env.observe(&mut obs);
             to_f32(&obs, &mut obs32);
+            if let (Some(p), Some(task)) = (self.planner.as_mut(), task.as_mut()) {
+                stage.env.achieved(&mut achieved);
+                to_f32(&achieved, &mut achieved32);
+                if p.next(task, &achieved32, &mut target, self.learner.as_mut()).is_none() {
+                    return Ok(reached);
+                }
+            }
             self.learner
-                .act(&obs32, &goal32, false, &mut self.rng_eval, &mut chosen);
+                .act(&obs32, &target, false, &mut self.rng_eval, &mut chosen);
             let action = match self.space {
                 ActionSpace::Discrete(_) => Action::Discrete(chosen.discrete),
                 ActionSpace::Continuous(_) => Action::Continuous(&chosen.continuous),
@@ -316,7 +535,11 @@ impl Trainer<'_> {
                 .map_err(|e| e.to_string())?;
             rewards.push(o.reward);
             reached |= stage.reach_bit.is_some_and(|b| out.events.has(b));
-            if o.end || out.truncated {
+            let over = match task {
+                Some(_) => reached,
+                None => out.truncated,
+            };
+            if o.end || over {
                 return Ok(reached);
             }
         }
@@ -377,16 +600,36 @@ fn curriculum_of(c: &Component) -> Result<Curriculum, String> {
 }
 
 /// Run one job; the learner comes back too when it could be built.
-pub(crate) fn run_job(spec: &Spec, job: &Job, opts: &RunOptions) -> (JobOutput, Option<Box<dyn Learner>>) {
+pub(crate) fn run_job(
+    spec: &Spec,
+    job: &Job,
+    opts: &RunOptions,
+    sink: &dyn super::Sink,
+) -> (JobOutput, Option<Box<dyn Learner>>) {
     let mut out = JobOutput {
+        experiment: job.experiment.clone(),
+        env: job.env.clone(),
         agent: job.label.clone(),
         seed: job.seed,
         ..JobOutput::default()
     };
+    let id = super::JobId {
+        agent: &job.label,
+        seed: job.seed,
+    };
+    let budget = spec.experiments.get(&job.experiment).map_or(0, |e| e.budget_steps);
+    sink.event(&id, &Event::Start { budget });
     let mut learner = None;
-    if let Err(e) = run_inner(spec, job, opts, &mut out, &mut learner) {
+    if let Err(e) = run_inner(spec, job, opts, sink, &mut out, &mut learner) {
         out.error = Some(e);
     }
+    sink.event(
+        &id,
+        &Event::End {
+            steps: out.steps,
+            error: out.error.as_deref(),
+        },
+    );
     (out, learner)
 }
 
@@ -394,6 +637,7 @@ fn run_inner(
     spec: &Spec,
     job: &Job,
     opts: &RunOptions,
+    sink: &dyn super::Sink,
     out: &mut JobOutput,
     keep: &mut Option<Box<dyn Learner>>,
 ) -> Result<(), String> {
@@ -451,6 +695,33 @@ fn run_inner(
             _ => None,
         })
         .collect();
+    let snapshot_every = exp
+        .schedules
+        .iter()
+        .find(|s| matches!(s.action, spec::Action::SnapshotGraph) && s.every_steps > 0)
+        .map(|s| s.every_steps);
+    let planner = match &agent.planner {
+        Some(c) => {
+            let mut p = build::planner(
+                &job.agent,
+                c,
+                component,
+                spaces.goal_dim(),
+                main.env.reach_threshold(),
+                job.seed,
+            )
+            .map_err(|e| e.to_string())?;
+            // P̄(g): an observation of the env with its goal entries set to g
+            let mut scratch = Stage::new(spec, &exp.env, &rewards, &rewards_id, &mut worlds)?;
+            scratch.env.reset(&mut stream(job.seed, 6));
+            let mut obs = vec![0.0; spaces.observation_dim()];
+            scratch.env.observe(&mut obs);
+            let template: Vec<f32> = obs.iter().map(|&x| x as f32).collect();
+            p.set_template(&template, &scratch.env.goal_dims());
+            Some(p)
+        }
+        None => None,
+    };
     let (obs, goal) = (spaces.observation_dim(), spaces.goal_dim());
     let space = spaces.action;
     let mut t = Trainer {
@@ -458,6 +729,14 @@ fn run_inner(
         space,
         eval,
         metrics,
+        snapshot_every,
+        planner,
+        plan: Vec::new(),
+        sink,
+        id: super::JobId {
+            agent: &job.label,
+            seed: job.seed,
+        },
         budget: exp.budget_steps,
         step: 0,
         episode: 0,
@@ -465,7 +744,6 @@ fn run_inner(
         rng_env: stream(job.seed, 2),
         rng_eval: stream(job.seed, 3),
         out,
-        progress: opts.progress.then(|| format!("{} seed {}", job.label, job.seed)),
         obs: vec![0.0; obs],
         goal: vec![0.0; goal],
         achieved: vec![0.0; goal],
@@ -479,6 +757,7 @@ fn run_inner(
     let result = (|| -> Result<(), String> {
         t.evaluate_due()?;
         if let Some(pre) = &agent.pretrain {
+            t.phase("pretrain");
             let mut stage = Stage::new(spec, &pre.env, &rewards, &rewards_id, &mut worlds)?;
             let pspaces = build::spaces(stage.env.as_ref());
             if pspaces != spaces {
@@ -499,12 +778,23 @@ fn run_inner(
                 t.episode(&mut stage, "pretrain", curriculum.as_mut())?;
             }
         }
-        // frozen after pretraining, or from the start for a loaded policy
-        if agent.freeze {
+        // frozen after pretraining, or from the start for a loaded policy;
+        // planners use the policy as it is after pretraining
+        if agent.freeze || t.planner.is_some() {
             t.learner.set_frozen(true);
         }
-        while t.step < t.budget {
-            t.episode(&mut main, "train", None)?;
+        if t.planner.is_some() {
+            let mut scratch = Stage::new(spec, &exp.env, &rewards, &rewards_id, &mut worlds)?;
+            t.prepare_planner(&mut scratch, job.seed)?;
+            t.phase("plan");
+            while t.step < t.budget {
+                t.plan_episode(&mut main)?;
+            }
+        } else {
+            t.phase("train");
+            while t.step < t.budget {
+                t.episode(&mut main, "train", None)?;
+            }
         }
         Ok(())
     })();

@@ -9,13 +9,16 @@
 //! including the rows of a job that failed part-way.
 
 mod csv;
+pub mod events;
 mod job;
+mod plots;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-pub use job::{Curriculum, EpisodeRow, EvalRow, JobOutput};
+pub use events::{Event, JobId, Sink};
+pub use job::{Curriculum, EpisodeRow, EvalRow, GraphSnapshot, JobOutput};
 
 use crate::spec::Spec;
 
@@ -30,8 +33,28 @@ pub struct RunOptions {
     pub base_dir: PathBuf,
     /// Jobs run at once (default: the machine's cores).
     pub jobs: usize,
-    /// Print a progress line per evaluation to stderr.
+    /// Report progress on stderr: a bar per job on a terminal, log lines otherwise.
     pub progress: bool,
+    /// Run these seeds instead of the experiment's `seeds:`.
+    pub seeds: Option<Vec<u64>>,
+    /// Draw the plots (PNG and SVG) next to the CSV files.
+    pub plots: bool,
+}
+
+impl RunOptions {
+    /// Defaults for a script in `base_dir`: no output override, progress
+    /// off, one job per core, plots on.
+    pub fn new(base_dir: impl Into<PathBuf>) -> RunOptions {
+        RunOptions {
+            output: None,
+            save: None,
+            base_dir: base_dir.into(),
+            jobs: crate::learn::threads::cores(),
+            progress: false,
+            seeds: None,
+            plots: true,
+        }
+    }
 }
 
 /// What a run produced.
@@ -74,22 +97,16 @@ pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError>
             .agents
             .get(agent)
             .ok_or_else(|| RunError(format!("experiment `{id}` names agent `{agent}`, which the spec lacks")))?;
-        if let Some(planner) = &a.planner {
-            return Err(RunError(format!(
-                "agent `{agent}` plans with `{}`, but this version of reach runs only agents without \
-                 `planner:` (flat learners); run an experiment whose agents have no planner",
-                planner.name
-            )));
-        }
         if let Some(order) = &a.order {
             return Err(RunError(format!(
                 "agent `{agent}` orders targets with `{}`, which this build of reach cannot run yet",
                 order.name
             )));
         }
-        for &seed in &exp.seeds {
+        for &seed in opts.seeds.as_ref().unwrap_or(&exp.seeds) {
             jobs.push(job::Job {
                 experiment: id.to_string(),
+                env: exp.env.clone(),
                 agent: agent.clone(),
                 label: label(&exp.agents, agent),
                 seed,
@@ -107,8 +124,22 @@ pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError>
             .map_err(|e| RunError(format!("cannot write to the output directory {}: {e}", dir.display())))?;
     }
 
+    let mut files = Vec::new();
+    if let Some(dir) = &output {
+        // the exact spec run, so that `reach run DIR/spec.ron` repeats it
+        files.push(csv::write_spec(dir, &spec_of_run(spec, id, opts))?);
+    }
+    let progress = events::Progress::new();
+    let sink: &dyn Sink = if !opts.progress {
+        &events::Quiet
+    } else if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        &progress
+    } else {
+        &events::Lines
+    };
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, JobOutput)>> = Mutex::new(Vec::new());
+    let write_fault: Mutex<Option<RunError>> = Mutex::new(None);
     let workers = opts.jobs.max(1).min(jobs.len().max(1));
     std::thread::scope(|s| {
         for _ in 0..workers {
@@ -116,22 +147,37 @@ pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError>
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(j) = jobs.get(k) else { break };
                 // a panic (a bug) fails its job, not the run and its results
-                let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job::run_job(spec, j, opts).0))
-                    .unwrap_or_else(|p| {
-                        let what = p
-                            .downcast_ref::<&str>()
-                            .map(|s| s.to_string())
-                            .or_else(|| p.downcast_ref::<String>().cloned())
-                            .unwrap_or_default();
-                        JobOutput {
-                            agent: j.label.clone(),
-                            seed: j.seed,
-                            error: Some(format!("internal error (please report it): {what}")),
-                            ..JobOutput::default()
-                        }
-                    });
+                let out =
+                    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job::run_job(spec, j, opts, sink).0))
+                        .unwrap_or_else(|p| {
+                            let what = p
+                                .downcast_ref::<&str>()
+                                .map(|s| s.to_string())
+                                .or_else(|| p.downcast_ref::<String>().cloned())
+                                .unwrap_or_default();
+                            JobOutput {
+                                experiment: j.experiment.clone(),
+                                env: j.env.clone(),
+                                agent: j.label.clone(),
+                                seed: j.seed,
+                                error: Some(format!("internal error (please report it): {what}")),
+                                ..JobOutput::default()
+                            }
+                        });
                 if let Ok(mut r) = results.lock() {
                     r.push((k, out));
+                    // Rewrite the tables after every job: a killed run keeps
+                    // complete files with every finished job.
+                    if let Some(dir) = &output {
+                        let mut done: Vec<&(usize, JobOutput)> = r.iter().collect();
+                        done.sort_by_key(|(k, _)| *k);
+                        let outs: Vec<&JobOutput> = done.iter().map(|(_, o)| o).collect();
+                        if let Err(e) = csv::write_all(dir, &outs) {
+                            if let Ok(mut f) = write_fault.lock() {
+                                f.get_or_insert(e);
+                            }
+                        }
+                    }
                 }
             });
         }
@@ -151,9 +197,32 @@ pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError>
         report.jobs.push(out);
     }
     if let Some(dir) = &output {
-        report.files = csv::write_all(dir, &report.jobs)?;
+        let outs: Vec<&JobOutput> = report.jobs.iter().collect();
+        files.extend(csv::write_all(dir, &outs)?);
+        if let Some(e) = write_fault.into_inner().ok().flatten() {
+            // the last write succeeded, so the files are complete; say what failed before
+            report.errors.push(format!("an intermediate write failed: {e}"));
+        }
+        if opts.plots {
+            match plots::draw(spec, id, dir, &report.jobs) {
+                Ok(mut drawn) => files.append(&mut drawn),
+                Err(e) => report.errors.push(format!("plots: {e}")),
+            }
+        }
     }
+    report.files = files;
     Ok(report)
+}
+
+/// The spec of one run: experiment `id` alone (with the seeds run), and
+/// everything else the spec holds.
+fn spec_of_run(spec: &Spec, id: &str, opts: &RunOptions) -> Spec {
+    let mut run = spec.clone();
+    run.experiments.retain(|k, _| k == id);
+    if let (Some(exp), Some(seeds)) = (run.experiments.get_mut(id), &opts.seeds) {
+        exp.seeds = seeds.clone();
+    }
+    run
 }
 
 /// An agent's name in results: `dqn_her` for `std::agents::dqn_her`,
@@ -187,11 +256,12 @@ pub fn train(
     }
     let j = job::Job {
         experiment: id.to_string(),
+        env: exp.env.clone(),
         agent: agent.to_string(),
         label: label(&exp.agents, agent),
         seed,
     };
-    match job::run_job(spec, &j, opts) {
+    match job::run_job(spec, &j, opts, &events::Quiet) {
         (out, Some(learner)) if out.error.is_none() => Ok((out, learner)),
         (out, _) => Err(RunError(
             out.error.unwrap_or_else(|| "the job produced no learner".into()),

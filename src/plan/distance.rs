@@ -1,0 +1,112 @@
+//! Distances between goals, measured with what the agent learned.
+//!
+//! - [`ValueDistance`] is RGL's d^π(g, g') = (V_max − V^π(P̄(g), g')) /
+//!   (V_max − V_min): the learner's batched V(s, g) at a state whose goal
+//!   dimensions are g. With rewards of −1 per step and 0 on reaching,
+//!   V_max = 0; V_max − V_min is the largest distance the policy estimated
+//!   between the start and the goal of a pretraining episode it completed
+//!   (the reference code's normalisation), so d^π ∈ [0, 1] where the policy
+//!   was trained. SoRB and SGM read the same values as a number of steps
+//!   instead: V = −(1 − γ^k)/(1 − γ) gives k = ln(1 + (1 − γ)V)/ln γ.
+//! - [`TcDistance`] is TC-RGL's temporal-correlation score.
+
+use super::graph::Distance;
+use crate::learn::agent::Learner;
+use crate::learn::tc::TcNet;
+
+/// How raw values become distances.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Scale {
+    /// d = −V / norm, at least 0.
+    Normalised { norm: f32 },
+    /// Predicted steps to the goal under discount `gamma`.
+    Steps { gamma: f32 },
+}
+
+impl Scale {
+    #[inline]
+    pub fn apply(self, v: f32) -> f32 {
+        match self {
+            Scale::Normalised { norm } => (-v / norm).max(0.0),
+            Scale::Steps { gamma } => {
+                // the most negative value the discount allows is −1/(1 − γ)
+                let x = (1.0 + (1.0 - gamma) * v.min(0.0)).max(1e-6);
+                x.ln() / gamma.ln()
+            }
+        }
+    }
+}
+
+/// d^π from a learner's values.
+pub struct ValueDistance<'a> {
+    pub learner: &'a mut dyn Learner,
+    /// An observation of the env; its goal dimensions are overwritten by g.
+    pub template: &'a [f32],
+    /// Which observation entries make up P(s).
+    pub goal_dims: &'a [usize],
+    pub scale: Scale,
+}
+
+impl Distance for ValueDistance<'_> {
+    fn distances(&mut self, from: &[f32], to: &[f32], n: usize, out: &mut [f32]) {
+        let (od, gd) = (self.template.len(), self.goal_dims.len());
+        let mut obs = Vec::with_capacity(n * od);
+        for k in 0..n {
+            obs.extend_from_slice(self.template);
+            let row = &mut obs[k * od..];
+            for (j, &d) in self.goal_dims.iter().enumerate() {
+                row[d] = from[k * gd + j];
+            }
+        }
+        self.learner.values(&obs, &to[..n * gd], n, &mut out[..n]);
+        for o in &mut out[..n] {
+            *o = self.scale.apply(*o);
+        }
+    }
+}
+
+/// TC-RGL's learned score that two goals are far apart in time, shifted
+/// and scaled as d^π is so that d(g, g) = 0 and d ≤ 1: with s the network's
+/// score, d = max(0, s(g' − g) − s(0)) / (1 − s(0)). Without the shift,
+/// the score of a zero displacement is well above 0 (the policy's
+/// trajectories revisit states, so both labels see small displacements)
+/// and every visited state would become a node.
+pub struct TcDistance<'a>(pub &'a mut TcNet);
+
+impl Distance for TcDistance<'_> {
+    fn distances(&mut self, from: &[f32], to: &[f32], n: usize, out: &mut [f32]) {
+        let gd = from.len() / n.max(1);
+        let zero = vec![0f32; gd];
+        let mut base = [0f32];
+        self.0.distances(&zero, &zero, 1, &mut base);
+        self.0.distances(from, to, n, out);
+        let scale = (1.0 - base[0]).max(1e-6);
+        for o in &mut out[..n] {
+            *o = ((*o - base[0]) / scale).max(0.0);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steps_invert_the_discounted_sum() {
+        let gamma = 0.95f32;
+        let s = Scale::Steps { gamma };
+        for k in [0, 1, 5, 20] {
+            let v = -(1.0 - gamma.powi(k)) / (1.0 - gamma);
+            assert!((s.apply(v) - k as f32).abs() < 1e-3, "k = {k}: {}", s.apply(v));
+        }
+        // values beyond the discount's range stay finite
+        assert!(s.apply(-1e9).is_finite());
+    }
+
+    #[test]
+    fn normalised_distances_are_never_negative() {
+        let s = Scale::Normalised { norm: 10.0 };
+        assert_eq!(s.apply(-5.0), 0.5);
+        assert_eq!(s.apply(0.3), 0.0);
+    }
+}

@@ -1,0 +1,875 @@
+//! The graph planners: RGL (Algorithm 1 of the RGL paper), its variants
+//! PO-RGL and TC-RGL, and the baselines SoRB and SGM.
+//!
+//! A planner is a controller the runtime drives step by step. A *task* is
+//! one env episode: [`Planner::begin`] plans it from the start state (and
+//! the goal, when there is one), [`Planner::next`] is called before every
+//! env step with the current P(s) and answers which goal the policy should
+//! pursue now (or `None`: the planner is done with this episode), and
+//! [`Planner::finish`] learns from what happened. Tasks are values the
+//! caller owns, so an evaluation can run in the middle of a training task.
+//!
+//! What the variants share: a [`ReachGraph`] over goal-space waypoints,
+//! shortest paths computed once per task, subgoals that count as reached
+//! within `eta_reach` of P(s) (goal-space distance, the reference code's
+//! `tolerance_radius`), `reach_steps` steps per subgoal. They differ in
+//! where nodes come from and what a training task does:
+//!
+//! | kind | nodes | training task | distance |
+//! | --- | --- | --- | --- |
+//! | RGL | the start, then `grow` from exploration | node on reset, count-based exploration node, follow the plan (a failed edge becomes +∞), explore `explore_steps` steps towards random goals within `explore_range`, grow | d^π |
+//! | PO-RGL | `nodes` goals drawn uniformly over free space, edges below `eta_edge` | reach the env's goal through the graph, prune failed edges | d^π |
+//! | TC-RGL | as RGL | as RGL | temporal-correlation network |
+//! | SoRB | `nodes` states drawn from everything the agent visited in pretraining, edges up to `max_edge` steps | reach the env's goal; the graph is fixed | V in steps |
+//! | SGM | as SoRB, then nodes merged by two-way consistency (`prune`) | reach the env's goal; failed edges removed (cleanup) | V in steps |
+
+use petgraph::graph::NodeIndex;
+use rand::{Rng as _, SeedableRng};
+
+use super::distance::{Scale, TcDistance, ValueDistance};
+use super::graph::{Distance, GrowRule, ReachGraph};
+use crate::env::Rng;
+use crate::learn::agent::{LearnError, Learner};
+use crate::learn::tc::TcNet;
+
+/// Which planner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Rgl,
+    PoRgl,
+    TcRgl,
+    Sorb,
+    Sgm,
+}
+
+impl Kind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Rgl => "rgl",
+            Kind::PoRgl => "po_rgl",
+            Kind::TcRgl => "tc_rgl",
+            Kind::Sorb => "sorb",
+            Kind::Sgm => "sgm",
+        }
+    }
+
+    /// Whether training tasks explore and grow the graph.
+    fn grows(self) -> bool {
+        matches!(self, Kind::Rgl | Kind::TcRgl)
+    }
+
+    /// Whether a failed traversal prunes its edge.
+    fn prunes(self) -> bool {
+        !matches!(self, Kind::Sorb)
+    }
+}
+
+/// The temporal-correlation network of TC-RGL.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TcSettings {
+    pub hidden: Vec<usize>,
+    pub lr: f64,
+    pub batch: usize,
+    pub edge_length: usize,
+    /// Updates after pretraining.
+    pub updates: usize,
+}
+
+/// Every planner parameter (those a kind does not use are ignored).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    pub kind: Kind,
+    /// RGL: a candidate farther than this from every node becomes a node.
+    pub eta_node: f32,
+    /// RGL, PO-RGL: nodes closer than this are linked.
+    pub eta_edge: f32,
+    /// Goal-space distance within which a subgoal counts as reached.
+    pub eta_reach: f32,
+    pub reach_steps: u32,
+    /// Test tasks: how often to replan after a failed subgoal before giving up.
+    pub replans: u32,
+    pub explore_steps: u32,
+    pub explore_range: f32,
+    /// PO-RGL, SoRB, SGM: initial or candidate nodes.
+    pub nodes: usize,
+    /// SGM: two-way consistency threshold, in steps.
+    pub prune: f32,
+    /// SoRB, SGM: the longest edge, in predicted steps.
+    pub max_edge: f32,
+    /// The policy's discount (SoRB, SGM read values as steps).
+    pub gamma: f32,
+    pub tc: Option<TcSettings>,
+}
+
+/// What the policy should do for the next step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Target {
+    /// Pursue the goal written out, greedily.
+    Reach,
+    /// Pursue it with the learner's exploration (RGL's explore phase).
+    Explore,
+}
+
+/// How a task ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    /// Still running.
+    Running,
+    /// A subgoal (or the final goal) was not reached in `reach_steps`.
+    Failed,
+    /// RGL: the exploration node was reached and explored.
+    Explored,
+}
+
+/// One episode's plan and progress.
+#[derive(Clone, Debug)]
+pub struct Task {
+    training: bool,
+    path: Vec<NodeIndex>,
+    /// Index in `path` of the current subgoal; `path.len()` means the final goal.
+    at: usize,
+    steps: u32,
+    goal: Option<Vec<f32>>,
+    explore: Option<Explore>,
+    /// P(s) of the states visited while exploring, row-major.
+    visited: Vec<f32>,
+    outcome: Outcome,
+    /// Test tasks: edges and last nodes that failed in this task, and the replans so far.
+    failed_edges: Vec<(NodeIndex, NodeIndex)>,
+    failed_last: Vec<NodeIndex>,
+    replans: u32,
+}
+
+impl Task {
+    /// The planned waypoints.
+    pub fn path(&self) -> &[NodeIndex] {
+        &self.path
+    }
+
+    pub fn outcome(&self) -> Outcome {
+        self.outcome
+    }
+}
+
+#[derive(Clone, Debug)]
+struct Explore {
+    center: Vec<f32>,
+    target: Vec<f32>,
+    taken: u32,
+}
+
+/// What `finish` changed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Change {
+    pub nodes_added: usize,
+    pub edges_pruned: usize,
+}
+
+impl Change {
+    pub fn any(&self) -> bool {
+        self.nodes_added + self.edges_pruned > 0
+    }
+}
+
+/// A graph planner.
+pub struct Planner {
+    s: Settings,
+    graph: ReachGraph,
+    goal_dim: usize,
+    template: Vec<f32>,
+    goal_dims: Vec<usize>,
+    scale: Scale,
+    tc: Option<TcNet>,
+    rng: Rng,
+    /// Pretraining episodes the policy completed: start observations and goals.
+    success_obs: Vec<f32>,
+    success_goals: Vec<f32>,
+    /// SoRB/SGM: a uniform sample of every P(s) recorded (reservoir).
+    reservoir: Vec<f32>,
+    seen: u64,
+    /// TC-RGL: pretraining trajectories.
+    trajectories: Vec<Vec<f32>>,
+    current: Vec<f32>,
+    prepared: bool,
+    pruned_in_task: usize,
+}
+
+fn euclid(a: &[f32], b: &[f32]) -> f32 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt()
+}
+
+impl Planner {
+    /// A planner for goals of `goal_dim` entries, drawing from `rng` (its own stream).
+    pub fn new(settings: Settings, goal_dim: usize, rng: Rng) -> Planner {
+        let scale = match settings.kind {
+            Kind::Sorb | Kind::Sgm => Scale::Steps { gamma: settings.gamma },
+            _ => Scale::Normalised {
+                norm: 1.0 / (1.0 - settings.gamma).max(1e-6),
+            },
+        };
+        Planner {
+            s: settings,
+            graph: ReachGraph::new(),
+            goal_dim,
+            template: Vec::new(),
+            goal_dims: (0..goal_dim).collect(),
+            scale,
+            tc: None,
+            rng,
+            success_obs: Vec::new(),
+            success_goals: Vec::new(),
+            reservoir: Vec::new(),
+            seen: 0,
+            trajectories: Vec::new(),
+            current: Vec::new(),
+            prepared: false,
+            pruned_in_task: 0,
+        }
+    }
+
+    pub fn kind(&self) -> Kind {
+        self.s.kind
+    }
+
+    pub fn settings(&self) -> &Settings {
+        &self.s
+    }
+
+    pub fn graph(&self) -> &ReachGraph {
+        &self.graph
+    }
+
+    /// The normalisation of d^π (V_max − V_min), once prepared.
+    pub fn scale(&self) -> Scale {
+        self.scale
+    }
+
+    /// A state of the policy's training (pretraining, or flat training
+    /// before the planner takes over): `first` marks an episode's start.
+    pub fn record(&mut self, achieved: &[f32], first: bool) {
+        match self.s.kind {
+            Kind::Sorb | Kind::Sgm => {
+                self.seen += 1;
+                let cap = self.s.nodes;
+                if self.reservoir.len() < cap * self.goal_dim {
+                    self.reservoir.extend_from_slice(achieved);
+                } else {
+                    let k = self.rng.random_range(0..self.seen) as usize;
+                    if k < cap {
+                        self.reservoir[k * self.goal_dim..(k + 1) * self.goal_dim].copy_from_slice(achieved);
+                    }
+                }
+            }
+            Kind::TcRgl => {
+                if first && !self.current.is_empty() {
+                    self.trajectories.push(std::mem::take(&mut self.current));
+                }
+                self.current.extend_from_slice(achieved);
+            }
+            Kind::Rgl | Kind::PoRgl => {}
+        }
+    }
+
+    /// A pretraining episode that reached its goal, from observation `start`.
+    pub fn record_success(&mut self, start: &[f32], goal: &[f32]) {
+        self.success_obs.extend_from_slice(start);
+        self.success_goals.extend_from_slice(goal);
+    }
+
+    /// How states are made from goals (P̄): `template` is an observation
+    /// of the env whose entries `goal_dims` are overwritten by the goal.
+    pub fn set_template(&mut self, template: &[f32], goal_dims: &[usize]) {
+        self.template = template.to_vec();
+        self.goal_dims = goal_dims.to_vec();
+    }
+
+    /// The policy is final: fix the distance and build the initial graph.
+    /// `uniform` holds goals drawn uniformly over free space (PO-RGL's nodes).
+    pub fn prepare(&mut self, learner: &mut dyn Learner, uniform: &[f32]) -> Result<(), LearnError> {
+        if let Scale::Normalised { norm } = self.scale {
+            let n = self.success_goals.len() / self.goal_dim.max(1);
+            if n > 0 {
+                let mut v = vec![0f32; n];
+                learner.values(&self.success_obs, &self.success_goals, n, &mut v);
+                let widest = v.iter().map(|x| -x).fold(0f32, f32::max);
+                if widest.is_finite() && widest > 0.0 {
+                    self.scale = Scale::Normalised { norm: widest };
+                } else {
+                    self.scale = Scale::Normalised { norm };
+                }
+            }
+        }
+        if let (Kind::TcRgl, Some(tc)) = (self.s.kind, &self.s.tc) {
+            let mut net = TcNet::new(
+                self.goal_dim,
+                &tc.hidden,
+                tc.lr,
+                tc.batch,
+                tc.edge_length,
+                &mut self.rng,
+            )?;
+            if !self.current.is_empty() {
+                self.trajectories.push(std::mem::take(&mut self.current));
+            }
+            for t in &self.trajectories {
+                net.add_trajectory(t);
+            }
+            net.train(tc.updates, &mut self.rng)?;
+            self.tc = Some(net);
+        }
+        match self.s.kind {
+            Kind::PoRgl => {
+                let goals = uniform[..uniform.len().min(self.s.nodes * self.goal_dim)].to_vec();
+                let limit = self.s.eta_edge;
+                self.complete_graph(learner, &goals, |d| d <= limit);
+            }
+            Kind::Sorb => {
+                let goals = self.reservoir.clone();
+                let limit = self.s.max_edge;
+                self.complete_graph(learner, &goals, |d| d <= limit);
+            }
+            Kind::Sgm => {
+                let goals = self.reservoir.clone();
+                self.sparse_graph(learner, &goals);
+            }
+            Kind::Rgl | Kind::TcRgl => {}
+        }
+        self.prepared = true;
+        Ok(())
+    }
+
+    /// Run `f` with the planner's distance.
+    fn with_distance<R>(
+        &mut self,
+        learner: &mut dyn Learner,
+        f: impl FnOnce(&mut ReachGraph, &mut dyn Distance, &Settings) -> R,
+    ) -> R {
+        match &mut self.tc {
+            Some(net) => f(&mut self.graph, &mut TcDistance(net), &self.s),
+            None => {
+                let mut d = ValueDistance {
+                    learner,
+                    template: &self.template,
+                    goal_dims: &self.goal_dims,
+                    scale: self.scale,
+                };
+                f(&mut self.graph, &mut d, &self.s)
+            }
+        }
+    }
+
+    /// Distances between every ordered pair of `goals` (row-major n×n).
+    fn matrix(&mut self, learner: &mut dyn Learner, goals: &[f32]) -> Vec<f32> {
+        let gd = self.goal_dim;
+        let n = goals.len() / gd;
+        let mut out = vec![0f32; n * n];
+        // one row of pairs per call keeps memory at O(n)
+        let mut from = Vec::with_capacity(n * gd);
+        let mut to = Vec::with_capacity(n * gd);
+        for i in 0..n {
+            from.clear();
+            to.clear();
+            for j in 0..n {
+                from.extend_from_slice(&goals[i * gd..(i + 1) * gd]);
+                to.extend_from_slice(&goals[j * gd..(j + 1) * gd]);
+            }
+            self.with_distance(learner, |_, d, _| {
+                d.distances(&from, &to, n, &mut out[i * n..(i + 1) * n])
+            });
+        }
+        out
+    }
+
+    /// Nodes at `goals`, an edge i → j wherever `keep(d(i, j))`.
+    fn complete_graph(&mut self, learner: &mut dyn Learner, goals: &[f32], keep: impl Fn(f32) -> bool) {
+        let gd = self.goal_dim;
+        let n = goals.len() / gd;
+        let d = self.matrix(learner, goals);
+        let ids: Vec<NodeIndex> = (0..n)
+            .map(|i| self.graph.add_node(goals[i * gd..(i + 1) * gd].to_vec()))
+            .collect();
+        for i in 0..n {
+            for j in 0..n {
+                if i != j && keep(d[i * n + j]) {
+                    self.graph.link(ids[i], ids[j], f64::from(d[i * n + j]));
+                }
+            }
+        }
+    }
+
+    /// SGM's graph: candidates merged by two-way consistency, then edges up to `max_edge`.
+    fn sparse_graph(&mut self, learner: &mut dyn Learner, goals: &[f32]) {
+        let gd = self.goal_dim;
+        let n = goals.len() / gd;
+        let d = self.matrix(learner, goals);
+        let kept = two_way_consistent(&d, n, self.s.prune);
+        let ids: Vec<NodeIndex> = kept
+            .iter()
+            .map(|&i| self.graph.add_node(goals[i * gd..(i + 1) * gd].to_vec()))
+            .collect();
+        for (a, &i) in kept.iter().enumerate() {
+            for (b, &j) in kept.iter().enumerate() {
+                if i != j && d[i * n + j] <= self.s.max_edge {
+                    self.graph.link(ids[a], ids[b], f64::from(d[i * n + j]));
+                }
+            }
+        }
+    }
+
+    /// The distance threshold below which a goal is pursued directly.
+    fn direct_limit(&self) -> f32 {
+        match self.s.kind {
+            Kind::Sorb | Kind::Sgm => self.s.max_edge,
+            _ => self.s.eta_edge,
+        }
+    }
+
+    /// Plan a task from P(s₀) = `start`. With a `goal`, the plan leads
+    /// there (evaluation, and the training tasks of PO-RGL, SoRB and SGM);
+    /// without one (RGL and TC-RGL training), the planner adds a node at
+    /// the start when no node is near, selects the least explored node it
+    /// can reach and plans to it, to explore from there.
+    pub fn begin(&mut self, start: &[f32], goal: Option<&[f32]>, training: bool, learner: &mut dyn Learner) -> Task {
+        self.pruned_in_task = 0;
+        let mut task = Task {
+            training,
+            path: Vec::new(),
+            at: 0,
+            steps: 0,
+            goal: goal.map(<[f32]>::to_vec),
+            explore: None,
+            visited: Vec::new(),
+            outcome: Outcome::Running,
+            failed_edges: Vec::new(),
+            failed_last: Vec::new(),
+            replans: 0,
+        };
+        match goal {
+            None => {
+                let grows = self.s.kind.grows();
+                task.path = self.with_distance(learner, |g, d, s| {
+                    let near = g.nearest(start, false, d);
+                    let v0 = match near {
+                        Some((v, dist)) if dist <= s.eta_edge || !grows => v,
+                        _ if grows => g.add_node(start.to_vec()),
+                        _ => return Vec::new(),
+                    };
+                    let target = g.select_exploration_node(v0);
+                    g.shortest_path(v0, target).map(|(_, p)| p).unwrap_or_else(|| vec![v0])
+                });
+            }
+            Some(goal) => task.path = self.route(start, goal, &task, learner),
+        }
+        task
+    }
+
+    /// A path from the node nearest `start` to the node nearest `goal`,
+    /// avoiding what failed earlier in `task`; empty to go straight for the
+    /// goal (it is near, or there is no path).
+    fn route(&mut self, start: &[f32], goal: &[f32], task: &Task, learner: &mut dyn Learner) -> Vec<NodeIndex> {
+        let limit = self.direct_limit();
+        let first_try = task.replans == 0;
+        self.with_distance(learner, |g, d, _| {
+            let mut direct = [0f32];
+            d.distances(start, goal, 1, &mut direct);
+            if (first_try && direct[0] <= limit) || g.node_count() == 0 {
+                return Vec::new();
+            }
+            let (Some((v0, _)), Some((vg, _))) = (
+                g.nearest(start, false, d),
+                g.nearest_except(goal, true, d, &task.failed_last),
+            ) else {
+                return Vec::new();
+            };
+            // d^π saturates with distance, so sums of hops cannot be
+            // compared with one long hop: plan to the node nearest the goal
+            g.shortest_path_avoiding(v0, vg, &task.failed_edges)
+                .map(|(_, p)| p)
+                .unwrap_or_default()
+        })
+    }
+
+    /// A test task failed a subgoal (or its last hop): replan from P(s)
+    /// around the failure, if replans are left. Returns whether it did.
+    fn replan(&mut self, task: &mut Task, achieved: &[f32], learner: &mut dyn Learner) -> bool {
+        let Some(goal) = task.goal.clone() else {
+            return false;
+        };
+        if task.training || task.replans >= self.s.replans {
+            return false;
+        }
+        if task.at >= task.path.len() {
+            // (with no path the goal itself was tried directly: go through the graph now)
+            if let Some(&v) = task.path.last() {
+                task.failed_last.push(v);
+            }
+        } else if task.at > 0 {
+            task.failed_edges.push((task.path[task.at - 1], task.path[task.at]));
+        }
+        task.replans += 1;
+        task.path = self.route(achieved, &goal, task, learner);
+        task.at = 0;
+        task.steps = 0;
+        true
+    }
+
+    /// The goal to pursue from P(s) = `achieved`, written to `goal`, or
+    /// `None` when the task is over.
+    pub fn next(
+        &mut self,
+        task: &mut Task,
+        achieved: &[f32],
+        goal: &mut [f32],
+        learner: &mut dyn Learner,
+    ) -> Option<Target> {
+        if task.outcome != Outcome::Running {
+            return None;
+        }
+        // Exploring (RGL): record the state the last step reached.
+        if task.explore.is_some() {
+            return self.explore_step(task, achieved, goal);
+        }
+        while task.at < task.path.len() {
+            let v = task.path[task.at];
+            if euclid(achieved, &self.graph.node(v).goal) <= self.s.eta_reach {
+                task.at += 1;
+                task.steps = 0;
+                continue;
+            }
+            if task.steps >= self.s.reach_steps {
+                if task.training && task.at > 0 && self.s.kind.prunes() {
+                    self.graph.prune(task.path[task.at - 1], v);
+                    self.pruned_in_task += 1;
+                }
+                if self.replan(task, achieved, learner) {
+                    continue;
+                }
+                task.outcome = Outcome::Failed;
+                return None;
+            }
+            task.steps += 1;
+            goal.copy_from_slice(&self.graph.node(v).goal);
+            return Some(Target::Reach);
+        }
+        if task.goal.is_some() {
+            // The final goal: the env says when it is reached.
+            if task.steps >= self.s.reach_steps {
+                if self.replan(task, achieved, learner) {
+                    return self.next(task, achieved, goal, learner);
+                }
+                task.outcome = Outcome::Failed;
+                return None;
+            }
+            task.steps += 1;
+            goal.copy_from_slice(task.goal.as_deref()?);
+            return Some(Target::Reach);
+        }
+        // RGL: the exploration node is reached (or the plan was empty).
+        let center = match task.path.last() {
+            Some(&v) => self.graph.node(v).goal.clone(),
+            None => achieved.to_vec(),
+        };
+        let target = self.explore_goal(&center);
+        task.explore = Some(Explore {
+            center,
+            target,
+            taken: 0,
+        });
+        self.explore_step(task, achieved, goal)
+    }
+
+    fn explore_step(&mut self, task: &mut Task, achieved: &[f32], goal: &mut [f32]) -> Option<Target> {
+        let (reach, budget) = (self.s.eta_reach, self.s.explore_steps);
+        let ex = task.explore.as_mut()?;
+        if ex.taken > 0 {
+            task.visited.extend_from_slice(achieved);
+        }
+        if ex.taken >= budget {
+            task.outcome = Outcome::Explored;
+            return None;
+        }
+        if euclid(achieved, &ex.target) <= reach {
+            let center = ex.center.clone();
+            ex.target = self.explore_goal(&center);
+        }
+        ex.taken += 1;
+        goal.copy_from_slice(&ex.target);
+        Some(Target::Explore)
+    }
+
+    /// A goal at distance `explore_range` from `center` in a uniformly random direction.
+    fn explore_goal(&mut self, center: &[f32]) -> Vec<f32> {
+        let mut dir: Vec<f32> = (0..center.len())
+            .map(|_| {
+                // Box–Muller: isotropic directions in any dimension
+                let u1: f32 = self.rng.random_range(f32::EPSILON..1.0);
+                let u2: f32 = self.rng.random();
+                (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
+            })
+            .collect();
+        let norm = dir.iter().map(|x| x * x).sum::<f32>().sqrt().max(1e-12);
+        for (d, c) in dir.iter_mut().zip(center) {
+            *d = c + *d / norm * self.s.explore_range;
+        }
+        dir
+    }
+
+    /// The task is over: RGL grows the graph from the explored states.
+    pub fn finish(&mut self, task: Task, learner: &mut dyn Learner) -> Change {
+        let mut change = Change {
+            nodes_added: 0,
+            edges_pruned: std::mem::take(&mut self.pruned_in_task),
+        };
+        if task.training && self.s.kind.grows() && !task.visited.is_empty() {
+            let rule = GrowRule {
+                eta_node: self.s.eta_node,
+                eta_edge: self.s.eta_edge,
+            };
+            let gd = self.goal_dim;
+            change.nodes_added = self.with_distance(learner, |g, d, _| g.grow(&task.visited, gd, rule, d).len());
+        }
+        change
+    }
+
+    pub fn prepared(&self) -> bool {
+        self.prepared
+    }
+}
+
+/// SGM's node merging (Emmons et al. 2020): candidates in order, each kept
+/// unless some kept node is two-way consistent with it, i.e. both
+/// max_w |d(c, w) − d(v, w)| and max_w |d(w, c) − d(w, v)| over the kept
+/// nodes w are at most `tau`. `d` is the n×n distance matrix.
+pub fn two_way_consistent(d: &[f32], n: usize, tau: f32) -> Vec<usize> {
+    let mut kept: Vec<usize> = Vec::new();
+    for c in 0..n {
+        let redundant = kept.iter().any(|&v| {
+            kept.iter()
+                .all(|&w| (d[c * n + w] - d[v * n + w]).abs() <= tau && (d[w * n + c] - d[w * n + v]).abs() <= tau)
+        });
+        if !redundant {
+            kept.push(c);
+        }
+    }
+    kept
+}
+
+/// A planner rng stream of a job seed.
+pub fn planner_rng(seed: u64) -> Rng {
+    let mut r = Rng::seed_from_u64(seed);
+    r.set_stream(4);
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::ActionSpace;
+    use crate::learn::agent::{ActionBuf, Experience, LearnResult, Named, Spaces};
+    use crate::learn::input::Layout;
+
+    /// A policy whose value is minus the straight-line distance: it sees no
+    /// walls, as a TILO value function does not.
+    struct Straight(Spaces);
+
+    impl Learner for Straight {
+        fn algorithm(&self) -> &'static str {
+            "straight"
+        }
+        fn spaces(&self) -> &Spaces {
+            &self.0
+        }
+        fn act(&mut self, _: &[f32], _: &[f32], _: bool, _: &mut Rng, _: &mut ActionBuf) {}
+        fn observe(&mut self, _: &Experience<'_>, _: &mut Rng) -> LearnResult<()> {
+            Ok(())
+        }
+        fn end_episode(&mut self) {}
+        fn values(&mut self, obs: &[f32], goals: &[f32], n: usize, out: &mut [f32]) {
+            for k in 0..n {
+                out[k] = -euclid(&obs[2 * k..2 * k + 2], &goals[2 * k..2 * k + 2]);
+            }
+        }
+        fn updates(&self) -> u64 {
+            0
+        }
+        fn set_frozen(&mut self, _: bool) {}
+        fn frozen(&self) -> bool {
+            true
+        }
+        fn weights(&self) -> Vec<Named> {
+            Vec::new()
+        }
+        fn load_weights(&mut self, _: &[Named]) -> LearnResult<()> {
+            Ok(())
+        }
+    }
+
+    fn straight() -> Straight {
+        Straight(Spaces {
+            layout: Layout::position(2),
+            action: ActionSpace::Discrete(4),
+        })
+    }
+
+    /// Settings where d = Euclidean distance (γ = 0 gives V_max − V_min = 1).
+    fn settings(kind: Kind) -> Settings {
+        Settings {
+            kind,
+            eta_node: 1.0,
+            eta_edge: 6.0,
+            eta_reach: 0.5,
+            reach_steps: 3,
+            replans: 1,
+            explore_steps: 8,
+            explore_range: 4.0,
+            nodes: 2,
+            prune: 0.5,
+            max_edge: 6.0,
+            gamma: 0.0,
+            tc: None,
+        }
+    }
+
+    fn planner(kind: Kind, learner: &mut dyn Learner, uniform: &[f32]) -> Planner {
+        let mut p = Planner::new(settings(kind), 2, planner_rng(0));
+        p.set_template(&[0.0, 0.0], &[0, 1]);
+        p.prepare(learner, uniform).expect("prepare");
+        p
+    }
+
+    /// Drive `task` with P(s) fixed at `at` (the agent is stuck) until the planner stops.
+    fn stuck(p: &mut Planner, task: &mut Task, at: &[f32], learner: &mut dyn Learner) -> usize {
+        let mut goal = [0f32; 2];
+        let mut steps = 0;
+        while p.next(task, at, &mut goal, learner).is_some() {
+            steps += 1;
+            assert!(steps < 100, "the planner never gives up");
+        }
+        steps
+    }
+
+    #[test]
+    fn a_wall_edge_is_pruned_after_one_failed_training_traversal_but_not_by_a_test() {
+        let mut l = straight();
+        // two nodes 5 apart, linked both ways; the goal lies beyond the second
+        let mut p = planner(Kind::PoRgl, &mut l, &[0.0, 0.0, 5.0, 0.0]);
+        let (a, b) = (NodeIndex::new(0), NodeIndex::new(1));
+        assert_eq!(p.graph().cost(a, b), Some(5.0));
+        // a test task from a: the agent is stuck behind a wall the value cannot see
+        let mut test = p.begin(&[0.0, 0.0], Some(&[10.0, 0.0]), false, &mut l);
+        assert_eq!(test.path(), &[a, b]);
+        stuck(&mut p, &mut test, &[0.0, 0.0], &mut l);
+        assert_eq!(test.outcome(), Outcome::Failed);
+        assert_eq!(p.graph().cost(a, b), Some(5.0), "tests do not learn");
+        // the same traversal in training prunes the edge, and only that one
+        let mut train = p.begin(&[0.0, 0.0], Some(&[10.0, 0.0]), true, &mut l);
+        let steps = stuck(&mut p, &mut train, &[0.0, 0.0], &mut l);
+        assert_eq!(steps, 3, "reach_steps steps towards b, then the edge fails");
+        let change = p.finish(train, &mut l);
+        assert_eq!(change.edges_pruned, 1);
+        assert_eq!(p.graph().cost(a, b), Some(f64::INFINITY));
+        assert_eq!(p.graph().cost(b, a), Some(5.0));
+        // with the edge pruned, the plan no longer uses it
+        let again = p.begin(&[0.0, 0.0], Some(&[10.0, 0.0]), false, &mut l);
+        assert!(again.path().is_empty(), "no finite path: straight for the goal");
+    }
+
+    #[test]
+    fn rgl_adds_the_start_explores_at_the_range_and_grows_nodes_with_in_edges() {
+        let mut l = straight();
+        let mut p = planner(Kind::Rgl, &mut l, &[]);
+        assert_eq!(p.graph().node_count(), 0);
+        let mut task = p.begin(&[0.0, 0.0], None, true, &mut l);
+        assert_eq!(p.graph().node_count(), 1, "a node at the first start");
+        // at the start node: exploration begins, towards a goal explore_range away
+        let mut goal = [0f32; 2];
+        assert_eq!(p.next(&mut task, &[0.0, 0.0], &mut goal, &mut l), Some(Target::Explore));
+        assert!((euclid(&goal, &[0.0, 0.0]) - 4.0).abs() < 1e-4, "{goal:?}");
+        // the agent walks along x, one unit per step: it reaches 1, 2, …, 8
+        let mut x = 1.0;
+        while p.next(&mut task, &[x, 0.0], &mut goal, &mut l).is_some() {
+            x += 1.0;
+        }
+        assert_eq!(task.outcome(), Outcome::Explored);
+        assert_eq!(x, 8.0, "explore_steps steps in all");
+        let change = p.finish(task, &mut l);
+        // candidates 1..8: a node wherever the nearest is more than eta_node = 1 away
+        let xs: Vec<f32> = p.graph().nodes().map(|(_, n)| n.goal[0]).collect();
+        assert_eq!(xs, vec![0.0, 2.0, 4.0, 6.0, 8.0]);
+        assert_eq!(change.nodes_added, 4);
+        for (v, _) in p.graph().nodes().skip(1) {
+            assert!(!p.graph().predecessors(v).is_empty(), "node {v:?} has no in-edge");
+        }
+        // the next task starts at the node of the start and picks a node never explored
+        let next = p.begin(&[0.0, 0.0], None, true, &mut l);
+        assert_eq!(p.graph().node_count(), 5, "the start is near a node: none added");
+        assert_eq!(next.path().first(), Some(&NodeIndex::new(0)));
+        assert_eq!(
+            next.path().last(),
+            Some(&NodeIndex::new(1)),
+            "least explored, lowest index"
+        );
+    }
+
+    #[test]
+    fn a_failed_last_hop_in_a_test_replans_to_another_node() {
+        let mut l = straight();
+        // b is nearest the goal but (say) behind a wall; c is the other way round
+        let mut p = planner(Kind::PoRgl, &mut l, &[0.0, 0.0, 5.0, 0.0]);
+        let mut task = p.begin(&[0.0, 0.0], Some(&[9.0, 0.0]), false, &mut l);
+        let mut goal = [0f32; 2];
+        // a is reached at once: on to b
+        assert_eq!(p.next(&mut task, &[0.0, 0.0], &mut goal, &mut l), Some(Target::Reach));
+        assert_eq!(goal, [5.0, 0.0]);
+        // reach b, then get stuck on the last hop
+        let mut replanned = false;
+        for _ in 0..20 {
+            if p.next(&mut task, &[5.0, 0.0], &mut goal, &mut l).is_none() {
+                break;
+            }
+            replanned |= task.replans > 0;
+        }
+        assert!(replanned, "one replan was allowed");
+        assert_eq!(task.outcome(), Outcome::Failed);
+        assert_eq!(task.failed_last, vec![NodeIndex::new(1)]);
+    }
+
+    #[test]
+    fn two_way_consistency_merges_interchangeable_candidates_only() {
+        // 0 and 1 are interchangeable (same distances to everything); 2 is far from both
+        let d = [
+            0.0, 0.2, 5.0, //
+            0.2, 0.0, 5.1, //
+            5.0, 5.1, 0.0,
+        ];
+        assert_eq!(two_way_consistent(&d, 3, 0.5), vec![0, 2]);
+        assert_eq!(two_way_consistent(&d, 3, 0.05), vec![0, 1, 2]);
+    }
+
+    #[test]
+    fn steps_planners_read_values_as_steps_and_link_up_to_max_edge() {
+        let mut l = straight();
+        let mut p = Planner::new(
+            Settings {
+                gamma: 0.9,
+                max_edge: 3.0,
+                nodes: 3,
+                ..settings(Kind::Sorb)
+            },
+            2,
+            planner_rng(0),
+        );
+        p.set_template(&[0.0, 0.0], &[0, 1]);
+        // the reservoir keeps a uniform sample of what was visited
+        for k in 0..3 {
+            p.record(&[2.0 * k as f32, 0.0], k == 0);
+        }
+        p.prepare(&mut l, &[]).expect("prepare");
+        assert_eq!(p.graph().node_count(), 3);
+        // V = −2 at distance 2 is k = ln(1 − 0.1·2)/ln 0.9 ≈ 2.1 steps; V = −4 is 4.8 steps
+        let (a, b, c) = (NodeIndex::new(0), NodeIndex::new(1), NodeIndex::new(2));
+        assert!(p.graph().cost(a, b).is_some_and(|k| (k - 2.118).abs() < 0.01));
+        assert!(p.graph().cost(a, c).is_none(), "4.8 steps > max_edge");
+        assert!(p.graph().cost(b, c).is_some());
+    }
+}

@@ -1,0 +1,157 @@
+//! The plots of a run, drawn from its results: each evaluation metric
+//! against interactions (mean ± std over seeds, one line per agent,
+//! pretraining marked), a planner's graph size against interactions, and
+//! the graph snapshots over the maze.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use super::JobOutput;
+use crate::render::plot::{curves, CurvePlot, Series};
+use crate::render::{self, Edge, Graph, Options, Scene};
+use crate::spec::{self, Spec};
+use crate::world::Point;
+
+const GRAPH_STATS: [(&str, &str); 3] = [("nodes", "nodes"), ("edges", "edges"), ("finite_edges", "finite edges")];
+
+/// Where each agent's policy phase ends: the mean over seeds of the step
+/// its `plan` or `train` phase began, for agents that pretrained.
+fn pretraining_marks(jobs: &[JobOutput]) -> Vec<(String, u64)> {
+    let mut ends: BTreeMap<&str, Vec<u64>> = BTreeMap::new();
+    let mut order: Vec<&str> = Vec::new();
+    for j in jobs {
+        if !j.phases.iter().any(|(p, _)| *p == "pretrain") {
+            continue;
+        }
+        if let Some((_, step)) = j.phases.iter().find(|(p, _)| *p != "pretrain") {
+            if !order.contains(&j.agent.as_str()) {
+                order.push(&j.agent);
+            }
+            ends.entry(&j.agent).or_default().push(*step);
+        }
+    }
+    order
+        .into_iter()
+        .filter_map(|a| {
+            let s = ends.get(a)?;
+            Some((
+                format!("{a} pretraining"),
+                s.iter().sum::<u64>() / s.len().max(1) as u64,
+            ))
+        })
+        .collect()
+}
+
+/// Agents in experiment order with their rows of `metric`.
+fn series(jobs: &[JobOutput], metric: &str, label: impl Fn(&str) -> String) -> Vec<Series> {
+    let mut out: Vec<Series> = Vec::new();
+    for j in jobs {
+        let points = j
+            .evals
+            .iter()
+            .filter(|e| e.metric == metric)
+            .map(|e| (j.seed, e.step, e.value));
+        let name = label(&j.agent);
+        match out.iter_mut().find(|s| s.label == name) {
+            Some(s) => s.points.extend(points),
+            None => out.push(Series {
+                label: name,
+                points: points.collect(),
+            }),
+        }
+    }
+    out.retain(|s| !s.points.is_empty());
+    out
+}
+
+/// Draw every plot of experiment `id` into `dir`; returns the files written.
+pub(super) fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec<PathBuf>, String> {
+    let mut files = Vec::new();
+    let marks = pretraining_marks(jobs);
+    let mut metrics: Vec<&str> = Vec::new();
+    for j in jobs {
+        for e in &j.evals {
+            let graph_stat = GRAPH_STATS.iter().any(|(m, _)| *m == e.metric);
+            if !graph_stat && !metrics.contains(&e.metric.as_str()) {
+                metrics.push(&e.metric);
+            }
+        }
+    }
+    for metric in metrics {
+        let plot = CurvePlot {
+            title: format!("{id}: {metric}"),
+            x_label: "interactions".into(),
+            y_label: metric.replace('_', " "),
+            series: series(jobs, metric, str::to_string),
+            marks: marks.clone(),
+            y_range: matches!(metric, "accuracy" | "goal_rate").then_some((0.0, 1.0)),
+            log_y: false,
+        };
+        for ext in ["png", "svg"] {
+            let path = dir.join(format!("{metric}.{ext}"));
+            curves(&plot, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+            files.push(path);
+        }
+    }
+    let mut size = Vec::new();
+    for (metric, name) in GRAPH_STATS {
+        size.extend(series(jobs, metric, |a| format!("{a} {name}")));
+    }
+    if !size.is_empty() {
+        let plot = CurvePlot {
+            title: format!("{id}: graph size"),
+            x_label: "interactions".into(),
+            y_label: "count".into(),
+            series: size,
+            marks: Vec::new(),
+            y_range: None,
+            log_y: true,
+        };
+        for ext in ["png", "svg"] {
+            let path = dir.join(format!("graph_size.{ext}"));
+            curves(&plot, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+            files.push(path);
+        }
+    }
+    let env = spec.experiments.get(id).map(|e| e.env.as_str()).unwrap_or_default();
+    if let Some((maze, frame)) = crate::build::maze_of(spec, env) {
+        let (w, h) = (f64::from(maze.width), f64::from(maze.height));
+        for j in jobs {
+            for snap in &j.snapshots {
+                let nodes = snap
+                    .nodes
+                    .iter()
+                    .map(|g| {
+                        let p = frame.from_frame(
+                            Point::new(f64::from(g[0]), f64::from(g.get(1).copied().unwrap_or(0.0))),
+                            w,
+                            h,
+                        );
+                        spec::Point { x: p.x, y: p.y }
+                    })
+                    .collect();
+                let edges = snap
+                    .edges
+                    .iter()
+                    .map(|&(from, to, cost)| Edge {
+                        from,
+                        to,
+                        failed: !cost.is_finite(),
+                    })
+                    .collect();
+                let mut scene = Scene::new(maze.clone());
+                scene.graph = Some(Graph {
+                    nodes,
+                    edges,
+                    plan: snap.plan.clone(),
+                });
+                let graphs = dir.join("graphs");
+                std::fs::create_dir_all(&graphs).map_err(|e| format!("{}: {e}", graphs.display()))?;
+                let path = graphs.join(format!("{}-seed{}-step{}.png", j.agent, j.seed, snap.step));
+                render::write(&scene, &Options::default(), &path).map_err(|e| format!("{}: {e}", path.display()))?;
+                files.push(path);
+            }
+        }
+    }
+    Ok(files)
+}

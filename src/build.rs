@@ -623,6 +623,11 @@ pub fn planner(
             0
         },
         explore_range: float("explore_range", 0.0)? as f32,
+        explore_chain: match component.params.get("explore_around") {
+            Some(Value::Word(w)) => w == "last_goal",
+            Some(Value::Call(c)) => c.name == "last_goal",
+            _ => false,
+        },
         nodes: if opt("nodes") { p.size("nodes")? } else { 0 },
         prune: float("prune", 0.0)? as f32,
         max_edge: float("max_edge", 0.0)? as f32,

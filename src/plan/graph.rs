@@ -166,6 +166,25 @@ impl ReachGraph {
         self.nearest_except(goal, towards, distance, &[])
     }
 
+    /// The node nearest `goal` in plain goal-space distance, if one lies
+    /// within `radius` (the agent at `goal` has reached it), skipping `except`.
+    pub fn within(&self, goal: &[f32], radius: f32, except: &[NodeIndex]) -> Option<NodeIndex> {
+        let mut best: Option<(f32, NodeIndex)> = None;
+        for v in self.g.node_indices().filter(|v| !except.contains(v)) {
+            let d = self.g[v]
+                .goal
+                .iter()
+                .zip(goal)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f32>()
+                .sqrt();
+            if d <= radius && best.is_none_or(|(b, _)| d < b) {
+                best = Some((d, v));
+            }
+        }
+        best.map(|(_, v)| v)
+    }
+
     /// [`ReachGraph::nearest`] among the nodes not in `except`.
     pub fn nearest_except(
         &self,

@@ -90,6 +90,9 @@ pub struct Settings {
     pub replans: u32,
     pub explore_steps: u32,
     pub explore_range: f32,
+    /// RGL: after reaching an exploration goal, draw the next one around
+    /// where the agent is rather than around the exploration node.
+    pub explore_chain: bool,
     /// PO-RGL, SoRB, SGM: initial or candidate nodes.
     pub nodes: usize,
     /// SGM: two-way consistency threshold, in steps.
@@ -136,6 +139,7 @@ pub struct Task {
     outcome: Outcome,
     /// Test tasks: edges and last nodes that failed in this task, and the replans so far.
     failed_edges: Vec<(NodeIndex, NodeIndex)>,
+    failed_first: Vec<NodeIndex>,
     failed_last: Vec<NodeIndex>,
     replans: u32,
 }
@@ -441,6 +445,7 @@ impl Planner {
             visited: Vec::new(),
             outcome: Outcome::Running,
             failed_edges: Vec::new(),
+            failed_first: Vec::new(),
             failed_last: Vec::new(),
             replans: 0,
         };
@@ -448,7 +453,12 @@ impl Planner {
             None => {
                 let grows = self.s.kind.grows();
                 task.path = self.with_distance(learner, |g, d, s| {
-                    let near = g.nearest(start, false, d);
+                    // a node the agent stands on wins: V(s, s) is never trained, so
+                    // d^π(g, g) can exceed the distance to a node behind a wall
+                    let near = match g.within(start, s.eta_reach, &[]) {
+                        Some(v) => Some((v, 0.0)),
+                        None => g.nearest(start, false, d),
+                    };
                     let v0 = match near {
                         Some((v, dist)) if dist <= s.eta_edge || !grows => v,
                         _ if grows => g.add_node(start.to_vec()),
@@ -469,16 +479,20 @@ impl Planner {
     fn route(&mut self, start: &[f32], goal: &[f32], task: &Task, learner: &mut dyn Learner) -> Vec<NodeIndex> {
         let limit = self.direct_limit();
         let first_try = task.replans == 0;
-        self.with_distance(learner, |g, d, _| {
+        self.with_distance(learner, |g, d, s| {
             let mut direct = [0f32];
             d.distances(start, goal, 1, &mut direct);
             if (first_try && direct[0] <= limit) || g.node_count() == 0 {
                 return Vec::new();
             }
-            let (Some((v0, _)), Some((vg, _))) = (
-                g.nearest(start, false, d),
-                g.nearest_except(goal, true, d, &task.failed_last),
-            ) else {
+            // nodes within reach of the start or the goal win over the value's nearest
+            let v0 = g
+                .within(start, s.eta_reach, &task.failed_first)
+                .or_else(|| g.nearest_except(start, false, d, &task.failed_first).map(|(v, _)| v));
+            let vg = g
+                .within(goal, s.eta_reach, &task.failed_last)
+                .or_else(|| g.nearest_except(goal, true, d, &task.failed_last).map(|(v, _)| v));
+            let (Some(v0), Some(vg)) = (v0, vg) else {
                 return Vec::new();
             };
             // d^π saturates with distance, so sums of hops cannot be
@@ -505,6 +519,9 @@ impl Planner {
             }
         } else if task.at > 0 {
             task.failed_edges.push((task.path[task.at - 1], task.path[task.at]));
+        } else {
+            // the first waypoint was out of reach (behind a wall the value cannot see)
+            task.failed_first.push(task.path[0]);
         }
         task.replans += 1;
         task.path = self.route(achieved, &goal, task, learner);
@@ -579,7 +596,7 @@ impl Planner {
     }
 
     fn explore_step(&mut self, task: &mut Task, achieved: &[f32], goal: &mut [f32]) -> Option<Target> {
-        let (reach, budget) = (self.s.eta_reach, self.s.explore_steps);
+        let (reach, budget, chain) = (self.s.eta_reach, self.s.explore_steps, self.s.explore_chain);
         let ex = task.explore.as_mut()?;
         if ex.taken > 0 {
             task.visited.extend_from_slice(achieved);
@@ -589,7 +606,7 @@ impl Planner {
             return None;
         }
         if euclid(achieved, &ex.target) <= reach {
-            let center = ex.center.clone();
+            let center = if chain { achieved.to_vec() } else { ex.center.clone() };
             ex.target = self.explore_goal(&center);
         }
         ex.taken += 1;
@@ -722,6 +739,7 @@ mod tests {
             replans: 1,
             explore_steps: 8,
             explore_range: 4.0,
+            explore_chain: false,
             nodes: 2,
             prune: 0.5,
             max_edge: 6.0,

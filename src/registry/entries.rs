@@ -243,6 +243,15 @@ fn rgl_params() -> Vec<Param> {
         replans(),
         p("explore_steps", positive_int(), D::Int(90), "exploration steps from the selected node"),
         p("explore_range", positive(), D::Float(2.0), "radius of exploration goals around the node (code 2; table 6 grid: 5)"),
+        p(
+            "explore_around",
+            choice(vec![
+                v("node", "every exploration goal is drawn around the exploration node (the code's reading)", vec![]),
+                v("last_goal", "after reaching one, the next is drawn around where the agent is, so exploration can leave the node's neighbourhood (reach's option)", vec![]),
+            ]),
+            D::Word("node"),
+            "where exploration goals are drawn",
+        ),
     ]
 }
 

@@ -453,7 +453,8 @@ impl Trainer<'_> {
             }
         }
         if let Some(p) = &self.planner {
-            if self.snapshot_every.is_some_and(|every| self.step % every == 0) {
+            // an empty graph (before planning) is not worth a picture
+            if self.snapshot_every.is_some_and(|every| self.step % every == 0) && p.graph().node_count() > 0 {
                 let g = p.graph();
                 let snapshot = GraphSnapshot {
                     step: self.step,

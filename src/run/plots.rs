@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::JobOutput;
-use crate::render::plot::{curves, CurvePlot, Series};
+use crate::render::plot::{curves, panels, CurvePlot, Series};
 use crate::render::{self, Edge, Graph, Options, Scene};
 use crate::spec::{self, Spec};
 use crate::world::Point;
@@ -93,23 +93,24 @@ pub(super) fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Res
             files.push(path);
         }
     }
-    let mut size = Vec::new();
-    for (metric, name) in GRAPH_STATS {
-        size.extend(series(jobs, metric, |a| format!("{a} {name}")));
-    }
-    if !size.is_empty() {
-        let plot = CurvePlot {
-            title: format!("{id}: graph size"),
+    // one panel per statistic, one line per agent (the paper's figures 6-11)
+    let size: Vec<CurvePlot> = GRAPH_STATS
+        .iter()
+        .map(|(metric, name)| CurvePlot {
+            title: format!("{id}: {name}"),
             x_label: "interactions".into(),
-            y_label: "count".into(),
-            series: size,
-            marks: Vec::new(),
+            y_label: (*name).into(),
+            series: series(jobs, metric, str::to_string),
+            marks: marks.clone(),
             y_range: None,
             log_y: true,
-        };
+        })
+        .filter(|p| !p.series.is_empty())
+        .collect();
+    if !size.is_empty() {
         for ext in ["png", "svg"] {
             let path = dir.join(format!("graph_size.{ext}"));
-            curves(&plot, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+            panels(&size, size.len(), &path).map_err(|e| format!("{}: {e}", path.display()))?;
             files.push(path);
         }
     }

@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use reach::render::plot::{panels, CurvePlot, Series};
+use reach::render::plot::{curves, panels, CurvePlot, Series};
 
 const MAZES: [&str; 4] = ["four_rooms", "medium", "hard", "mixed"];
 
@@ -110,7 +110,7 @@ fn main() -> Result<(), String> {
         _ => return Err("usage: rgl_figures RESULTS_DIR OUT_DIR (e.g. results/rgl_grid docs/results/rgl_grid)".into()),
     };
     std::fs::create_dir_all(&to).map_err(|e| format!("{}: {e}", to.display()))?;
-    let mut curves = Vec::new();
+    let mut accuracy = Vec::new();
     let mut sizes = Vec::new();
     let mut table = String::from(
         "| maze | agent | accuracy at 10k | accuracy at 100k | seeds at ≥ 0.9 by 10k | first ≥ 0.9 (median) | nodes at 100k | finite edges at 100k |\n\
@@ -134,7 +134,7 @@ fn main() -> Result<(), String> {
                 marks.push((format!("{a} pretraining"), mean_std(&starts).0 as u64));
             }
         }
-        curves.push(CurvePlot {
+        accuracy.push(CurvePlot {
             title: format!("grid-maze {maze}"),
             x_label: "interactions".into(),
             y_label: "accuracy".into(),
@@ -144,11 +144,11 @@ fn main() -> Result<(), String> {
             log_y: false,
         });
         if maze == "four_rooms" {
-            let mut reference = curves[0].clone();
-            reference.title = "grid-maze four_rooms, beside the authors' code (REFERENCE.md §1)".into();
+            let mut reference = accuracy[0].clone();
+            reference.title = "four_rooms beside the authors' code (REFERENCE.md §1)".into();
             reference.marks.push(("authors' RGL first >= 0.9: 6k".into(), 6_000));
             reference.marks.push(("authors' RGL first >= 0.9: 13k".into(), 13_000));
-            panels(&[reference], 1, &to.join("four_rooms_vs_reference.png")).map_err(|e| e.to_string())?;
+            curves(&reference, &to.join("four_rooms_vs_reference.png")).map_err(|e| e.to_string())?;
         }
         for (metric, name) in [("nodes", "nodes"), ("finite_edges", "finite edges")] {
             sizes.push(CurvePlot {
@@ -198,7 +198,7 @@ fn main() -> Result<(), String> {
             );
         }
     }
-    panels(&curves, 2, &to.join("accuracy.png")).map_err(|e| e.to_string())?;
+    panels(&accuracy, 2, &to.join("accuracy.png")).map_err(|e| e.to_string())?;
     panels(&sizes, 4, &to.join("graph_size.png")).map_err(|e| e.to_string())?;
     std::fs::write(to.join("table.md"), &table).map_err(|e| e.to_string())?;
     print!("{table}");

@@ -7,7 +7,8 @@
 //!   between the start and the goal of a pretraining episode it completed
 //!   (the reference code's normalisation), so d^π ∈ [0, 1] where the policy
 //!   was trained. SoRB and SGM read the same values as a number of steps
-//!   instead: V = −(1 − γ^k)/(1 − γ) gives k = ln(1 + (1 − γ)V)/ln γ.
+//!   instead: V = −(1 − γ^k)/(1 − γ) gives k = ln(1 + (1 − γ)V)/ln γ, at
+//!   most the horizon 1/(1 − γ).
 //! - [`TcDistance`] is TC-RGL's temporal-correlation score.
 
 use super::graph::Distance;
@@ -29,9 +30,14 @@ impl Scale {
         match self {
             Scale::Normalised { norm } => (-v / norm).max(0.0),
             Scale::Steps { gamma } => {
-                // the most negative value the discount allows is −1/(1 − γ)
+                // The most negative value the discount allows is −1/(1 − γ).
+                // Near it the inverse explodes (a value 1% above the floor
+                // reads as 90 steps at γ = 0.95), so distances stop at the
+                // horizon 1/(1 − γ), as SoRB's distributional critic stops at
+                // its support.
+                let horizon = 1.0 / (1.0 - gamma).max(1e-6);
                 let x = (1.0 + (1.0 - gamma) * v.min(0.0)).max(1e-6);
-                x.ln() / gamma.ln()
+                (x.ln() / gamma.ln()).min(horizon)
             }
         }
     }
@@ -99,8 +105,10 @@ mod tests {
             let v = -(1.0 - gamma.powi(k)) / (1.0 - gamma);
             assert!((s.apply(v) - k as f32).abs() < 1e-3, "k = {k}: {}", s.apply(v));
         }
-        // values beyond the discount's range stay finite
-        assert!(s.apply(-1e9).is_finite());
+        // values near or beyond the discount's floor stop at the horizon 1/(1 − γ)
+        for v in [-1e9, -19.99] {
+            assert!((s.apply(v) - 20.0).abs() < 1e-4, "{v}: {}", s.apply(v));
+        }
     }
 
     #[test]

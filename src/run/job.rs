@@ -5,11 +5,11 @@ use rand::SeedableRng;
 
 use super::{resolve, Event, RunOptions};
 use crate::build::{self, Worlds};
-use crate::env::{Action, ActionSpace, GoalEnv, Rng};
+use crate::env::{Action, ActionSpace, GoalEnv, Rng, StepOut};
 use crate::learn::agent::{ActionBuf, Experience, Learner};
 use crate::learn::checkpoint;
 use crate::plan::{Planner, Target};
-use crate::reward::RewardProgram;
+use crate::reward::{Outcome, RewardProgram};
 use crate::spec::{self, Component, Spec};
 
 pub(crate) struct Job {
@@ -147,6 +147,27 @@ impl Stage {
             *s = self.env.signal(i);
         }
     }
+
+    /// Apply the learner's `chosen` action and score the step with the rewards.
+    fn act(&mut self, chosen: &ActionBuf, space: ActionSpace, rng: &mut Rng) -> Result<(StepOut, Outcome), String> {
+        let action = match space {
+            ActionSpace::Discrete(_) => Action::Discrete(chosen.discrete),
+            ActionSpace::Continuous(_) => Action::Continuous(&chosen.continuous),
+        };
+        let out = self.env.step(action, rng);
+        self.read_signals();
+        let o = self
+            .rewards
+            .step(out.events, &self.signals, rng)
+            .finite(&self.rewards_id)
+            .map_err(|e| e.to_string())?;
+        Ok((out, o))
+    }
+
+    /// Whether the step reached the env's goal.
+    fn reached(&self, out: &StepOut) -> bool {
+        self.reach_bit.is_some_and(|b| out.events.has(b))
+    }
 }
 
 /// The state of one running job.
@@ -216,17 +237,7 @@ impl Trainer<'_> {
         loop {
             self.learner
                 .act(&self.obs32, &self.goal32, true, &mut self.rng_learn, &mut self.action);
-            let action = match self.space {
-                ActionSpace::Discrete(_) => Action::Discrete(self.action.discrete),
-                ActionSpace::Continuous(_) => Action::Continuous(&self.action.continuous),
-            };
-            let out = stage.env.step(action, &mut self.rng_env);
-            stage.read_signals();
-            let o = stage
-                .rewards
-                .step(out.events, &stage.signals, &mut self.rng_env)
-                .finite(&stage.rewards_id)
-                .map_err(|e| e.to_string())?;
+            let (out, o) = stage.act(&self.action, self.space, &mut self.rng_env)?;
             stage.env.observe(&mut self.obs);
             stage.env.achieved(&mut self.achieved);
             to_f32(&self.obs, &mut self.next32);
@@ -254,7 +265,7 @@ impl Trainer<'_> {
             std::mem::swap(&mut self.obs32, &mut self.next32);
             length += 1;
             total += o.reward;
-            reached |= stage.reach_bit.is_some_and(|b| out.events.has(b));
+            reached |= stage.reached(&out);
             self.step += 1;
             self.sink.event(&self.id, &Event::Step { step: self.step });
             self.evaluate_due()?;
@@ -329,24 +340,14 @@ impl Trainer<'_> {
                 &mut self.rng_learn,
                 &mut self.action,
             );
-            let action = match self.space {
-                ActionSpace::Discrete(_) => Action::Discrete(self.action.discrete),
-                ActionSpace::Continuous(_) => Action::Continuous(&self.action.continuous),
-            };
-            let out = stage.env.step(action, &mut self.rng_env);
-            stage.read_signals();
-            let o = stage
-                .rewards
-                .step(out.events, &stage.signals, &mut self.rng_env)
-                .finite(&stage.rewards_id)
-                .map_err(|e| e.to_string())?;
+            let (out, o) = stage.act(&self.action, self.space, &mut self.rng_env)?;
             stage.env.observe(&mut self.obs);
             stage.env.achieved(&mut self.achieved);
             to_f32(&self.obs, &mut self.obs32);
             to_f32(&self.achieved, &mut self.achieved32);
             length += 1;
             total += o.reward;
-            let hit = stage.reach_bit.is_some_and(|b| out.events.has(b));
+            let hit = stage.reached(&out);
             reached |= hit;
             self.step += 1;
             self.sink.event(&self.id, &Event::Step { step: self.step });
@@ -523,19 +524,9 @@ impl Trainer<'_> {
             }
             self.learner
                 .act(&obs32, &target, false, &mut self.rng_eval, &mut chosen);
-            let action = match self.space {
-                ActionSpace::Discrete(_) => Action::Discrete(chosen.discrete),
-                ActionSpace::Continuous(_) => Action::Continuous(&chosen.continuous),
-            };
-            let out = stage.env.step(action, &mut self.rng_eval);
-            stage.read_signals();
-            let o = stage
-                .rewards
-                .step(out.events, &stage.signals, &mut self.rng_eval)
-                .finite(&stage.rewards_id)
-                .map_err(|e| e.to_string())?;
+            let (out, o) = stage.act(&chosen, self.space, &mut self.rng_eval)?;
             rewards.push(o.reward);
-            reached |= stage.reach_bit.is_some_and(|b| out.events.has(b));
+            reached |= stage.reached(&out);
             let over = match task {
                 Some(_) => reached,
                 None => out.truncated,

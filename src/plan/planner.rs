@@ -142,6 +142,8 @@ pub struct Task {
     failed_first: Vec<NodeIndex>,
     failed_last: Vec<NodeIndex>,
     replans: u32,
+    /// Edges this task pruned.
+    pruned: usize,
 }
 
 impl Task {
@@ -195,7 +197,6 @@ pub struct Planner {
     trajectories: Vec<Vec<f32>>,
     current: Vec<f32>,
     prepared: bool,
-    pruned_in_task: usize,
 }
 
 fn euclid(a: &[f32], b: &[f32]) -> f32 {
@@ -227,7 +228,6 @@ impl Planner {
             trajectories: Vec::new(),
             current: Vec::new(),
             prepared: false,
-            pruned_in_task: 0,
         }
     }
 
@@ -434,7 +434,6 @@ impl Planner {
     /// the start when no node is near, selects the least explored node it
     /// can reach and plans to it, to explore from there.
     pub fn begin(&mut self, start: &[f32], goal: Option<&[f32]>, training: bool, learner: &mut dyn Learner) -> Task {
-        self.pruned_in_task = 0;
         let mut task = Task {
             training,
             path: Vec::new(),
@@ -448,6 +447,7 @@ impl Planner {
             failed_first: Vec::new(),
             failed_last: Vec::new(),
             replans: 0,
+            pruned: 0,
         };
         match goal {
             None => {
@@ -556,7 +556,7 @@ impl Planner {
             if task.steps >= self.s.reach_steps {
                 if task.training && task.at > 0 && self.s.kind.prunes() {
                     self.graph.prune(task.path[task.at - 1], v);
-                    self.pruned_in_task += 1;
+                    task.pruned += 1;
                 }
                 if self.replan(task, achieved, learner) {
                     continue;
@@ -635,7 +635,7 @@ impl Planner {
     pub fn finish(&mut self, task: Task, learner: &mut dyn Learner) -> Change {
         let mut change = Change {
             nodes_added: 0,
-            edges_pruned: std::mem::take(&mut self.pruned_in_task),
+            edges_pruned: task.pruned,
         };
         if task.training && self.s.kind.grows() && !task.visited.is_empty() {
             let rule = GrowRule {

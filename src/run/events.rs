@@ -59,6 +59,18 @@ pub enum Event<'a> {
     },
 }
 
+impl Event<'_> {
+    /// The size of a planner's graph at `step`.
+    pub fn graph(step: u64, g: &crate::plan::graph::ReachGraph) -> Event<'static> {
+        Event::Graph {
+            step,
+            nodes: g.node_count(),
+            edges: g.edge_count(),
+            finite_edges: g.finite_edge_count(),
+        }
+    }
+}
+
 /// A listener to running jobs.
 pub trait Sink: Sync {
     fn event(&self, job: &JobId<'_>, event: &Event<'_>);

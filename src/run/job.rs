@@ -359,16 +359,7 @@ impl Trainer<'_> {
         if let Some(planner) = self.planner.as_mut() {
             let change = planner.finish(task, self.learner.as_mut());
             if change.any() {
-                let g = planner.graph();
-                self.sink.event(
-                    &self.id,
-                    &Event::Graph {
-                        step: self.step,
-                        nodes: g.node_count(),
-                        edges: g.edge_count(),
-                        finite_edges: g.finite_edge_count(),
-                    },
-                );
+                self.sink.event(&self.id, &Event::graph(self.step, planner.graph()));
             }
         }
         self.end_episode("plan", length, total, reached);
@@ -398,16 +389,7 @@ impl Trainer<'_> {
         planner
             .prepare(self.learner.as_mut(), &uniform)
             .map_err(|e| format!("preparing the planner: {e}"))?;
-        let g = planner.graph();
-        self.sink.event(
-            &self.id,
-            &Event::Graph {
-                step: self.step,
-                nodes: g.node_count(),
-                edges: g.edge_count(),
-                finite_edges: g.finite_edge_count(),
-            },
-        );
+        self.sink.event(&self.id, &Event::graph(self.step, planner.graph()));
         Ok(())
     }
 

@@ -295,8 +295,7 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             steps as f64 / secs.max(1e-9)
         );
         for j in &report.jobs {
-            let graph_stat = |m: &str| matches!(m, "nodes" | "edges" | "finite_edges");
-            if let Some(last) = j.evals.iter().rev().find(|e| !graph_stat(&e.metric)) {
+            if let Some(last) = j.evals.iter().rev().find(|e| !reach::run::is_graph_metric(&e.metric)) {
                 let size = |m: &str| j.evals.iter().rev().find(|e| e.metric == m).map(|e| e.value);
                 let graph = match (size("nodes"), size("finite_edges")) {
                     (Some(n), Some(e)) => format!(", graph of {n} nodes and {e} finite edges"),

@@ -54,7 +54,7 @@ impl Kind {
     }
 
     /// Whether training tasks explore and grow the graph.
-    fn grows(self) -> bool {
+    pub fn grows(self) -> bool {
         matches!(self, Kind::Rgl | Kind::TcRgl)
     }
 
@@ -196,7 +196,6 @@ pub struct Planner {
     /// TC-RGL: pretraining trajectories.
     trajectories: Vec<Vec<f32>>,
     current: Vec<f32>,
-    prepared: bool,
 }
 
 fn euclid(a: &[f32], b: &[f32]) -> f32 {
@@ -227,7 +226,6 @@ impl Planner {
             seen: 0,
             trajectories: Vec::new(),
             current: Vec::new(),
-            prepared: false,
         }
     }
 
@@ -241,11 +239,6 @@ impl Planner {
 
     pub fn graph(&self) -> &ReachGraph {
         &self.graph
-    }
-
-    /// The normalisation of d^π (V_max − V_min), once prepared.
-    pub fn scale(&self) -> Scale {
-        self.scale
     }
 
     /// A state of the policy's training (pretraining, or flat training
@@ -338,7 +331,6 @@ impl Planner {
             }
             Kind::Rgl | Kind::TcRgl => {}
         }
-        self.prepared = true;
         Ok(())
     }
 
@@ -646,10 +638,6 @@ impl Planner {
             change.nodes_added = self.with_distance(learner, |g, d, _| g.grow(&task.visited, gd, rule, d).len());
         }
         change
-    }
-
-    pub fn prepared(&self) -> bool {
-        self.prepared
     }
 }
 

@@ -15,7 +15,7 @@
 //! order: the same plot gives the same bytes.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 use plotters::chart::{ChartBuilder, SeriesLabelPosition};
@@ -30,7 +30,7 @@ use plotters::prelude::{
 };
 use plotters::style::{Color, FontStyle, IntoFont, RGBAColor, TextStyle};
 
-use super::Format;
+use super::{Format, RenderError};
 
 /// The embedded font (DejaVu Sans 2.37; licence in `assets/DejaVu-LICENSE.txt`).
 const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
@@ -141,12 +141,15 @@ pub enum PlotError {
     BadRange { title: String, lo: f64, hi: f64 },
     /// The embedded font could not be loaded.
     Font,
-    /// The output extension is neither `.png` nor `.svg`.
-    UnknownFormat(PathBuf),
-    /// Writing the file failed.
-    Write { path: PathBuf, reason: String },
-    /// The drawing backend failed.
-    Draw(String),
+    /// A fault every picture shares: an unknown extension, a failed write,
+    /// a failed drawing backend.
+    Render(RenderError),
+}
+
+impl From<RenderError> for PlotError {
+    fn from(e: RenderError) -> PlotError {
+        PlotError::Render(e)
+    }
 }
 
 impl std::fmt::Display for PlotError {
@@ -159,13 +162,7 @@ impl std::fmt::Display for PlotError {
                 "plot `{title}` has y range {lo} to {hi}: it must be finite, increasing, and positive on a log axis"
             ),
             PlotError::Font => write!(f, "the embedded font could not be loaded"),
-            PlotError::UnknownFormat(path) => write!(
-                f,
-                "cannot tell the picture format of `{}`: use a `.png` or `.svg` file name",
-                path.display()
-            ),
-            PlotError::Write { path, reason } => write!(f, "cannot write `{}`: {reason}", path.display()),
-            PlotError::Draw(reason) => write!(f, "drawing failed: {reason}"),
+            PlotError::Render(e) => e.fmt(f),
         }
     }
 }
@@ -184,7 +181,7 @@ fn font() -> Result<(), PlotError> {
 }
 
 fn draw_error<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> PlotError {
-    PlotError::Draw(e.to_string())
+    PlotError::Render(RenderError::Draw(e.to_string()))
 }
 
 fn rgb(c: (u8, u8, u8)) -> RGBColor {
@@ -203,15 +200,17 @@ pub fn panels(plots: &[CurvePlot], columns: usize, path: &Path) -> Result<(), Pl
 }
 
 fn figure(plots: &[CurvePlot], columns: usize, cell: (u32, u32), path: &Path) -> Result<(), PlotError> {
-    let format = Format::from_path(path).ok_or_else(|| PlotError::UnknownFormat(path.to_path_buf()))?;
+    let format = Format::from_path(path).ok_or_else(|| RenderError::UnknownFormat(path.to_path_buf()))?;
     let (columns, rows) = grid(plots.len(), columns)?;
     // Check every plot before any file is touched.
     let prepared = plots.iter().map(prepare).collect::<Result<Vec<_>, _>>()?;
     font()?;
     let size = (cell.0 * columns as u32, cell.1 * rows as u32);
-    let write_error = |reason: String| PlotError::Write {
-        path: path.to_path_buf(),
-        reason,
+    let write_error = |reason: String| {
+        PlotError::Render(RenderError::Write {
+            path: path.to_path_buf(),
+            reason,
+        })
     };
     match format {
         Format::Svg => {
@@ -534,7 +533,7 @@ mod tests {
 
     /// A fresh file path in the system's temp directory, unique to this
     /// process and test.
-    fn scratch(name: &str) -> PathBuf {
+    fn scratch(name: &str) -> std::path::PathBuf {
         let dir = std::env::temp_dir().join(format!("reach-plot-{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("scratch directory");
         dir.join(name)
@@ -685,7 +684,7 @@ mod tests {
         ));
         assert!(matches!(
             curves(&accuracy(), &scratch("x.jpg")),
-            Err(PlotError::UnknownFormat(_))
+            Err(PlotError::Render(RenderError::UnknownFormat(_)))
         ));
 
         // Series without points, a single seed, a single step: axes only, or

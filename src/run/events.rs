@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use super::EpisodeRow;
+use super::{is_graph_metric, EpisodeRow};
 
 /// Which job an event comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -90,7 +90,7 @@ impl Sink for Lines {
     fn event(&self, job: &JobId<'_>, event: &Event<'_>) {
         let who = format!("{} seed {}", job.agent, job.seed);
         match event {
-            Event::Metric { step, metric, value } if !is_graph_stat(metric) => {
+            Event::Metric { step, metric, value } if !is_graph_metric(metric) => {
                 eprintln!("{who} step {step:>8}: {metric} {value:.3}");
             }
             Event::Phase { phase, step } => eprintln!("{who} step {step:>8}: {phase} begins"),
@@ -99,10 +99,6 @@ impl Sink for Lines {
             _ => {}
         }
     }
-}
-
-fn is_graph_stat(metric: &str) -> bool {
-    matches!(metric, "nodes" | "edges" | "finite_edges")
 }
 
 /// A progress bar per job (steps, ETA, the latest accuracy and graph size).
@@ -154,7 +150,7 @@ impl Sink for Progress {
                     bar.set_position(*step);
                 }
             }
-            Event::Metric { metric, value, .. } if !is_graph_stat(metric) => {
+            Event::Metric { metric, value, .. } if !is_graph_metric(metric) => {
                 if let Some(bar) = self.bar(job) {
                     bar.set_message(format!("{metric} {value:.2}"));
                 }

@@ -322,7 +322,7 @@ impl Trainer<'_> {
         to_f32(&self.obs, &mut self.obs32);
         to_f32(&self.goal, &mut self.goal32);
         to_f32(&self.achieved, &mut self.achieved32);
-        let grows = matches!(planner.kind(), crate::plan::Kind::Rgl | crate::plan::Kind::TcRgl);
+        let grows = planner.kind().grows();
         let goal = (!grows).then_some(&self.goal32[..]);
         let mut task = planner.begin(&self.achieved32, goal, true, self.learner.as_mut());
         self.plan = task.path().iter().map(|v| v.index()).collect();
@@ -424,13 +424,9 @@ impl Trainer<'_> {
         }
         if let Some(p) = &self.planner {
             let g = p.graph();
-            let stats = [
-                ("nodes", g.node_count()),
-                ("edges", g.edge_count()),
-                ("finite_edges", g.finite_edge_count()),
-            ];
+            let counts = [g.node_count(), g.edge_count(), g.finite_edge_count()];
             if evaluated {
-                for (name, n) in stats {
+                for (name, n) in super::GRAPH_METRICS.into_iter().zip(counts) {
                     self.record(name, n as f64);
                 }
             }

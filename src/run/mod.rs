@@ -22,6 +22,14 @@ pub use job::{Curriculum, EpisodeRow, EvalRow, GraphSnapshot, JobOutput};
 
 use crate::spec::Spec;
 
+/// The metrics a planner's graph reports at every evaluation.
+pub const GRAPH_METRICS: [&str; 3] = ["nodes", "edges", "finite_edges"];
+
+/// Whether `metric` is one of [`GRAPH_METRICS`] (not an evaluation).
+pub fn is_graph_metric(metric: &str) -> bool {
+    GRAPH_METRICS.contains(&metric)
+}
+
 /// How to run an experiment.
 #[derive(Clone, Debug)]
 pub struct RunOptions {

@@ -6,13 +6,11 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::JobOutput;
+use super::{is_graph_metric, JobOutput, GRAPH_METRICS};
 use crate::render::plot::{curves, panels, CurvePlot, Series};
 use crate::render::{self, Edge, Graph, Options, Scene};
 use crate::spec::{self, Spec};
 use crate::world::Point;
-
-const GRAPH_STATS: [(&str, &str); 3] = [("nodes", "nodes"), ("edges", "edges"), ("finite_edges", "finite edges")];
 
 /// Where each agent's policy phase ends: the mean over seeds of the step
 /// its `plan` or `train` phase began, for agents that pretrained.
@@ -71,8 +69,7 @@ pub(super) fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Res
     let mut metrics: Vec<&str> = Vec::new();
     for j in jobs {
         for e in &j.evals {
-            let graph_stat = GRAPH_STATS.iter().any(|(m, _)| *m == e.metric);
-            if !graph_stat && !metrics.contains(&e.metric.as_str()) {
+            if !is_graph_metric(&e.metric) && !metrics.contains(&e.metric.as_str()) {
                 metrics.push(&e.metric);
             }
         }
@@ -94,12 +91,12 @@ pub(super) fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Res
         }
     }
     // one panel per statistic, one line per agent (the paper's figures 6-11)
-    let size: Vec<CurvePlot> = GRAPH_STATS
+    let size: Vec<CurvePlot> = GRAPH_METRICS
         .iter()
-        .map(|(metric, name)| CurvePlot {
-            title: format!("{id}: {name}"),
+        .map(|metric| CurvePlot {
+            title: format!("{id}: {}", metric.replace('_', " ")),
             x_label: "interactions".into(),
-            y_label: (*name).into(),
+            y_label: metric.replace('_', " "),
             series: series(jobs, metric, str::to_string),
             marks: marks.clone(),
             y_range: None,

@@ -196,6 +196,7 @@ fn a_planner_runs_end_to_end_and_its_spec_ron_reproduces_the_metrics_byte_for_by
         "accuracy.svg",
         "graph_size.png",
         "graphs/rgl-seed0-step3000.png",
+        "graphs/rgl-seed0-step3000.svg",
         "spec.ron",
     ] {
         assert!(dir.join("out").join(f).exists(), "{f} missing");

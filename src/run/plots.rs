@@ -145,9 +145,12 @@ pub(super) fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Res
                 });
                 let graphs = dir.join("graphs");
                 std::fs::create_dir_all(&graphs).map_err(|e| format!("{}: {e}", graphs.display()))?;
-                let path = graphs.join(format!("{}-seed{}-step{}.png", j.agent, j.seed, snap.step));
-                render::write(&scene, &Options::default(), &path).map_err(|e| format!("{}: {e}", path.display()))?;
-                files.push(path);
+                for ext in ["png", "svg"] {
+                    let path = graphs.join(format!("{}-seed{}-step{}.{ext}", j.agent, j.seed, snap.step));
+                    render::write(&scene, &Options::default(), &path)
+                        .map_err(|e| format!("{}: {e}", path.display()))?;
+                    files.push(path);
+                }
             }
         }
     }

@@ -50,7 +50,8 @@ agent rgl {
   pretrain: 100 episodes in field
   freeze: true
   planner: rgl(eta_node: 0.1, eta_edge: 0.2, eta_reach: 1.0,
-               reach_steps: 50, explore_steps: 90, explore_range: 5)
+               reach_steps: 50, explore_steps: 90, explore_range: 5,
+               explore_patience: 8, explore_around: last_goal)
 }
 experiment dqn { env: maze rewards: sparse agents: [dqn_sb3, dqn_her] seeds: [0] budget: 20_000 steps }
 experiment rgl_seed {

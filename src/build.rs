@@ -628,6 +628,11 @@ pub fn planner(
             Some(Value::Call(c)) => c.name == "last_goal",
             _ => false,
         },
+        explore_patience: if opt("explore_patience") {
+            p.uint("explore_patience")?
+        } else {
+            0
+        },
         nodes: if opt("nodes") { p.size("nodes")? } else { 0 },
         prune: float("prune", 0.0)? as f32,
         max_edge: float("max_edge", 0.0)? as f32,

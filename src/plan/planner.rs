@@ -93,6 +93,9 @@ pub struct Settings {
     /// RGL: after reaching an exploration goal, draw the next one around
     /// where the agent is rather than around the exploration node.
     pub explore_chain: bool,
+    /// RGL: steps spent on one exploration goal before another is drawn
+    /// (0: until it is reached or the exploration ends).
+    pub explore_patience: u32,
     /// PO-RGL, SoRB, SGM: initial or candidate nodes.
     pub nodes: usize,
     /// SGM: two-way consistency threshold, in steps.
@@ -162,6 +165,8 @@ struct Explore {
     center: Vec<f32>,
     target: Vec<f32>,
     taken: u32,
+    /// Steps spent on `target`.
+    tried: u32,
 }
 
 /// What `finish` changed.
@@ -583,12 +588,14 @@ impl Planner {
             center,
             target,
             taken: 0,
+            tried: 0,
         });
         self.explore_step(task, achieved, goal)
     }
 
     fn explore_step(&mut self, task: &mut Task, achieved: &[f32], goal: &mut [f32]) -> Option<Target> {
         let (reach, budget, chain) = (self.s.eta_reach, self.s.explore_steps, self.s.explore_chain);
+        let patience = self.s.explore_patience;
         let ex = task.explore.as_mut()?;
         if ex.taken > 0 {
             task.visited.extend_from_slice(achieved);
@@ -600,8 +607,14 @@ impl Planner {
         if euclid(achieved, &ex.target) <= reach {
             let center = if chain { achieved.to_vec() } else { ex.center.clone() };
             ex.target = self.explore_goal(&center);
+            ex.tried = 0;
+        } else if patience > 0 && ex.tried >= patience {
+            // out of reach (behind or inside a wall): try another direction
+            ex.target = self.explore_goal(&ex.center.clone());
+            ex.tried = 0;
         }
         ex.taken += 1;
+        ex.tried += 1;
         goal.copy_from_slice(&ex.target);
         Some(Target::Explore)
     }
@@ -728,6 +741,7 @@ mod tests {
             explore_steps: 8,
             explore_range: 4.0,
             explore_chain: false,
+            explore_patience: 0,
             nodes: 2,
             prune: 0.5,
             max_edge: 6.0,
@@ -815,6 +829,48 @@ mod tests {
             Some(&NodeIndex::new(1)),
             "least explored, lowest index"
         );
+    }
+
+    #[test]
+    fn an_exploration_goal_out_of_reach_is_replaced_after_explore_patience_steps() {
+        let mut l = straight();
+        let mut targets = |patience: u32| {
+            let mut s = settings(Kind::Rgl);
+            s.explore_patience = patience;
+            let mut p = Planner::new(s, 2, planner_rng(0));
+            p.set_template(&[0.0, 0.0], &[0, 1]);
+            p.prepare(&mut l, &[]).expect("prepare");
+            let mut task = p.begin(&[0.0, 0.0], None, true, &mut l);
+            // the agent is walled in at the node: no exploration goal is ever reached
+            let mut goal = [0f32; 2];
+            let mut seen: Vec<[f32; 2]> = Vec::new();
+            while p.next(&mut task, &[0.0, 0.0], &mut goal, &mut l).is_some() {
+                seen.push(goal);
+            }
+            assert_eq!(seen.len(), 8, "explore_steps steps in all");
+            for g in &seen {
+                assert!(
+                    (euclid(g, &[0.0, 0.0]) - 4.0).abs() < 1e-4,
+                    "drawn around the node: {g:?}"
+                );
+            }
+            seen
+        };
+        // without patience the first goal is pursued to the end of the exploration
+        let waited = targets(0);
+        assert!(waited.iter().all(|g| g == &waited[0]));
+        // with patience 3 a new direction is drawn every 3 steps
+        let tried = targets(3);
+        for k in 0..8 {
+            assert_eq!(
+                tried[k],
+                tried[k - k % 3],
+                "step {k} keeps the goal of step {}",
+                k - k % 3
+            );
+        }
+        assert_ne!(tried[0], tried[3]);
+        assert_ne!(tried[3], tried[6]);
     }
 
     #[test]

@@ -242,7 +242,8 @@ fn rgl_params() -> Vec<Param> {
         p("reach_steps", positive_int(), D::Int(50), "steps allowed per subgoal before the edge fails"),
         replans(),
         p("explore_steps", positive_int(), D::Int(90), "exploration steps from the selected node"),
-        p("explore_range", positive(), D::Float(2.0), "radius of exploration goals around the node (code 2; table 6 grid: 5)"),
+        p("explore_range", positive(), D::Float(2.0), "radius of exploration goals around the node (code and table 6 grid: 2; the authors' grid runner: 5)"),
+        p("explore_patience", int(0, i64::from(u32::MAX)), D::Int(0), "steps spent on one exploration goal before another is drawn; 0 waits until it is reached or the exploration ends"),
         p(
             "explore_around",
             choice(vec![

@@ -2,6 +2,9 @@
 //!
 //! - `grid_maze` on four_rooms: one env, and a batch of 8 copies;
 //! - `point_maze` on hard, RGL dynamics (reject) with σ = 1 scalar noise.
+//! - `road_env` on paper 002's 5 × 5 grid city: random targets (p 0.1, at
+//!   least 1) and lights (p 0.6), random actions over the 5 slots, reset on
+//!   `done` or truncation (100 steps).
 //!
 //! Run with `cargo bench --bench envs`. Reference figures quoted in the
 //! issue for the same machine: a hand-written Python grid env 1.03 M steps/s,
@@ -16,10 +19,11 @@ use rand::{Rng as _, SeedableRng};
 
 use reach::check::{check_source, MemoryLoader};
 use reach::env::{
-    Dynamics, GoalEnv, GridBatch, GridMaze, Noise, PointMaze, PointRule, PointSettings, Rng, StepOut, TileRule,
+    Dynamics, GoalEnv, GridBatch, GridMaze, LightRule, Noise, PointMaze, PointRule, PointSettings, Rng, RoadEnv,
+    RoadObservation, RoadSettings, StartRule, StepOut, TargetRule, TileRule,
 };
 use reach::spec::Maze;
-use reach::world::{Frame, MazeWorld};
+use reach::world::{Frame, MazeWorld, RoadWorld};
 
 fn stdlib_maze(name: &str) -> Maze {
     let text = format!("use std::mazes::{{{name}}}\nenv e = point_maze({name})\n");
@@ -72,6 +76,7 @@ fn grid(c: &mut Criterion) {
         let mut out = [StepOut {
             events: reach::env::Events::NONE,
             truncated: false,
+            done: false,
         }; 8];
         b.iter(|| {
             let mut reached = 0u32;
@@ -134,11 +139,61 @@ fn point(c: &mut Criterion) {
     group.finish();
 }
 
+fn road(c: &mut Criterion) {
+    let text = "road city = grid(5, 5)\nenv e = road_env(city)\n";
+    let spec = check_source("bench.reach", text, &MemoryLoader::new())
+        .spec
+        .expect("grid road checks");
+    let world = Arc::new(RoadWorld::new(spec.roads.values().next().expect("one road")).expect("road builds"));
+    let mut rng = Rng::seed_from_u64(6);
+    let acts: Vec<usize> = (0..1 << 16).map(|_| rng.random_range(0..5)).collect();
+    let mut group = c.benchmark_group("road_env grid 5x5");
+    const STEPS: usize = 1 << 20;
+    group.throughput(Throughput::Elements(STEPS as u64));
+    for (name, observation) in [
+        ("single env", None),
+        ("with one_hot observe", Some(RoadObservation::OneHot)),
+    ] {
+        group.bench_function(name, |b| {
+            let settings = RoadSettings {
+                targets: TargetRule::Random { p: 0.1, at_least: 1 },
+                lights: LightRule::Random {
+                    p: 0.6,
+                    green: 10,
+                    red: 10,
+                },
+                start: StartRule::RandomFree,
+                observation: observation.unwrap_or(RoadObservation::OneHot),
+                max_steps: 100,
+            };
+            let mut env = RoadEnv::new(world.clone(), settings).expect("settings fit");
+            let mut obs = vec![0.0; env.observation_dim()];
+            let mut rng = Rng::seed_from_u64(7);
+            env.reset(&mut rng);
+            b.iter(|| {
+                let mut reached = 0u32;
+                for i in 0..STEPS {
+                    let out = env.step_move(acts[i & (acts.len() - 1)]);
+                    reached += out.events.0 & 1;
+                    if observation.is_some() {
+                        env.observe(&mut obs);
+                    }
+                    if out.truncated || out.done {
+                        env.reset(&mut rng);
+                    }
+                }
+                black_box((reached, obs[0]))
+            })
+        });
+    }
+    group.finish();
+}
+
 fn cores(c: &mut Criterion) {
     let n = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     println!("machine: {n} cores; all benches single-threaded");
     let _ = c;
 }
 
-criterion_group!(benches, cores, grid, point);
+criterion_group!(benches, cores, grid, point, road);
 criterion_main!(benches);

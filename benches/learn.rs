@@ -125,6 +125,7 @@ fn ppo() -> Pg {
         value_coef: 0.5,
         entropy_coef: 0.0,
         max_grad_norm: 0.5,
+        input: GoalInput::Concat,
     };
     let mut rng = Rng::seed_from_u64(0);
     let mut p = Pg::new(cfg, spaces(ActionSpace::Discrete(4)), &mut rng).unwrap();

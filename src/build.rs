@@ -99,6 +99,7 @@ impl<'a> Params<'a> {
 #[derive(Default)]
 pub struct Worlds {
     mazes: HashMap<String, Arc<MazeWorld>>,
+    roads: HashMap<String, Arc<crate::world::RoadWorld>>,
 }
 
 impl Worlds {
@@ -113,6 +114,19 @@ impl Worlds {
         validate_maze(maze).map_err(|e| fault(id, e))?;
         let world = Arc::new(MazeWorld::new(maze, 0.0));
         self.mazes.insert(id.to_string(), world.clone());
+        Ok(world)
+    }
+
+    pub fn road(&mut self, spec: &Spec, id: &str) -> Result<Arc<crate::world::RoadWorld>, BuildError> {
+        if let Some(w) = self.roads.get(id) {
+            return Ok(w.clone());
+        }
+        let road = spec
+            .roads
+            .get(id)
+            .ok_or_else(|| fault(id, "no such road in the spec"))?;
+        let world = Arc::new(crate::world::RoadWorld::new(road).map_err(|e| fault(id, e))?);
+        self.roads.insert(id.to_string(), world.clone());
         Ok(world)
     }
 }
@@ -232,11 +246,115 @@ pub fn env(spec: &Spec, id: &str, worlds: &mut Worlds) -> Result<Box<dyn GoalEnv
                 ))),
             }
         }
+        "road_env" => {
+            let road_id = p.reference("world")?;
+            let world = worlds.road(spec, road_id)?;
+            let settings = road_settings(&p, spec, road_id, &world)?;
+            let env = crate::env::RoadEnv::new(world, settings).map_err(|e| fault(id, e))?;
+            Ok(Box::new(env))
+        }
         other => Err(fault(
             id,
             format!("env kind `{other}` cannot be built yet by this version of reach"),
         )),
     }
+}
+
+/// A `road_env`'s settings: the road's `targets`, `lights` and `start`
+/// (absent: `pick(1)`, no random lights, `random_free`) and the env's
+/// `observation` and `max_steps`.
+fn road_settings(
+    p: &Params<'_>,
+    spec: &Spec,
+    road_id: &str,
+    world: &crate::world::RoadWorld,
+) -> Result<crate::env::RoadSettings, BuildError> {
+    use crate::env::{LightRule, RoadObservation, StartRule, TargetRule};
+    let road = spec
+        .roads
+        .get(road_id)
+        .ok_or_else(|| fault(road_id, "no such road in the spec"))?;
+    let node = |name: &str, what: &str| {
+        world.index_of(name).ok_or_else(|| {
+            fault(
+                road_id,
+                format!("`{what}` names `{name}`, which is not a node of the road"),
+            )
+        })
+    };
+    let targets = match &road.targets {
+        None => TargetRule::Pick(1),
+        Some(Value::List(names)) => TargetRule::Fixed(
+            names
+                .iter()
+                .map(|v| match v {
+                    Value::Word(n) | Value::Str(n) => node(n, "targets"),
+                    other => Err(fault(
+                        road_id,
+                        format!("`targets` should list node names, found {other:?}"),
+                    )),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        Some(Value::Call(c)) => {
+            let q = Params { item: road_id, c };
+            match c.name.as_str() {
+                "random" => TargetRule::Random {
+                    p: q.float("p")?,
+                    at_least: q.uint("at_least")? as usize,
+                },
+                "pick" => TargetRule::Pick(q.uint("n")? as usize),
+                other => return Err(fault(road_id, format!("unknown `targets` rule `{other}`"))),
+            }
+        }
+        Some(other) => {
+            return Err(fault(
+                road_id,
+                format!("`targets` should be a list or a rule, found {other:?}"),
+            ))
+        }
+    };
+    let lights = match &road.lights {
+        None => LightRule::None,
+        Some(Value::Word(w)) if w == "none" => LightRule::None,
+        Some(Value::Call(c)) if c.name == "none" => LightRule::None,
+        Some(Value::Call(c)) if c.name == "random" => {
+            let q = Params { item: road_id, c };
+            LightRule::Random {
+                p: q.float("p")?,
+                green: q.uint("green")?,
+                red: q.uint("red")?,
+            }
+        }
+        Some(other) => return Err(fault(road_id, format!("unknown `lights` rule {other:?}"))),
+    };
+    let start = match &road.start {
+        None => StartRule::RandomFree,
+        Some(Value::Word(w)) | Some(Value::Str(w)) if world.index_of(w).is_some() => {
+            StartRule::Fixed(node(w, "start")?)
+        }
+        Some(Value::Word(w)) if w == "random_free" => StartRule::RandomFree,
+        Some(Value::Call(c)) if c.name == "random_free" => StartRule::RandomFree,
+        Some(other) => {
+            return Err(fault(
+                road_id,
+                format!("`start` should be a node name or `random_free`, found {other:?}"),
+            ))
+        }
+    };
+    let observation = match p.word("observation")? {
+        "one_hot" => RoadObservation::OneHot,
+        "tuple" => RoadObservation::Tuple,
+        "direction" => RoadObservation::Direction,
+        other => return Err(fault(p.item, format!("unknown `observation` encoding `{other}`"))),
+    };
+    Ok(crate::env::RoadSettings {
+        targets,
+        lights,
+        start,
+        observation,
+        max_steps: p.uint("max_steps")?,
+    })
 }
 
 /// The maze an env moves in and the frame of its coordinates, for
@@ -430,6 +548,7 @@ fn relabel_reward(p: &Params<'_>, threshold: f64) -> Result<her::Reward, BuildEr
 fn goal_input(p: &Params<'_>) -> Result<GoalInput, BuildError> {
     Ok(match p.word("input")? {
         "concat" => GoalInput::Concat,
+        "state" => GoalInput::State,
         _ => GoalInput::Tilo,
     })
 }
@@ -560,6 +679,7 @@ pub fn learner(
                 value_coef: p.float("value_coef")? as f32,
                 entropy_coef: p.float("entropy_coef")? as f32,
                 max_grad_norm: p.float("max_grad_norm")?,
+                input: goal_input(&p)?,
             };
             Ok(Box::new(Pg::new(cfg, spaces, rng).map_err(learn)?))
         }
@@ -644,4 +764,38 @@ pub fn planner(
         goal_dim,
         crate::plan::planner::planner_rng(seed),
     ))
+}
+
+/// The `order:` stage `component` of agent `item`: the orderer and where
+/// its costs come from.
+pub fn orderer(
+    item: &str,
+    component: &Component,
+) -> Result<(crate::plan::order::Orderer, crate::run::courier::Distance), BuildError> {
+    use crate::plan::order::Orderer;
+    use crate::run::courier::Distance;
+    let p = Params { item, c: component };
+    let distance = match p.call("distance")?.name.as_str() {
+        "value" => Distance::Value,
+        _ => Distance::Graph,
+    };
+    let two_opt = || match component.params.get("two_opt") {
+        Some(Value::Bool(b)) => Ok(*b),
+        _ => Err(fault(item, format!("`{}` lacks `two_opt`", component.name))),
+    };
+    let orderer = match component.name.as_str() {
+        "nearest_neighbour" => Orderer::NearestNeighbour { two_opt: two_opt()? },
+        "aco" => Orderer::Aco {
+            ants: p.size("ants")?,
+            iterations: p.size("iterations")?,
+            alpha: p.float("alpha")?,
+            beta: p.float("beta")?,
+            rho: p.float("rho")?,
+            two_opt: two_opt()?,
+        },
+        "exact" => Orderer::Exact,
+        "two_opt" => Orderer::TwoOpt,
+        other => return Err(fault(item, format!("unknown orderer `{other}`"))),
+    };
+    Ok((orderer, distance))
 }

@@ -11,7 +11,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use reach::check::{self, Checked, DiskLoader};
 use reach::diag::{render_human, render_json, ColorMode};
 use reach::registry::{describe_signature, Family, Registry};
-use reach::render::{image_size, Format, Options, RenderError, Scene};
+use reach::render::{image_size, road_size, write_road, Drawing, Format, Options, RenderError, Scene};
 use reach::run::RunOptions;
 
 #[derive(Parser)]
@@ -76,15 +76,15 @@ enum Command {
     },
     /// List the registered components, or describe one with its parameters.
     Help { name: Option<String> },
-    /// Draw a maze (or the maze world of an env) to PNG or SVG, or as ASCII.
+    /// Draw a maze or road network (or the world of an env) to PNG or SVG, or a maze as ASCII.
     Render {
         file: PathBuf,
-        /// A maze or env of the script, an imported name, or an id such as `std::mazes::hard`.
+        /// A maze, road or env of the script, an imported name, or an id such as `std::mazes::hard`.
         item: String,
         /// The picture to write: `.png` or `.svg`.
         #[arg(short, long, required_unless_present = "ascii", conflicts_with = "ascii")]
         output: Option<PathBuf>,
-        /// Print the map as text instead (`#`/`.`/`S`/`G` rows, or `+--+` thin walls).
+        /// Print a maze's map as text instead (`#`/`.`/`S`/`G` rows, or `+--+` thin walls).
         #[arg(long)]
         ascii: bool,
     },
@@ -332,12 +332,30 @@ fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool
         return Ok(ExitCode::from(1));
     }
     let found = reach::render::find(&checked, item, &DiskLoader)?;
+    let maze = match (&found.drawing, output) {
+        (Drawing::Maze(maze), _) => maze,
+        (Drawing::Road(scene), Some(path)) if !ascii => {
+            let (w, h) = road_size(scene)?;
+            write_road(scene, path)?;
+            let (nodes, edges) = (scene.positions.len(), scene.edges.len());
+            println!(
+                "wrote `{}`: {}, {nodes} nodes and {edges} directed edges, {w} x {h} px",
+                path.display(),
+                found.what
+            );
+            return Ok(ExitCode::SUCCESS);
+        }
+        (Drawing::Road(_), _) => anyhow::bail!(
+            "cannot print {} as text: road networks are drawn only as pictures; use `-o FILE.png` or `-o FILE.svg`",
+            found.what
+        ),
+    };
     match output {
         Some(path) if !ascii => {
             let options = Options::default();
-            let (w, h) = image_size(&found.maze, &options)?;
-            reach::render::write(&Scene::new(found.maze.clone()), &options, path)?;
-            let (tw, th) = (found.maze.width, found.maze.height);
+            let (w, h) = image_size(maze, &options)?;
+            reach::render::write(&Scene::new(maze.clone()), &options, path)?;
+            let (tw, th) = (maze.width, maze.height);
             println!(
                 "wrote `{}`: {}, {tw} x {th} tiles, {w} x {h} px",
                 path.display(),
@@ -345,7 +363,7 @@ fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool
             );
         }
         _ => {
-            let text = reach::render::ascii(&found.maze);
+            let text = reach::render::ascii(maze);
             for note in &text.notes {
                 eprintln!("warning: {note}");
             }

@@ -240,3 +240,45 @@ fn deep_formulas_round_trip_and_too_deep_ones_are_refused() {
     let codes: Vec<&str> = checked.diagnostics.iter().map(|d| d.code).collect();
     assert_eq!(codes, ["E0410"]);
 }
+
+#[test]
+fn a_target_no_episode_can_reach_is_a_warning_naming_it() {
+    // d is reached only by a one-way road out of it: from the start a, it cannot be reached
+    let script = r#"
+road downtown {
+  node a (0, 0)
+  node b (100, 0)
+  node c (100, 80)
+  node d (0, 80)
+  a <-> b
+  b <-> c
+  d -> a
+  targets: [c, d]
+  start: a
+}
+"#;
+    let checked = check_source("a.reach", script, &MemoryLoader::new());
+    assert!(checked.spec.is_some(), "a warning does not stop the script");
+    let warnings: Vec<_> = checked.diagnostics.iter().filter(|d| !d.is_error()).collect();
+    assert_eq!(warnings.len(), 1, "{:?}", checked.diagnostics);
+    assert_eq!(warnings[0].code, "W0701");
+    assert!(
+        warnings[0].message.contains("target `d`") && warnings[0].message.contains("the start `a`"),
+        "{}",
+        warnings[0].message
+    );
+    // with random starts the warning names a node an episode may start on
+    let random = script.replace("  start: a\n", "");
+    let checked = check_source("a.reach", &random, &MemoryLoader::new());
+    let w: Vec<_> = checked.diagnostics.iter().filter(|d| !d.is_error()).collect();
+    assert_eq!(w.len(), 1, "{:?}", checked.diagnostics);
+    assert!(
+        w[0].message.contains("target `d`") && w[0].message.contains("may start"),
+        "{}",
+        w[0].message
+    );
+    // made two-way, the road reaches every target: no warning
+    let fixed = script.replace("d -> a", "d <-> a");
+    let checked = check_source("a.reach", &fixed, &MemoryLoader::new());
+    assert!(checked.diagnostics.is_empty(), "{:?}", checked.diagnostics);
+}

@@ -289,14 +289,26 @@ fn end_frequency_matches_the_probability() {
     let mut program = traffic();
     program.begin_episode(&ROAD_SIGNALS);
     let mut run = rng(99);
-    for (event, p) in [("u_turn", 0.8), ("run_red(right)", 0.4), ("run_red(back)", 0.95)] {
+    for (event, p) in [
+        ("u_turn", 0.8),
+        ("run_red(right)", 0.4),
+        ("run_red(left)", 0.8),
+        ("run_red(straight)", 0.9),
+        ("run_red(back)", 0.95),
+    ] {
         let events = bit("road_env", event);
         let n = 100_000;
         let ends = (0..n)
             .filter(|_| program.step(events, &ROAD_SIGNALS, &mut run).end)
             .count();
         let frequency = ends as f64 / n as f64;
-        assert!((frequency - p).abs() <= 0.005, "{event}: {frequency} vs {p}");
+        // within three standard deviations of a binomial frequency
+        let sigma = (p * (1.0 - p) / n as f64).sqrt();
+        assert!(
+            (frequency - p).abs() <= 3.0 * sigma,
+            "{event}: {frequency} vs {p} (3σ = {})",
+            3.0 * sigma
+        );
     }
 }
 

@@ -286,3 +286,63 @@ fn a_goal_curriculum_starts_pretraining_on_near_goals() {
          uniform goals: {far:.1} steps, {far_hits:.2} reached"
     );
 }
+
+/// A courier on a small city: a PPO navigator fed by an ant-colony order.
+const COURIER: &str = r#"
+use std::rewards::{traffic_rules_probabilistic}
+road city = grid(4, 4) {
+  targets: random(p: 0.2, at_least: 2)
+  lights: random(p: 0.5, green: 5, red: 5)
+  start: random_free
+}
+env deliveries = road_env(city) { observation: direction  max_steps: 40 }
+agent courier {
+  navigator: ppo(n_steps: 256, batch: 64, input: state)
+  order: aco(ants: 8, iterations: 20)
+}
+agent coin {
+  policy: random
+}
+experiment rounds {
+  env: deliveries
+  rewards: traffic_rules_probabilistic
+  agents: [courier, coin]
+  seeds: [0]
+  budget: 4_000 steps
+  every 2_000 steps: evaluate score(episodes: 50)
+  output: "out"
+}
+"#;
+
+#[test]
+fn a_courier_learns_to_deliver_and_its_run_repeats_byte_for_byte() {
+    let dir = temp_dir("courier");
+    write_script(&dir, COURIER);
+    let run = |args: &[&str]| {
+        let out = reach().current_dir(&dir).args(args).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    };
+    run(&["run", "small.reach", "-q"]);
+    let metrics = std::fs::read_to_string(dir.join("out/metrics.csv")).unwrap();
+    let score = |agent: &str| -> f64 {
+        let row = format!("rounds,deliveries,{agent},0,4000,score,");
+        let line = metrics
+            .lines()
+            .find(|l| l.starts_with(&row))
+            .unwrap_or_else(|| panic!("no score for {agent}:\n{metrics}"));
+        line.rsplit(',').next().unwrap().parse().unwrap()
+    };
+    // random actions leave the road or run red lights; the courier delivers
+    assert!(score("coin") < 0.0, "{metrics}");
+    assert!(score("courier") > 100.0, "{metrics}");
+    for f in [
+        "routes/courier-seed0.png",
+        "routes/courier-seed0.svg",
+        "routes/coin-seed0.png",
+    ] {
+        assert!(dir.join("out").join(f).exists(), "{f} missing");
+    }
+    run(&["run", "out/spec.ron", "--out", "again", "-q", "--no-plots"]);
+    let again = std::fs::read_to_string(dir.join("again/metrics.csv")).unwrap();
+    assert_eq!(metrics, again, "same spec, same seed, same metrics.csv");
+}

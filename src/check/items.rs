@@ -661,6 +661,66 @@ impl Checker<'_> {
         false
     }
 
+    /// An `exact` order refuses more targets than Held–Karp can take.
+    fn order_fits(&mut self, agent: Binding, env: Binding, span: Span) -> bool {
+        let Some(Some(order)) = self
+            .lowered
+            .agents
+            .get(&agent)
+            .map(|a| a.as_ref().and_then(|a| a.order.clone()))
+        else {
+            return true;
+        };
+        if order.name != "exact" {
+            return true;
+        }
+        let Some(Some(e)) = self.lowered.envs.get(&env).cloned() else {
+            return true;
+        };
+        let Some(Value::Ref(world)) = e.kind.params.get("world") else {
+            return true;
+        };
+        let road = self
+            .lowered
+            .roads
+            .iter()
+            .find(|(b, _)| self.id(**b) == *world)
+            .and_then(|(b, r)| r.clone().map(|r| (*b, r)));
+        let Some((road_binding, road)) = road else {
+            return true;
+        };
+        let count = match &road.targets {
+            Some(Value::List(names)) => names.len(),
+            Some(Value::Call(c)) if c.name == "pick" => match c.params.get("n") {
+                Some(Value::Int(n)) => *n as usize,
+                _ => 0,
+            },
+            _ => 0,
+        };
+        let max = crate::plan::order::MAX_EXACT;
+        if count <= max {
+            return true;
+        }
+        let agent_name = self.item(agent).name().map(|n| n.name.clone()).unwrap_or_default();
+        let road_name = self
+            .item(road_binding)
+            .name()
+            .map(|n| n.name.clone())
+            .unwrap_or_default();
+        self.report(
+            Diagnostic::error(
+                "E0606",
+                format!(
+                    "agent `{agent_name}` orders targets with `exact`, which takes at most {max}; \
+                     road `{road_name}` has {count}"
+                ),
+            )
+            .at(span, format!("runs on road `{road_name}` with {count} targets"))
+            .help("use `aco(ants: 20, iterations: 100)` or `nearest_neighbour(two_opt: true)` for many targets"),
+        );
+        false
+    }
+
     // ------------------------------------------------------------ experiments
 
     fn experiment(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Experiment> {
@@ -781,6 +841,7 @@ impl Checker<'_> {
                     let _ = env_field;
                     ok &= self.actions_fit(&learner, env, *span, "runs in the experiment's env");
                 }
+                ok &= self.order_fits(*agent, env, *span);
             }
         }
         let env = env?;

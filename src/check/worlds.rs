@@ -425,6 +425,87 @@ impl Checker<'_> {
 
     // ------------------------------------------------------------ roads
 
+    /// Warn about targets that episodes cannot reach: from the fixed start,
+    /// or (with random starts) from some node an episode may start on.
+    #[allow(clippy::too_many_arguments)]
+    fn unreachable_targets(
+        &mut self,
+        name: &str,
+        nodes: &[spec::RoadNode],
+        edges: &[(usize, usize)],
+        node_span: &[Span],
+        targets: &Option<Value>,
+        start: &Option<Value>,
+        fields: &Fields,
+    ) {
+        let Some(Value::List(words)) = targets else {
+            return;
+        };
+        let by_name: HashMap<&str, usize> = nodes.iter().enumerate().map(|(i, n)| (n.name.as_str(), i)).collect();
+        let wanted: Vec<usize> = words
+            .iter()
+            .filter_map(|w| match w {
+                Value::Word(n) => by_name.get(n.as_str()).copied(),
+                _ => None,
+            })
+            .collect();
+        let mut out: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+        for &(a, b) in edges {
+            out[a].push(b);
+        }
+        let reach_from = |from: usize| {
+            let mut seen = vec![false; nodes.len()];
+            let mut stack = vec![from];
+            seen[from] = true;
+            while let Some(v) = stack.pop() {
+                for &w in &out[v] {
+                    if !seen[w] {
+                        seen[w] = true;
+                        stack.push(w);
+                    }
+                }
+            }
+            seen
+        };
+        let span = fields.key_span("targets").unwrap_or(node_span[0]);
+        let starts: Vec<usize> = match start {
+            Some(Value::Word(n)) => by_name.get(n.as_str()).copied().into_iter().collect(),
+            // random_free: any node that is not a target (checked for the first few thousand)
+            _ if nodes.len() <= 4096 => (0..nodes.len()).filter(|i| !wanted.contains(i)).collect(),
+            _ => Vec::new(),
+        };
+        let fixed = matches!(start, Some(Value::Word(_)));
+        for &t in &wanted {
+            let blocked: Vec<usize> = starts.iter().copied().filter(|&s| !reach_from(s)[t]).collect();
+            let Some(&first) = blocked.first() else {
+                continue;
+            };
+            let from = if fixed {
+                format!("the start `{}`", nodes[first].name)
+            } else if blocked.len() == 1 {
+                format!("node `{}`, where an episode may start", nodes[first].name)
+            } else {
+                format!(
+                    "node `{}` and {} other nodes where episodes may start",
+                    nodes[first].name,
+                    blocked.len() - 1
+                )
+            };
+            self.report(
+                Diagnostic::warning(
+                    "W0701",
+                    format!(
+                        "target `{}` of road `{name}` cannot be reached from {from}",
+                        nodes[t].name
+                    ),
+                )
+                .at(span, "targets listed here")
+                .also(node_span[t], format!("`{}` is defined here", nodes[t].name))
+                .help("add a road into the target (`a -> target`), or make the roads two-way with `<->`"),
+            );
+        }
+    }
+
     pub(super) fn road(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Road> {
         let name = def.name.name.clone();
         let fields = self.fields(
@@ -591,6 +672,32 @@ impl Checker<'_> {
         }
         let mut seen = HashSet::new();
         edges.retain(|e| seen.insert(*e));
+        // Where each node was written (generated nodes: at the generator).
+        let mut node_span = vec![def.name.span; nodes.len()];
+        for (i, span) in index.values() {
+            node_span[*i] = *span;
+        }
+        let mut degree = vec![0usize; nodes.len()];
+        for &(a, b) in &edges {
+            degree[a] += 1;
+            degree[b] += 1;
+        }
+        for (i, node) in nodes.iter().enumerate() {
+            if node.light.is_some() && degree[i] == 0 {
+                self.report(
+                    Diagnostic::error(
+                        "E0706",
+                        format!("node `{}` of road `{name}` has a light but no roads", node.name),
+                    )
+                    .at(node_span[i], "a light with no edge to control")
+                    .help(format!(
+                        "connect it (`{0} <-> other`) or drop its `light(...)`",
+                        node.name
+                    )),
+                );
+                ok = false;
+            }
+        }
         let targets = match fields.get("targets").cloned() {
             Some(e) => match self.value(m, &e, &road_targets_ty()) {
                 Some(Value::List(words)) => {
@@ -669,6 +776,9 @@ impl Checker<'_> {
             },
             None => None,
         };
+        if ok {
+            self.unreachable_targets(&name, &nodes, &edges, &node_span, &targets, &start, &fields);
+        }
         ok.then_some(spec::Road {
             doc,
             nodes,

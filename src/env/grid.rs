@@ -102,7 +102,11 @@ impl GridMaze {
         if truncated {
             events = events.with(maze_event::TIMEOUT);
         }
-        StepOut { events, truncated }
+        StepOut {
+            events,
+            truncated,
+            done: false,
+        }
     }
 }
 
@@ -241,7 +245,11 @@ impl GridBatch {
             if truncated {
                 events = events.with(maze_event::TIMEOUT);
             }
-            *o = StepOut { events, truncated };
+            *o = StepOut {
+                events,
+                truncated,
+                done: false,
+            };
         }
     }
 }

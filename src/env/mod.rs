@@ -13,11 +13,15 @@
 
 mod grid;
 mod point;
+mod road;
 #[cfg(test)]
 mod tests;
 
 pub use grid::{GridBatch, GridMaze, TileRule};
 pub use point::{Dynamics, Noise, PointBatch, PointMaze, PointRule, PointSettings};
+pub use road::{
+    road_event, LightRule, RoadEnv, RoadObservation, RoadSettings, StartRule, TargetRule, ROAD_EVENTS, ROAD_SIGNALS,
+};
 
 use rand_chacha::ChaCha8Rng;
 
@@ -60,6 +64,9 @@ pub struct StepOut {
     pub events: Events,
     /// `max_steps` reached.
     pub truncated: bool,
+    /// The env ended the episode itself, whatever the reward rules say
+    /// (`road_env`: every target collected). Terminal, not a truncation.
+    pub done: bool,
 }
 
 /// The action space of an environment.
@@ -110,4 +117,9 @@ pub trait GoalEnv {
     fn signal(&self, index: usize) -> f64;
     /// Steps taken in this episode.
     fn steps(&self) -> u32;
+    /// The env as a road network, for the `order:` stage of couriers
+    /// (`None` for every other env).
+    fn as_road_mut(&mut self) -> Option<&mut RoadEnv> {
+        None
+    }
 }

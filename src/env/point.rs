@@ -206,7 +206,11 @@ fn outcome(s: &PointSettings, pos: Point, goal: Point, steps: u32, hit: bool) ->
     if truncated {
         events = events.with(maze_event::TIMEOUT);
     }
-    StepOut { events, truncated }
+    StepOut {
+        events,
+        truncated,
+        done: false,
+    }
 }
 
 /// N point mazes over one world and one set of settings, stepped together,

@@ -128,7 +128,8 @@ fn grid_batch_matches_single_envs() {
     let mut out = vec![
         StepOut {
             events: Events::NONE,
-            truncated: false
+            truncated: false,
+            done: false
         };
         8
     ];
@@ -311,7 +312,8 @@ fn point_batch_matches_single_envs_on_one_stream() {
     let mut out = vec![
         StepOut {
             events: Events::NONE,
-            truncated: false
+            truncated: false,
+            done: false
         };
         4
     ];

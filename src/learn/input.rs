@@ -1,6 +1,7 @@
-//! Goal-conditioned network inputs: the state and the goal concatenated, or
+//! Goal-conditioned network inputs: the state and the goal concatenated,
 //! RGL's translation-invariant local observation (TILO), in which the goal
-//! dimensions of the state are replaced by g − P(s).
+//! dimensions of the state are replaced by g − P(s), or the state alone for
+//! envs whose observation already holds the task (`road_env`).
 
 /// How the goal enters the network (the registry's `input:` parameter).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -9,6 +10,10 @@ pub enum GoalInput {
     Concat,
     /// `s` with its goal dimensions replaced by `g − P(s)`.
     Tilo,
+    /// `s` alone: the observation already says where to go (`road_env`'s
+    /// targets or direction to the active target). HER relabels nothing
+    /// the network sees, so it is pointless with this input.
+    State,
 }
 
 /// Which entries of the state vector are its goal-space projection P(s):
@@ -36,7 +41,7 @@ impl Layout {
     pub fn input_dim(&self, input: GoalInput) -> usize {
         match input {
             GoalInput::Concat => self.state_dim + self.goal_dim(),
-            GoalInput::Tilo => self.state_dim,
+            GoalInput::Tilo | GoalInput::State => self.state_dim,
         }
     }
 
@@ -58,6 +63,7 @@ impl Layout {
                     out[d] = goal[i] - state[d];
                 }
             }
+            GoalInput::State => out.copy_from_slice(state),
         }
     }
 

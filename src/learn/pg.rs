@@ -46,6 +46,8 @@ pub struct PgConfig {
     pub value_coef: f32,
     pub entropy_coef: f32,
     pub max_grad_norm: f64,
+    /// How the goal enters both networks.
+    pub input: GoalInput,
 }
 
 enum Optimizer {
@@ -95,7 +97,7 @@ impl Pg {
             ActionSpace::Discrete(n) => (true, n),
             ActionSpace::Continuous(n) => (false, n),
         };
-        let input = spaces.layout.input_dim(GoalInput::Concat);
+        let input = spaces.layout.input_dim(cfg.input);
         let sizes = |o: usize| {
             let mut s = vec![input];
             s.extend(&cfg.hidden);
@@ -322,7 +324,7 @@ impl Learner for Pg {
     fn act(&mut self, observation: &[f32], goal: &[f32], explore: bool, rng: &mut Rng, out: &mut ActionBuf) {
         self.spaces
             .layout
-            .write(GoalInput::Concat, observation, goal, &mut self.input_row);
+            .write(self.cfg.input, observation, goal, &mut self.input_row);
         self.pi_fast.forward1(&self.input_row, &mut self.out_row);
         let o = &self.out_row;
         let logp = if self.discrete {
@@ -379,14 +381,14 @@ impl Learner for Pg {
         let input = self.input_row.len();
         self.spaces
             .layout
-            .write(GoalInput::Concat, step.observation, step.goal, &mut self.input_row);
+            .write(self.cfg.input, step.observation, step.goal, &mut self.input_row);
         let mut reward = step.reward;
         if step.truncated && !step.terminal {
             // a cut episode did not end: bootstrap from V(s') as SB3 does
             let mut row = vec![0f32; input];
             self.spaces
                 .layout
-                .write(GoalInput::Concat, step.next_observation, step.goal, &mut row);
+                .write(self.cfg.input, step.next_observation, step.goal, &mut row);
             reward += self.cfg.gamma * self.value1(&row);
         }
         let r = &mut self.rollout;
@@ -406,7 +408,7 @@ impl Learner for Pg {
             let mut row = vec![0f32; input];
             self.spaces
                 .layout
-                .write(GoalInput::Concat, step.next_observation, step.goal, &mut row);
+                .write(self.cfg.input, step.next_observation, step.goal, &mut row);
             let last = self.value1(&row);
             self.train(last, rng)?;
         }
@@ -420,7 +422,7 @@ impl Learner for Pg {
         let mut x = vec![0f32; n * input];
         self.spaces
             .layout
-            .write_batch(GoalInput::Concat, observations, goals, &mut x);
+            .write_batch(self.cfg.input, observations, goals, &mut x);
         self.vf_fast.forward_batch(&x, n, out);
     }
 

@@ -7,6 +7,7 @@
 
 pub mod distance;
 pub mod graph;
+pub mod order;
 pub mod planner;
 
 pub use planner::{Change, Kind, Outcome, Planner, Settings, Target, Task, TcSettings};

@@ -175,7 +175,7 @@ fn weight_decay() -> Param {
     )
 }
 
-fn goal_input() -> Param {
+fn goal_input(default: &'static str) -> Param {
     p(
         "input",
         choice(vec![
@@ -185,8 +185,13 @@ fn goal_input() -> Param {
                 vec![],
             ),
             v("concat", "state and goal concatenated", vec![]),
+            v(
+                "state",
+                "the observation alone, for envs whose observation already holds the task (road_env)",
+                vec![],
+            ),
         ]),
-        D::Word("tilo"),
+        D::Word(default),
         "how the goal enters the network",
     )
 }
@@ -572,7 +577,7 @@ pub(super) fn build() -> Registry {
             ),
             her(),
             relabel(),
-            goal_input(),
+            goal_input("tilo"),
         ],
     ));
     let mut c51 = component(
@@ -615,7 +620,7 @@ pub(super) fn build() -> Registry {
             updates_per_step(),
             her(),
             relabel(),
-            goal_input(),
+            goal_input("tilo"),
         ],
     );
     c51.less_than = vec![("v_min", "v_max")];
@@ -653,7 +658,7 @@ pub(super) fn build() -> Registry {
             p("batch", positive_int(), D::Int(100), "minibatch size"),
             her(),
             relabel(),
-            goal_input(),
+            goal_input("tilo"),
         ],
     ));
     c.push(component(
@@ -678,6 +683,7 @@ pub(super) fn build() -> Registry {
                 "entropy bonus coefficient",
             ),
             p("max_grad_norm", positive(), D::Float(0.5), "gradient clipping norm"),
+            goal_input("concat"),
         ],
     ));
     c.push(component(
@@ -704,6 +710,7 @@ pub(super) fn build() -> Registry {
                 "entropy bonus coefficient",
             ),
             p("max_grad_norm", positive(), D::Float(0.5), "gradient clipping norm"),
+            goal_input("concat"),
         ],
     ));
     c.push(component(

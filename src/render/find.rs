@@ -1,47 +1,76 @@
-//! The maze a user names on the command line (`reach render FILE ITEM`).
+//! The maze or road network a user names on the command line
+//! (`reach render FILE ITEM`).
 //!
 //! ITEM is a name the script can use — one of its items or one it imports —
 //! resolved by the checker (`Checked::names`), or a stdlib id such as
 //! `std::mazes::hard`. An env stands for its world.
 
+use super::road::RoadScene;
 use crate::check::{check_source, Checked, Loader};
 use crate::diag::{did_you_mean, one_of};
 use crate::spec::{self, Spec, Value};
 
-/// A maze to draw and what it was found as.
+/// A world to draw and what it was found as.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Found {
-    pub maze: spec::Maze,
-    /// "maze `std::mazes::hard`", "env `grid` (maze `four_rooms`)".
+    pub drawing: Drawing,
+    /// "maze `std::mazes::hard`", "env `grid` (maze `four_rooms`)",
+    /// "road `city`".
     pub what: String,
+}
+
+/// What a found item draws.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Drawing {
+    Maze(spec::Maze),
+    /// A road network at t = 0 ([`RoadScene::from_spec`]), titled with its name.
+    Road(RoadScene),
+}
+
+impl Found {
+    /// The maze, when the item is one (or an env in one).
+    pub fn maze(&self) -> Option<&spec::Maze> {
+        match &self.drawing {
+            Drawing::Maze(maze) => Some(maze),
+            Drawing::Road(_) => None,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum FindError {
-    /// No maze or env has that name.
+    /// No maze, road or env has that name.
     Unknown {
         item: String,
         hint: Option<String>,
-        /// The maze and env names the script can see.
-        mazes: Vec<String>,
-        envs: Vec<String>,
-        /// The stdlib's maze ids, `std::mazes::…`.
-        stdlib: Vec<String>,
+        /// What could have been named instead.
+        known: Box<Known>,
     },
-    /// The item exists but has no maze to draw.
+    /// The item exists but has no maze or road network to draw.
     NotAMaze { item: String, reason: String },
+}
+
+/// The names `reach render` could have been given.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Known {
+    /// The maze, road and env names the script can see.
+    pub mazes: Vec<String>,
+    pub roads: Vec<String>,
+    pub envs: Vec<String>,
+    /// The stdlib's maze ids, `std::mazes::…`.
+    pub stdlib: Vec<String>,
 }
 
 impl std::fmt::Display for FindError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            FindError::Unknown {
-                item,
-                hint,
-                mazes,
-                envs,
-                stdlib,
-            } => {
+            FindError::Unknown { item, hint, known } => {
+                let Known {
+                    mazes,
+                    roads,
+                    envs,
+                    stdlib,
+                } = known.as_ref();
                 write!(f, "no maze or env named `{item}`")?;
                 if let Some(hint) = hint {
                     write!(f, "; {hint}")?;
@@ -54,6 +83,9 @@ impl std::fmt::Display for FindError {
                     }
                 };
                 write!(f, "\n  mazes in the script: {}", list(mazes))?;
+                if !roads.is_empty() {
+                    write!(f, "\n  roads in the script: {}", list(roads))?;
+                }
                 write!(f, "\n  envs in the script: {}", list(envs))?;
                 if !stdlib.is_empty() {
                     let names: Vec<&str> = stdlib
@@ -71,7 +103,7 @@ impl std::fmt::Display for FindError {
 
 impl std::error::Error for FindError {}
 
-/// Find the maze `item` names in a checked script.
+/// Find the maze or road network `item` names in a checked script.
 pub fn find(checked: &Checked, item: &str, loader: &dyn Loader) -> Result<Found, FindError> {
     let Some(spec) = checked.spec.as_ref() else {
         return Err(FindError::NotAMaze {
@@ -82,7 +114,7 @@ pub fn find(checked: &Checked, item: &str, loader: &dyn Loader) -> Result<Found,
     if let Some(id) = checked.names.get(item) {
         return lookup(spec, item, id);
     }
-    if spec.mazes.contains_key(item) || spec.envs.contains_key(item) {
+    if spec.mazes.contains_key(item) || spec.roads.contains_key(item) || spec.envs.contains_key(item) {
         return lookup(spec, item, item);
     }
     // A stdlib id the script does not import: import it on its own.
@@ -101,22 +133,35 @@ fn not_a_maze(item: &str, reason: impl Into<String>) -> FindError {
     let reason = reason.into();
     FindError::NotAMaze {
         item: item.to_string(),
-        reason: format!("{reason}; `reach render` draws mazes and the worlds of maze envs"),
+        reason: format!("{reason}; `reach render` draws mazes, road networks and the worlds of their envs"),
     }
 }
 
-/// The item `id` of `spec` as a maze to draw; `name` is how messages call it.
+/// The road `id` at t = 0, titled with its name (the id's last part).
+fn road_scene(road: &spec::Road, id: &str) -> Drawing {
+    let mut scene = RoadScene::from_spec(road);
+    let name = id.rsplit("::").next().unwrap_or(id);
+    scene.title = Some(format!("road {name}"));
+    Drawing::Road(scene)
+}
+
+/// The item `id` of `spec` as a maze or road to draw; `name` is how messages
+/// call it.
 fn lookup(spec: &Spec, name: &str, id: &str) -> Result<Found, FindError> {
     if let Some(maze) = spec.mazes.get(id) {
         return Ok(Found {
-            maze: maze.clone(),
+            drawing: Drawing::Maze(maze.clone()),
             what: format!("maze `{id}`"),
         });
     }
+    if let Some(road) = spec.roads.get(id) {
+        return Ok(Found {
+            drawing: road_scene(road, id),
+            what: format!("road `{id}`"),
+        });
+    }
     let Some(env) = spec.envs.get(id) else {
-        let kind = if spec.roads.contains_key(id) {
-            "a road"
-        } else if spec.arenas.contains_key(id) {
+        let kind = if spec.arenas.contains_key(id) {
             "an arena"
         } else if spec.rewards.contains_key(id) {
             "a rewards block"
@@ -129,15 +174,17 @@ fn lookup(spec: &Spec, name: &str, id: &str) -> Result<Found, FindError> {
     };
     let kind = &env.kind;
     match kind.params.get("world") {
-        Some(Value::Ref(world)) => match spec.mazes.get(world) {
-            Some(maze) => Ok(Found {
-                maze: maze.clone(),
+        Some(Value::Ref(world)) => match (spec.mazes.get(world), spec.roads.get(world)) {
+            (Some(maze), _) => Ok(Found {
+                drawing: Drawing::Maze(maze.clone()),
                 what: format!("env `{name}` (maze `{world}`)"),
             }),
-            None => {
-                let what = if spec.roads.contains_key(world) {
-                    "road network"
-                } else if spec.arenas.contains_key(world) {
+            (None, Some(road)) => Ok(Found {
+                drawing: road_scene(road, world),
+                what: format!("env `{name}` (road `{world}`)"),
+            }),
+            (None, None) => {
+                let what = if spec.arenas.contains_key(world) {
                     "arena"
                 } else {
                     "world"
@@ -155,12 +202,12 @@ fn lookup(spec: &Spec, name: &str, id: &str) -> Result<Found, FindError> {
             };
             match (kind.name.as_str(), size("width"), size("height")) {
                 ("playground", Some(w), Some(h)) => Ok(Found {
-                    maze: crate::build::open_field(w, h),
+                    drawing: Drawing::Maze(crate::build::open_field(w, h)),
                     what: format!("env `{name}` (an open {w} x {h} playground)"),
                 }),
                 _ => Err(not_a_maze(
                     name,
-                    format!("env `{name}` ({}) has no maze world", kind.name),
+                    format!("env `{name}` ({}) has no maze or road world", kind.name),
                 )),
             }
         }
@@ -177,17 +224,26 @@ fn unknown(checked: &Checked, spec: &Spec, item: &str, loader: &dyn Loader) -> F
             .collect()
     };
     let mazes = of_kind(&|id| spec.mazes.contains_key(id));
+    let roads = of_kind(&|id| spec.roads.contains_key(id));
     let envs = of_kind(&|id| spec.envs.contains_key(id));
     let probe = check_source("<render>", "use std::mazes\n", loader);
     let stdlib: Vec<String> = probe.names.values().cloned().collect();
-    let candidates = mazes.iter().chain(&envs).chain(&stdlib).map(String::as_str);
+    let candidates = mazes
+        .iter()
+        .chain(&roads)
+        .chain(&envs)
+        .chain(&stdlib)
+        .map(String::as_str);
     let hint = did_you_mean(item, candidates);
     FindError::Unknown {
         item: item.to_string(),
         hint,
-        mazes,
-        envs,
-        stdlib,
+        known: Box::new(Known {
+            mazes,
+            roads,
+            envs,
+            stdlib,
+        }),
     }
 }
 
@@ -201,33 +257,88 @@ mod tests {
         maze mine {\n  map: \"\"\"\n    S.\n  \"\"\"\n}\n\
         env grid = grid_maze(medium)\nenv field = playground(7, 5)\n";
 
-    fn find_in(item: &str) -> Result<Found, FindError> {
+    const EXTRA: &str = "maze corridor {\n  map: \"\"\"\n    S..G\n  \"\"\"\n}\nroad city = grid(2, 2) {}\n";
+
+    fn find_with(main: &str, item: &str) -> Result<Found, FindError> {
         let mut loader = MemoryLoader::new();
-        loader.insert("dir/main.reach", SCRIPT);
-        loader.insert(
-            "dir/extra.reach",
-            "maze corridor {\n  map: \"\"\"\n    S..G\n  \"\"\"\n}\nroad city = grid(2, 2) {}\n",
-        );
+        loader.insert("dir/main.reach", main);
+        loader.insert("dir/extra.reach", EXTRA);
         let checked = check_path(Path::new("dir/main.reach"), &loader).expect("readable");
         assert!(checked.spec.is_some(), "script errors: {:?}", checked.diagnostics);
         find(&checked, item, &loader)
     }
 
+    fn find_in(item: &str) -> Result<Found, FindError> {
+        find_with(SCRIPT, item)
+    }
+
+    /// The maze `item` names.
+    fn maze_in(item: &str) -> spec::Maze {
+        let found = find_in(item).expect("found");
+        found.maze().cloned().expect("a maze")
+    }
+
+    /// The road scene `item` names in `main`.
+    fn road_in(main: &str, item: &str) -> (RoadScene, String) {
+        match find_with(main, item).expect("found") {
+            Found {
+                drawing: Drawing::Road(scene),
+                what,
+            } => (scene, what),
+            other => panic!("not a road: {other:?}"),
+        }
+    }
+
     #[test]
     fn names_resolve_as_the_script_sees_them() {
-        assert_eq!(find_in("mine").expect("own maze").maze.width, 2);
+        assert_eq!(maze_in("mine").width, 2);
         let four = find_in("four_rooms").expect("imported, unused");
         assert_eq!(
-            (four.maze.width, four.what.as_str()),
-            (41, "maze `std::mazes::four_rooms`")
+            (four.maze().map(|m| m.width), four.what.as_str()),
+            (Some(41), "maze `std::mazes::four_rooms`")
         );
         let grid = find_in("grid").expect("env");
         assert_eq!(grid.what, "env `grid` (maze `std::mazes::medium`)");
-        assert_eq!(find_in("std::mazes::hard").expect("stdlib id").maze.width, 57);
-        assert_eq!(find_in("corridor").expect("file import").maze.width, 4);
-        assert_eq!(find_in("extra.reach::corridor").expect("file id").maze.width, 4);
-        let field = find_in("field").expect("playground");
-        assert_eq!((field.maze.width, field.maze.height), (7, 5));
+        assert_eq!(maze_in("std::mazes::hard").width, 57);
+        assert_eq!(maze_in("corridor").width, 4);
+        assert_eq!(maze_in("extra.reach::corridor").width, 4);
+        let field = maze_in("field");
+        assert_eq!((field.width, field.height), (7, 5));
+    }
+
+    #[test]
+    fn roads_and_their_envs_resolve_to_road_scenes() {
+        let (city, what) = road_in(SCRIPT, "city");
+        assert_eq!(what, "road `extra.reach::city`");
+        assert_eq!(city.title.as_deref(), Some("road city"));
+        assert_eq!(city.positions, [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]);
+        assert_eq!(city.edges.len(), 8);
+        assert!(city.targets.is_empty() && city.start.is_none());
+        assert_eq!(city.lights, [None; 4]);
+
+        let main = "road town {\n  node a (0, 0)\n  node b (100, 0) light(green: 4, red: 2)\n  \
+            node c (100, 80) light(green: 2, red: 3, offset: 3)\n  a <-> b\n  b -> c\n  \
+            targets: [c, a]\n  start: b\n}\n\
+            road lottery = grid(3, 3) {\n  targets: random(p: 0.5)\n  lights: random(p: 0.5)\n  start: random_free\n}\n\
+            env traffic = road_env(town)\n";
+        let (town, what) = road_in(main, "town");
+        assert_eq!(what, "road `town`");
+        assert_eq!(town.names, ["a", "b", "c"]);
+        assert_eq!(town.edges, [(0, 1), (1, 0), (1, 2)]);
+        assert_eq!(town.lights, [None, Some(false), Some(true)]);
+        assert_eq!(town.targets, [2, 0]);
+        assert_eq!(town.start, Some(1));
+        let (env, what) = road_in(main, "traffic");
+        assert_eq!(what, "env `traffic` (road `town`)");
+        assert_eq!(
+            (env.title.as_deref(), env.positions),
+            (Some("road town"), town.positions)
+        );
+        // Random targets, lights and starts are left out.
+        let (lottery, _) = road_in(main, "lottery");
+        assert_eq!(lottery.positions.len(), 9);
+        assert!(lottery.targets.is_empty() && lottery.start.is_none());
+        assert!(lottery.lights.iter().all(Option::is_none));
     }
 
     #[test]
@@ -239,14 +350,21 @@ mod tests {
             "{text}"
         );
         assert!(text.contains("`corridor`, `four_rooms`, `medium` or `mine`"), "{text}");
+        assert!(text.contains("roads in the script: `city`"), "{text}");
         assert!(text.contains("`field` or `grid`"), "{text}");
         assert!(
             text.contains("std::mazes::{four_rooms, four_rooms_sorb, hard,"),
             "{text}"
         );
-        let err = find_in("city").expect_err("a road");
-        assert!(err.to_string().contains("it is a road"), "{err}");
+        let err = find_in("ctiy").expect_err("unknown");
+        assert!(err.to_string().contains("did you mean `city`?"), "{err}");
         let err = find_in("std::mazes::nope").expect_err("unknown");
         assert!(matches!(err, FindError::Unknown { .. }));
+        let arena = "arena stage {\n  size: (4.0, 3.0)\n}\n";
+        let err = find_with(arena, "stage").expect_err("an arena");
+        assert_eq!(
+            err.to_string(),
+            "cannot draw `stage`: it is an arena; `reach render` draws mazes, road networks and the worlds of their envs"
+        );
     }
 }

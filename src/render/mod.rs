@@ -22,14 +22,17 @@
 //!   with a dot at their first point and a diamond at their goal.
 //!
 //! [`find`] resolves the item a user names on the command line; [`ascii`]
-//! writes the maps back in the language's own map syntax.
+//! writes the maps back in the language's own map syntax; [`road`] draws
+//! road networks in the same style.
 
 mod ascii;
 mod find;
 pub mod plot;
+pub mod road;
 
 pub use ascii::{ascii, Ascii};
-pub use find::{find, FindError, Found};
+pub use find::{find, Drawing, FindError, Found, Known};
+pub use road::{road_rgb, road_size, road_svg, write_road, RoadError, RoadScene};
 
 use std::path::{Path, PathBuf};
 
@@ -144,6 +147,8 @@ pub enum RenderError {
     Write { path: PathBuf, reason: String },
     /// The drawing backend failed.
     Draw(String),
+    /// A road scene that cannot be drawn.
+    Road(road::RoadError),
 }
 
 impl std::fmt::Display for RenderError {
@@ -167,6 +172,7 @@ impl std::fmt::Display for RenderError {
             ),
             RenderError::Write { path, reason } => write!(f, "cannot write `{}`: {reason}", path.display()),
             RenderError::Draw(reason) => write!(f, "drawing failed: {reason}"),
+            RenderError::Road(e) => e.fmt(f),
         }
     }
 }

@@ -36,7 +36,7 @@ use super::{Format, RenderError};
 const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// The family every text element asks for.
-const FAMILY: &str = "sans-serif";
+pub(super) const FAMILY: &str = "sans-serif";
 
 /// One plot's size in pixels, for [`curves`].
 pub const SIZE: (u32, u32) = (900, 560);
@@ -170,7 +170,7 @@ impl std::fmt::Display for PlotError {
 impl std::error::Error for PlotError {}
 
 /// Register the embedded font with plotters, once per process.
-fn font() -> Result<(), PlotError> {
+pub(super) fn font() -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
     if ok {

@@ -3,6 +3,7 @@
 
 use rand::SeedableRng;
 
+use super::courier::Courier;
 use super::{resolve, Event, RunOptions};
 use crate::build::{self, Worlds};
 use crate::env::{Action, ActionSpace, GoalEnv, Rng, StepOut};
@@ -65,6 +66,9 @@ pub struct JobOutput {
     /// Steps at which a phase began (`pretrain`, `train`, `plan`).
     pub phases: Vec<(&'static str, u64)>,
     pub snapshots: Vec<GraphSnapshot>,
+    /// Road envs: the first test episode of the last evaluation, drawn
+    /// over the network (start lights and targets, route, the courier's order).
+    pub route: Option<crate::render::road::RoadScene>,
     pub steps: u64,
     pub updates: u64,
     pub checkpoint: Option<std::path::PathBuf>,
@@ -156,11 +160,13 @@ impl Stage {
         };
         let out = self.env.step(action, rng);
         self.read_signals();
-        let o = self
+        let mut o = self
             .rewards
             .step(out.events, &self.signals, rng)
             .finite(&self.rewards_id)
             .map_err(|e| e.to_string())?;
+        // the env's own end is terminal, as an `end` rule is
+        o.end |= out.done;
         Ok((out, o))
     }
 
@@ -179,6 +185,10 @@ struct Trainer<'a> {
     /// Every how many steps the planner's graph is kept for drawing.
     snapshot_every: Option<u64>,
     planner: Option<Planner>,
+    /// The order stage of a courier, for training and for evaluation
+    /// episodes (which may fall inside a training episode).
+    courier: Option<Courier>,
+    eval_courier: Option<Courier>,
     /// The plan of the running training task (for snapshots).
     plan: Vec<usize>,
     sink: &'a dyn super::Sink,
@@ -221,6 +231,10 @@ impl Trainer<'_> {
         if let Some(c) = curriculum.as_deref() {
             self.curriculum_goal(stage, c.radius);
         }
+        if let Some(c) = self.courier.as_mut() {
+            c.reset();
+            c.steer(stage.env.as_mut(), self.learner.as_mut())?;
+        }
         stage.read_signals();
         stage.rewards.begin_episode(&stage.signals);
         stage.env.observe(&mut self.obs);
@@ -238,6 +252,9 @@ impl Trainer<'_> {
             self.learner
                 .act(&self.obs32, &self.goal32, true, &mut self.rng_learn, &mut self.action);
             let (out, o) = stage.act(&self.action, self.space, &mut self.rng_env)?;
+            if let Some(c) = self.courier.as_mut() {
+                c.steer(stage.env.as_mut(), self.learner.as_mut())?;
+            }
             stage.env.observe(&mut self.obs);
             stage.env.achieved(&mut self.achieved);
             to_f32(&self.obs, &mut self.next32);
@@ -263,6 +280,11 @@ impl Trainer<'_> {
                 )
                 .map_err(|e| format!("at env step {} ({phase}): {e}", self.step + 1))?;
             std::mem::swap(&mut self.obs32, &mut self.next32);
+            if self.courier.is_some() {
+                // the next target of the order
+                stage.env.goal(&mut self.goal);
+                to_f32(&self.goal, &mut self.goal32);
+            }
             length += 1;
             total += o.reward;
             reached |= stage.reached(&out);
@@ -465,7 +487,7 @@ impl Trainer<'_> {
 
     /// One greedy episode in the evaluation env: whether the goal was
     /// reached; `rewards` receives the step rewards.
-    fn test_episode(&mut self, rewards: &mut Vec<f64>) -> Result<bool, String> {
+    fn test_episode(&mut self, rewards: &mut Vec<f64>, record: bool) -> Result<bool, String> {
         // Own buffers: an evaluation may fall in the middle of a training
         // episode, whose observation and goal must survive it.
         let (mut obs, mut goal) = (vec![0.0; self.obs.len()], vec![0.0; self.goal.len()]);
@@ -473,6 +495,14 @@ impl Trainer<'_> {
         let mut chosen = ActionBuf::new(self.space);
         let stage = &mut self.eval;
         stage.env.reset(&mut self.rng_eval);
+        if let Some(c) = self.eval_courier.as_mut() {
+            c.reset();
+            c.steer(stage.env.as_mut(), self.learner.as_mut())?;
+        }
+        let mut route = match stage.env.as_road_mut() {
+            Some(road) if record => Some(road_scene(road, self.eval_courier.as_ref().map(Courier::order))),
+            _ => None,
+        };
         stage.read_signals();
         stage.rewards.begin_episode(&stage.signals);
         stage.env.goal(&mut goal);
@@ -503,13 +533,35 @@ impl Trainer<'_> {
             self.learner
                 .act(&obs32, &target, false, &mut self.rng_eval, &mut chosen);
             let (out, o) = stage.act(&chosen, self.space, &mut self.rng_eval)?;
+            if let Some(c) = self.eval_courier.as_mut() {
+                c.steer(stage.env.as_mut(), self.learner.as_mut())?;
+                stage.env.goal(&mut goal);
+                to_f32(&goal, &mut target);
+            }
             rewards.push(o.reward);
             reached |= stage.reached(&out);
+            if let (Some(scene), Some(road)) = (route.as_mut(), stage.env.as_road_mut()) {
+                scene.route.push(road.node());
+                scene.agent = Some(road.node());
+            }
             let over = match task {
                 Some(_) => reached,
                 None => out.truncated,
             };
             if o.end || over {
+                if let Some(mut scene) = route {
+                    let left = stage.env.as_road_mut().map_or(0, |r| r.remaining_count());
+                    scene.title = Some(format!(
+                        "{} seed {}, test at step {}: {} of {} targets, return {}",
+                        self.id.agent,
+                        self.id.seed,
+                        self.step,
+                        scene.targets.len() - left,
+                        scene.targets.len(),
+                        rewards.iter().sum::<f64>()
+                    ));
+                    self.out.route = Some(scene);
+                }
                 return Ok(reached);
             }
         }
@@ -525,16 +577,16 @@ impl Trainer<'_> {
             "accuracy" | "goal_rate" => {
                 let n = count(if metric.name == "accuracy" { "goals" } else { "episodes" })?;
                 let mut hits = 0;
-                for _ in 0..n {
-                    hits += u64::from(self.test_episode(&mut rewards)?);
+                for k in 0..n {
+                    hits += u64::from(self.test_episode(&mut rewards, k == 0)?);
                 }
                 Ok(hits as f64 / n as f64)
             }
             "mean_reward" => {
                 let n = count("episodes")?;
                 let mut total = 0.0;
-                for _ in 0..n {
-                    self.test_episode(&mut rewards)?;
+                for k in 0..n {
+                    self.test_episode(&mut rewards, k == 0)?;
                     total += rewards.iter().sum::<f64>();
                 }
                 Ok(total / n as f64)
@@ -542,8 +594,8 @@ impl Trainer<'_> {
             "score" => {
                 let n = count("episodes")?;
                 let mut total = 0.0;
-                for _ in 0..n {
-                    self.test_episode(&mut rewards)?;
+                for k in 0..n {
+                    self.test_episode(&mut rewards, k == 0)?;
                     let nz: Vec<f64> = rewards.iter().copied().filter(|r| *r != 0.0).collect();
                     if !nz.is_empty() {
                         total += nz.iter().sum::<f64>() / nz.len() as f64;
@@ -553,6 +605,26 @@ impl Trainer<'_> {
             }
             other => Err(format!("metric `{other}` cannot be measured by this version of reach")),
         }
+    }
+}
+
+/// A road env at the start of a test episode, as a picture to fill in.
+fn road_scene(road: &mut crate::env::RoadEnv, order: Option<&[usize]>) -> crate::render::road::RoadScene {
+    let world = road.world().clone();
+    let n = world.node_count();
+    let node = road.node();
+    crate::render::road::RoadScene {
+        positions: (0..n).map(|v| (world.position(v).x, world.position(v).y)).collect(),
+        names: (0..n).map(|v| world.name(v).to_string()).collect(),
+        edges: world.edges().collect(),
+        lights: (0..n).map(|v| road.has_light(v).then(|| road.is_red(v))).collect(),
+        targets: road.remaining_targets().collect(),
+        start: Some(node),
+        agent: Some(node),
+        route: vec![node],
+        order: order.map(<[usize]>::to_vec).unwrap_or_default(),
+        labels: false,
+        title: None,
     }
 }
 
@@ -692,6 +764,16 @@ fn run_inner(
         }
         None => None,
     };
+    // streams 7 and 8: the orderers' draws (ant colonies) in training and evaluation
+    let courier = |k: u64| -> Result<Option<Courier>, String> {
+        match &agent.order {
+            Some(c) => {
+                let (orderer, distance) = build::orderer(&job.agent, c).map_err(|e| e.to_string())?;
+                Ok(Some(Courier::new(orderer, distance, stream(job.seed, k))))
+            }
+            None => Ok(None),
+        }
+    };
     let (obs, goal) = (spaces.observation_dim(), spaces.goal_dim());
     let space = spaces.action;
     let mut t = Trainer {
@@ -701,6 +783,8 @@ fn run_inner(
         metrics,
         snapshot_every,
         planner,
+        courier: courier(7)?,
+        eval_courier: courier(8)?,
         plan: Vec::new(),
         sink,
         id: super::JobId {

@@ -8,6 +8,7 @@
 //! and seed give the same bytes. Results are gathered and written sorted,
 //! including the rows of a job that failed part-way.
 
+pub mod courier;
 mod csv;
 pub mod events;
 mod job;
@@ -101,14 +102,9 @@ pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError>
                 "experiment `{id}` lists agent `{agent}` twice; its results and checkpoints would collide"
             )));
         }
-        let a = spec
-            .agents
-            .get(agent)
-            .ok_or_else(|| RunError(format!("experiment `{id}` names agent `{agent}`, which the spec lacks")))?;
-        if let Some(order) = &a.order {
+        if !spec.agents.contains_key(agent) {
             return Err(RunError(format!(
-                "agent `{agent}` orders targets with `{}`, which this build of reach cannot run yet",
-                order.name
+                "experiment `{id}` names agent `{agent}`, which the spec lacks"
             )));
         }
         for &seed in opts.seeds.as_ref().unwrap_or(&exp.seeds) {

@@ -154,5 +154,16 @@ pub(super) fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Res
             }
         }
     }
+    for j in jobs {
+        if let Some(scene) = &j.route {
+            let routes = dir.join("routes");
+            std::fs::create_dir_all(&routes).map_err(|e| format!("{}: {e}", routes.display()))?;
+            for ext in ["png", "svg"] {
+                let path = routes.join(format!("{}-seed{}.{ext}", j.agent, j.seed));
+                render::road::write_road(scene, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+                files.push(path);
+            }
+        }
+    }
     Ok(files)
 }

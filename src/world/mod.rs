@@ -23,6 +23,9 @@ use parry2d_f64::shape::Segment;
 
 use crate::spec::{self, Layout};
 
+mod road;
+pub use road::{turn_class, RoadWorld, Turn, ALL_PAIRS_MAX_NODES};
+
 pub type Point = Point2<f64>;
 pub type Vector = Vector2<f64>;
 

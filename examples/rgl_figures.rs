@@ -17,41 +17,16 @@
 //! `exploration.md`: the same accuracy curves and table for its four
 //! readings of RGL's exploration.
 
+#[path = "common/metrics.rs"]
+mod metrics;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use metrics::{mean_std, read, Row};
 use reach::render::plot::{curves, panels, CurvePlot, Series};
 
 const MAZES: [&str; 4] = ["four_rooms", "medium", "hard", "mixed"];
-
-/// One row of metrics.csv.
-struct Row {
-    agent: String,
-    seed: u64,
-    step: u64,
-    metric: String,
-    value: f64,
-}
-
-fn read(path: &Path) -> Result<Vec<Row>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut rows = Vec::new();
-    for (k, line) in text.lines().enumerate().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let bad = || format!("{}:{}: not a metrics row: {line}", path.display(), k + 1);
-        if f.len() != 7 {
-            return Err(bad());
-        }
-        rows.push(Row {
-            agent: f[2].to_string(),
-            seed: f[3].parse().map_err(|_| bad())?,
-            step: f[4].parse().map_err(|_| bad())?,
-            metric: f[5].to_string(),
-            value: f[6].parse().map_err(|_| bad())?,
-        });
-    }
-    Ok(rows)
-}
 
 /// The agent's name without its per-maze suffix (`sgm_hard` → `sgm`, `po_rgl_600` → `po_rgl`).
 fn family(agent: &str) -> String {
@@ -76,13 +51,6 @@ fn series(rows: &[Row], metric: &str) -> Vec<Series> {
         }
     }
     out
-}
-
-fn mean_std(v: &[f64]) -> (f64, f64) {
-    let n = v.len().max(1) as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
-    (mean, var.sqrt())
 }
 
 fn at(rows: &[Row], agent: &str, metric: &str, step: u64) -> Vec<f64> {

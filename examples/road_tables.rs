@@ -11,9 +11,13 @@
 //! interactions, one panel per experiment) and copies each experiment's CSV
 //! to `EXPERIMENT-metrics.csv`.
 
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+#[path = "common/metrics.rs"]
+mod metrics;
 
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use metrics::{mean_std, read, Row};
 use reach::render::plot::{panels, CurvePlot, Series};
 
 /// (experiment, what the paper calls it, the paper's agent scores: PPO, A2C, DQN, random).
@@ -64,41 +68,6 @@ const EXPERIMENTS: [(&str, &str, [Option<f64>; 4]); 9] = [
         [None, None, None, None],
     ),
 ];
-
-struct Row {
-    agent: String,
-    seed: u64,
-    step: u64,
-    metric: String,
-    value: f64,
-}
-
-fn read(path: &Path) -> Result<Vec<Row>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut rows = Vec::new();
-    for (k, line) in text.lines().enumerate().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let bad = || format!("{}:{}: not a metrics row: {line}", path.display(), k + 1);
-        if f.len() != 7 {
-            return Err(bad());
-        }
-        rows.push(Row {
-            agent: f[2].to_string(),
-            seed: f[3].parse().map_err(|_| bad())?,
-            step: f[4].parse().map_err(|_| bad())?,
-            metric: f[5].to_string(),
-            value: f[6].parse().map_err(|_| bad())?,
-        });
-    }
-    Ok(rows)
-}
-
-fn mean_std(v: &[f64]) -> (f64, f64) {
-    let n = v.len().max(1) as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
-    (mean, var.sqrt())
-}
 
 fn at(rows: &[Row], agent: &str, metric: &str, step: u64, digits: usize) -> String {
     let v: Vec<f64> = rows

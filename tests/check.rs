@@ -281,4 +281,31 @@ road downtown {
     let fixed = script.replace("d -> a", "d <-> a");
     let checked = check_source("a.reach", &fixed, &MemoryLoader::new());
     assert!(checked.diagnostics.is_empty(), "{:?}", checked.diagnostics);
+    // a target under the fixed start is collected only by coming back to it
+    let one_way = "road r {\n  node a (0, 0)\n  node b (1, 0)\n  a -> b\n  targets: [a, b]\n  start: a\n}\n";
+    let checked = check_source("a.reach", one_way, &MemoryLoader::new());
+    let w: Vec<_> = checked.diagnostics.iter().filter(|d| !d.is_error()).collect();
+    assert_eq!(w.len(), 1, "{:?}", checked.diagnostics);
+    assert!(w[0].message.contains("target `a`"), "{}", w[0].message);
+}
+
+#[test]
+fn exact_ordering_on_many_random_targets_is_a_warning_and_on_few_is_fine() {
+    let script = |size: u32| {
+        format!(
+            "road city = grid({size}, {size}) {{ targets: random(p: 0.1) }}\n\
+             env e = road_env(city) {{ observation: direction }}\n\
+             agent courier {{\n  navigator: ppo(input: state)\n  order: exact\n}}\n\
+             experiment x {{\n  env: e\n  agents: [courier]\n  budget: 1000 steps\n}}\n"
+        )
+    };
+    // 100 nodes at p 0.1: 10 ± 3 targets, more than 15 within reach
+    let checked = check_source("a.reach", &script(10), &MemoryLoader::new());
+    assert!(checked.spec.is_some(), "a warning does not stop the script");
+    let w: Vec<_> = checked.diagnostics.iter().filter(|d| !d.is_error()).collect();
+    assert_eq!(w.len(), 1, "{:?}", checked.diagnostics);
+    assert_eq!(w[0].code, "W0601");
+    // the paper's 5 x 5 city: 2.5 ± 1.5 targets
+    let checked = check_source("a.reach", &script(5), &MemoryLoader::new());
+    assert!(checked.diagnostics.is_empty(), "{:?}", checked.diagnostics);
 }

@@ -698,15 +698,39 @@ impl Checker<'_> {
             _ => 0,
         };
         let max = crate::plan::order::MAX_EXACT;
-        if count <= max {
-            return true;
-        }
         let agent_name = self.item(agent).name().map(|n| n.name.clone()).unwrap_or_default();
         let road_name = self
             .item(road_binding)
             .name()
             .map(|n| n.name.clone())
             .unwrap_or_default();
+        // random(p:): the count is binomial; warn when more than `max` is within 4σ of the mean
+        if let Some(Value::Call(c)) = &road.targets {
+            if let (true, Some(Value::Float(p))) = (c.name == "random", c.params.get("p")) {
+                let n = road.nodes.len() as f64;
+                let (mean, sd) = (n * p, (n * p * (1.0 - p)).sqrt());
+                if mean + 4.0 * sd > max as f64 {
+                    self.report(
+                        Diagnostic::warning(
+                            "W0601",
+                            format!(
+                                "agent `{agent_name}` orders targets with `exact`, which takes at most {max}; \
+                                 road `{road_name}` draws each of its {} nodes as a target with p {p}",
+                                road.nodes.len()
+                            ),
+                        )
+                        .at(span, format!("about {mean:.0} ± {sd:.0} targets an episode"))
+                        .help(
+                            "an episode with more stops the job with an error; \
+                             use `aco(...)` or `nearest_neighbour(two_opt: true)`",
+                        ),
+                    );
+                }
+            }
+        }
+        if count <= max {
+            return true;
+        }
         self.report(
             Diagnostic::error(
                 "E0606",

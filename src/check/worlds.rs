@@ -449,16 +449,21 @@ impl Checker<'_> {
                 _ => None,
             })
             .collect();
-        let mut out: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+        let mut into: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
         for &(a, b) in edges {
-            out[a].push(b);
+            into[b].push(a);
         }
-        let reach_from = |from: usize| {
+        // The nodes from which `t` can be entered by at least one road: a
+        // search backwards from its predecessors (a start on `t` must leave
+        // and come back, since staying never collects).
+        let enters = |t: usize| {
             let mut seen = vec![false; nodes.len()];
-            let mut stack = vec![from];
-            seen[from] = true;
+            let mut stack: Vec<usize> = into[t].clone();
+            for &v in &stack {
+                seen[v] = true;
+            }
             while let Some(v) = stack.pop() {
-                for &w in &out[v] {
+                for &w in &into[v] {
                     if !seen[w] {
                         seen[w] = true;
                         stack.push(w);
@@ -467,7 +472,9 @@ impl Checker<'_> {
             }
             seen
         };
-        let span = fields.key_span("targets").unwrap_or(node_span[0]);
+        let Some(span) = fields.key_span("targets") else {
+            return;
+        };
         let starts: Vec<usize> = match start {
             Some(Value::Word(n)) => by_name.get(n.as_str()).copied().into_iter().collect(),
             // random_free: any node that is not a target (checked for the first few thousand)
@@ -476,7 +483,8 @@ impl Checker<'_> {
         };
         let fixed = matches!(start, Some(Value::Word(_)));
         for &t in &wanted {
-            let blocked: Vec<usize> = starts.iter().copied().filter(|&s| !reach_from(s)[t]).collect();
+            let from_here = enters(t);
+            let blocked: Vec<usize> = starts.iter().copied().filter(|&s| !from_here[s]).collect();
             let Some(&first) = blocked.first() else {
                 continue;
             };

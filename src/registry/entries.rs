@@ -471,7 +471,10 @@ pub(super) fn build() -> Registry {
             doc: "`stop at red|green`: stayed at a node with that light",
         },
         event_on("leave", &["road"], "`leave road`: moved off the network"),
-        event("u_turn", "turned back along the edge just taken"),
+        event(
+            "u_turn",
+            "turned back: 135 degrees or more from the heading (on a grid, back along the road just taken)",
+        ),
         EventSig {
             name: "run_red",
             objects: &[],

@@ -523,7 +523,8 @@ fn thin_wall(px: Pixels, s: &spec::Segment, t: u32) -> Option<Shape> {
 
 // ------------------------------------------------------------ painting
 
-fn style(color: (u8, u8, u8), filled: bool, width: u32) -> ShapeStyle {
+/// A plotters style from an RGB triple (shared with the road pictures).
+pub(crate) fn style(color: (u8, u8, u8), filled: bool, width: u32) -> ShapeStyle {
     ShapeStyle {
         color: RGBColor(color.0, color.1, color.2).into(),
         filled,

@@ -21,7 +21,7 @@
 //! - Targets are yellow discs with an orange rim (the road paper draws them
 //!   yellow); each target of the planned order carries its number(s), 1, 2, 3…
 //! - The route is a blue polyline, the planned order a thin dashed purple
-//!   chain agent → order\[0\] → order\[1\] …, and the agent a blue disc on top.
+//!   chain start (or agent) → order\[0\] → order\[1\] …, and the agent a blue disc on top.
 //! - Node names, when `labels` is set, are small grey text next to the nodes
 //!   (left out when the nodes are too close together for text to fit).
 //!
@@ -33,15 +33,13 @@ use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::element::{Circle, DashedPathElement, PathElement, Polygon, Rectangle, Text};
-use plotters::prelude::{
-    BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, RGBColor, SVGBackend, ShapeStyle,
-};
+use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, RGBColor, SVGBackend};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{IntoFont, TextStyle};
 use serde::{Deserialize, Serialize};
 
 use super::plot::{font, FAMILY};
-use super::{Format, RenderError};
+use super::{style, Format, RenderError};
 use crate::spec::{self, Value};
 
 /// What to draw: a road network and its state.
@@ -66,7 +64,8 @@ pub struct RoadScene {
     /// The nodes the agent visited, in order: a polyline.
     pub route: Vec<usize>,
     /// The planned visiting order of the targets: numbered 1, 2, 3… next to
-    /// them, and chained agent → order\[0\] → order\[1\] … by a thin line.
+    /// them, and chained from the start (where it was planned; the agent
+    /// when there is no start) → order\[0\] → order\[1\] … by a thin line.
     pub order: Vec<usize>,
     pub labels: bool,
     pub title: Option<String>,
@@ -566,7 +565,14 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
             width: sizes.route,
         });
     }
-    let chain: Vec<(i32, i32)> = scene.agent.iter().chain(&scene.order).map(|&n| at[n]).collect();
+    // the order was planned at the start (or, with none, where the agent is)
+    let chain: Vec<(i32, i32)> = scene
+        .start
+        .or(scene.agent)
+        .iter()
+        .chain(&scene.order)
+        .map(|&n| at[n])
+        .collect();
     if chain.len() > 1 {
         marks.push(Mark::Dashed {
             points: chain,
@@ -614,7 +620,13 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
     // right one).
     let mut numbers: BTreeMap<usize, Vec<String>> = BTreeMap::new();
     let mut away: BTreeMap<usize, Vec<(i32, i32)>> = BTreeMap::new();
-    let chain_nodes: Vec<usize> = scene.agent.iter().chain(&scene.order).copied().collect();
+    let chain_nodes: Vec<usize> = scene
+        .start
+        .or(scene.agent)
+        .iter()
+        .chain(&scene.order)
+        .copied()
+        .collect();
     for (i, &n) in scene.order.iter().enumerate() {
         numbers.entry(n).or_default().push((i + 1).to_string());
     }
@@ -745,14 +757,6 @@ fn arrowhead(a: (i32, i32), b: (i32, i32), length: u32) -> Option<Mark> {
 }
 
 // ------------------------------------------------------------ painting
-
-fn style(color: (u8, u8, u8), filled: bool, width: u32) -> ShapeStyle {
-    ShapeStyle {
-        color: RGBColor(color.0, color.1, color.2).into(),
-        filled,
-        stroke_width: width,
-    }
-}
 
 fn paint<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, picture: &RoadPicture) -> Result<(), RenderError> {
     let fail = |e: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| RenderError::Draw(e.to_string());

@@ -29,7 +29,9 @@ pub struct Courier {
     rng: Rng,
     /// The targets the current order was made for.
     ordered_for: Vec<usize>,
-    /// Red lights when it was made (value distances only).
+    /// The agent's node when it was made.
+    planned_at: usize,
+    /// Red lights of that node and the targets then (value distances only).
     red: Vec<bool>,
     order: Vec<usize>,
     /// Orders made so far.
@@ -49,6 +51,7 @@ impl Courier {
             distance,
             rng,
             ordered_for: Vec::new(),
+            planned_at: 0,
             red: Vec::new(),
             order: Vec::new(),
             plans: 0,
@@ -79,10 +82,14 @@ impl Courier {
         };
         self.remaining.clear();
         self.remaining.extend(road.remaining_targets());
-        let lights_changed = self.distance == Distance::Value && {
-            let n = road.world().node_count();
-            self.red.len() != n || (0..n).any(|v| road.is_red(v) != self.red[v])
-        };
+        // the values see the light of the node they are asked about: the
+        // agent's node (as planned) and the targets
+        let lights_changed = self.distance == Distance::Value
+            && (self.red.len() != self.remaining.len() + 1
+                || std::iter::once(self.planned_at)
+                    .chain(self.remaining.iter().copied())
+                    .zip(&self.red)
+                    .any(|(v, &red)| road.is_red(v) != red));
         if self.remaining != self.ordered_for || lights_changed {
             self.plan(road, learner)?;
         }
@@ -134,13 +141,14 @@ impl Courier {
                     *c = f64::from(top - *v);
                 }
                 self.red.clear();
-                self.red.extend((0..road.world().node_count()).map(|v| road.is_red(v)));
+                self.red.extend(nodes.iter().map(|&v| road.is_red(v)));
             }
         }
         let targets: Vec<usize> = (1..k).collect();
         let ordered = order(&self.orderer, &Costs::new(k, d), 0, &targets, &mut self.rng).map_err(|e| e.to_string())?;
         self.order = ordered.into_iter().map(|i| nodes[i]).collect();
         self.ordered_for.clone_from(&self.remaining);
+        self.planned_at = here;
         self.plans += 1;
         Ok(())
     }

@@ -152,13 +152,25 @@ impl Stage {
         }
     }
 
-    /// Apply the learner's `chosen` action and score the step with the rewards.
-    fn act(&mut self, chosen: &ActionBuf, space: ActionSpace, rng: &mut Rng) -> Result<(StepOut, Outcome), String> {
+    /// Apply the learner's `chosen` action, let a courier pick the next
+    /// target (before the signals are read, so `target_distance` measures
+    /// to the courier's pick), and score the step with the rewards.
+    fn act(
+        &mut self,
+        chosen: &ActionBuf,
+        space: ActionSpace,
+        rng: &mut Rng,
+        courier: Option<&mut Courier>,
+        learner: &mut dyn Learner,
+    ) -> Result<(StepOut, Outcome), String> {
         let action = match space {
             ActionSpace::Discrete(_) => Action::Discrete(chosen.discrete),
             ActionSpace::Continuous(_) => Action::Continuous(&chosen.continuous),
         };
         let out = self.env.step(action, rng);
+        if let Some(c) = courier {
+            c.steer(self.env.as_mut(), learner)?;
+        }
         self.read_signals();
         let mut o = self
             .rewards
@@ -251,10 +263,13 @@ impl Trainer<'_> {
         loop {
             self.learner
                 .act(&self.obs32, &self.goal32, true, &mut self.rng_learn, &mut self.action);
-            let (out, o) = stage.act(&self.action, self.space, &mut self.rng_env)?;
-            if let Some(c) = self.courier.as_mut() {
-                c.steer(stage.env.as_mut(), self.learner.as_mut())?;
-            }
+            let (out, o) = stage.act(
+                &self.action,
+                self.space,
+                &mut self.rng_env,
+                self.courier.as_mut(),
+                self.learner.as_mut(),
+            )?;
             stage.env.observe(&mut self.obs);
             stage.env.achieved(&mut self.achieved);
             to_f32(&self.obs, &mut self.next32);
@@ -280,11 +295,9 @@ impl Trainer<'_> {
                 )
                 .map_err(|e| format!("at env step {} ({phase}): {e}", self.step + 1))?;
             std::mem::swap(&mut self.obs32, &mut self.next32);
-            if self.courier.is_some() {
-                // the next target of the order
-                stage.env.goal(&mut self.goal);
-                to_f32(&self.goal, &mut self.goal32);
-            }
+            // the goal may move on (road envs: the next target)
+            stage.env.goal(&mut self.goal);
+            to_f32(&self.goal, &mut self.goal32);
             length += 1;
             total += o.reward;
             reached |= stage.reached(&out);
@@ -362,7 +375,7 @@ impl Trainer<'_> {
                 &mut self.rng_learn,
                 &mut self.action,
             );
-            let (out, o) = stage.act(&self.action, self.space, &mut self.rng_env)?;
+            let (out, o) = stage.act(&self.action, self.space, &mut self.rng_env, None, self.learner.as_mut())?;
             stage.env.observe(&mut self.obs);
             stage.env.achieved(&mut self.achieved);
             to_f32(&self.obs, &mut self.obs32);
@@ -532,9 +545,15 @@ impl Trainer<'_> {
             }
             self.learner
                 .act(&obs32, &target, false, &mut self.rng_eval, &mut chosen);
-            let (out, o) = stage.act(&chosen, self.space, &mut self.rng_eval)?;
-            if let Some(c) = self.eval_courier.as_mut() {
-                c.steer(stage.env.as_mut(), self.learner.as_mut())?;
+            let (out, o) = stage.act(
+                &chosen,
+                self.space,
+                &mut self.rng_eval,
+                self.eval_courier.as_mut(),
+                self.learner.as_mut(),
+            )?;
+            if task.is_none() {
+                // the goal may move on (road envs: the next target)
                 stage.env.goal(&mut goal);
                 to_f32(&goal, &mut target);
             }

@@ -15,7 +15,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use rand::SeedableRng;
 
 use reach::check::{check_source, MemoryLoader};
-use reach::env::{Events, Rng};
+use reach::env::{Events, Rng, ROAD_EVENTS, ROAD_SIGNALS};
 use reach::reward::RewardProgram;
 use reach::spec::Rewards;
 
@@ -27,20 +27,6 @@ const LIDAR_SIGNALS: [&str; 5] = [
     "obstacle_heading",
     "step",
 ];
-const ROAD_EVENTS: [&str; 11] = [
-    "reach target",
-    "stop at red",
-    "stop at green",
-    "leave road",
-    "u_turn",
-    "run_red(right)",
-    "run_red(left)",
-    "run_red(straight)",
-    "run_red(back)",
-    "idle",
-    "timeout",
-];
-const ROAD_SIGNALS: [&str; 3] = ["remaining_targets", "target_distance", "step"];
 
 fn stdlib_rewards(block: &str) -> Rewards {
     let (file, text) = reach::stdlib::module("std::rewards").expect("std::rewards is embedded");

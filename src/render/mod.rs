@@ -37,10 +37,12 @@ pub use road::{road_rgb, road_size, road_svg, write_road, RoadError, RoadScene};
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
+use plotters::element::{DashedPathElement, Text};
 use plotters::prelude::{
     BitMapBackend, Circle, DrawingArea, DrawingBackend, IntoDrawingArea, PathElement, Polygon, RGBColor, Rectangle,
     SVGBackend, ShapeStyle,
 };
+use plotters::style::{IntoFont, TextStyle};
 use serde::{Deserialize, Serialize};
 
 use crate::spec::{self, Layout};
@@ -232,6 +234,21 @@ pub enum Shape {
         points: Vec<(i32, i32)>,
         color: (u8, u8, u8),
         width: u32,
+    },
+    Dashed {
+        points: Vec<(i32, i32)>,
+        color: (u8, u8, u8),
+        width: u32,
+        dash: u32,
+        gap: u32,
+    },
+    /// Text in the embedded font (road pictures).
+    Text {
+        text: String,
+        at: (i32, i32),
+        size: f64,
+        color: (u8, u8, u8),
+        anchor: road::Anchor,
     },
 }
 
@@ -555,38 +572,73 @@ fn paint<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, picture: &Picture) -
             Shape::Line { points, color, width } => area
                 .draw(&PathElement::new(points.clone(), style(*color, false, *width)))
                 .map_err(fail)?,
+            Shape::Dashed {
+                points,
+                color,
+                width,
+                dash,
+                gap,
+            } => area
+                .draw(&DashedPathElement::new(
+                    points.iter().copied(),
+                    *dash,
+                    *gap,
+                    style(*color, false, *width),
+                ))
+                .map_err(fail)?,
+            Shape::Text {
+                text,
+                at,
+                size,
+                color,
+                anchor,
+            } => {
+                let color = RGBColor(color.0, color.1, color.2);
+                let font = TextStyle::from((plot::FAMILY, *size).into_font())
+                    .color(&color)
+                    .pos(anchor.pos());
+                area.draw(&Text::new(text.clone(), *at, font)).map_err(fail)?
+            }
         }
     }
     Ok(())
 }
 
-/// The scene as an SVG document.
-pub fn svg(scene: &Scene, options: &Options) -> Result<String, RenderError> {
-    let picture = layout(scene, options)?;
+/// Register the embedded font if `picture` has text.
+fn fonts_for(picture: &Picture) -> Result<(), RenderError> {
+    if picture.shapes.iter().any(|s| matches!(s, Shape::Text { .. })) {
+        plot::font().map_err(|_| RenderError::Draw("the embedded font could not be loaded".into()))?;
+    }
+    Ok(())
+}
+
+/// A laid-out picture as an SVG document.
+pub(crate) fn picture_svg(picture: &Picture) -> Result<String, RenderError> {
+    fonts_for(picture)?;
     let mut text = String::new();
     {
         let area = SVGBackend::with_string(&mut text, (picture.width, picture.height)).into_drawing_area();
-        paint(&area, &picture)?;
+        paint(&area, picture)?;
         area.present().map_err(|e| RenderError::Draw(e.to_string()))?;
     }
     Ok(text)
 }
 
-/// The scene as RGB pixels, row by row from the top: `(pixels, width, height)`.
-pub fn rgb(scene: &Scene, options: &Options) -> Result<(Vec<u8>, u32, u32), RenderError> {
-    let picture = layout(scene, options)?;
+/// A laid-out picture as RGB pixels, row by row from the top.
+pub(crate) fn picture_rgb(picture: &Picture) -> Result<(Vec<u8>, u32, u32), RenderError> {
+    fonts_for(picture)?;
     let (w, h) = (picture.width, picture.height);
     let mut pixels = vec![0u8; 3 * w as usize * h as usize];
     {
         let area = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
-        paint(&area, &picture)?;
+        paint(&area, picture)?;
         area.present().map_err(|e| RenderError::Draw(e.to_string()))?;
     }
     Ok((pixels, w, h))
 }
 
-/// Write the scene to `path` as PNG or SVG, by its extension.
-pub fn write(scene: &Scene, options: &Options, path: &Path) -> Result<(), RenderError> {
+/// Write a laid-out picture to `path` as PNG or SVG, by its extension.
+pub(crate) fn write_picture(picture: &Picture, path: &Path) -> Result<(), RenderError> {
     let format = Format::from_path(path).ok_or_else(|| RenderError::UnknownFormat(path.to_path_buf()))?;
     let write_error = |reason: String| RenderError::Write {
         path: path.to_path_buf(),
@@ -594,19 +646,36 @@ pub fn write(scene: &Scene, options: &Options, path: &Path) -> Result<(), Render
     };
     match format {
         Format::Svg => {
-            let text = svg(scene, options)?;
+            let text = picture_svg(picture)?;
             std::fs::write(path, text).map_err(|e| write_error(e.to_string()))
         }
         Format::Png => {
-            let picture = layout(scene, options)?;
+            fonts_for(picture)?;
             // Open the file first, so an unwritable path is reported as such
             // rather than as an image-encoder failure.
             std::fs::File::create(path).map_err(|e| write_error(e.to_string()))?;
             let area = BitMapBackend::new(path, (picture.width, picture.height)).into_drawing_area();
-            paint(&area, &picture)?;
+            paint(&area, picture)?;
             area.present().map_err(|e| write_error(e.to_string()))
         }
     }
+}
+
+/// The scene as an SVG document.
+pub fn svg(scene: &Scene, options: &Options) -> Result<String, RenderError> {
+    picture_svg(&layout(scene, options)?)
+}
+
+/// The scene as RGB pixels, row by row from the top: `(pixels, width, height)`.
+pub fn rgb(scene: &Scene, options: &Options) -> Result<(Vec<u8>, u32, u32), RenderError> {
+    picture_rgb(&layout(scene, options)?)
+}
+
+/// Write the scene to `path` as PNG or SVG, by its extension.
+pub fn write(scene: &Scene, options: &Options, path: &Path) -> Result<(), RenderError> {
+    // an unknown extension is reported before any layout work
+    Format::from_path(path).ok_or_else(|| RenderError::UnknownFormat(path.to_path_buf()))?;
+    write_picture(&layout(scene, options)?, path)
 }
 
 #[cfg(test)]

@@ -31,15 +31,10 @@
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::Path;
 
-use plotters::coord::Shift;
-use plotters::element::{Circle, DashedPathElement, PathElement, Polygon, Rectangle, Text};
-use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, RGBColor, SVGBackend};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use plotters::style::{IntoFont, TextStyle};
 use serde::{Deserialize, Serialize};
 
-use super::plot::{font, FAMILY};
-use super::{style, Format, RenderError};
+use super::{picture_rgb, picture_svg, write_picture, Format, Picture, RenderError, Shape};
 use crate::spec::{self, Value};
 
 /// What to draw: a road network and its state.
@@ -303,7 +298,7 @@ impl Sizes {
 
 /// Where a text sits relative to its point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Anchor {
+pub enum Anchor {
     /// The point is the text's bottom-left corner.
     LeftBottom,
     /// The point is the text's top-left corner.
@@ -317,7 +312,7 @@ pub(crate) enum Anchor {
 }
 
 impl Anchor {
-    fn pos(self) -> Pos {
+    pub(crate) fn pos(self) -> Pos {
         match self {
             Anchor::LeftBottom => Pos::new(HPos::Left, VPos::Bottom),
             Anchor::LeftTop => Pos::new(HPos::Left, VPos::Top),
@@ -328,56 +323,26 @@ impl Anchor {
     }
 }
 
-/// One pixel mark.
-#[derive(Clone, Debug, PartialEq)]
-pub(crate) enum Mark {
-    /// A filled rectangle, half-open: `x0..x1` × `y0..y1`.
-    Rect {
-        x0: i32,
-        y0: i32,
-        x1: i32,
-        y1: i32,
-        color: (u8, u8, u8),
-    },
-    Disc {
-        centre: (i32, i32),
-        radius: u32,
-        color: (u8, u8, u8),
-    },
-    Polygon {
-        points: Vec<(i32, i32)>,
-        color: (u8, u8, u8),
-    },
-    Line {
-        points: Vec<(i32, i32)>,
-        color: (u8, u8, u8),
-        width: u32,
-    },
-    Dashed {
-        points: Vec<(i32, i32)>,
-        color: (u8, u8, u8),
-        width: u32,
-        dash: u32,
-        gap: u32,
-    },
-    Text {
-        text: String,
-        at: (i32, i32),
-        size: f64,
-        color: (u8, u8, u8),
-        anchor: Anchor,
-    },
-}
-
 /// A road scene laid out in pixels.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct RoadPicture {
     pub(crate) width: u32,
     pub(crate) height: u32,
     /// Back to front.
-    pub(crate) marks: Vec<Mark>,
+    pub(crate) marks: Vec<Shape>,
     pub(crate) frame: RoadFrame,
     pub(crate) sizes: Sizes,
+}
+
+impl RoadPicture {
+    /// The shapes alone, for painting.
+    fn into_picture(self) -> Picture {
+        Picture {
+            width: self.width,
+            height: self.height,
+            shapes: self.marks,
+        }
+    }
 }
 
 /// Every index of the scene names a node, every position is finite, and the
@@ -493,15 +458,16 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
     validate(scene)?;
     let (frame, width, height, sizes) = fit(scene)?;
     let at: Vec<(i32, i32)> = scene.positions.iter().map(|&p| frame.pixel(p)).collect();
-    let mut marks = vec![Mark::Rect {
+    let mut marks = vec![Shape::Rect {
         x0: 0,
         y0: 0,
         x1: width as i32,
         y1: height as i32,
         color: BACKGROUND,
+        filled: true,
     }];
     if let Some(title) = &scene.title {
-        marks.push(Mark::Text {
+        marks.push(Shape::Text {
             text: title.clone(),
             at: (width as i32 / 2, 10),
             size: TITLE_SIZE,
@@ -524,7 +490,7 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
         if !drawn.insert((key, two_way)) {
             continue;
         }
-        marks.push(Mark::Line {
+        marks.push(Shape::Line {
             points: vec![at[a], at[b]],
             color: ROAD,
             width: sizes.road,
@@ -547,7 +513,7 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
                 (outer, if *red { RED_LIGHT } else { GREEN_LIGHT }),
                 (inner, BACKGROUND),
             ] {
-                marks.push(Mark::Disc {
+                marks.push(Shape::Circle {
                     centre: at[n],
                     radius,
                     color,
@@ -559,7 +525,7 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
 
     let route: Vec<(i32, i32)> = scene.route.iter().map(|&n| at[n]).collect();
     if route.len() > 1 {
-        marks.push(Mark::Line {
+        marks.push(Shape::Line {
             points: route,
             color: ROUTE,
             width: sizes.route,
@@ -574,7 +540,7 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
         .map(|&n| at[n])
         .collect();
     if chain.len() > 1 {
-        marks.push(Mark::Dashed {
+        marks.push(Shape::Dashed {
             points: chain,
             color: ORDER,
             width: sizes.chain,
@@ -585,16 +551,17 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
     if let Some(s) = scene.start {
         let (x, y) = at[s];
         let h = sizes.start as i32;
-        marks.push(Mark::Rect {
+        marks.push(Shape::Rect {
             x0: x - h,
             y0: y - h,
             x1: x + h + 1,
             y1: y + h + 1,
             color: START,
+            filled: true,
         });
     }
     for &centre in &at {
-        marks.push(Mark::Disc {
+        marks.push(Shape::Circle {
             centre,
             radius: sizes.node,
             color: NODE,
@@ -602,12 +569,12 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
     }
     let targets: BTreeSet<usize> = scene.targets.iter().copied().collect();
     for &t in &targets {
-        marks.push(Mark::Disc {
+        marks.push(Shape::Circle {
             centre: at[t],
             radius: sizes.target,
             color: TARGET_RIM,
         });
-        marks.push(Mark::Disc {
+        marks.push(Shape::Circle {
             centre: at[t],
             radius: sizes.target.saturating_sub((sizes.target / 5).max(1)),
             color: TARGET,
@@ -650,7 +617,7 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
         let (x, y) = at[n];
         let others = away.get(&n).map(Vec::as_slice).unwrap_or_default();
         let (dx, dy, anchor) = corner((x, y), others, labels);
-        marks.push(Mark::Text {
+        marks.push(Shape::Text {
             text: list.join(", "),
             at: (x + dx * offset, y + dy * offset),
             size: sizes.number_size,
@@ -661,7 +628,7 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
     if labels {
         for (name, &(x, y)) in scene.names.iter().zip(&at) {
             if !name.is_empty() {
-                marks.push(Mark::Text {
+                marks.push(Shape::Text {
                     text: name.clone(),
                     at: (x + offset, y + offset),
                     size: sizes.label_size,
@@ -672,12 +639,12 @@ pub(crate) fn road_layout(scene: &RoadScene) -> Result<RoadPicture, RenderError>
         }
     }
     if let Some(a) = scene.agent {
-        marks.push(Mark::Disc {
+        marks.push(Shape::Circle {
             centre: at[a],
             radius: sizes.agent + 2,
             color: BACKGROUND,
         });
-        marks.push(Mark::Disc {
+        marks.push(Shape::Circle {
             centre: at[a],
             radius: sizes.agent,
             color: AGENT,
@@ -733,7 +700,7 @@ fn corner(node: (i32, i32), others: &[(i32, i32)], labels: bool) -> (i32, i32, A
 
 /// A filled triangle `length` pixels long centred on the middle of `a`–`b`,
 /// pointing from `a` to `b`; none for a road shorter than the arrow.
-fn arrowhead(a: (i32, i32), b: (i32, i32), length: u32) -> Option<Mark> {
+fn arrowhead(a: (i32, i32), b: (i32, i32), length: u32) -> Option<Shape> {
     let (dx, dy) = (f64::from(b.0 - a.0), f64::from(b.1 - a.1));
     let len = dx.hypot(dy);
     let length = f64::from(length);
@@ -750,7 +717,7 @@ fn arrowhead(a: (i32, i32), b: (i32, i32), length: u32) -> Option<Mark> {
             (my + along * uy + across * ux).round() as i32,
         )
     };
-    Some(Mark::Polygon {
+    Some(Shape::Polygon {
         points: vec![point(half, 0.0), point(-half, wide), point(-half, -wide)],
         color: ARROW,
     })
@@ -758,85 +725,15 @@ fn arrowhead(a: (i32, i32), b: (i32, i32), length: u32) -> Option<Mark> {
 
 // ------------------------------------------------------------ painting
 
-fn paint<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, picture: &RoadPicture) -> Result<(), RenderError> {
-    let fail = |e: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| RenderError::Draw(e.to_string());
-    for mark in &picture.marks {
-        match mark {
-            Mark::Rect { x0, y0, x1, y1, color } => area
-                .draw(&Rectangle::new([(*x0, *y0), (*x1, *y1)], style(*color, true, 1)))
-                .map_err(fail)?,
-            Mark::Disc { centre, radius, color } => area
-                .draw(&Circle::new(*centre, *radius, style(*color, true, 0)))
-                .map_err(fail)?,
-            Mark::Polygon { points, color } => area
-                .draw(&Polygon::new(points.clone(), style(*color, true, 0)))
-                .map_err(fail)?,
-            Mark::Line { points, color, width } => area
-                .draw(&PathElement::new(points.clone(), style(*color, false, *width)))
-                .map_err(fail)?,
-            Mark::Dashed {
-                points,
-                color,
-                width,
-                dash,
-                gap,
-            } => area
-                .draw(&DashedPathElement::new(
-                    points.iter().copied(),
-                    *dash,
-                    *gap,
-                    style(*color, false, *width),
-                ))
-                .map_err(fail)?,
-            Mark::Text {
-                text,
-                at,
-                size,
-                color,
-                anchor,
-            } => {
-                let color = RGBColor(color.0, color.1, color.2);
-                let font = TextStyle::from((FAMILY, *size).into_font())
-                    .color(&color)
-                    .pos(anchor.pos());
-                area.draw(&Text::new(text.clone(), *at, font)).map_err(fail)?
-            }
-        }
-    }
-    Ok(())
-}
-
-/// The embedded font, registered before any text is drawn.
-fn load_font() -> Result<(), RenderError> {
-    font().map_err(|_| RenderError::Draw("the embedded font could not be loaded".into()))
-}
-
 /// The road scene as an SVG document.
 pub fn road_svg(scene: &RoadScene) -> Result<String, RenderError> {
-    let picture = road_layout(scene)?;
-    load_font()?;
-    let mut text = String::new();
-    {
-        let area = SVGBackend::with_string(&mut text, (picture.width, picture.height)).into_drawing_area();
-        paint(&area, &picture)?;
-        area.present().map_err(|e| RenderError::Draw(e.to_string()))?;
-    }
-    Ok(text)
+    picture_svg(&road_layout(scene)?.into_picture())
 }
 
 /// The road scene as RGB pixels, row by row from the top:
 /// `(pixels, width, height)`.
 pub fn road_rgb(scene: &RoadScene) -> Result<(Vec<u8>, u32, u32), RenderError> {
-    let picture = road_layout(scene)?;
-    load_font()?;
-    let (w, h) = (picture.width, picture.height);
-    let mut pixels = vec![0u8; 3 * w as usize * h as usize];
-    {
-        let area = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
-        paint(&area, &picture)?;
-        area.present().map_err(|e| RenderError::Draw(e.to_string()))?;
-    }
-    Ok((pixels, w, h))
+    picture_rgb(&road_layout(scene)?.into_picture())
 }
 
 /// The picture's size in pixels for `scene`.
@@ -847,27 +744,8 @@ pub fn road_size(scene: &RoadScene) -> Result<(u32, u32), RenderError> {
 /// Write the road scene to `path` as PNG or SVG, by its extension. Nothing
 /// is written when the scene cannot be drawn.
 pub fn write_road(scene: &RoadScene, path: &Path) -> Result<(), RenderError> {
-    let format = Format::from_path(path).ok_or_else(|| RenderError::UnknownFormat(path.to_path_buf()))?;
-    let write_error = |reason: String| RenderError::Write {
-        path: path.to_path_buf(),
-        reason,
-    };
-    match format {
-        Format::Svg => {
-            let text = road_svg(scene)?;
-            std::fs::write(path, text).map_err(|e| write_error(e.to_string()))
-        }
-        Format::Png => {
-            let picture = road_layout(scene)?;
-            load_font()?;
-            // Open the file first, so an unwritable path is reported as such
-            // rather than as an image-encoder failure.
-            std::fs::File::create(path).map_err(|e| write_error(e.to_string()))?;
-            let area = BitMapBackend::new(path, (picture.width, picture.height)).into_drawing_area();
-            paint(&area, &picture)?;
-            area.present().map_err(|e| write_error(e.to_string()))
-        }
-    }
+    Format::from_path(path).ok_or_else(|| RenderError::UnknownFormat(path.to_path_buf()))?;
+    write_picture(&road_layout(scene)?.into_picture(), path)
 }
 
 #[cfg(test)]

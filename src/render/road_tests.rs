@@ -129,7 +129,7 @@ fn one_way_roads_have_an_arrow_pointing_along_them() {
         .marks
         .iter()
         .filter_map(|m| match m {
-            Mark::Polygon { points, color } if *color == ARROW => Some(points),
+            Shape::Polygon { points, color } if *color == ARROW => Some(points),
             _ => None,
         })
         .collect();
@@ -137,7 +137,7 @@ fn one_way_roads_have_an_arrow_pointing_along_them() {
     let roads = picture
         .marks
         .iter()
-        .filter(|m| matches!(m, Mark::Line { color, .. } if *color == ROAD))
+        .filter(|m| matches!(m, Shape::Line { color, .. } if *color == ROAD))
         .count();
     assert_eq!(roads, 2, "the two-way road is drawn once");
     let (a, b) = (picture.frame.pixel((0.0, 0.0)), picture.frame.pixel((10.0, 0.0)));

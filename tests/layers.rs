@@ -136,3 +136,258 @@ fn zenoh_and_the_dashboard_stay_in_the_live_layer() {
         );
     }
 }
+
+/// Which top-level modules of `src/` each module may use (`crate::NAME`).
+/// Everything else is a backward import. Written once, here; a new module
+/// gets a row, and `ARCHITECTURE.md` gets its line.
+const ALLOWED: &[(&str, &[&str])] = &[
+    ("rng", &[]),
+    ("span", &[]),
+    ("spec", &["span"]),
+    ("stdlib", &[]),
+    ("diag", &["span"]),
+    ("syntax", &["span", "diag"]),
+    ("signature", &["spec", "diag"]),
+    ("world", &["spec", "rng", "signature"]),
+    ("env", &["world", "spec", "rng", "signature"]),
+    ("reward", &["spec", "rng", "env"]),
+    ("learn", &["spec", "rng", "signature", "env"]),
+    ("metric", &["spec", "signature"]),
+    ("plan", &["learn", "spec", "rng", "signature", "world", "env"]),
+    (
+        "registry",
+        &["signature", "env", "learn", "plan", "world", "metric", "spec"],
+    ),
+    (
+        "check",
+        &[
+            "registry",
+            "signature",
+            "syntax",
+            "spec",
+            "diag",
+            "span",
+            "stdlib",
+            "world",
+        ],
+    ),
+    ("render", &["spec", "world", "diag"]),
+    ("build", &["registry", "env", "learn", "plan", "world", "spec", "rng"]),
+    (
+        "run",
+        &[
+            "build",
+            "registry",
+            "env",
+            "learn",
+            "plan",
+            "reward",
+            "spec",
+            "world",
+            "rng",
+            "diag",
+            "metric",
+            "signature",
+        ],
+    ),
+    (
+        "results",
+        &[
+            "run", "render", "spec", "diag", "learn", "world", "build", "env", "plan",
+        ],
+    ),
+    (
+        "live",
+        &["run", "spec", "world", "diag", "build", "env", "plan", "render"],
+    ),
+    (
+        "app",
+        &[
+            "check", "run", "results", "render", "live", "spec", "diag", "registry", "build", "world", "span",
+            "syntax", "env",
+        ],
+    ),
+    (
+        "repl",
+        &[
+            "app",
+            "check",
+            "run",
+            "results",
+            "render",
+            "spec",
+            "diag",
+            "registry",
+            "signature",
+            "env",
+            "learn",
+            "plan",
+            "build",
+            "world",
+            "span",
+            "syntax",
+            "reward",
+            "rng",
+        ],
+    ),
+];
+
+/// The top-level module a file of `src/` belongs to (`None` for the crate
+/// roots).
+fn module_of(path: &Path) -> Option<String> {
+    let rel = path.strip_prefix("src").ok()?;
+    let first = rel.components().next()?.as_os_str().to_str()?;
+    match first {
+        "lib.rs" | "main.rs" => None,
+        name => Some(name.trim_end_matches(".rs").to_string()),
+    }
+}
+
+/// The library code of a file: comments and test modules cut away.
+fn library_code(path: &Path, text: &str) -> String {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    if name == "tests.rs" || name.ends_with("_tests.rs") {
+        return String::new();
+    }
+    let mut out = String::new();
+    let mut lines = text.lines().peekable();
+    while let Some(line) = lines.next() {
+        let t = line.trim_start();
+        if t.starts_with("#[cfg(test)]") && lines.peek().is_some_and(|l| l.trim_start().starts_with("mod ")) {
+            break;
+        }
+        if t.starts_with("//") {
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
+}
+
+/// Every `crate::NAME` that `code` names, with the `use` groups opened:
+/// `use crate::{a, b::c}` names `a` and `b`.
+fn crate_modules(code: &str) -> Vec<String> {
+    let mut names = Vec::new();
+    let mut rest = code;
+    while let Some(i) = rest.find("crate::") {
+        let before = rest[..i].chars().next_back();
+        rest = &rest[i + "crate::".len()..];
+        if before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '$') {
+            continue;
+        }
+        if let Some(group) = rest.strip_prefix('{') {
+            let end = group.find('}').unwrap_or(group.len());
+            for part in group[..end].split(',') {
+                let name: String = part
+                    .trim()
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || *c == '_')
+                    .collect();
+                if !name.is_empty() {
+                    names.push(name);
+                }
+            }
+        } else {
+            let name: String = rest.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+            if !name.is_empty() {
+                names.push(name);
+            }
+        }
+    }
+    names
+}
+
+/// Every backward import among `files` (path, text): `(file, module, used)`.
+fn backward_imports(files: &[(PathBuf, String)]) -> Vec<String> {
+    let mut found = Vec::new();
+    for (path, text) in files {
+        let Some(module) = module_of(path) else { continue };
+        let allowed = ALLOWED
+            .iter()
+            .find(|(m, _)| *m == module)
+            .map(|(_, a)| *a)
+            .unwrap_or_else(|| panic!("module `{module}` ({}) has no row in ALLOWED", path.display()));
+        for used in crate_modules(&library_code(path, text)) {
+            if used != module && used != "self" && used != "super" && !allowed.contains(&used.as_str()) {
+                found.push(format!("{}: `{module}` uses `crate::{used}`", path.display()));
+            }
+        }
+    }
+    found.sort();
+    found.dedup();
+    found
+}
+
+fn every_source_file() -> Vec<(PathBuf, String)> {
+    let mut files = Vec::new();
+    rust_files(Path::new("src"), &mut files);
+    files.sort();
+    files
+        .into_iter()
+        .map(|p| {
+            let text = std::fs::read_to_string(&p).expect("utf-8 source");
+            (p, text)
+        })
+        .collect()
+}
+
+#[test]
+fn dependencies_point_one_way() {
+    let found = backward_imports(&every_source_file());
+    assert!(found.is_empty(), "backward imports:\n{}", found.join("\n"));
+}
+
+#[test]
+fn the_layer_check_sees_a_backward_import() {
+    // `env` may not use the runtime: a `use` of it, a group and an inline
+    // path are each caught, and comments and test modules are not code.
+    let file = |path: &str, text: &str| (PathBuf::from(path), text.to_string());
+    let files = [
+        file("src/env/a.rs", "use crate::run::Report;\n"),
+        file("src/env/b.rs", "use crate::{world::Frame, check::Checked};\n"),
+        file("src/env/c.rs", "fn f() { crate::repl::Session::new(); }\n"),
+        file(
+            "src/env/d.rs",
+            "// see crate::run\nuse crate::world::Frame;\n#[cfg(test)]\nmod tests {\n    use crate::check::x;\n}\n",
+        ),
+    ];
+    let found = backward_imports(&files);
+    assert_eq!(
+        found,
+        [
+            "src/env/a.rs: `env` uses `crate::run`",
+            "src/env/b.rs: `env` uses `crate::check`",
+            "src/env/c.rs: `env` uses `crate::repl`",
+        ]
+    );
+}
+
+#[test]
+fn every_module_has_a_layer_and_a_line_in_the_architecture() {
+    let architecture = std::fs::read_to_string("ARCHITECTURE.md").expect("ARCHITECTURE.md");
+    let mut modules: Vec<String> = std::fs::read_dir("src")
+        .expect("src")
+        .filter_map(|e| e.ok())
+        .filter_map(|e| module_of(&e.path()))
+        .collect();
+    modules.sort();
+    for module in &modules {
+        assert!(
+            ALLOWED.iter().any(|(m, _)| m == module),
+            "src/{module} has no row in tests/layers.rs ALLOWED"
+        );
+        let dir = format!("`src/{module}/`");
+        let file = format!("`src/{module}.rs`");
+        assert!(
+            architecture.contains(&dir) || architecture.contains(&file),
+            "ARCHITECTURE.md does not list src/{module}"
+        );
+    }
+    for (module, _) in ALLOWED {
+        assert!(
+            modules.iter().any(|m| m == module),
+            "ALLOWED lists `{module}`, which src/ lacks"
+        );
+    }
+}

@@ -13,7 +13,7 @@ use reach::diag::{render_human, ColorMode};
 use reach::env::{lidar_event, Action, ActionSpace, GoalEnv, Rng, LIDAR_EVENTS, LIDAR_SIGNALS};
 use reach::registry::{Family, Registry};
 use reach::reward::RewardProgram;
-use reach::spec::{Component, Spec, Value};
+use reach::spec::Spec;
 
 fn spec_of(name: &str, text: &str) -> Spec {
     let checked = check_source(name, text, &MemoryLoader::new());
@@ -75,15 +75,14 @@ fn hand_edited_arena_faults_are_build_errors_naming_the_arena() {
             Err(e) => e.to_string(),
         }
     };
-    let e = fault(&|a| a.robot = Some(Value::Word("hovercraft".into())));
-    assert!(e.contains("`stage`") && e.contains("robot"), "{e}");
+    let e = fault(&|a| a.robot.radius = -0.1);
+    assert!(e.contains("`stage`") && e.contains("radius"), "{e}");
+    let e = fault(&|a| a.lidar.beams = 0);
+    assert!(e.contains("`stage`") && e.contains("no beams"), "{e}");
     let e = fault(&|a| a.width = -1.0);
     assert!(e.contains("`stage`") && e.contains("arena of -1"), "{e}");
     let e = fault(&|a| {
-        a.goals = Some(Value::Call(Component {
-            name: "uniform_free".into(),
-            params: [("clearance".to_string(), Value::Float(100.0))].into(),
-        }))
+        a.goals = reach::spec::ArenaGoals::UniformFree { clearance: 100.0 };
     });
     assert!(e.contains("no point 100 m"), "{e}");
 }

@@ -896,7 +896,7 @@ impl Checker<'_> {
         ok.then(|| spec::Experiment {
             doc,
             env: self.id(env),
-            rewards: rewards.map(|r| self.id(r)),
+            rewards: rewards.map_or_else(|| spec::DEFAULT_REWARDS.to_string(), |r| self.id(r)),
             agents: agents.iter().map(|(b, _)| self.id(*b)).collect(),
             seeds,
             budget_steps: budget.unwrap_or(0),

@@ -362,6 +362,9 @@ impl<'l> Checker<'l> {
         let l = &self.lowered;
         for b in wanted {
             let id = self.id(b);
+            let item = self.item(b);
+            let at = item.name().map_or(item.span, |n| n.span);
+            spec.origins.0.insert(id.clone(), at);
             if let Some(Some(x)) = l.mazes.get(&b) {
                 spec.mazes.insert(id, x.clone());
             } else if let Some(Some(x)) = l.roads.get(&b) {
@@ -377,6 +380,13 @@ impl<'l> Checker<'l> {
             } else if let Some(Some(x)) = l.experiments.get(&b) {
                 spec.experiments.insert(id, x.clone());
             }
+        }
+        if spec
+            .experiments
+            .values()
+            .any(|e| e.rewards == crate::spec::DEFAULT_REWARDS)
+        {
+            spec.default_rewards();
         }
         spec
     }

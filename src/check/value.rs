@@ -128,6 +128,14 @@ pub fn unit_of(unit: ast::Unit) -> Unit {
     }
 }
 
+/// The script's spelling of a spec unit.
+fn ast_unit(unit: Unit) -> ast::Unit {
+    match unit {
+        Unit::Steps => ast::Unit::Steps,
+        Unit::Episodes => ast::Unit::Episodes,
+    }
+}
+
 impl Checker<'_> {
     pub fn lookup(&self, m: usize, name: &str) -> Lookup {
         let module = &self.modules[m];
@@ -539,7 +547,7 @@ impl Checker<'_> {
                     .collect();
                 values.into_iter().collect::<Option<Vec<_>>>().map(Value::List)
             }
-            Ty::Count(unit) => self.count(m, e, *unit).map(|n| Value::Count(n, unit_of(*unit))),
+            Ty::Count(unit) => self.count(m, e, ast_unit(*unit)).map(|n| Value::Count(n, *unit)),
             Ty::FloatRange { min, max } => {
                 let ExprKind::Range(a, b) = &e.kind else {
                     self.mismatch(e, "a range `a..b`");

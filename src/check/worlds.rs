@@ -111,6 +111,59 @@ fn road_lights_ty() -> Ty {
     ])
 }
 
+/// A number of a checked variant (`0.0` cannot happen: the checker filled it).
+fn number(c: &spec::Component, key: &str) -> f64 {
+    match c.params.get(key) {
+        Some(Value::Float(x)) => *x,
+        Some(Value::Int(n)) => *n as f64,
+        _ => 0.0,
+    }
+}
+
+/// The typed robot of a checked `robot:` value.
+fn robot_of(v: &Value) -> spec::Robot {
+    match v {
+        Value::Call(c) => spec::Robot {
+            wheel_speed: number(c, "wheel_speed"),
+            radius: number(c, "radius"),
+            track: number(c, "track"),
+        },
+        _ => spec::Robot::BURGER,
+    }
+}
+
+/// The typed LiDAR of a checked `lidar:` value.
+fn lidar_of(v: &Value) -> spec::Lidar {
+    match v {
+        Value::Call(c) => {
+            let (range_min, range_max) = match c.params.get("range") {
+                Some(Value::Range(lo, hi)) => (*lo, *hi),
+                _ => (spec::Lidar::LDS_01.range_min, spec::Lidar::LDS_01.range_max),
+            };
+            spec::Lidar {
+                beams: number(c, "count") as u32,
+                range_min,
+                range_max,
+            }
+        }
+        _ => spec::Lidar::LDS_01,
+    }
+}
+
+/// The typed goals of a checked `goals:` value.
+fn arena_goals_of(v: &Value) -> spec::ArenaGoals {
+    match v {
+        Value::Call(c) if c.name == "fixed" => spec::ArenaGoals::Fixed(Point {
+            x: number(c, "x"),
+            y: number(c, "y"),
+        }),
+        Value::Call(c) => spec::ArenaGoals::UniformFree {
+            clearance: number(c, "clearance"),
+        },
+        _ => spec::ArenaGoals::DEFAULT,
+    }
+}
+
 fn arena_robot_ty() -> Ty {
     Ty::Choice(vec![Variant {
         name: "diff_drive",
@@ -119,14 +172,19 @@ fn arena_robot_ty() -> Ty {
             param(
                 "wheel_speed",
                 positive(),
-                Some(D::Float(0.4)),
+                Some(D::Float(spec::Robot::BURGER.wheel_speed)),
                 "maximum wheel speed (m/s)",
             ),
-            param("radius", positive(), Some(D::Float(0.105)), "body radius (m)"),
+            param(
+                "radius",
+                positive(),
+                Some(D::Float(spec::Robot::BURGER.radius)),
+                "body radius (m)",
+            ),
             param(
                 "track",
                 positive(),
-                Some(D::Float(0.16)),
+                Some(D::Float(spec::Robot::BURGER.track)),
                 "distance between the wheels (m; the Burger's wheel separation is 0.160)",
             ),
         ],
@@ -141,7 +199,7 @@ fn arena_lidar_ty() -> Ty {
             param(
                 "count",
                 Ty::Int { min: 1, max: 4096 },
-                Some(D::Int(360)),
+                Some(D::Int(i64::from(spec::Lidar::LDS_01.beams))),
                 "number of beams",
             ),
             param(
@@ -165,7 +223,7 @@ fn arena_goals_ty() -> Ty {
                     min: 0.0,
                     max: f64::MAX,
                 },
-                Some(D::Float(0.3)),
+                Some(D::Float(spec::ArenaGoals::CLEARANCE)),
                 "minimum distance from obstacles (m)",
             )],
         },
@@ -926,9 +984,9 @@ impl Checker<'_> {
             width: w,
             height: h,
             obstacles,
-            robot,
-            lidar,
-            goals,
+            robot: robot.map_or(spec::Robot::BURGER, |v| robot_of(&v)),
+            lidar: lidar.map_or(spec::Lidar::LDS_01, |v| lidar_of(&v)),
+            goals: goals.map_or(spec::ArenaGoals::DEFAULT, |v| arena_goals_of(&v)),
             start,
         })
     }

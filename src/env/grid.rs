@@ -253,3 +253,107 @@ impl GridBatch {
         }
     }
 }
+
+/// `grid_maze(maze)`.
+pub static GRID_MAZE: super::EnvDescriptor = super::EnvDescriptor {
+    signature,
+    discrete: |_| Some(true),
+    positions: super::Positions::Tiles,
+    build,
+    maze: super::params::world_maze,
+};
+
+fn signature() -> crate::signature::Signature {
+    use super::params::{frame, max_steps, maze_events};
+    use crate::signature::params::{choice, component, int, p, required, v};
+    use crate::signature::{Default as D, Family, ItemRef, Ty};
+    let mut grid = component(
+        "grid_maze",
+        Family::Env,
+        "discrete maze: 4 moves (TOP, BOTTOM, LEFT, RIGHT), blocked moves stay, goal reached on the exact tile",
+        vec![
+            required("world", Ty::Ref(ItemRef::Maze), "the maze to move in"),
+            p(
+                "actions",
+                choice(vec![v("nsew", "TOP, BOTTOM, LEFT, RIGHT (RGL order)", vec![])]),
+                D::Word("nsew"),
+                "action set",
+            ),
+            p(
+                "start",
+                choice(vec![
+                    v("from_map", "the maze's `S` tile or `start:` point", vec![]),
+                    v(
+                        "fixed",
+                        "a given tile (col, row)",
+                        vec![
+                            required("x", int(0, i64::from(u32::MAX)), "column"),
+                            required("y", int(0, i64::from(u32::MAX)), "row"),
+                        ],
+                    ),
+                    v("uniform_free", "a uniformly drawn free tile", vec![]),
+                ]),
+                D::Word("from_map"),
+                "where episodes start",
+            ),
+            p(
+                "goals",
+                choice(vec![
+                    v("uniform_free", "uniform over free tiles", vec![]),
+                    v("from_map", "the maze's `G` tiles or `goal:` point", vec![]),
+                    v(
+                        "fixed",
+                        "a given tile (col, row)",
+                        vec![
+                            required("x", int(0, i64::from(u32::MAX)), "column"),
+                            required("y", int(0, i64::from(u32::MAX)), "row"),
+                        ],
+                    ),
+                ]),
+                D::Word("uniform_free"),
+                "how goals are drawn",
+            ),
+            max_steps(100),
+            frame(),
+        ],
+    );
+    grid.events = maze_events();
+    grid.signals = MAZE_SIGNALS.to_vec();
+    grid
+}
+
+fn build(
+    spec: &crate::spec::Spec,
+    p: crate::spec::Params<'_>,
+    worlds: &mut crate::world::Worlds,
+) -> Result<Box<dyn GoalEnv + Send>, crate::spec::BuildError> {
+    let world = worlds.maze(spec, p.reference("world")?)?;
+    let start = tile_rule(&p, "start", &world)?;
+    let goals = tile_rule(&p, "goals", &world)?;
+    Ok(Box::new(GridMaze::new(
+        world,
+        super::params::read_frame(&p)?,
+        start,
+        goals,
+        p.uint("max_steps")?,
+    )))
+}
+
+fn tile_rule(p: &crate::spec::Params<'_>, key: &str, world: &MazeWorld) -> Result<TileRule, crate::spec::BuildError> {
+    let rule = p.call(key)?;
+    let from_map = if key == "start" { &world.starts } else { &world.goals };
+    match rule.name.as_str() {
+        "uniform_free" => Ok(TileRule::UniformFree),
+        "from_map" if !from_map.is_empty() => Ok(TileRule::OneOf(from_map.clone())),
+        "from_map" => Err(p.fault(format!("`{key}: from_map` but the maze has no such tile"))),
+        "fixed" => {
+            let q = p.of(rule);
+            let tile = (q.uint("x")?, q.uint("y")?);
+            if world.is_wall_tile(tile.0, tile.1) {
+                return Err(p.fault(format!("`{key}: fixed{tile:?}` is not a free tile")));
+            }
+            Ok(TileRule::OneOf(vec![tile]))
+        }
+        other => Err(p.fault(format!("unknown `{key}` rule `{other}`"))),
+    }
+}

@@ -80,6 +80,7 @@ use std::sync::Arc;
 use rand::Rng as _;
 
 use super::{Action, ActionSpace, Events, GoalEnv, Rng, StepOut};
+use crate::spec::{fault, BuildError, Params, Spec, Value};
 use crate::world::{ArenaWorld, Point, Vector};
 
 /// Seconds per step. The reference's `step` publishes the wheel command and
@@ -531,4 +532,116 @@ impl GoalEnv for LidarEnv {
     fn steps(&self) -> u32 {
         self.t
     }
+}
+
+/// `lidar_nav(arena)`.
+pub static LIDAR_NAV: super::EnvDescriptor = super::EnvDescriptor {
+    signature,
+    discrete: |_| Some(true),
+    positions: super::Positions::None,
+    build,
+    maze: super::params::no_maze,
+};
+
+fn signature() -> crate::signature::Signature {
+    use super::params::max_steps;
+    use crate::signature::params::{component, event, event_on, p, positive, required};
+    use crate::signature::{Default as D, Family, ItemRef, Ty};
+    let mut lidar = component(
+        "lidar_nav",
+        Family::Env,
+        "differential-drive robot with a 2-D LiDAR in an arena (TurtleBot goal seeking)",
+        vec![
+            required("world", Ty::Ref(ItemRef::Arena), "the arena"),
+            p(
+                "actions",
+                Ty::Words(&["stop", "cw", "ccw", "forward"]),
+                D::Words(&["stop", "cw", "ccw", "forward"]),
+                "discrete action set",
+            ),
+            p(
+                "goal_threshold",
+                positive(),
+                D::Float(0.2),
+                "distance at which the goal is reached (metres)",
+            ),
+            p(
+                "collision_distance",
+                positive(),
+                D::Float(0.13),
+                "minimum LiDAR range that counts as a collision (metres)",
+            ),
+            max_steps(500),
+        ],
+    );
+    lidar.events = vec![
+        event_on("reach", &["goal"], "`reach goal`: within `goal_threshold` of the goal"),
+        event("collide", "a LiDAR beam reads less than `collision_distance`"),
+        event("timeout", "the episode reached `max_steps`"),
+    ];
+    lidar.signals = vec![
+        "goal_distance",
+        "goal_heading",
+        "obstacle_distance",
+        "obstacle_heading",
+        "step",
+    ];
+    lidar
+}
+
+fn build(spec: &Spec, p: Params<'_>, worlds: &mut crate::world::Worlds) -> Result<Box<dyn GoalEnv + Send>, BuildError> {
+    let arena_id = p.reference("world")?;
+    let world = worlds.arena(spec, arena_id)?;
+    let settings = settings(&p, spec, arena_id)?;
+    let env = LidarEnv::new(world, settings).map_err(|e| p.fault(e))?;
+    Ok(Box::new(env))
+}
+
+/// A `lidar_nav`'s settings: the arena's robot, LiDAR, goals and start
+/// (the checker filled their defaults), and the env's `actions`,
+/// thresholds and `max_steps`.
+fn settings(p: &Params<'_>, spec: &Spec, arena_id: &str) -> Result<LidarSettings, BuildError> {
+    let arena = spec
+        .arenas
+        .get(arena_id)
+        .ok_or_else(|| fault(arena_id, "no such arena in the spec"))?;
+    let crate::spec::Robot {
+        wheel_speed,
+        radius,
+        track,
+    } = arena.robot;
+    let crate::spec::Lidar {
+        beams,
+        range_min,
+        range_max,
+    } = arena.lidar;
+    let beams = beams as usize;
+    let goals = match arena.goals {
+        crate::spec::ArenaGoals::UniformFree { clearance } => ArenaRule::UniformFree { clearance },
+        crate::spec::ArenaGoals::Fixed(at) => ArenaRule::Fixed(Point::new(at.x, at.y)),
+    };
+    let actions = match p.get("actions")? {
+        Value::List(words) => words
+            .iter()
+            .map(|w| match w {
+                Value::Word(name) => Move::from_name(name).ok_or_else(|| p.fault(format!("unknown action `{name}`"))),
+                other => Err(p.fault(format!("`actions` should list words, found {other:?}"))),
+            })
+            .collect::<Result<Vec<_>, _>>()?,
+        other => return Err(p.fault(format!("`actions` should be a list, found {other:?}"))),
+    };
+    Ok(LidarSettings {
+        actions,
+        wheel_speed,
+        radius,
+        track,
+        beams,
+        range_min,
+        range_max,
+        goals,
+        start: arena.start.map(|s| Point::new(s.x, s.y)),
+        goal_threshold: p.float("goal_threshold")?,
+        collision_distance: p.float("collision_distance")?,
+        max_steps: p.uint("max_steps")?,
+    })
 }

@@ -27,9 +27,9 @@ fn world(width: f64, height: f64, obstacles: Vec<Obstacle>) -> Arc<ArenaWorld> {
             width,
             height,
             obstacles,
-            robot: None,
-            lidar: None,
-            goals: None,
+            robot: spec::Robot::BURGER,
+            lidar: spec::Lidar::LDS_01,
+            goals: spec::ArenaGoals::DEFAULT,
             start: None,
         })
         .expect("a valid arena"),

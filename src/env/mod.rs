@@ -12,12 +12,15 @@
 //! [`crate::world`]) and expose their `frame`; `lidar_nav` works in arena
 //! metres.
 
-mod grid;
-mod lidar;
+pub mod curriculum;
+pub mod grid;
+pub mod lidar;
 #[cfg(test)]
 mod lidar_tests;
-mod point;
-mod road;
+pub mod params;
+pub mod playground;
+pub mod point;
+pub mod road;
 #[cfg(test)]
 mod tests;
 
@@ -30,10 +33,37 @@ pub use road::{
     road_event, LightRule, RoadEnv, RoadObservation, RoadSettings, StartRule, TargetRule, ROAD_EVENTS, ROAD_SIGNALS,
 };
 
-use rand_chacha::ChaCha8Rng;
+use crate::signature::Signature;
+use crate::spec::{self, BuildError, Params, Spec};
+use crate::world::{Frame, Worlds};
 
-/// The run's random stream type: every env, learner and rule draws from one.
-pub type Rng = ChaCha8Rng;
+/// An env kind as the registry lists it: its signature, and how to build
+/// it from its checked parameters.
+pub struct EnvDescriptor {
+    pub signature: fn() -> Signature,
+    /// Whether the kind's actions are discrete, from its parameters (`None`:
+    /// they do not say).
+    pub discrete: fn(Params<'_>) -> Option<bool>,
+    /// How the kind's `fixed(x, y)` starts and goals are written.
+    pub positions: Positions,
+    pub build: fn(&Spec, Params<'_>, &mut Worlds) -> Result<Box<dyn GoalEnv + Send>, BuildError>,
+    /// The maze the env moves in and the frame of its coordinates, for
+    /// drawing (`None` for kinds that move in no maze).
+    pub maze: fn(&Spec, Params<'_>) -> Option<(spec::Maze, Frame)>,
+}
+
+/// How an env kind's `fixed(x, y)` positions are written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Positions {
+    /// Tiles (column, row) from 0.
+    Tiles,
+    /// Points in the env's `frame:`.
+    Frame,
+    /// The kind takes no such positions.
+    None,
+}
+
+pub use crate::rng::Rng;
 
 /// A set of events, one bit per entry of [`GoalEnv::event_names`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -328,3 +328,182 @@ impl GoalEnv for PointMaze {
         self.steps
     }
 }
+
+/// `point_maze(maze)`.
+pub static POINT_MAZE: super::EnvDescriptor = super::EnvDescriptor {
+    signature,
+    discrete: |_| Some(false),
+    positions: super::Positions::Frame,
+    build,
+    maze: super::params::world_maze,
+};
+
+fn signature() -> crate::signature::Signature {
+    use super::params::{frame, max_steps, maze_events};
+    use crate::signature::params::{choice, component, float, non_negative, p, positive, positive_int, required, v};
+    use crate::signature::{Default as D, Family, ItemRef, Ty};
+    let mut point = component(
+        "point_maze",
+        Family::Env,
+        "continuous point in a maze: actions in [-1, 1]^2, Gaussian action noise, 10 substeps of 0.1",
+        vec![
+            required("world", Ty::Ref(ItemRef::Maze), "the maze to move in"),
+            p(
+                "action_noise",
+                choice(vec![
+                    v(
+                        "gaussian",
+                        "add N(0, sigma) to the action, then clip to [-1, 1]",
+                        vec![p("sigma", non_negative(), D::Float(1.0), "standard deviation")],
+                    ),
+                    v("none", "no action noise", vec![]),
+                ]),
+                D::Call("gaussian", &[1.0]),
+                "action noise (RGL and SGM: sigma 1.0)",
+            ),
+            p(
+                "noise",
+                choice(vec![
+                    v(
+                        "scalar",
+                        "one sample added to both axes, as both reference codes do",
+                        vec![],
+                    ),
+                    v("per_axis", "an independent sample per axis", vec![]),
+                ]),
+                D::Word("scalar"),
+                "how the noise sample is shared between axes",
+            ),
+            p(
+                "dynamics",
+                choice(vec![
+                    v("reject", "RGL: a substep into a wall is rejected, no sliding", vec![]),
+                    v("slide", "SGM: each axis moved separately, sliding along walls", vec![]),
+                ]),
+                D::Word("reject"),
+                "what happens when a substep meets a wall",
+            ),
+            p(
+                "substeps",
+                positive_int(),
+                D::Int(10),
+                "integration substeps per action",
+            ),
+            p("dt", positive(), D::Float(0.1), "length of one substep"),
+            p(
+                "start",
+                choice(vec![
+                    v(
+                        "uniform_free",
+                        "reset anywhere: a uniform free tile plus U(-0.5, 0.5)^2",
+                        vec![],
+                    ),
+                    v("from_map", "the maze's `S` tile or `start:` point", vec![]),
+                    v(
+                        "fixed",
+                        "a given point",
+                        vec![
+                            required("x", float(f64::MIN, f64::MAX), "x"),
+                            required("y", float(f64::MIN, f64::MAX), "y"),
+                        ],
+                    ),
+                ]),
+                D::Word("uniform_free"),
+                "where episodes start",
+            ),
+            p(
+                "goals",
+                choice(vec![
+                    v("uniform_free", "a uniform free tile plus U(-0.5, 0.5)^2", vec![]),
+                    v("from_map", "the maze's `G` tiles or `goal:` point", vec![]),
+                    v(
+                        "fixed",
+                        "a given point",
+                        vec![
+                            required("x", float(f64::MIN, f64::MAX), "x"),
+                            required("y", float(f64::MIN, f64::MAX), "y"),
+                        ],
+                    ),
+                ]),
+                D::Word("uniform_free"),
+                "how goals are drawn",
+            ),
+            p(
+                "goal_threshold",
+                positive(),
+                D::Float(0.7),
+                "distance at which the goal is reached (RGL env 0.7, SGM 1.0)",
+            ),
+            max_steps(500),
+            frame(),
+        ],
+    );
+    point.events = maze_events();
+    point.signals = MAZE_SIGNALS.to_vec();
+    point
+}
+
+fn build(
+    spec: &crate::spec::Spec,
+    p: crate::spec::Params<'_>,
+    worlds: &mut crate::world::Worlds,
+) -> Result<Box<dyn GoalEnv + Send>, crate::spec::BuildError> {
+    let world = worlds.maze(spec, p.reference("world")?)?;
+    let settings = settings(&p, &world)?;
+    Ok(Box::new(PointMaze::new(world, settings)))
+}
+
+fn settings(p: &crate::spec::Params<'_>, world: &MazeWorld) -> Result<PointSettings, crate::spec::BuildError> {
+    let frame = super::params::read_frame(p)?;
+    let noise_call = p.call("action_noise")?;
+    let shared = p.call("noise")?.name == "scalar";
+    let noise = match noise_call.name.as_str() {
+        "none" => Noise::None,
+        _ => {
+            let sigma = p.of(noise_call).float("sigma")?;
+            if shared {
+                Noise::Scalar(sigma)
+            } else {
+                Noise::PerAxis(sigma)
+            }
+        }
+    };
+    let dynamics = match p.call("dynamics")?.name.as_str() {
+        "slide" => Dynamics::Slide,
+        _ => Dynamics::Reject,
+    };
+    let rule = |key: &str| -> Result<PointRule, crate::spec::BuildError> {
+        let rule = p.call(key)?;
+        let from_map = if key == "start" { &world.starts } else { &world.goals };
+        match rule.name.as_str() {
+            "uniform_free" => Ok(PointRule::UniformFree),
+            "from_map" if !from_map.is_empty() => Ok(PointRule::TileCentres(from_map.clone())),
+            "from_map" => Err(p.fault(format!("`{key}: from_map` but the maze has no such tile"))),
+            "fixed" => {
+                let q = p.of(rule);
+                let at = Point::new(q.float("x")?, q.float("y")?);
+                let (w, h) = (f64::from(world.width), f64::from(world.height));
+                let map = frame.from_frame(at, w, h);
+                if world.inside_wall(map) {
+                    return Err(p.fault(format!(
+                        "`{key}: fixed({}, {})` lies in a wall or outside the maze",
+                        at.x, at.y
+                    )));
+                }
+                Ok(PointRule::Fixed(map))
+            }
+            other => Err(p.fault(format!("unknown `{key}` rule `{other}`"))),
+        }
+    };
+    Ok(PointSettings {
+        frame,
+        noise,
+        dynamics,
+        substeps: p.uint("substeps")?,
+        dt: p.float("dt")?,
+        start: rule("start")?,
+        goals: rule("goals")?,
+        goal_threshold: p.float("goal_threshold")?,
+        max_steps: p.uint("max_steps")?,
+    })
+}

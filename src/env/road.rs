@@ -61,6 +61,7 @@ use std::sync::Arc;
 use rand::Rng as _;
 
 use super::{Action, ActionSpace, Events, GoalEnv, Rng, StepOut};
+use crate::spec::{fault, BuildError, Params, Spec, Value};
 use crate::world::{Point, RoadWorld, Turn};
 
 /// Event bits of `road_env`, in the order of [`ROAD_EVENTS`].
@@ -786,3 +787,163 @@ impl GoalEnv for RoadEnv {
 #[cfg(test)]
 #[path = "road_tests.rs"]
 mod tests;
+
+/// `road_env(road)`.
+pub static ROAD_ENV: super::EnvDescriptor = super::EnvDescriptor {
+    signature,
+    discrete: |_| Some(true),
+    positions: super::Positions::None,
+    build,
+    maze: super::params::no_maze,
+};
+
+fn signature() -> crate::signature::Signature {
+    use super::params::max_steps;
+    use crate::signature::params::{choice, component, event, event_on, p, required, v};
+    use crate::signature::{Default as D, EventSig, Family, ItemRef, Ty};
+    let mut road = component(
+        "road_env",
+        Family::Env,
+        "a road network with traffic lights and several targets; actions are the outgoing edges in compass order plus `stay`",
+        vec![
+            required("world", Ty::Ref(ItemRef::Road), "the road network"),
+            p(
+                "observation",
+                choice(vec![
+                    v("one_hot", "one-hot current node, previous node, targets and lights", vec![]),
+                    v("tuple", "the paper's 4-tuple (node, previous, targets, lights)", vec![]),
+                    v("direction", "relative direction to a single target", vec![]),
+                ]),
+                D::Word("one_hot"),
+                "observation encoding",
+            ),
+            max_steps(100),
+        ],
+    );
+    road.events = vec![
+        event_on("reach", &["target"], "`reach target`: a target node was collected"),
+        EventSig {
+            name: "stop",
+            objects: &[],
+            args: &[],
+            at: &["red", "green"],
+            doc: "`stop at red|green`: stayed at a node with that light",
+        },
+        event_on("leave", &["road"], "`leave road`: moved off the network"),
+        event(
+            "u_turn",
+            "turned back: 135 degrees or more from the heading (on a grid, back along the road just taken)",
+        ),
+        EventSig {
+            name: "run_red",
+            objects: &[],
+            args: &["right", "left", "straight", "back"],
+            at: &[],
+            doc: "crossed a red light, by turn class",
+        },
+        event("idle", "stayed where there is no light"),
+        event("timeout", "the episode reached `max_steps`"),
+    ];
+    road.signals = vec!["remaining_targets", "target_distance", "step"];
+    road.rewards = Some(("traffic_rules", "the road paper's table"));
+    road
+}
+
+fn build(spec: &Spec, p: Params<'_>, worlds: &mut crate::world::Worlds) -> Result<Box<dyn GoalEnv + Send>, BuildError> {
+    let road_id = p.reference("world")?;
+    let world = worlds.road(spec, road_id)?;
+    let settings = settings(&p, spec, road_id, &world)?;
+    let env = RoadEnv::new(world, settings).map_err(|e| p.fault(e))?;
+    Ok(Box::new(env))
+}
+
+/// A `road_env`'s settings: the road's `targets`, `lights` and `start`
+/// (absent: `pick(1)`, no random lights, `random_free`) and the env's
+/// `observation` and `max_steps`.
+fn settings(p: &Params<'_>, spec: &Spec, road_id: &str, world: &RoadWorld) -> Result<RoadSettings, BuildError> {
+    let road = spec
+        .roads
+        .get(road_id)
+        .ok_or_else(|| fault(road_id, "no such road in the spec"))?;
+    let node = |name: &str, what: &str| {
+        world.index_of(name).ok_or_else(|| {
+            fault(
+                road_id,
+                format!("`{what}` names `{name}`, which is not a node of the road"),
+            )
+        })
+    };
+    let targets = match &road.targets {
+        None => TargetRule::Pick(1),
+        Some(Value::List(names)) => TargetRule::Fixed(
+            names
+                .iter()
+                .map(|v| match v {
+                    Value::Word(n) | Value::Str(n) => node(n, "targets"),
+                    other => Err(fault(
+                        road_id,
+                        format!("`targets` should list node names, found {other:?}"),
+                    )),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        Some(Value::Call(c)) => {
+            let q = Params::new(road_id, c);
+            match c.name.as_str() {
+                "random" => TargetRule::Random {
+                    p: q.float("p")?,
+                    at_least: q.uint("at_least")? as usize,
+                },
+                "pick" => TargetRule::Pick(q.uint("n")? as usize),
+                other => return Err(fault(road_id, format!("unknown `targets` rule `{other}`"))),
+            }
+        }
+        Some(other) => {
+            return Err(fault(
+                road_id,
+                format!("`targets` should be a list or a rule, found {other:?}"),
+            ))
+        }
+    };
+    let lights = match &road.lights {
+        None => LightRule::None,
+        Some(Value::Word(w)) if w == "none" => LightRule::None,
+        Some(Value::Call(c)) if c.name == "none" => LightRule::None,
+        Some(Value::Call(c)) if c.name == "random" => {
+            let q = Params::new(road_id, c);
+            LightRule::Random {
+                p: q.float("p")?,
+                green: q.uint("green")?,
+                red: q.uint("red")?,
+            }
+        }
+        Some(other) => return Err(fault(road_id, format!("unknown `lights` rule {other:?}"))),
+    };
+    let start = match &road.start {
+        None => StartRule::RandomFree,
+        Some(Value::Word(w)) | Some(Value::Str(w)) if world.index_of(w).is_some() => {
+            StartRule::Fixed(node(w, "start")?)
+        }
+        Some(Value::Word(w)) if w == "random_free" => StartRule::RandomFree,
+        Some(Value::Call(c)) if c.name == "random_free" => StartRule::RandomFree,
+        Some(other) => {
+            return Err(fault(
+                road_id,
+                format!("`start` should be a node name or `random_free`, found {other:?}"),
+            ))
+        }
+    };
+    let observation = match p.word("observation")? {
+        "one_hot" => RoadObservation::OneHot,
+        "tuple" => RoadObservation::Tuple,
+        "direction" => RoadObservation::Direction,
+        other => return Err(p.fault(format!("unknown `observation` encoding `{other}`"))),
+    };
+    Ok(RoadSettings {
+        targets,
+        lights,
+        start,
+        observation,
+        max_steps: p.uint("max_steps")?,
+    })
+}

@@ -385,3 +385,187 @@ impl Learner for Dqn {
         Ok(())
     }
 }
+
+/// `dqn`: DQN / Double DQN.
+pub static DQN: super::LearnerDescriptor = super::LearnerDescriptor {
+    signature: dqn_signature,
+    discrete: Some(true),
+    build,
+};
+
+/// `c51`: distributional DQN with an ensemble.
+pub static C51: super::LearnerDescriptor = super::LearnerDescriptor {
+    signature: c51_signature,
+    discrete: Some(true),
+    build,
+};
+
+fn dqn_signature() -> crate::signature::Signature {
+    use super::params::{activation, gamma, goal_input, her, hidden, relabel, updates_per_step, weight_decay};
+    use crate::signature::params::{choice, component, int, p, positive, positive_int, unit_interval, v};
+    use crate::signature::{Default as D, Family, Ty};
+    component(
+        "dqn",
+        Family::Learner,
+        "DQN / Double DQN with a linear value head (discrete actions)",
+        vec![
+            hidden(&[64, 64]),
+            activation("relu"),
+            p("lr", positive(), D::Float(1e-3), "Adam learning rate"),
+            weight_decay(),
+            gamma(0.95),
+            p(
+                "tau",
+                unit_interval(),
+                D::Float(1e-3),
+                "Polyak factor of the target network",
+            ),
+            p("buffer", positive_int(), D::Int(1_000_000), "replay buffer capacity"),
+            p("batch", positive_int(), D::Int(100), "minibatch size"),
+            updates_per_step(),
+            p(
+                "epsilon_start",
+                unit_interval(),
+                D::Float(1.0),
+                "initial exploration rate",
+            ),
+            p("epsilon_end", unit_interval(), D::Float(0.01), "final exploration rate"),
+            p(
+                "epsilon_delay",
+                int(0, i64::from(u32::MAX)),
+                D::Int(20),
+                "interactions before epsilon starts to decay",
+            ),
+            p(
+                "epsilon_period",
+                positive_int(),
+                D::Int(1000),
+                "interactions over which epsilon decays (the RGL code counts steps)",
+            ),
+            p("double", Ty::Bool, D::Bool(true), "Double-DQN targets"),
+            p(
+                "loss",
+                choice(vec![
+                    v("mse", "mean squared error", vec![]),
+                    v("huber", "Huber (smooth L1)", vec![]),
+                ]),
+                D::Word("mse"),
+                "TD loss",
+            ),
+            her(),
+            relabel(),
+            goal_input("tilo"),
+        ],
+    )
+}
+
+fn c51_signature() -> crate::signature::Signature {
+    use super::params::{activation, gamma, goal_input, her, hidden, relabel, updates_per_step, weight_decay};
+    use crate::signature::params::{component, float, int, p, positive, positive_int, unit_interval};
+    use crate::signature::{Default as D, Family};
+    let mut c51 = component(
+        "c51",
+        Family::Learner,
+        "distributional DQN over a fixed support (SGM's base agent)",
+        vec![
+            p("atoms", int(2, 1001), D::Int(20), "number of support atoms"),
+            p(
+                "v_min",
+                float(f64::MIN, f64::MAX),
+                D::Float(-20.0),
+                "lowest return of the support",
+            ),
+            p(
+                "v_max",
+                float(f64::MIN, f64::MAX),
+                D::Float(0.0),
+                "highest return of the support",
+            ),
+            hidden(&[64, 64]),
+            activation("relu"),
+            p("lr", positive(), D::Float(3e-4), "Adam learning rate (SGM: 3e-4)"),
+            weight_decay(),
+            gamma(1.0),
+            p(
+                "tau",
+                unit_interval(),
+                D::Float(0.05),
+                "Polyak factor of the target network (SGM: 0.05)",
+            ),
+            p(
+                "ensemble",
+                positive_int(),
+                D::Int(3),
+                "critics in the ensemble (SGM: 3)",
+            ),
+            p("buffer", positive_int(), D::Int(100_000), "replay buffer capacity"),
+            p("batch", positive_int(), D::Int(64), "minibatch size"),
+            updates_per_step(),
+            her(),
+            relabel(),
+            goal_input("tilo"),
+        ],
+    );
+    c51.less_than = vec![("v_min", "v_max")];
+    c51
+}
+
+fn build(
+    p: crate::spec::Params<'_>,
+    spaces: super::agent::Spaces,
+    reach_threshold: f64,
+    rng: &mut crate::rng::Rng,
+) -> Result<Box<dyn super::agent::Learner>, crate::spec::BuildError> {
+    use super::optim::AdamConfig;
+    use super::params::{her_strategy, read_activation, read_goal_input, relabel_reward};
+    use super::schedule::Epsilon;
+    let c51 = p.name() == "c51";
+    let mut optimizer = AdamConfig::adam(p.float("lr")?);
+    optimizer.weight_decay = p.float("weight_decay")?;
+    let cfg = DqnConfig {
+        hidden: p.ints("hidden")?,
+        activation: read_activation(&p)?,
+        optimizer,
+        gamma: p.float("gamma")? as f32,
+        tau: p.float("tau")? as f32,
+        buffer: p.size("buffer")?,
+        batch: p.size("batch")?,
+        epsilon: if c51 {
+            // hrl_dev's distributional DQN: the same schedule as its DQN (steps).
+            Epsilon {
+                start: 1.0,
+                end: 0.01,
+                delay: 20,
+                period: 1000,
+            }
+        } else {
+            Epsilon {
+                start: p.float("epsilon_start")?,
+                end: p.float("epsilon_end")?,
+                delay: p.uint("epsilon_delay")?,
+                period: p.uint("epsilon_period")?,
+            }
+        },
+        double: if c51 { false } else { p.boolean("double")? },
+        loss: if !c51 && p.word("loss")? == "huber" {
+            TdLoss::Huber
+        } else {
+            TdLoss::Mse
+        },
+        her: her_strategy(&p)?,
+        relabel: relabel_reward(&p, reach_threshold)?,
+        input: read_goal_input(&p)?,
+        support: if c51 {
+            Some(Support {
+                atoms: p.size("atoms")?,
+                v_min: p.float("v_min")? as f32,
+                v_max: p.float("v_max")? as f32,
+            })
+        } else {
+            None
+        },
+        ensemble: if c51 { p.size("ensemble")? } else { 1 },
+        updates_per_step: p.size("updates_per_step")?,
+    };
+    Ok(Box::new(Dqn::new(cfg, spaces, rng).map_err(|e| p.fault(e))?))
+}

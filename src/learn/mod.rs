@@ -11,6 +11,7 @@ pub mod input;
 pub mod net;
 mod offpolicy;
 pub mod optim;
+pub mod params;
 pub mod pg;
 pub mod random;
 pub mod replay;
@@ -18,3 +19,57 @@ pub mod sac;
 pub mod schedule;
 pub mod tc;
 pub mod threads;
+
+use crate::signature::Signature;
+use crate::spec::{fault, BuildError, Component, Params, Value};
+use agent::{Learner, Spaces};
+
+/// A learner as the registry lists it: its signature, the actions it can
+/// take, and how to build it from its checked parameters.
+pub struct LearnerDescriptor {
+    pub signature: fn() -> Signature,
+    /// `Some(true)`: discrete actions only; `Some(false)`: continuous only;
+    /// `None`: either.
+    pub discrete: Option<bool>,
+    /// Build for an env with these spaces and goal threshold, drawing the
+    /// initial weights from the rng.
+    pub build: fn(Params<'_>, Spaces, f64, &mut crate::rng::Rng) -> Result<Box<dyn Learner>, BuildError>,
+}
+
+/// Build learner `component` (of agent `item`) with the checks every
+/// learner shares: the env's actions are of the kind it takes, and its
+/// buffer holds at least a batch.
+pub fn build(
+    descriptor: &LearnerDescriptor,
+    item: &str,
+    component: &Component,
+    spaces: Spaces,
+    reach_threshold: f64,
+    rng: &mut crate::rng::Rng,
+) -> Result<Box<dyn Learner>, BuildError> {
+    let discrete = matches!(spaces.action, crate::env::ActionSpace::Discrete(_));
+    if let Some(want_discrete) = descriptor.discrete {
+        if want_discrete != discrete {
+            return Err(fault(
+                item,
+                format!(
+                    "`{}` needs {} actions but the env's are {}",
+                    component.name,
+                    if want_discrete { "discrete" } else { "continuous" },
+                    if discrete { "discrete" } else { "continuous" }
+                ),
+            ));
+        }
+    }
+    if let (Some(Value::Int(buffer)), Some(Value::Int(batch))) =
+        (component.params.get("buffer"), component.params.get("batch"))
+    {
+        if buffer < batch {
+            return Err(fault(
+                item,
+                format!("`{}` has a buffer of {buffer} transitions, smaller than its batch of {batch}: it would never learn", component.name),
+            ));
+        }
+    }
+    (descriptor.build)(Params::new(item, component), spaces, reach_threshold, rng)
+}

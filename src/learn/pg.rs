@@ -449,3 +449,108 @@ impl Learner for Pg {
         Ok(())
     }
 }
+
+/// `ppo`: proximal policy optimisation.
+pub static PPO: super::LearnerDescriptor = super::LearnerDescriptor {
+    signature: ppo_signature,
+    discrete: None,
+    build,
+};
+
+/// `a2c`: advantage actor-critic.
+pub static A2C: super::LearnerDescriptor = super::LearnerDescriptor {
+    signature: a2c_signature,
+    discrete: None,
+    build,
+};
+
+fn ppo_signature() -> crate::signature::Signature {
+    use super::params::{activation, gamma, goal_input, hidden};
+    use crate::signature::params::{component, non_negative, p, positive, positive_int, unit_interval};
+    use crate::signature::{Default as D, Family};
+    component(
+        "ppo",
+        Family::Learner,
+        "proximal policy optimisation with GAE (defaults of Stable-Baselines3, which the road paper used)",
+        vec![
+            hidden(&[64, 64]),
+            activation("tanh"),
+            p("lr", positive(), D::Float(3e-4), "Adam learning rate"),
+            gamma(0.99),
+            p("gae_lambda", unit_interval(), D::Float(0.95), "GAE lambda"),
+            p("clip", positive(), D::Float(0.2), "ratio clip range"),
+            p("n_steps", positive_int(), D::Int(2048), "steps collected per update"),
+            p("epochs", positive_int(), D::Int(10), "optimisation epochs per update"),
+            p("batch", positive_int(), D::Int(64), "minibatch size"),
+            p("value_coef", non_negative(), D::Float(0.5), "value loss coefficient"),
+            p(
+                "entropy_coef",
+                non_negative(),
+                D::Float(0.0),
+                "entropy bonus coefficient",
+            ),
+            p("max_grad_norm", positive(), D::Float(0.5), "gradient clipping norm"),
+            goal_input("concat"),
+        ],
+    )
+}
+
+fn a2c_signature() -> crate::signature::Signature {
+    use super::params::{activation, gamma, goal_input, hidden};
+    use crate::signature::params::{component, non_negative, p, positive, positive_int, unit_interval};
+    use crate::signature::{Default as D, Family};
+    component(
+        "a2c",
+        Family::Learner,
+        "advantage actor-critic (defaults of Stable-Baselines3)",
+        vec![
+            hidden(&[64, 64]),
+            activation("tanh"),
+            p("lr", positive(), D::Float(7e-4), "learning rate"),
+            gamma(0.99),
+            p(
+                "gae_lambda",
+                unit_interval(),
+                D::Float(1.0),
+                "GAE lambda (1 = plain n-step returns)",
+            ),
+            p("n_steps", positive_int(), D::Int(5), "steps collected per update"),
+            p("value_coef", non_negative(), D::Float(0.5), "value loss coefficient"),
+            p(
+                "entropy_coef",
+                non_negative(),
+                D::Float(0.0),
+                "entropy bonus coefficient",
+            ),
+            p("max_grad_norm", positive(), D::Float(0.5), "gradient clipping norm"),
+            goal_input("concat"),
+        ],
+    )
+}
+
+fn build(
+    p: crate::spec::Params<'_>,
+    spaces: super::agent::Spaces,
+    _: f64,
+    rng: &mut crate::rng::Rng,
+) -> Result<Box<dyn super::agent::Learner>, crate::spec::BuildError> {
+    use super::params::{read_activation, read_goal_input};
+    let ppo = p.name() == "ppo";
+    let cfg = PgConfig {
+        kind: if ppo { PgKind::Ppo } else { PgKind::A2c },
+        hidden: p.ints("hidden")?,
+        activation: read_activation(&p)?,
+        lr: p.float("lr")?,
+        gamma: p.float("gamma")? as f32,
+        gae_lambda: p.float("gae_lambda")? as f32,
+        clip: if ppo { p.float("clip")? as f32 } else { 0.0 },
+        n_steps: p.size("n_steps")?,
+        epochs: if ppo { p.size("epochs")? } else { 1 },
+        batch: if ppo { p.size("batch")? } else { p.size("n_steps")? },
+        value_coef: p.float("value_coef")? as f32,
+        entropy_coef: p.float("entropy_coef")? as f32,
+        max_grad_norm: p.float("max_grad_norm")?,
+        input: read_goal_input(&p)?,
+    };
+    Ok(Box::new(Pg::new(cfg, spaces, rng).map_err(|e| p.fault(e))?))
+}

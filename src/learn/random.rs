@@ -69,3 +69,21 @@ impl Learner for RandomLearner {
         }
     }
 }
+
+/// `random`: uniform actions.
+pub static RANDOM: super::LearnerDescriptor = super::LearnerDescriptor {
+    signature,
+    discrete: None,
+    build: |_, spaces, _, _| Ok(Box::new(RandomLearner::new(spaces))),
+};
+
+fn signature() -> crate::signature::Signature {
+    use crate::signature::params::component;
+    use crate::signature::Family;
+    component(
+        "random",
+        Family::Learner,
+        "uniformly random actions: the baseline every table compares against",
+        vec![],
+    )
+}

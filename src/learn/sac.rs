@@ -304,3 +304,78 @@ impl Learner for Sac {
         Ok(())
     }
 }
+
+/// `sac`: soft actor-critic.
+pub static SAC: super::LearnerDescriptor = super::LearnerDescriptor {
+    signature,
+    discrete: Some(false),
+    build,
+};
+
+fn signature() -> crate::signature::Signature {
+    use super::params::{activation, gamma, goal_input, her, hidden, relabel};
+    use crate::signature::params::{component, non_negative, p, positive, positive_int, unit_interval};
+    use crate::signature::{Default as D, Family};
+    component(
+        "sac",
+        Family::Learner,
+        "soft actor-critic (continuous actions), RGL table 3",
+        vec![
+            hidden(&[64, 64, 64]),
+            activation("relu"),
+            p("actor_lr", positive(), D::Float(5e-4), "actor learning rate"),
+            p("critic_lr", positive(), D::Float(5e-4), "critic learning rate"),
+            p(
+                "alpha_critic",
+                non_negative(),
+                D::Float(0.6),
+                "entropy coefficient in the critic target",
+            ),
+            p(
+                "alpha_actor",
+                non_negative(),
+                D::Float(0.05),
+                "entropy coefficient in the actor loss",
+            ),
+            gamma(0.99),
+            p(
+                "tau",
+                unit_interval(),
+                D::Float(0.005),
+                "Polyak factor of the target critics",
+            ),
+            p("reward_scale", positive(), D::Float(15.0), "multiplier on rewards"),
+            p("buffer", positive_int(), D::Int(1_000_000), "replay buffer capacity"),
+            p("batch", positive_int(), D::Int(100), "minibatch size"),
+            her(),
+            relabel(),
+            goal_input("tilo"),
+        ],
+    )
+}
+
+fn build(
+    p: crate::spec::Params<'_>,
+    spaces: super::agent::Spaces,
+    reach_threshold: f64,
+    rng: &mut crate::rng::Rng,
+) -> Result<Box<dyn super::agent::Learner>, crate::spec::BuildError> {
+    use super::params::{her_strategy, read_activation, read_goal_input, relabel_reward};
+    let cfg = SacConfig {
+        hidden: p.ints("hidden")?,
+        activation: read_activation(&p)?,
+        actor_lr: p.float("actor_lr")?,
+        critic_lr: p.float("critic_lr")?,
+        alpha_critic: p.float("alpha_critic")? as f32,
+        alpha_actor: p.float("alpha_actor")? as f32,
+        gamma: p.float("gamma")? as f32,
+        tau: p.float("tau")? as f32,
+        reward_scale: p.float("reward_scale")? as f32,
+        buffer: p.size("buffer")?,
+        batch: p.size("batch")?,
+        her: her_strategy(&p)?,
+        relabel: relabel_reward(&p, reach_threshold)?,
+        input: read_goal_input(&p)?,
+    };
+    Ok(Box::new(Sac::new(cfg, spaces, rng).map_err(|e| p.fault(e))?))
+}

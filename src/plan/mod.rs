@@ -7,7 +7,9 @@
 
 pub mod distance;
 pub mod graph;
+pub mod kinds;
 pub mod order;
+pub mod orderers;
 pub mod planner;
 
 pub use planner::{Change, Kind, Outcome, Planner, Settings, Target, Task, TcSettings};

@@ -1,280 +1,183 @@
-//! The registry of component signatures.
+//! The registry: the one list of every component's descriptor.
 //!
-//! Every environment kind, learner, planner, orderer and generator says here
-//! which parameters it takes: their type, default, valid range and a one-line
-//! doc. The checker validates scripts against it, and `reach help` and the
-//! REPL (to come) list it. Later layers add entries as they add components; a component
-//! that is not registered cannot be named in a script.
-
-mod entries;
+//! A component of reach (an env kind, learner, planner, orderer, road
+//! generator, metric or curriculum) lives in its own module, which exports
+//! one descriptor: its [`Signature`] (parameters with types, ranges,
+//! defaults and docs; an env's events and signals) and how it is built from
+//! its checked parameters. This module only lists them. The checker,
+//! `reach help`, the REPL's `:help` and completion read the signatures; the
+//! runtime builds through the descriptors; the docs' tables come from the
+//! same list. Adding a component is its own file plus one line here.
 
 use std::sync::LazyLock;
 
-/// Which stage or field a component can fill.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Family {
-    /// `env NAME = KIND(world) { … }`
-    Env,
-    /// `policy:` and `navigator:`
-    Learner,
-    /// `planner:`
-    Planner,
-    /// `order:`
-    Orderer,
-    /// `road NAME = GENERATOR(…)`
-    RoadGenerator,
-    /// `every N steps: evaluate METRIC`
-    Metric,
-    /// `curriculum:` of a pretraining stage
-    Curriculum,
+pub use crate::signature::*;
+
+use crate::env::curriculum::{self, CurriculumDescriptor};
+use crate::env::{grid, lidar, playground, point, road, EnvDescriptor};
+use crate::learn::{dqn, pg, random, sac, LearnerDescriptor};
+use crate::metric::{accuracy, goal_rate, mean_reward, score, MetricDescriptor};
+use crate::plan::kinds::{self, PlannerDescriptor};
+use crate::plan::orderers::{self, OrdererDescriptor};
+use crate::world::generators::{self, RoadGeneratorDescriptor};
+
+/// Environment kinds: `env NAME = KIND(world) { … }`.
+pub static ENVS: &[&EnvDescriptor] = &[
+    &grid::GRID_MAZE,
+    &point::POINT_MAZE,
+    &playground::PLAYGROUND,
+    &road::ROAD_ENV,
+    &lidar::LIDAR_NAV,
+];
+
+/// Learners: `policy:` and `navigator:`.
+pub static LEARNERS: &[&LearnerDescriptor] = &[&dqn::DQN, &dqn::C51, &sac::SAC, &pg::PPO, &pg::A2C, &random::RANDOM];
+
+/// Planners: `planner:`.
+pub static PLANNERS: &[&PlannerDescriptor] = &[&kinds::RGL, &kinds::PO_RGL, &kinds::TC_RGL, &kinds::SORB, &kinds::SGM];
+
+/// Target orderers: `order:`.
+pub static ORDERERS: &[&OrdererDescriptor] = &[
+    &orderers::NEAREST_NEIGHBOUR,
+    &orderers::ACO,
+    &orderers::EXACT,
+    &orderers::TWO_OPT,
+];
+
+/// Road generators: `road NAME = GENERATOR(…)`.
+pub static ROAD_GENERATORS: &[&RoadGeneratorDescriptor] = &[&generators::GRID];
+
+/// Metrics: `every N steps: evaluate METRIC`.
+pub static METRICS: &[&MetricDescriptor] = &[
+    &accuracy::ACCURACY,
+    &score::SCORE,
+    &goal_rate::GOAL_RATE,
+    &mean_reward::MEAN_REWARD,
+];
+
+/// Pretraining curricula: `curriculum:`.
+pub static CURRICULA: &[&CurriculumDescriptor] = &[&curriculum::GOAL_DISC];
+
+/// What builds or runs a registered component.
+#[derive(Clone, Copy)]
+pub enum Descriptor {
+    Env(&'static EnvDescriptor),
+    Learner(&'static LearnerDescriptor),
+    Planner(&'static PlannerDescriptor),
+    Orderer(&'static OrdererDescriptor),
+    RoadGenerator(&'static RoadGeneratorDescriptor),
+    Metric(&'static MetricDescriptor),
+    Curriculum(&'static CurriculumDescriptor),
 }
 
-impl Family {
-    pub fn describe(self) -> &'static str {
+impl Descriptor {
+    fn signature(self) -> Signature {
         match self {
-            Family::Env => "environment kind",
-            Family::Learner => "learner",
-            Family::Planner => "planner",
-            Family::Orderer => "target orderer",
-            Family::RoadGenerator => "road generator",
-            Family::Metric => "metric",
-            Family::Curriculum => "pretraining curriculum",
-        }
-    }
-
-    pub fn all() -> [Family; 7] {
-        [
-            Family::Env,
-            Family::Learner,
-            Family::Planner,
-            Family::Orderer,
-            Family::RoadGenerator,
-            Family::Metric,
-            Family::Curriculum,
-        ]
-    }
-}
-
-/// The kinds of item a parameter may refer to by name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ItemRef {
-    Maze,
-    Road,
-    Arena,
-    Env,
-    Rewards,
-    Agent,
-}
-
-impl ItemRef {
-    pub fn describe(self) -> &'static str {
-        match self {
-            ItemRef::Maze => "maze",
-            ItemRef::Road => "road",
-            ItemRef::Arena => "arena",
-            ItemRef::Env => "env",
-            ItemRef::Rewards => "rewards",
-            ItemRef::Agent => "agent",
-        }
-    }
-}
-
-/// The type of a parameter value.
-#[derive(Clone, Debug)]
-pub enum Ty {
-    /// An integer in `min..=max`.
-    Int {
-        min: i64,
-        max: i64,
-    },
-    /// A number in `min..=max` (integers are accepted).
-    Float {
-        min: f64,
-        max: f64,
-    },
-    Bool,
-    Str,
-    /// `(x, y)`.
-    Point,
-    /// `(width, height)`, both positive.
-    Size,
-    /// `[64, 64]`: positive integers.
-    IntList {
-        min_len: usize,
-    },
-    /// A number followed by a unit.
-    Count(crate::syntax::ast::Unit),
-    /// `a..b` of numbers.
-    FloatRange {
-        min: f64,
-        max: f64,
-    },
-    /// `a..b` of integers or a list of integers, as for `seeds`.
-    IntSet,
-    /// A name of an item of this kind.
-    Ref(ItemRef),
-    /// `[a, b]`: names of items of this kind.
-    RefList(ItemRef),
-    /// A list of words out of a fixed set (`[stop, cw, ccw, forward]`).
-    Words(&'static [&'static str]),
-    /// A list of names not known to the registry (road node names).
-    Names,
-    /// A bare word or a call out of a set of variants.
-    Choice(Vec<Variant>),
-    /// A component of a family, named by a bare word or a call.
-    Component(Family),
-    /// Either of two types (`targets: [a, b]` or `targets: random(p: 0.1)`).
-    Either(Box<Ty>, Box<Ty>),
-}
-
-impl Ty {
-    /// How the type is named in "expected …".
-    pub fn describe(&self) -> String {
-        match self {
-            Ty::Int { .. } => "an integer".into(),
-            Ty::Float { .. } => "a number".into(),
-            Ty::Bool => "`true` or `false`".into(),
-            Ty::Str => "a string".into(),
-            Ty::Point => "a point `(x, y)`".into(),
-            Ty::Size => "a size `(width, height)`".into(),
-            Ty::IntList { .. } => "a list of integers such as `[64, 64]`".into(),
-            Ty::Count(unit) => format!("a count of {} such as `100 {}`", unit.as_str(), unit.as_str()),
-            Ty::FloatRange { .. } => "a range `a..b`".into(),
-            Ty::IntSet => "a range `0..10` or a list of integers".into(),
-            Ty::Ref(r) => format!("the name of {}", article(r.describe())),
-            Ty::RefList(r) => format!("a list of {} names", r.describe()),
-            Ty::Words(words) => format!("a list of {}", crate::diag::one_of(words)),
-            Ty::Names => "a list of names".into(),
-            Ty::Choice(variants) => {
-                let names: Vec<&str> = variants.iter().map(|v| v.name).collect();
-                format!("one of {}", crate::diag::one_of(&names))
-            }
-            Ty::Component(family) => article(family.describe()),
-            Ty::Either(a, b) => format!("{} or {}", a.describe(), b.describe()),
+            Descriptor::Env(d) => (d.signature)(),
+            Descriptor::Learner(d) => (d.signature)(),
+            Descriptor::Planner(d) => (d.signature)(),
+            Descriptor::Orderer(d) => (d.signature)(),
+            Descriptor::RoadGenerator(d) => (d.signature)(),
+            Descriptor::Metric(d) => (d.signature)(),
+            Descriptor::Curriculum(d) => (d.signature)(),
         }
     }
 }
 
-/// "a maze", "an env".
-fn article(word: &str) -> String {
-    let vowel = word.starts_with(['a', 'e', 'i', 'o', 'u']);
-    format!("{} {word}", if vowel { "an" } else { "a" })
-}
-
-/// A variant of a [`Ty::Choice`]: `uniform_free` or `gaussian(sigma: 1.0)`.
-#[derive(Clone, Debug)]
-pub struct Variant {
-    pub name: &'static str,
-    pub doc: &'static str,
-    pub params: Vec<Param>,
-}
-
-/// A default value, written as the user would write it.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Default {
-    Int(i64),
-    Float(f64),
-    Bool(bool),
-    Str(&'static str),
-    IntList(&'static [i64]),
-    /// A list of words (`[stop, cw, ccw, forward]`).
-    Words(&'static [&'static str]),
-    /// A variant or component given by name with its own defaults.
-    Word(&'static str),
-    /// A variant with positional arguments (`future(4)`, `gaussian(1.0)`).
-    Call(&'static str, &'static [f64]),
-}
-
-impl std::fmt::Display for Default {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Default::Int(n) => write!(f, "{n}"),
-            Default::Float(x) => write!(f, "{x:?}"),
-            Default::Bool(b) => write!(f, "{b}"),
-            Default::Str(s) => write!(f, "{s:?}"),
-            Default::IntList(items) => {
-                let items: Vec<String> = items.iter().map(|n| n.to_string()).collect();
-                write!(f, "[{}]", items.join(", "))
-            }
-            Default::Words(words) => write!(f, "[{}]", words.join(", ")),
-            Default::Word(w) => write!(f, "{w}"),
-            Default::Call(name, args) => {
-                let args: Vec<String> = args.iter().map(|x| format!("{x:?}")).collect();
-                write!(f, "{name}({})", args.join(", "))
-            }
-        }
-    }
-}
-
-#[derive(Clone, Debug)]
-pub struct Param {
-    pub name: &'static str,
-    pub ty: Ty,
-    /// `None`: the parameter is required, unless `optional`.
-    pub default: Option<Default>,
-    /// Absent means "not set" rather than a default.
-    pub optional: bool,
-    pub doc: &'static str,
-}
-
-/// A registered component.
-#[derive(Clone, Debug)]
-pub struct Signature {
-    pub name: &'static str,
-    pub family: Family,
-    pub doc: &'static str,
-    /// Parameters in positional order.
-    pub params: Vec<Param>,
-    /// For environments: the events and signals reward rules may use.
-    pub events: Vec<EventSig>,
-    pub signals: Vec<&'static str>,
-    /// Pairs `(a, b)` of parameters where `a` must be less than `b`.
-    pub less_than: Vec<(&'static str, &'static str)>,
-}
-
-impl Signature {
-    /// Whether the env emits `reach goal`, where the default rewards (-1 a
-    /// step, 0 and the end at `reach goal`) end an episode.
-    pub fn has_goal(&self) -> bool {
-        self.events
-            .iter()
-            .any(|s| s.name == "reach" && s.objects.contains(&"goal"))
-    }
-
-    /// The `std::rewards` block written for this env kind when the default
-    /// rewards cannot serve it, and what it is.
-    pub fn stdlib_rewards(&self) -> Option<(&'static str, &'static str)> {
-        (self.name == "road_env").then_some(("traffic_rules", "the road paper's table"))
-    }
-}
-
-/// An event an environment emits: `reach goal`, `run_red(left)`, `stop at red`.
-#[derive(Clone, Debug)]
-pub struct EventSig {
-    pub name: &'static str,
-    /// The words that may follow the name (`reach goal`, `hit wall`); empty
-    /// if none may.
-    pub objects: &'static [&'static str],
-    /// The allowed argument values, if it takes one.
-    pub args: &'static [&'static str],
-    /// The allowed `at` values, if it takes one.
-    pub at: &'static [&'static str],
-    pub doc: &'static str,
-}
-
-#[derive(Debug)]
+/// Every registered component's signature, with its descriptor.
 pub struct Registry {
     pub components: Vec<Signature>,
+    descriptors: Vec<Descriptor>,
+}
+
+impl std::fmt::Debug for Registry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Registry")
+            .field("components", &self.components)
+            .finish()
+    }
 }
 
 impl Registry {
     pub fn get() -> &'static Registry {
-        static REGISTRY: LazyLock<Registry> = LazyLock::new(entries::build);
+        static REGISTRY: LazyLock<Registry> = LazyLock::new(|| {
+            let descriptors: Vec<Descriptor> = ENVS
+                .iter()
+                .map(|&d| Descriptor::Env(d))
+                .chain(LEARNERS.iter().map(|&d| Descriptor::Learner(d)))
+                .chain(PLANNERS.iter().map(|&d| Descriptor::Planner(d)))
+                .chain(ORDERERS.iter().map(|&d| Descriptor::Orderer(d)))
+                .chain(ROAD_GENERATORS.iter().map(|&d| Descriptor::RoadGenerator(d)))
+                .chain(METRICS.iter().map(|&d| Descriptor::Metric(d)))
+                .chain(CURRICULA.iter().map(|&d| Descriptor::Curriculum(d)))
+                .collect();
+            Registry {
+                components: descriptors.iter().map(|d| d.signature()).collect(),
+                descriptors,
+            }
+        });
         &REGISTRY
     }
 
     pub fn find(&self, family: Family, name: &str) -> Option<&Signature> {
         self.components.iter().find(|c| c.family == family && c.name == name)
+    }
+
+    /// The descriptor of component `name` of `family`.
+    pub fn descriptor(&self, family: Family, name: &str) -> Option<Descriptor> {
+        self.components
+            .iter()
+            .position(|c| c.family == family && c.name == name)
+            .map(|i| self.descriptors[i])
+    }
+
+    pub fn env(&self, name: &str) -> Option<&'static EnvDescriptor> {
+        match self.descriptor(Family::Env, name)? {
+            Descriptor::Env(d) => Some(d),
+            _ => None,
+        }
+    }
+
+    pub fn learner(&self, name: &str) -> Option<&'static LearnerDescriptor> {
+        match self.descriptor(Family::Learner, name)? {
+            Descriptor::Learner(d) => Some(d),
+            _ => None,
+        }
+    }
+
+    pub fn planner(&self, name: &str) -> Option<&'static PlannerDescriptor> {
+        match self.descriptor(Family::Planner, name)? {
+            Descriptor::Planner(d) => Some(d),
+            _ => None,
+        }
+    }
+
+    pub fn orderer(&self, name: &str) -> Option<&'static OrdererDescriptor> {
+        match self.descriptor(Family::Orderer, name)? {
+            Descriptor::Orderer(d) => Some(d),
+            _ => None,
+        }
+    }
+
+    pub fn road_generator(&self, name: &str) -> Option<&'static RoadGeneratorDescriptor> {
+        match self.descriptor(Family::RoadGenerator, name)? {
+            Descriptor::RoadGenerator(d) => Some(d),
+            _ => None,
+        }
+    }
+
+    pub fn metric(&self, name: &str) -> Option<&'static MetricDescriptor> {
+        match self.descriptor(Family::Metric, name)? {
+            Descriptor::Metric(d) => Some(d),
+            _ => None,
+        }
+    }
+
+    pub fn curriculum(&self, name: &str) -> Option<&'static CurriculumDescriptor> {
+        match self.descriptor(Family::Curriculum, name)? {
+            Descriptor::Curriculum(d) => Some(d),
+            _ => None,
+        }
     }
 
     pub fn family(&self, family: Family) -> impl Iterator<Item = &Signature> {
@@ -285,6 +188,75 @@ impl Registry {
     /// its own.
     pub fn all_events(&self) -> impl Iterator<Item = &EventSig> {
         self.family(Family::Env).flat_map(|e| e.events.iter())
+    }
+
+    /// Every component by family, one line each, as `reach help` and the
+    /// REPL's `:help` list them.
+    pub fn listing(&self) -> String {
+        let mut out = String::new();
+        for family in Family::all() {
+            out.push_str(&format!("\n{}:\n", family.plural()));
+            for sig in self.family(family) {
+                out.push_str(&format!("  {:<18} {}\n", sig.name, sig.doc));
+            }
+        }
+        out
+    }
+
+    /// The parameter documentation of every component named `name`
+    /// (`None`: there is none).
+    pub fn describe(&self, name: &str) -> Option<String> {
+        let found: String = self
+            .components
+            .iter()
+            .filter(|c| c.name == name)
+            .map(describe_signature)
+            .collect();
+        (!found.is_empty()).then_some(found)
+    }
+
+    /// `docs/components.md`: every component's parameters, and every env
+    /// kind's events and signals, as Markdown tables.
+    pub fn markdown(&self) -> String {
+        let cell = |s: &str| s.replace('|', "\\|");
+        let mut out = String::from(
+            "# Components\n\n\
+             Generated from the registry (`src/registry/`) by \
+             `REACH_BLESS=1 cargo test --lib registry`; a test keeps it current. \
+             `reach help NAME` prints the same for one component.\n",
+        );
+        for family in Family::all() {
+            out.push_str(&format!("\n## {}\n", family.plural()));
+            for sig in self.family(family) {
+                out.push_str(&format!("\n### `{}`\n\n{}\n", sig.name, cell(sig.doc)));
+                if !sig.params.is_empty() {
+                    out.push_str("\n| parameter | type | default | meaning |\n| --- | --- | --- | --- |\n");
+                    for param in &sig.params {
+                        let default = match (&param.default, param.optional) {
+                            (Some(d), _) => format!("`{d}`"),
+                            (None, true) => "(optional)".to_string(),
+                            (None, false) => "(required)".to_string(),
+                        };
+                        out.push_str(&format!(
+                            "| `{}` | {} | {} | {} |\n",
+                            param.name,
+                            cell(&param.ty.describe()),
+                            cell(&default),
+                            cell(param.doc)
+                        ));
+                    }
+                }
+                if !sig.events.is_empty() {
+                    let events: Vec<String> = sig.events.iter().map(|e| format!("`{}`", e.form())).collect();
+                    out.push_str(&format!("\nEvents: {}.\n", events.join(", ")));
+                }
+                if !sig.signals.is_empty() {
+                    let signals: Vec<String> = sig.signals.iter().map(|s| format!("`{s}`")).collect();
+                    out.push_str(&format!("\nSignals: {}.\n", signals.join(", ")));
+                }
+            }
+        }
+        out
     }
 
     pub fn all_signals(&self) -> Vec<&'static str> {
@@ -298,67 +270,23 @@ impl Registry {
     }
 }
 
-/// The parameter documentation of one signature, as `reach help NAME` shows it.
-pub fn describe_signature(signature: &Signature) -> String {
-    let mut out = format!(
-        "{} — {}\n  {}\n",
-        signature.name,
-        signature.family.describe(),
-        signature.doc
-    );
-    if !signature.params.is_empty() {
-        out.push_str("  parameters:\n");
-    }
-    for param in &signature.params {
-        let default = match (&param.default, param.optional) {
-            (Some(d), _) => format!(" = {d}"),
-            (None, true) => " (optional)".to_string(),
-            (None, false) => " (required)".to_string(),
-        };
-        out.push_str(&format!(
-            "    {}: {}{}\n        {}\n",
-            param.name,
-            param.ty.describe(),
-            default,
-            param.doc
-        ));
-        if let Ty::Choice(variants) = &param.ty {
-            for v in variants {
-                let params: Vec<String> = v.params.iter().map(|p| p.name.to_string()).collect();
-                let call = if params.is_empty() {
-                    v.name.to_string()
-                } else {
-                    format!("{}({})", v.name, params.join(", "))
-                };
-                out.push_str(&format!("          {call}: {}\n", v.doc));
-            }
-        }
-    }
-    if !signature.events.is_empty() {
-        out.push_str("  events:\n");
-        for event in &signature.events {
-            let mut form = event.name.to_string();
-            if !event.objects.is_empty() {
-                form.push_str(&format!(" {}", event.objects.join("|")));
-            }
-            if !event.args.is_empty() {
-                form.push_str(&format!("({})", event.args.join("|")));
-            }
-            if !event.at.is_empty() {
-                form.push_str(&format!(" at {}", event.at.join("|")));
-            }
-            out.push_str(&format!("    on {form}: {}\n", event.doc));
-        }
-    }
-    if !signature.signals.is_empty() {
-        out.push_str(&format!("  signals: {}\n", signature.signals.join(", ")));
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn docs_components_md_is_the_registry() {
+        let want = Registry::get().markdown();
+        let path = std::path::Path::new("docs/components.md");
+        if std::env::var_os("REACH_BLESS").is_some() {
+            std::fs::write(path, &want).expect("docs/components.md is writable");
+        }
+        let have = std::fs::read_to_string(path).unwrap_or_default();
+        assert!(
+            have == want,
+            "docs/components.md is stale: run `REACH_BLESS=1 cargo test --lib registry`"
+        );
+    }
 
     /// Every default is a valid value of its own parameter's type.
     fn check_param(owner: &str, param: &Param) {

@@ -19,7 +19,7 @@ use std::path::Path;
 
 use super::{picture_rgb, picture_svg, write_picture, Format, Picture, RenderError, Shape};
 use super::{FREE, GOAL, START, TRAJECTORY, WALL};
-use crate::spec::{self, Value};
+use crate::spec;
 
 /// Pixels on the picture's long side, margins excluded.
 pub const LONG_SIDE: f64 = 800.0;
@@ -131,21 +131,12 @@ fn layout(scene: &ArenaScene) -> Result<Picture, RenderError> {
             filled: true,
         });
     }
-    if let Some(Value::Call(c)) = &a.goals {
-        if c.name == "fixed" {
-            let coordinate = |key: &str| match c.params.get(key) {
-                Some(Value::Float(v)) => Some(*v),
-                Some(Value::Int(v)) => Some(*v as f64),
-                _ => None,
-            };
-            if let (Some(x), Some(y)) = (coordinate("x"), coordinate("y")) {
-                shapes.push(Shape::Circle {
-                    centre: f.at(x, y),
-                    radius: mark as u32,
-                    color: GOAL,
-                });
-            }
-        }
+    if let spec::ArenaGoals::Fixed(at) = a.goals {
+        shapes.push(Shape::Circle {
+            centre: f.at(at.x, at.y),
+            radius: mark as u32,
+            color: GOAL,
+        });
     }
     if let Some(((x, y, theta), radius)) = scene.robot {
         let centre = f.at(x, y);
@@ -210,9 +201,9 @@ mod tests {
                     to: p(2.0, 1.0),
                 }),
             ],
-            robot: None,
-            lidar: None,
-            goals: None,
+            robot: spec::Robot::BURGER,
+            lidar: spec::Lidar::LDS_01,
+            goals: spec::ArenaGoals::DEFAULT,
             start: Some(p(0.3, 1.7)),
         }
     }

@@ -146,12 +146,16 @@ impl Session {
             }
         }
         let mut spec = self.spec.clone();
+        let rewards = match &rewards_id {
+            Some(id) => id.clone(),
+            None => spec.default_rewards(),
+        };
         spec.experiments.insert(
             TRAIN_ID.to_string(),
             spec::Experiment {
                 doc: None,
                 env: env_id.clone(),
-                rewards: rewards_id.clone(),
+                rewards,
                 agents: vec![agent_id.clone()],
                 seeds: vec![seed],
                 budget_steps: if episodes { u64::MAX / 2 } else { n },

@@ -263,13 +263,8 @@ impl Session {
             }
         }
         let rewards = match &rewards_id {
-            Some(id) => self
-                .spec
-                .rewards
-                .get(id)
-                .cloned()
-                .unwrap_or_else(crate::run::default_rewards),
-            None => crate::run::default_rewards(),
+            Some(id) => self.spec.rewards.get(id).cloned().unwrap_or_else(spec::Rewards::sparse),
+            None => spec::Rewards::sparse(),
         };
         let mut worlds = Worlds::default();
         let env = match build::env(&self.spec, &env_id, &mut worlds) {

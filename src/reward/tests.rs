@@ -265,3 +265,12 @@ fn no_rules_and_no_formulas_give_zero() {
         }
     );
 }
+
+#[test]
+fn the_default_rewards_are_std_sparse() {
+    // an experiment without `rewards:` runs `spec::Rewards::sparse()` under
+    // the id `std::rewards::sparse`: the two must be the same rules
+    let sparse = stdlib_rewards("sparse");
+    assert_eq!(spec::Rewards { doc: None, ..sparse }, spec::Rewards::sparse());
+    assert_eq!(spec::DEFAULT_REWARDS, "std::rewards::sparse");
+}

@@ -16,12 +16,7 @@ use crate::env::{GoalEnv, Rng, RoadEnv};
 use crate::learn::agent::Learner;
 use crate::plan::order::{order, Costs, Orderer};
 
-/// Where the order's costs come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Distance {
-    Graph,
-    Value,
-}
+pub use crate::plan::orderers::Distance;
 
 pub struct Courier {
     orderer: Orderer,

@@ -84,40 +84,13 @@ pub struct Trained {
     pub planner: Option<Planner>,
 }
 
-/// RGL-style goal curriculum for pretraining (RGL appendix F): goals drawn
-/// uniformly in a disc around the agent whose radius grows by `step` after
-/// each reached goal and shrinks by `step` after each miss, up to `max`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Curriculum {
-    pub radius: f64,
-    pub step: f64,
-    pub max: f64,
-}
+pub use crate::env::curriculum::Curriculum;
 
 /// Random streams of a job, all from its seed.
 fn stream(seed: u64, k: u64) -> Rng {
     let mut r = Rng::seed_from_u64(seed);
     r.set_stream(k);
     r
-}
-
-/// The maze envs' own reward when an experiment names none: −1 per step,
-/// 0 and the end on reaching the goal (as `std::rewards::sparse`).
-pub fn default_rewards() -> spec::Rewards {
-    spec::Rewards {
-        doc: None,
-        each_step: vec![spec::Formula::Number(-1.0)],
-        rules: vec![spec::RewardRule {
-            event: spec::EventSpec {
-                name: "reach".into(),
-                object: Some("goal".into()),
-                arg: None,
-                at: None,
-            },
-            reward: spec::Formula::Number(0.0),
-            end: Some(1.0),
-        }],
-    }
 }
 
 /// An env with its compiled rewards and step buffers.
@@ -663,43 +636,16 @@ impl Trainer<'_> {
     }
 
     fn evaluate(&mut self, metric: &Component) -> Result<f64, String> {
-        let count = |key: &str| match metric.params.get(key) {
-            Some(spec::Value::Int(n)) if *n > 0 => Ok(*n as u64),
-            _ => Err(format!("metric `{}` lacks a positive `{key}`", metric.name)),
-        };
-        let mut rewards = Vec::new();
-        match metric.name.as_str() {
-            "accuracy" | "goal_rate" => {
-                let n = count(if metric.name == "accuracy" { "goals" } else { "episodes" })?;
-                let mut hits = 0;
-                for k in 0..n {
-                    hits += u64::from(self.test_episode(&mut rewards, k == 0)?);
-                }
-                Ok(hits as f64 / n as f64)
-            }
-            "mean_reward" => {
-                let n = count("episodes")?;
-                let mut total = 0.0;
-                for k in 0..n {
-                    self.test_episode(&mut rewards, k == 0)?;
-                    total += rewards.iter().sum::<f64>();
-                }
-                Ok(total / n as f64)
-            }
-            "score" => {
-                let n = count("episodes")?;
-                let mut total = 0.0;
-                for k in 0..n {
-                    self.test_episode(&mut rewards, k == 0)?;
-                    let nz: Vec<f64> = rewards.iter().copied().filter(|r| *r != 0.0).collect();
-                    if !nz.is_empty() {
-                        total += nz.iter().sum::<f64>() / nz.len() as f64;
-                    }
-                }
-                Ok(total)
-            }
-            other => Err(format!("metric `{other}` cannot be measured by this version of reach")),
-        }
+        let descriptor = crate::registry::Registry::get()
+            .metric(&metric.name)
+            .ok_or_else(|| format!("metric `{}` cannot be measured by this version of reach", metric.name))?;
+        (descriptor.measure)(crate::spec::Params::new(&metric.name, metric), self)
+    }
+}
+
+impl crate::metric::Tester for Trainer<'_> {
+    fn episode(&mut self, rewards: &mut Vec<f64>, first: bool) -> Result<bool, String> {
+        self.test_episode(rewards, first)
     }
 }
 
@@ -724,16 +670,10 @@ fn road_scene(road: &mut crate::env::RoadEnv, order: Option<&[usize]>) -> crate:
 }
 
 fn curriculum_of(c: &Component) -> Result<Curriculum, String> {
-    let num = |k: &str| match c.params.get(k) {
-        Some(spec::Value::Float(x)) => Ok(*x),
-        Some(spec::Value::Int(n)) => Ok(*n as f64),
-        _ => Err(format!("curriculum `{}` lacks `{k}`", c.name)),
-    };
-    Ok(Curriculum {
-        radius: num("start")?,
-        step: num("step")?,
-        max: num("max")?,
-    })
+    let descriptor = crate::registry::Registry::get()
+        .curriculum(&c.name)
+        .ok_or_else(|| format!("curriculum `{}` cannot be used by this version of reach", c.name))?;
+    (descriptor.build)(crate::spec::Params::new(&c.name, c)).map_err(|e| e.to_string())
 }
 
 /// Run one job; the learner comes back too when it could be built.
@@ -780,19 +720,12 @@ fn run_inner(
 ) -> Result<(), String> {
     let exp = &spec.experiments[&job.experiment];
     let agent = &spec.agents[&job.agent];
-    let (rewards, rewards_id) = match &exp.rewards {
-        Some(id) => (
-            spec.rewards
-                .get(id)
-                .cloned()
-                .ok_or_else(|| format!("the spec has no rewards `{id}`"))?,
-            id.clone(),
-        ),
-        None => (
-            default_rewards(),
-            "(the env's default: -1 per step, 0 and end on reach goal)".to_string(),
-        ),
-    };
+    let rewards_id = exp.rewards.clone();
+    let rewards = spec
+        .rewards
+        .get(&rewards_id)
+        .cloned()
+        .ok_or_else(|| format!("the spec has no rewards `{rewards_id}`"))?;
     let mut worlds = Worlds::default();
     let mut main = Stage::new(spec, &exp.env, &rewards, &rewards_id, &mut worlds)?;
     let eval = Stage::new(spec, &exp.env, &rewards, &rewards_id, &mut worlds)?;

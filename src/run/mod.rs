@@ -19,7 +19,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 pub use events::{Event, JobId, Sink};
-pub use job::{default_rewards, Curriculum, EpisodeRow, EvalRow, GraphSnapshot, JobOutput, Trained};
+pub use job::{Curriculum, EpisodeRow, EvalRow, GraphSnapshot, JobOutput, Trained};
 
 use crate::spec::Spec;
 

@@ -174,9 +174,9 @@ mod tests {
             width: 4.0,
             height: 3.0,
             obstacles,
-            robot: None,
-            lidar: None,
-            goals: None,
+            robot: spec::Robot::BURGER,
+            lidar: spec::Lidar::LDS_01,
+            goals: spec::ArenaGoals::DEFAULT,
             start: None,
         })
         .expect("a valid arena")
@@ -213,9 +213,9 @@ mod tests {
             width: 0.0,
             height: 3.0,
             obstacles: vec![],
-            robot: None,
-            lidar: None,
-            goals: None,
+            robot: spec::Robot::BURGER,
+            lidar: spec::Lidar::LDS_01,
+            goals: spec::ArenaGoals::DEFAULT,
             start: None,
         };
         assert!(ArenaWorld::new(&a).is_err());

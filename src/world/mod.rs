@@ -25,8 +25,11 @@ use parry2d_f64::shape::Segment;
 use crate::spec::{self, Layout};
 
 mod arena;
+mod cache;
+pub mod generators;
 mod road;
 pub use arena::ArenaWorld;
+pub use cache::{open_field, validate_maze, Worlds};
 pub use road::{turn_class, RoadWorld, Turn, ALL_PAIRS_MAX_NODES};
 
 pub type Point = Point2<f64>;

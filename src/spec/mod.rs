@@ -7,15 +7,23 @@
 //! RON (`reach compile`) and reads back to the same value; results folders
 //! keep the spec they ran. Nothing in this module knows the AST or pest.
 
+mod read;
+
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+pub use read::{fault, BuildError, Params};
+
 /// The most tiles a maze may have: the world model keeps per-tile tables.
 pub const MAX_MAZE_TILES: u64 = 4_000_000;
 
+/// The rewards of an experiment that names none: `std::rewards::sparse`,
+/// -1 per step, 0 and the end on `reach goal` (the maze envs' own reward).
+pub const DEFAULT_REWARDS: &str = "std::rewards::sparse";
+
 /// Bumped whenever a field changes meaning.
-pub const SPEC_VERSION: u32 = 1;
+pub const SPEC_VERSION: u32 = 2;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Spec {
@@ -29,6 +37,30 @@ pub struct Spec {
     pub rewards: BTreeMap<String, Rewards>,
     pub agents: BTreeMap<String, Agent>,
     pub experiments: BTreeMap<String, Experiment>,
+    /// Where each item was defined in the checked sources, so that a fault
+    /// at run time can point at the script line. Empty for a spec read
+    /// from RON; never serialised.
+    #[serde(skip)]
+    pub origins: Origins,
+}
+
+/// Item id → the span of the item's name in the sources it was checked
+/// from. Not part of a spec's meaning: two specs are equal whatever their
+/// origins.
+#[derive(Clone, Debug, Default)]
+pub struct Origins(pub BTreeMap<String, crate::span::Span>);
+
+impl PartialEq for Origins {
+    fn eq(&self, _: &Origins) -> bool {
+        true
+    }
+}
+
+impl Origins {
+    /// Where item `id` was defined, if the spec came from a script.
+    pub fn of(&self, id: &str) -> Option<crate::span::Span> {
+        self.0.get(id).copied()
+    }
 }
 
 /// A resolved parameter value.
@@ -54,6 +86,16 @@ pub enum Value {
 pub enum Unit {
     Steps,
     Episodes,
+}
+
+impl Unit {
+    /// The word a script writes after a count.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Unit::Steps => "steps",
+            Unit::Episodes => "episodes",
+        }
+    }
 }
 
 /// A registered component or variant with every parameter filled in.
@@ -140,10 +182,67 @@ pub struct Arena {
     pub width: f64,
     pub height: f64,
     pub obstacles: Vec<Obstacle>,
-    pub robot: Option<Value>,
-    pub lidar: Option<Value>,
-    pub goals: Option<Value>,
+    pub robot: Robot,
+    pub lidar: Lidar,
+    pub goals: ArenaGoals,
+    /// A fixed start; `None`: uniform over free space.
     pub start: Option<Point>,
+}
+
+/// An arena's robot: `robot: diff_drive(…)`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Robot {
+    /// Maximum wheel speed (m/s).
+    pub wheel_speed: f64,
+    /// Body radius (m).
+    pub radius: f64,
+    /// Distance between the wheels (m).
+    pub track: f64,
+}
+
+impl Robot {
+    /// A TurtleBot3 Burger, the robot of an arena that names none.
+    pub const BURGER: Robot = Robot {
+        wheel_speed: 0.4,
+        radius: 0.105,
+        track: 0.16,
+    };
+}
+
+/// An arena's LiDAR: `lidar: beams(count, range: lo..hi)`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Lidar {
+    pub beams: u32,
+    /// Readings are clipped to `range_min..=range_max` (m).
+    pub range_min: f64,
+    pub range_max: f64,
+}
+
+impl Lidar {
+    /// An LDS-01, the LiDAR of an arena that names none.
+    pub const LDS_01: Lidar = Lidar {
+        beams: 360,
+        range_min: 0.12,
+        range_max: 3.5,
+    };
+}
+
+/// Where an arena's goals lie: `goals:`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ArenaGoals {
+    /// Uniform over free space, at least `clearance` (m) from obstacles.
+    UniformFree { clearance: f64 },
+    /// One point.
+    Fixed(Point),
+}
+
+impl ArenaGoals {
+    /// The clearance of `uniform_free` goals when none is given (m).
+    pub const CLEARANCE: f64 = 0.3;
+    /// The goals of an arena that names none.
+    pub const DEFAULT: ArenaGoals = ArenaGoals::UniformFree {
+        clearance: ArenaGoals::CLEARANCE,
+    };
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -169,6 +268,27 @@ pub struct Rewards {
     /// replaces the `each step` formulas (so `sparse` gives 0 at the goal,
     /// as the RGL code does, and a collision gives exactly its penalty).
     pub rules: Vec<RewardRule>,
+}
+
+impl Rewards {
+    /// [`DEFAULT_REWARDS`]: -1 per step, 0 and the end on reaching the goal,
+    /// as `std::rewards::sparse` is written (a test keeps the two equal).
+    pub fn sparse() -> Rewards {
+        Rewards {
+            doc: None,
+            each_step: vec![Formula::Number(-1.0)],
+            rules: vec![RewardRule {
+                event: EventSpec {
+                    name: "reach".into(),
+                    object: Some("goal".into()),
+                    arg: None,
+                    at: None,
+                },
+                reward: Formula::Number(0.0),
+                end: Some(1.0),
+            }],
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -304,7 +424,9 @@ pub struct Pretrain {
 pub struct Experiment {
     pub doc: Option<String>,
     pub env: String,
-    pub rewards: Option<String>,
+    /// The rewards block; an experiment that names none runs
+    /// [`DEFAULT_REWARDS`], which the checker puts in the spec.
+    pub rewards: String,
     pub agents: Vec<String>,
     pub seeds: Vec<u64>,
     pub budget_steps: u64,
@@ -331,7 +453,39 @@ pub struct Publish {
     pub every_steps: Option<u64>,
 }
 
+/// The world an env moves in, with its item id.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum World<'s> {
+    Maze(&'s str, &'s Maze),
+    Road(&'s str, &'s Road),
+    Arena(&'s str, &'s Arena),
+}
+
 impl Spec {
+    /// The world item env `env_id` names as its `world:` (`None` for an
+    /// unknown env or a kind without one, such as `playground`).
+    pub fn world_of(&self, env_id: &str) -> Option<World<'_>> {
+        let Value::Ref(id) = self.envs.get(env_id)?.kind.params.get("world")? else {
+            return None;
+        };
+        if let Some((id, maze)) = self.mazes.get_key_value(id) {
+            return Some(World::Maze(id, maze));
+        }
+        if let Some((id, road)) = self.roads.get_key_value(id) {
+            return Some(World::Road(id, road));
+        }
+        let (id, arena) = self.arenas.get_key_value(id)?;
+        Some(World::Arena(id, arena))
+    }
+
+    /// The id of the default rewards, put in the spec if it lacks them.
+    pub fn default_rewards(&mut self) -> String {
+        self.rewards
+            .entry(DEFAULT_REWARDS.to_string())
+            .or_insert_with(Rewards::sparse);
+        DEFAULT_REWARDS.to_string()
+    }
+
     /// A spec with nothing in it yet, compiled from `source`.
     pub fn empty(source: impl Into<String>) -> Spec {
         Spec {
@@ -344,6 +498,7 @@ impl Spec {
             rewards: BTreeMap::new(),
             agents: BTreeMap::new(),
             experiments: BTreeMap::new(),
+            origins: Origins::default(),
         }
     }
 

@@ -1,0 +1,57 @@
+//! Parameters and events shared by the env kinds' signatures, and what the
+//! maze kinds share when they are built.
+
+use crate::signature::params::{choice, event, event_on, p, positive_int, v};
+use crate::signature::{Default as D, EventSig, Param};
+use crate::spec::{self, BuildError, Params, Spec};
+use crate::world::Frame;
+
+pub fn max_steps(default: i64) -> Param {
+    p(
+        "max_steps",
+        positive_int(),
+        D::Int(default),
+        "episode length; the episode is truncated after this many steps",
+    )
+}
+
+pub fn frame() -> Param {
+    p(
+        "frame",
+        choice(vec![
+            v(
+                "centered",
+                "RGL frame: tile size 1, origin at the maze centre, y up",
+                vec![],
+            ),
+            v("row_col", "SoRB frame: (row, col) from the top-left corner", vec![]),
+        ]),
+        D::Word("centered"),
+        "coordinate frame of observations and goals",
+    )
+}
+
+pub fn maze_events() -> Vec<EventSig> {
+    vec![
+        event_on("reach", &["goal"], "`reach goal`: the agent reached the goal"),
+        event_on("hit", &["wall"], "`hit wall`: a move was blocked by a wall"),
+        event("timeout", "the episode reached `max_steps`"),
+    ]
+}
+
+/// An env's `frame:`.
+pub fn read_frame(p: &Params<'_>) -> Result<Frame, BuildError> {
+    let name = &p.call("frame")?.name;
+    Frame::from_name(name).ok_or_else(|| p.fault(format!("unknown frame `{name}`")))
+}
+
+/// The maze of a kind that moves in its `world:` maze, and its frame.
+pub fn world_maze(spec: &Spec, p: Params<'_>) -> Option<(spec::Maze, Frame)> {
+    let maze = spec.mazes.get(p.reference("world").ok()?)?.clone();
+    Some((maze, read_frame(&p).ok()?))
+}
+
+/// No maze to draw.
+pub fn no_maze(_: &Spec, _: Params<'_>) -> Option<(spec::Maze, Frame)> {
+    None
+}

@@ -1,0 +1,17 @@
+//! `accuracy(goals:)`: RGL's accuracy.
+
+use super::{count, hit_rate, MetricDescriptor};
+use crate::signature::params::{component, p, positive_int};
+use crate::signature::{Default as D, Family};
+
+pub static ACCURACY: MetricDescriptor = MetricDescriptor {
+    signature: || {
+        component(
+            "accuracy",
+            Family::Metric,
+            "fraction of uniformly drawn goals the agent reaches within its step limit",
+            vec![p("goals", positive_int(), D::Int(30), "goals per evaluation (RGL: 30)")],
+        )
+    },
+    measure: |p, tester| hit_rate(count(&p, "goals")?, tester),
+};

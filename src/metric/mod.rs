@@ -1,0 +1,46 @@
+//! Evaluation metrics: what `every N steps: evaluate METRIC` measures.
+//!
+//! Each metric is its own module exporting a [`MetricDescriptor`]: its
+//! signature and how it turns test episodes into a number. The runtime
+//! supplies the episodes through [`Tester`], so a metric knows nothing of
+//! agents, planners or envs.
+
+pub mod accuracy;
+pub mod goal_rate;
+pub mod mean_reward;
+pub mod score;
+
+use crate::signature::Signature;
+use crate::spec::Params;
+
+/// Runs test episodes for a metric.
+pub trait Tester {
+    /// One test episode: `rewards` gets its rewards, step by step; the
+    /// answer is whether it reached its goal. `first` marks an evaluation's
+    /// first episode (the one kept for pictures).
+    fn episode(&mut self, rewards: &mut Vec<f64>, first: bool) -> Result<bool, String>;
+}
+
+/// A metric as the registry lists it.
+pub struct MetricDescriptor {
+    pub signature: fn() -> Signature,
+    pub measure: fn(Params<'_>, &mut dyn Tester) -> Result<f64, String>,
+}
+
+/// A positive count parameter of a metric.
+fn count(p: &Params<'_>, key: &str) -> Result<u64, String> {
+    match p.int(key) {
+        Ok(n) if n > 0 => Ok(n as u64),
+        _ => Err(format!("metric `{}` lacks a positive `{key}`", p.name())),
+    }
+}
+
+/// The fraction of `n` test episodes that reached their goal.
+fn hit_rate(n: u64, tester: &mut dyn Tester) -> Result<f64, String> {
+    let mut rewards = Vec::new();
+    let mut hits = 0;
+    for k in 0..n {
+        hits += u64::from(tester.episode(&mut rewards, k == 0)?);
+    }
+    Ok(hits as f64 / n as f64)
+}

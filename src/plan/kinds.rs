@@ -1,0 +1,232 @@
+//! The planners as the registry lists them: each one's signature and how its
+//! parameters become the [`Planner`]'s [`Settings`].
+
+use super::planner::{planner_rng, Kind, Planner, Settings, TcSettings};
+use crate::learn::params::hidden;
+use crate::signature::params::{choice, component, int, p, positive, positive_int, unit_interval, v};
+use crate::signature::{Default as D, Family, Param, Signature};
+use crate::spec::{BuildError, Component, Params, Value};
+
+/// A planner as the registry lists it.
+pub struct PlannerDescriptor {
+    pub signature: fn() -> Signature,
+    pub kind: Kind,
+}
+
+impl PlannerDescriptor {
+    /// The planner of `planner:` component `p`, for a `policy` (whose
+    /// discount SoRB and SGM need) in an env with these goals.
+    pub fn build(
+        &self,
+        p: Params<'_>,
+        policy: &Component,
+        goal_dim: usize,
+        reach_threshold: f64,
+        seed: u64,
+    ) -> Result<Planner, BuildError> {
+        Ok(Planner::new(
+            settings(self.kind, p, policy, reach_threshold)?,
+            goal_dim,
+            planner_rng(seed),
+        ))
+    }
+}
+
+pub static RGL: PlannerDescriptor = PlannerDescriptor {
+    signature: || {
+        component(
+            "rgl",
+            Family::Planner,
+            "reachability graph learning (RGL, Algorithm 1)",
+            rgl_params(),
+        )
+    },
+    kind: Kind::Rgl,
+};
+
+pub static PO_RGL: PlannerDescriptor = PlannerDescriptor {
+    signature: || {
+        let mut po = vec![p(
+            "nodes",
+            positive_int(),
+            D::Int(200),
+            "initial nodes drawn uniformly over free space (reach's choice; not in the code)",
+        )];
+        po.extend(rgl_params());
+        component(
+            "po_rgl",
+            Family::Planner,
+            "pruning-only RGL: N nodes drawn over free space, edges only pruned",
+            po,
+        )
+    },
+    kind: Kind::PoRgl,
+};
+
+pub static TC_RGL: PlannerDescriptor = PlannerDescriptor {
+    signature: || {
+        let mut tc = vec![
+            hidden(&[125, 100]),
+            p(
+                "lr",
+                positive(),
+                D::Float(1e-3),
+                "learning rate of the temporal-correlation network",
+            ),
+            p("batch", positive_int(), D::Int(250), "minibatch size"),
+            p(
+                "edge_length",
+                positive_int(),
+                D::Int(20),
+                "targeted edge length: states at least this many steps apart in a trajectory are a `far` pair",
+            ),
+            p(
+                "updates",
+                positive_int(),
+                D::Int(2000),
+                "network updates on the pretraining trajectories before the graph is built (reach's choice; the paper does not give it)",
+            ),
+        ];
+        tc.extend(rgl_params());
+        component(
+            "tc_rgl",
+            Family::Planner,
+            "RGL with a temporal-correlation network in place of the value distance",
+            tc,
+        )
+    },
+    kind: Kind::TcRgl,
+};
+
+pub static SORB: PlannerDescriptor = PlannerDescriptor {
+    signature: || {
+        component(
+            "sorb",
+            Family::Planner,
+            "search on the replay buffer: a graph over random buffer states",
+            vec![
+                p("nodes", positive_int(), D::Int(1000), "buffer states in the graph"),
+                p(
+                    "max_edge",
+                    positive(),
+                    D::Float(5.0),
+                    "longest edge, in predicted steps",
+                ),
+                p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
+                replans(),
+            ],
+        )
+    },
+    kind: Kind::Sorb,
+};
+
+pub static SGM: PlannerDescriptor = PlannerDescriptor {
+    signature: || {
+        component(
+            "sgm",
+            Family::Planner,
+            "sparse graphical memory: SoRB with two-way-consistency pruning and edge cleanup",
+            vec![
+                p("nodes", positive_int(), D::Int(1000), "candidate buffer states"),
+                p(
+                    "prune",
+                    positive(),
+                    D::Float(2.0),
+                    "two-way consistency threshold for merging nodes",
+                ),
+                p(
+                    "max_edge",
+                    positive(),
+                    D::Float(9.0),
+                    "longest edge, in predicted steps",
+                ),
+                p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
+                replans(),
+            ],
+        )
+    },
+    kind: Kind::Sgm,
+};
+
+fn replans() -> Param {
+    p(
+        "replans",
+        int(0, 1000),
+        D::Int(3),
+        "evaluation: replans after a failed subgoal before giving up, avoiding what failed (reach's addition; 0 = the paper's give up at the first failure)",
+    )
+}
+
+fn rgl_params() -> Vec<Param> {
+    vec![
+        p("eta_node", unit_interval(), D::Float(0.5), "normalised distance beyond which an explored state becomes a node (code default 0.5; paper table 6 grid: 0.1)"),
+        p("eta_edge", unit_interval(), D::Float(0.7), "normalised distance below which two nodes are linked (code default 0.7; table 6 grid: 0.2)"),
+        p("eta_reach", positive(), D::Float(0.8), "distance at which a subgoal counts as reached (code tolerance_radius 0.8; table 6 grid: 1)"),
+        p("reach_steps", positive_int(), D::Int(50), "steps allowed per subgoal before the edge fails"),
+        replans(),
+        p("explore_steps", positive_int(), D::Int(90), "exploration steps from the selected node"),
+        p("explore_range", positive(), D::Float(2.0), "radius of exploration goals around the node (code and table 6 grid: 2; the authors' grid runner: 5)"),
+        p("explore_patience", int(0, i64::from(u32::MAX)), D::Int(0), "steps spent on one exploration goal before another is drawn; 0 waits until it is reached or the exploration ends"),
+        p(
+            "explore_around",
+            choice(vec![
+                v("node", "every exploration goal is drawn around the exploration node (the code's reading)", vec![]),
+                v("last_goal", "after reaching one, the next is drawn around where the agent is, so exploration can leave the node's neighbourhood (reach's option)", vec![]),
+            ]),
+            D::Word("node"),
+            "where exploration goals are drawn",
+        ),
+    ]
+}
+
+fn settings(kind: Kind, p: Params<'_>, policy: &Component, reach_threshold: f64) -> Result<Settings, BuildError> {
+    let component = p.c;
+    let opt = |key: &str| component.params.contains_key(key);
+    let float = |key: &str, default: f64| if opt(key) { p.float(key) } else { Ok(default) };
+    let gamma = match policy.params.get("gamma") {
+        Some(Value::Float(g)) => *g as f32,
+        _ => 0.99,
+    };
+    let tc = if kind == Kind::TcRgl {
+        Some(TcSettings {
+            hidden: p.ints("hidden")?,
+            lr: p.float("lr")?,
+            batch: p.size("batch")?,
+            edge_length: p.size("edge_length")?,
+            updates: p.size("updates")?,
+        })
+    } else {
+        None
+    };
+    let settings = Settings {
+        kind,
+        eta_node: float("eta_node", 0.0)? as f32,
+        eta_edge: float("eta_edge", 0.0)? as f32,
+        // SoRB and SGM subgoals are reached as the env reaches goals
+        eta_reach: float("eta_reach", reach_threshold)? as f32,
+        reach_steps: p.uint("reach_steps")?,
+        replans: p.uint("replans")?,
+        explore_steps: if opt("explore_steps") {
+            p.uint("explore_steps")?
+        } else {
+            0
+        },
+        explore_range: float("explore_range", 0.0)? as f32,
+        explore_chain: match component.params.get("explore_around") {
+            Some(Value::Word(w)) => w == "last_goal",
+            Some(Value::Call(c)) => c.name == "last_goal",
+            _ => false,
+        },
+        explore_patience: if opt("explore_patience") {
+            p.uint("explore_patience")?
+        } else {
+            0
+        },
+        nodes: if opt("nodes") { p.size("nodes")? } else { 0 },
+        prune: float("prune", 0.0)? as f32,
+        max_edge: float("max_edge", 0.0)? as f32,
+        gamma,
+        tc,
+    };
+    Ok(settings)
+}

@@ -14,6 +14,10 @@ use serde::{Deserialize, Serialize};
 /// The most tiles a maze may have: the world model keeps per-tile tables.
 pub const MAX_MAZE_TILES: u64 = 4_000_000;
 
+/// The most targets an `exact` order (`plan::order::Orderer::Exact`)
+/// accepts: Held–Karp is O(2^k k^2) in time and O(2^k k) in memory.
+pub const MAX_EXACT: usize = 15;
+
 /// Bumped whenever a field changes meaning.
 pub const SPEC_VERSION: u32 = 1;
 

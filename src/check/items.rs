@@ -707,7 +707,7 @@ impl Checker<'_> {
             },
             _ => 0,
         };
-        let max = crate::plan::order::MAX_EXACT;
+        let max = crate::spec::MAX_EXACT;
         let agent_name = self.item(agent).name().map(|n| n.name.clone()).unwrap_or_default();
         let road_name = self
             .item(road_binding)

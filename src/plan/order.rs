@@ -21,10 +21,7 @@ use std::fmt;
 use rand::Rng as _;
 
 use crate::env::Rng;
-
-/// The most targets `Orderer::Exact` accepts: Held–Karp is O(2^k k^2) in
-/// time and O(2^k k) in memory.
-pub const MAX_EXACT: usize = 15;
+use crate::spec::MAX_EXACT;
 
 /// Segment lengths or-opt moves (1 to 3 consecutive targets).
 const OR_OPT_MAX: usize = 3;

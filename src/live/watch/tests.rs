@@ -1,0 +1,224 @@
+//! The dashboard end to end: messages folded and the screen drawn on
+//! ratatui's `TestBackend`.
+
+use super::*;
+use crate::live::schema::{Graph, GraphEdge, GraphNode, Message, Metric, RunEvent, RunSummary, State, World, SCHEMA};
+use ratatui::backend::TestBackend;
+use ratatui::Terminal;
+
+fn run_start() -> RunEvent {
+    RunEvent {
+        schema: SCHEMA.into(),
+        kind: "event".into(),
+        experiment: "t".into(),
+        event: "run_start".into(),
+        agent: None,
+        seed: None,
+        step: None,
+        phase: None,
+        budget: None,
+        error: None,
+        run: Some(RunSummary {
+            experiment: "t".into(),
+            env: "grid".into(),
+            env_kind: "grid_maze".into(),
+            agents: vec!["rgl".into()],
+            seeds: vec![0, 1],
+            budget: 1000,
+            state_every: 100,
+            world: Some(World::Blocks {
+                width: 6,
+                height: 4,
+                rows: vec!["######".into(), "#....#".into(), "#....#".into(), "######".into()],
+            }),
+        }),
+    }
+}
+
+fn state(seed: u64, step: u64, episode: u64, last: Option<f64>) -> State {
+    State {
+        schema: SCHEMA.into(),
+        kind: "state".into(),
+        experiment: "t".into(),
+        agent: "rgl".into(),
+        seed,
+        env: "grid".into(),
+        step,
+        episode,
+        phase: "plan".into(),
+        episode_step: 3,
+        position: vec![1.5, 1.5],
+        goal: vec![4.5, 2.5],
+        subgoal: None,
+        reward: -1.0,
+        episode_return: -3.0,
+        last_return: last,
+    }
+}
+
+fn node(id: usize, x: f64, visits: u32) -> GraphNode {
+    GraphNode {
+        id,
+        position: vec![x, 1.5],
+        visits,
+    }
+}
+
+fn edge(id: usize, from: usize, to: usize, w: Option<f64>) -> GraphEdge {
+    GraphEdge {
+        id,
+        from,
+        to,
+        weight: w,
+        finite: w.is_some(),
+        pruned: w.is_none(),
+    }
+}
+
+fn graph(seq: u64, full: bool, nodes: Vec<GraphNode>, edges: Vec<GraphEdge>) -> Graph {
+    Graph {
+        schema: SCHEMA.into(),
+        kind: "graph".into(),
+        experiment: "t".into(),
+        agent: "rgl".into(),
+        seed: 0,
+        step: 100 * (seq + 1),
+        seq,
+        full,
+        node_count: 0,
+        edge_count: 0,
+        nodes,
+        edges,
+        plan: vec![0, 1],
+        truncated: false,
+    }
+}
+
+fn screen(board: &Dashboard) -> String {
+    let mut t = Terminal::new(TestBackend::new(100, 24)).expect("a test terminal");
+    t.draw(|f| board.draw(f)).expect("drawn");
+    let buf = t.backend().buffer().clone();
+    (0..buf.area.height)
+        .map(|y| {
+            (0..buf.area.width)
+                .map(|x| buf[(x, y)].symbol().to_string())
+                .collect::<String>()
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn diffs_fold_into_the_full_graph_and_gaps_are_seen() {
+    let mut b = Dashboard::new("reach/**");
+    b.apply(
+        "reach/t",
+        Message::Graph(graph(
+            0,
+            true,
+            vec![node(0, 1.5, 0), node(1, 3.5, 0)],
+            vec![edge(0, 0, 1, Some(2.0))],
+        )),
+    );
+    b.apply(
+        "reach/t",
+        Message::Graph(graph(
+            1,
+            false,
+            vec![node(1, 3.5, 2), node(2, 4.5, 0)],
+            vec![edge(0, 0, 1, None)],
+        )),
+    );
+    let j = &b.jobs[&("reach/t".to_string(), "rgl".to_string(), 0)];
+    assert_eq!(j.nodes.len(), 3);
+    assert_eq!(j.nodes[&1].visits, 2);
+    assert!(j.edges[&0].pruned, "the diff pruned edge 0");
+    assert!(!j.graph_gap);
+    b.apply("reach/t", Message::Graph(graph(3, false, vec![], vec![])));
+    let key = ("reach/t".to_string(), "rgl".to_string(), 0);
+    assert!(b.jobs[&key].graph_gap, "seq 2 was missed");
+    // the run's start was seen nowhere, and the graph has a gap: its snapshot is wanted
+    assert_eq!(b.wanted(), vec!["reach/t/rgl/0/snapshot".to_string()]);
+    // the snapshot's whole graph (after message 3) mends it
+    b.apply("reach/t", Message::Graph(graph(3, true, vec![node(0, 1.5, 0)], vec![])));
+    assert!(!b.jobs[&key].graph_gap);
+    assert_eq!(b.jobs[&key].nodes.len(), 1);
+}
+
+#[test]
+fn the_screen_shows_the_world_agent_goal_and_every_job() {
+    let mut b = Dashboard::new("reach/**");
+    b.apply("reach/t", Message::Event(run_start()));
+    b.apply("reach/t", Message::State(state(0, 200, 2, Some(-9.0))));
+    b.apply("reach/t", Message::State(state(1, 300, 3, Some(-4.0))));
+    for (step, v) in [(0, 0.1), (100, 0.5), (200, 0.9)] {
+        b.apply(
+            "reach/t",
+            Message::Metric(Metric {
+                schema: SCHEMA.into(),
+                kind: "metric".into(),
+                experiment: "t".into(),
+                agent: "rgl".into(),
+                seed: 0,
+                step,
+                metric: "accuracy".into(),
+                value: Some(v),
+            }),
+        );
+    }
+    let s = screen(&b);
+    assert!(s.contains("t · rgl seed 0"), "{s}");
+    assert!(s.contains("step 200/1000"), "{s}");
+    assert!(s.contains('@') && s.contains('G'), "agent and goal are drawn:\n{s}");
+    assert!(s.contains("rgl/0  accuracy 0.900"), "{s}");
+    assert!(s.contains("rgl/1"), "{s}");
+    b.next(1);
+    assert!(screen(&b).contains("t · rgl seed 1"));
+    b.next(1);
+    assert!(screen(&b).contains("t · rgl seed 0"), "selection wraps around");
+}
+
+#[test]
+fn an_arena_is_drawn_with_y_up() {
+    let mut start = run_start();
+    if let Some(run) = start.run.as_mut() {
+        run.env_kind = "lidar_nav".into();
+        run.world = Some(World::Arena {
+            size: [4.0, 2.0],
+            boxes: vec![[2.0, 1.0, 0.4, 0.4]],
+            segments: vec![[3.0, 0.0, 3.0, 1.0]],
+            cylinders: vec![[1.0, 1.5, 0.2]],
+        });
+    }
+    let mut b = Dashboard::new("reach/**");
+    b.apply("reach/t", Message::Event(start));
+    let mut s = state(0, 200, 2, None);
+    // the agent low on the left, the goal high on the right (metres, y up)
+    s.position = vec![0.5, 0.3];
+    s.goal = vec![3.5, 1.7];
+    b.apply("reach/t", Message::State(s));
+    let text = screen(&b);
+    let row_of = |c: char| {
+        text.lines()
+            .enumerate()
+            .find(|(_, l)| l.chars().skip(1).take(70).any(|x| x == c))
+            .map(|(k, _)| k)
+    };
+    let (agent, goal) = (row_of('@').expect("the agent"), row_of('G').expect("the goal"));
+    assert!(
+        agent > goal,
+        "y grows upwards: the agent (row {agent}) is below the goal (row {goal}):\n{text}"
+    );
+    let braille = text.chars().filter(|c| ('\u{2801}'..='\u{28ff}').contains(c)).count();
+    assert!(braille > 20, "the border, box, wall and cylinder are drawn:\n{text}");
+}
+
+#[test]
+fn foreign_payloads_are_counted_not_fatal() {
+    let mut b = Dashboard::new("reach/**");
+    b.receive("reach/t/rgl/0/state", b"not json");
+    b.receive("reach/t/rgl/0/state", br#"{"schema":"reach/v9","kind":"state"}"#);
+    assert_eq!(b.rejected, 2);
+    assert!(b.last_rejection.as_deref().unwrap_or("").contains("reach/v9"));
+    assert!(screen(&b).contains("waiting for a run"));
+}

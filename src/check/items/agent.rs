@@ -1,0 +1,146 @@
+//! Lowering agents: the stages and how they combine.
+
+use super::Form;
+use crate::check::Checker;
+use crate::diag::Diagnostic;
+use crate::registry::{Family, Ty};
+use crate::spec::{self, Component, Value};
+use crate::syntax::ast::{self, Def, DefKind, EntryKind};
+
+impl Checker<'_> {
+    pub(super) fn agent(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Agent> {
+        let fields = self.fields(
+            def,
+            &["policy", "navigator", "planner", "order", "load", "freeze", "curriculum"],
+            &[Form::Pretrain],
+            "an agent has the stages `policy:` or `navigator:`, `pretrain:` (with `curriculum:`), `planner:`, `order:`, and `load:`, `freeze:`",
+        );
+        let mut ok = true;
+        let mut component = |checker: &mut Self, key: &str, family: Family| -> Option<Component> {
+            let e = fields.get(key)?.clone();
+            let c = checker.component(m, &e, family);
+            ok &= c.is_some();
+            c
+        };
+        let policy = component(self, "policy", Family::Learner);
+        let navigator = component(self, "navigator", Family::Learner);
+        let planner = component(self, "planner", Family::Planner);
+        let order = component(self, "order", Family::Orderer);
+        let curriculum = component(self, "curriculum", Family::Curriculum);
+        let load = match fields.get("load").cloned() {
+            Some(e) => {
+                let s = self.string(m, &e);
+                ok &= s.is_some();
+                s
+            }
+            None => None,
+        };
+        let freeze = match fields.get("freeze").cloned() {
+            Some(e) => match self.value(m, &e, &Ty::Bool) {
+                Some(Value::Bool(b)) => b,
+                _ => {
+                    ok = false;
+                    false
+                }
+            },
+            None => false,
+        };
+        let mut pretrain = None;
+        let mut pretrain_span = None;
+        for entry in &def.body {
+            let EntryKind::Pretrain { amount, env } = &entry.kind else {
+                continue;
+            };
+            if let Some(first) = pretrain_span {
+                self.report(
+                    Diagnostic::error("E0215", "`pretrain` is given twice")
+                        .at(entry.span, "given again here")
+                        .also(first, "first given here"),
+                );
+                ok = false;
+                continue;
+            }
+            pretrain_span = Some(entry.span);
+            let episodes = self.count(m, amount, ast::Unit::Episodes);
+            let env = self.reference(m, env, DefKind::Env);
+            match (episodes, env) {
+                (Some(episodes), Some(env)) => {
+                    pretrain = Some((
+                        spec::Pretrain {
+                            episodes,
+                            env: self.id(env),
+                            curriculum: None,
+                        },
+                        env,
+                        entry.span,
+                    ))
+                }
+                _ => ok = false,
+            }
+        }
+        let key = |k: &str| fields.key_span(k).unwrap_or(def.name.span);
+        let name = &def.name.name;
+        match (fields.get("policy").is_some(), fields.get("navigator").is_some()) {
+            (true, true) => {
+                self.report(
+                    Diagnostic::error("E0501", format!("agent `{name}` has both `policy` and `navigator`"))
+                        .at(key("navigator"), "navigator")
+                        .also(key("policy"), "policy")
+                        .help("`policy` is chained by a `planner`; `navigator` reaches targets in the order an `order:` stage picks; keep one"),
+                );
+                ok = false;
+            }
+            (false, false) => {
+                self.report(
+                    Diagnostic::error("E0501", format!("agent `{name}` has no learner"))
+                        .at(def.name.span, "needs `policy:` or `navigator:`")
+                        .help("add e.g. `policy: dqn(hidden: [64, 64])`"),
+                );
+                ok = false;
+            }
+            _ => {}
+        }
+        if fields.get("planner").is_some() && fields.get("policy").is_none() && fields.get("navigator").is_some() {
+            self.report(
+                Diagnostic::error("E0502", format!("agent `{name}` has a planner but no `policy`"))
+                    .at(key("planner"), "a planner chains a `policy`")
+                    .help("rename `navigator:` to `policy:`"),
+            );
+            ok = false;
+        }
+        if fields.get("order").is_some() && fields.get("navigator").is_none() && fields.get("policy").is_some() {
+            self.report(
+                Diagnostic::error("E0503", format!("agent `{name}` has an order but no `navigator`"))
+                    .at(key("order"), "an order stage drives a `navigator`")
+                    .help("rename `policy:` to `navigator:`"),
+            );
+            ok = false;
+        }
+        if curriculum.is_some() && pretrain.is_none() {
+            self.report(
+                Diagnostic::error("E0504", format!("agent `{name}` has a curriculum but no `pretrain:`"))
+                    .at(key("curriculum"), "a curriculum shapes the pretraining goals")
+                    .help("add e.g. `pretrain: 150 episodes in field`, or remove `curriculum:`"),
+            );
+            ok = false;
+        }
+        if let Some((p, _, _)) = &mut pretrain {
+            p.curriculum = curriculum;
+        }
+        // The learner must be able to act in its pretraining env.
+        let learner = policy.as_ref().or(navigator.as_ref());
+        if let (Some(learner), Some((_, env, span))) = (learner, &pretrain) {
+            ok &= self.actions_fit(learner, *env, *span, "pretrains in");
+        }
+        ok.then(|| spec::Agent {
+            doc,
+            policy,
+            navigator,
+            pretrain: pretrain.map(|(p, _, _)| p),
+            planner,
+            order,
+            load,
+            freeze,
+        })
+    }
+}

@@ -1,0 +1,150 @@
+//! Cross-item checks: a learner's actions against its env's, an `exact`
+//! order against the targets of its road.
+
+use crate::check::{Binding, Checker};
+use crate::diag::Diagnostic;
+use crate::span::Span;
+use crate::spec::{self, Component, Value};
+
+/// Whether a learner acts in discrete or continuous action spaces.
+fn learner_actions(name: &str) -> Option<bool> {
+    match name {
+        "dqn" | "c51" => Some(true),
+        "sac" => Some(false),
+        _ => None,
+    }
+}
+
+/// `Some(true)` for discrete envs, `Some(false)` for continuous ones.
+fn env_discrete(env: &spec::Env) -> Option<bool> {
+    match env.kind.name.as_str() {
+        "grid_maze" | "road_env" | "lidar_nav" => Some(true),
+        "point_maze" => Some(false),
+        "playground" => match env.kind.params.get("motion") {
+            Some(Value::Call(c)) => Some(c.name == "grid"),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+impl Checker<'_> {
+    /// A discrete learner in a continuous env (or the reverse) is an error.
+    pub(super) fn actions_fit(&mut self, learner: &Component, env: Binding, span: Span, verb: &str) -> bool {
+        let Some(Some(e)) = self.lowered.envs.get(&env).cloned() else {
+            return true;
+        };
+        let (Some(wants), Some(has)) = (learner_actions(&learner.name), env_discrete(&e)) else {
+            return true;
+        };
+        if wants == has {
+            return true;
+        }
+        let kind = |d: bool| if d { "discrete" } else { "continuous" };
+        let env_name = self.item(env).name().map(|n| n.name.clone()).unwrap_or_default();
+        let fix = if wants {
+            "use `sac`, `ppo` or `a2c`"
+        } else {
+            "use `dqn`, `c51`, `ppo` or `a2c`"
+        };
+        self.report(
+            Diagnostic::error(
+                "E0601",
+                format!(
+                    "`{}` needs {} actions, but env `{env_name}` ({}) has {} actions",
+                    learner.name,
+                    kind(wants),
+                    e.kind.name,
+                    kind(has)
+                ),
+            )
+            .at(span, format!("{verb} `{env_name}`"))
+            .help(format!("for a {} env, {fix}", kind(has))),
+        );
+        false
+    }
+
+    /// An `exact` order refuses more targets than Held–Karp can take.
+    pub(super) fn order_fits(&mut self, agent: Binding, env: Binding, span: Span) -> bool {
+        let Some(Some(order)) = self
+            .lowered
+            .agents
+            .get(&agent)
+            .map(|a| a.as_ref().and_then(|a| a.order.clone()))
+        else {
+            return true;
+        };
+        if order.name != "exact" {
+            return true;
+        }
+        let Some(Some(e)) = self.lowered.envs.get(&env).cloned() else {
+            return true;
+        };
+        let Some(Value::Ref(world)) = e.kind.params.get("world") else {
+            return true;
+        };
+        let road = self
+            .lowered
+            .roads
+            .iter()
+            .find(|(b, _)| self.id(**b) == *world)
+            .and_then(|(b, r)| r.clone().map(|r| (*b, r)));
+        let Some((road_binding, road)) = road else {
+            return true;
+        };
+        let count = match &road.targets {
+            Some(Value::List(names)) => names.len(),
+            Some(Value::Call(c)) if c.name == "pick" => match c.params.get("n") {
+                Some(Value::Int(n)) => *n as usize,
+                _ => 0,
+            },
+            _ => 0,
+        };
+        let max = spec::MAX_EXACT;
+        let agent_name = self.item(agent).name().map(|n| n.name.clone()).unwrap_or_default();
+        let road_name = self
+            .item(road_binding)
+            .name()
+            .map(|n| n.name.clone())
+            .unwrap_or_default();
+        // random(p:): the count is binomial; warn when more than `max` is within 4σ of the mean
+        if let Some(Value::Call(c)) = &road.targets {
+            if let (true, Some(Value::Float(p))) = (c.name == "random", c.params.get("p")) {
+                let n = road.nodes.len() as f64;
+                let (mean, sd) = (n * p, (n * p * (1.0 - p)).sqrt());
+                if mean + 4.0 * sd > max as f64 {
+                    self.report(
+                        Diagnostic::warning(
+                            "W0601",
+                            format!(
+                                "agent `{agent_name}` orders targets with `exact`, which takes at most {max}; \
+                                 road `{road_name}` draws each of its {} nodes as a target with p {p}",
+                                road.nodes.len()
+                            ),
+                        )
+                        .at(span, format!("about {mean:.0} ± {sd:.0} targets an episode"))
+                        .help(
+                            "an episode with more stops the job with an error; \
+                             use `aco(...)` or `nearest_neighbour(two_opt: true)`",
+                        ),
+                    );
+                }
+            }
+        }
+        if count <= max {
+            return true;
+        }
+        self.report(
+            Diagnostic::error(
+                "E0606",
+                format!(
+                    "agent `{agent_name}` orders targets with `exact`, which takes at most {max}; \
+                     road `{road_name}` has {count}"
+                ),
+            )
+            .at(span, format!("runs on road `{road_name}` with {count} targets"))
+            .help("use `aco(ants: 20, iterations: 100)` or `nearest_neighbour(two_opt: true)` for many targets"),
+        );
+        false
+    }
+}

@@ -1,0 +1,223 @@
+//! Lowering arenas: the size, obstacles, robot, LiDAR and goals.
+
+use super::{param, positive};
+use crate::check::items::Form;
+use crate::check::Checker;
+use crate::diag::Diagnostic;
+use crate::registry::{Default as D, Ty, Variant};
+use crate::spec::{self, Point, Segment, Value};
+use crate::syntax::ast::{Def, EntryKind, Expr};
+
+fn arena_robot_ty() -> Ty {
+    Ty::Choice(vec![Variant {
+        name: "diff_drive",
+        doc: "differential-drive robot (TurtleBot3 Burger)",
+        params: vec![
+            param(
+                "wheel_speed",
+                positive(),
+                Some(D::Float(0.4)),
+                "maximum wheel speed (m/s)",
+            ),
+            param("radius", positive(), Some(D::Float(0.105)), "body radius (m)"),
+            param(
+                "track",
+                positive(),
+                Some(D::Float(0.16)),
+                "distance between the wheels (m; the Burger's wheel separation is 0.160)",
+            ),
+        ],
+    }])
+}
+
+fn arena_lidar_ty() -> Ty {
+    Ty::Choice(vec![Variant {
+        name: "beams",
+        doc: "a planar LiDAR with evenly spaced beams",
+        params: vec![
+            param(
+                "count",
+                Ty::Int { min: 1, max: 4096 },
+                Some(D::Int(360)),
+                "number of beams",
+            ),
+            param(
+                "range",
+                Ty::FloatRange { min: 0.0, max: 1000.0 },
+                None,
+                "minimum..maximum range (m)",
+            ),
+        ],
+    }])
+}
+
+fn arena_goals_ty() -> Ty {
+    Ty::Choice(vec![
+        Variant {
+            name: "uniform_free",
+            doc: "uniform over free space",
+            params: vec![param(
+                "clearance",
+                Ty::Float {
+                    min: 0.0,
+                    max: f64::MAX,
+                },
+                Some(D::Float(0.3)),
+                "minimum distance from obstacles (m)",
+            )],
+        },
+        Variant {
+            name: "fixed",
+            doc: "a given point",
+            params: vec![
+                param(
+                    "x",
+                    Ty::Float {
+                        min: f64::MIN,
+                        max: f64::MAX,
+                    },
+                    None,
+                    "x (m)",
+                ),
+                param(
+                    "y",
+                    Ty::Float {
+                        min: f64::MIN,
+                        max: f64::MAX,
+                    },
+                    None,
+                    "y (m)",
+                ),
+            ],
+        },
+    ])
+}
+
+impl Checker<'_> {
+    pub(in crate::check) fn arena(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Arena> {
+        let name = def.name.name.clone();
+        let fields = self.fields(
+            def,
+            &["size", "robot", "lidar", "goals", "start"],
+            &[Form::Box, Form::Wall, Form::Cylinder],
+            "an arena has `size:`, `box`, `wall` and `cylinder` lines, `robot:`, `lidar:`, `goals:` and `start:`",
+        );
+        let size = self.require(def, &fields, "size", "(12.5, 8.0)");
+        let (w, h) = match size {
+            Some(e) => match self.value(m, &e, &Ty::Size)? {
+                Value::Point(w, h) => (w, h),
+                _ => return None,
+            },
+            None => return None,
+        };
+        let mut ok = true;
+        let inside = |checker: &mut Self, p: (f64, f64), e: &Expr| {
+            if p.0 < 0.0 || p.1 < 0.0 || p.0 > w || p.1 > h {
+                checker.report(
+                    Diagnostic::error(
+                        "E0307",
+                        format!("({}, {}) lies outside arena `{name}` ({w} x {h})", p.0, p.1),
+                    )
+                    .at(e.span, "outside the arena"),
+                );
+                false
+            } else {
+                true
+            }
+        };
+        let mut obstacles = Vec::new();
+        for entry in &def.body {
+            match &entry.kind {
+                EntryKind::Box { at, size } => {
+                    let c = self.point(m, at);
+                    let s = self.value(m, size, &Ty::Size);
+                    if let (Some(c), Some(Value::Point(sw, sh))) = (c, s) {
+                        ok &= inside(self, c, at);
+                        obstacles.push(spec::Obstacle::Box {
+                            centre: Point { x: c.0, y: c.1 },
+                            size: Point { x: sw, y: sh },
+                        });
+                    } else {
+                        ok = false;
+                    }
+                }
+                EntryKind::Wall { from, to } => {
+                    let (a, b) = (self.point(m, from), self.point(m, to));
+                    if let (Some(a), Some(b)) = (a, b) {
+                        ok &= inside(self, a, from);
+                        ok &= inside(self, b, to);
+                        if a == b {
+                            self.report(
+                                Diagnostic::error("E0311", "this wall has no length")
+                                    .at(entry.span, "both ends are the same point"),
+                            );
+                            ok = false;
+                        }
+                        obstacles.push(spec::Obstacle::Wall(Segment {
+                            from: Point { x: a.0, y: a.1 },
+                            to: Point { x: b.0, y: b.1 },
+                        }));
+                    } else {
+                        ok = false;
+                    }
+                }
+                EntryKind::Cylinder { at, radius } => {
+                    let c = self.point(m, at);
+                    let r = self.float_in(m, radius, f64::MIN_POSITIVE, f64::MAX);
+                    if let (Some(c), Some(r)) = (c, r) {
+                        ok &= inside(self, c, at);
+                        obstacles.push(spec::Obstacle::Cylinder {
+                            centre: Point { x: c.0, y: c.1 },
+                            radius: r,
+                        });
+                    } else {
+                        ok = false;
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut opt = |checker: &mut Self, key: &str, ty: Ty| -> Option<Value> {
+            let e = fields.get(key)?.clone();
+            let v = checker.value(m, &e, &ty);
+            ok &= v.is_some();
+            v
+        };
+        let robot = opt(self, "robot", arena_robot_ty());
+        let lidar = opt(self, "lidar", arena_lidar_ty());
+        let goals = opt(self, "goals", arena_goals_ty());
+        if let (Some(Value::Call(c)), Some(e)) = (&goals, fields.get("goals")) {
+            if c.name == "fixed" {
+                let get = |k: &str| match c.params.get(k) {
+                    Some(Value::Float(x)) => *x,
+                    Some(Value::Int(n)) => *n as f64,
+                    _ => 0.0,
+                };
+                ok &= inside(self, (get("x"), get("y")), e);
+            }
+        }
+        let start = match fields.get("start").cloned() {
+            Some(e) => match self.point(m, &e) {
+                Some(p) => {
+                    ok &= inside(self, p, &e);
+                    Some(Point { x: p.0, y: p.1 })
+                }
+                None => {
+                    ok = false;
+                    None
+                }
+            },
+            None => None,
+        };
+        ok.then_some(spec::Arena {
+            doc,
+            width: w,
+            height: h,
+            obstacles,
+            robot,
+            lidar,
+            goals,
+            start,
+        })
+    }
+}

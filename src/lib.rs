@@ -34,6 +34,7 @@ macro_rules! errln {
     }};
 }
 
+pub mod app;
 pub mod build;
 pub mod check;
 pub mod diag;

@@ -481,7 +481,7 @@ fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool
     if checked.spec.is_none() {
         return Ok(ExitCode::from(1));
     }
-    let found = reach::render::find(&checked, item, &DiskLoader)?;
+    let found = reach::app::named::find(&checked, item, &DiskLoader)?;
     match output {
         Some(path) if !ascii => reach::outln!("wrote `{}`: {}", path.display(), found.write(path)?),
         _ => {

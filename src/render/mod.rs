@@ -21,19 +21,17 @@
 //!   polyline over them, and nodes are indigo dots on top. Trajectories are coloured polylines (one colour each, cycling),
 //!   with a dot at their first point and a diamond at their goal.
 //!
-//! [`find`] resolves the item a user names on the command line; [`ascii`]
+//! [`ascii`]
 //! writes the maps back in the language's own map syntax; [`road`] draws
 //! road networks and [`arena`] robot arenas in the same style.
 
 pub mod arena;
 mod ascii;
-mod find;
 pub mod plot;
 pub mod road;
 
 pub use arena::{arena_rgb, arena_size, arena_svg, write_arena, ArenaScene};
 pub use ascii::{ascii, Ascii};
-pub use find::{find, Drawing, FindError, Found, Known};
 pub use road::{road_rgb, road_size, road_svg, write_road, RoadError, RoadScene};
 
 use std::path::{Path, PathBuf};

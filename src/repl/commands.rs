@@ -196,7 +196,7 @@ impl Session {
     }
 
     fn render_item(&self, item: &str, out: Option<&str>) -> Reply {
-        let found = match render::find(&self.checked, item, &DiskLoader) {
+        let found = match crate::app::named::find(&self.checked, item, &DiskLoader) {
             Ok(f) => f,
             Err(e) => return Reply::error(format!("error: {e}")),
         };

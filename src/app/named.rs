@@ -7,16 +7,16 @@
 
 use std::path::Path;
 
-use super::arena::ArenaScene;
-use super::road::RoadScene;
-use super::{Options, RenderError, Scene};
 use crate::check::{check_source, Checked, Loader};
 use crate::diag::{did_you_mean, one_of};
+use crate::render::arena::ArenaScene;
+use crate::render::road::RoadScene;
+use crate::render::{Options, RenderError, Scene};
 use crate::spec::{self, Spec, Value};
 
 /// A world to draw and what it was found as.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Found {
+pub struct NamedWorld {
     pub drawing: Drawing,
     /// "maze `std::mazes::hard`", "env `grid` (maze `four_rooms`)",
     /// "road `city`".
@@ -33,7 +33,7 @@ pub enum Drawing {
     Arena(ArenaScene),
 }
 
-impl Found {
+impl NamedWorld {
     /// Draw it to `path`, PNG or SVG by the extension; says what was drawn:
     /// "maze `small`, 6 x 5 tiles, 72 x 60 px". Nothing is written when it
     /// cannot be drawn.
@@ -41,19 +41,19 @@ impl Found {
         let (detail, (w, h)) = match &self.drawing {
             Drawing::Maze(maze) => {
                 let options = Options::default();
-                let size = super::image_size(maze, &options)?;
-                super::write(&Scene::new(maze.clone()), &options, path)?;
+                let size = crate::render::image_size(maze, &options)?;
+                crate::render::write(&Scene::new(maze.clone()), &options, path)?;
                 (format!("{} x {} tiles", maze.width, maze.height), size)
             }
             Drawing::Road(scene) => {
-                let size = super::road_size(scene)?;
-                super::write_road(scene, path)?;
+                let size = crate::render::road_size(scene)?;
+                crate::render::write_road(scene, path)?;
                 let (nodes, edges) = (scene.positions.len(), scene.edges.len());
                 (format!("{nodes} nodes and {edges} directed edges"), size)
             }
             Drawing::Arena(scene) => {
-                let size = super::arena_size(scene)?;
-                super::write_arena(scene, path)?;
+                let size = crate::render::arena_size(scene)?;
+                crate::render::write_arena(scene, path)?;
                 let a = &scene.arena;
                 let n = a.obstacles.len();
                 let s = if n == 1 { "" } else { "s" };
@@ -153,7 +153,7 @@ impl std::fmt::Display for FindError {
 impl std::error::Error for FindError {}
 
 /// Find the maze or road network `item` names in a checked script.
-pub fn find(checked: &Checked, item: &str, loader: &dyn Loader) -> Result<Found, FindError> {
+pub fn find(checked: &Checked, item: &str, loader: &dyn Loader) -> Result<NamedWorld, FindError> {
     let Some(spec) = checked.spec.as_ref() else {
         return Err(FindError::NotAMaze {
             item: item.to_string(),
@@ -196,21 +196,21 @@ fn road_scene(road: &spec::Road, id: &str) -> Drawing {
 
 /// The item `id` of `spec` as a maze or road to draw; `name` is how messages
 /// call it.
-fn lookup(spec: &Spec, name: &str, id: &str) -> Result<Found, FindError> {
+fn lookup(spec: &Spec, name: &str, id: &str) -> Result<NamedWorld, FindError> {
     if let Some(maze) = spec.mazes.get(id) {
-        return Ok(Found {
+        return Ok(NamedWorld {
             drawing: Drawing::Maze(maze.clone()),
             what: format!("maze `{id}`"),
         });
     }
     if let Some(road) = spec.roads.get(id) {
-        return Ok(Found {
+        return Ok(NamedWorld {
             drawing: road_scene(road, id),
             what: format!("road `{id}`"),
         });
     }
     if let Some(arena) = spec.arenas.get(id) {
-        return Ok(Found {
+        return Ok(NamedWorld {
             drawing: Drawing::Arena(ArenaScene::from_spec(arena)),
             what: format!("arena `{id}`"),
         });
@@ -228,16 +228,16 @@ fn lookup(spec: &Spec, name: &str, id: &str) -> Result<Found, FindError> {
     let kind = &env.kind;
     match kind.params.get("world") {
         Some(Value::Ref(world)) => match (spec.mazes.get(world), spec.roads.get(world)) {
-            (Some(maze), _) => Ok(Found {
+            (Some(maze), _) => Ok(NamedWorld {
                 drawing: Drawing::Maze(maze.clone()),
                 what: format!("env `{name}` (maze `{world}`)"),
             }),
-            (None, Some(road)) => Ok(Found {
+            (None, Some(road)) => Ok(NamedWorld {
                 drawing: road_scene(road, world),
                 what: format!("env `{name}` (road `{world}`)"),
             }),
             (None, None) => match spec.arenas.get(world) {
-                Some(arena) => Ok(Found {
+                Some(arena) => Ok(NamedWorld {
                     drawing: Drawing::Arena(ArenaScene::from_spec(arena)),
                     what: format!("env `{name}` (arena `{world}`)"),
                 }),
@@ -253,7 +253,7 @@ fn lookup(spec: &Spec, name: &str, id: &str) -> Result<Found, FindError> {
                 _ => None,
             };
             match (kind.name.as_str(), size("width"), size("height")) {
-                ("playground", Some(w), Some(h)) => Ok(Found {
+                ("playground", Some(w), Some(h)) => Ok(NamedWorld {
                     drawing: Drawing::Maze(crate::build::open_field(w, h)),
                     what: format!("env `{name}` (an open {w} x {h} playground)"),
                 }),
@@ -311,7 +311,7 @@ mod tests {
 
     const EXTRA: &str = "maze corridor {\n  map: \"\"\"\n    S..G\n  \"\"\"\n}\nroad city = grid(2, 2) {}\n";
 
-    fn find_with(main: &str, item: &str) -> Result<Found, FindError> {
+    fn find_with(main: &str, item: &str) -> Result<NamedWorld, FindError> {
         let mut loader = MemoryLoader::new();
         loader.insert("dir/main.reach", main);
         loader.insert("dir/extra.reach", EXTRA);
@@ -320,7 +320,7 @@ mod tests {
         find(&checked, item, &loader)
     }
 
-    fn find_in(item: &str) -> Result<Found, FindError> {
+    fn find_in(item: &str) -> Result<NamedWorld, FindError> {
         find_with(SCRIPT, item)
     }
 
@@ -333,7 +333,7 @@ mod tests {
     /// The road scene `item` names in `main`.
     fn road_in(main: &str, item: &str) -> (RoadScene, String) {
         match find_with(main, item).expect("found") {
-            Found {
+            NamedWorld {
                 drawing: Drawing::Road(scene),
                 what,
             } => (scene, what),

@@ -11,6 +11,7 @@
 
 use std::sync::LazyLock;
 
+pub use crate::env::Positions;
 pub use crate::signature::*;
 
 use crate::env::curriculum::{self, CurriculumDescriptor};

@@ -22,6 +22,10 @@ pub const MAX_MAZE_TILES: u64 = 4_000_000;
 /// -1 per step, 0 and the end on `reach goal` (the maze envs' own reward).
 pub const DEFAULT_REWARDS: &str = "std::rewards::sparse";
 
+/// The most targets an `exact` order (`plan::order::Orderer::Exact`)
+/// accepts: Held–Karp is O(2^k k^2) in time and O(2^k k) in memory.
+pub const MAX_EXACT: usize = 15;
+
 /// Bumped whenever a field changes meaning.
 pub const SPEC_VERSION: u32 = 2;
 

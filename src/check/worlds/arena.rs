@@ -1,0 +1,281 @@
+//! Lowering arenas: the size, obstacles, robot, LiDAR and goals.
+
+use super::{param, positive};
+use crate::check::items::Form;
+use crate::check::Checker;
+use crate::diag::Diagnostic;
+use crate::registry::{Default as D, Ty, Variant};
+use crate::spec::{self, Point, Segment, Value};
+use crate::syntax::ast::{Def, EntryKind, Expr};
+
+/// A number of a checked variant (`0.0` cannot happen: the checker filled it).
+fn number(c: &spec::Component, key: &str) -> f64 {
+    match c.params.get(key) {
+        Some(Value::Float(x)) => *x,
+        Some(Value::Int(n)) => *n as f64,
+        _ => 0.0,
+    }
+}
+
+/// The typed robot of a checked `robot:` value.
+fn robot_of(v: &Value) -> spec::Robot {
+    match v {
+        Value::Call(c) => spec::Robot {
+            wheel_speed: number(c, "wheel_speed"),
+            radius: number(c, "radius"),
+            track: number(c, "track"),
+        },
+        _ => spec::Robot::BURGER,
+    }
+}
+
+/// The typed LiDAR of a checked `lidar:` value.
+fn lidar_of(v: &Value) -> spec::Lidar {
+    match v {
+        Value::Call(c) => {
+            let (range_min, range_max) = match c.params.get("range") {
+                Some(Value::Range(lo, hi)) => (*lo, *hi),
+                _ => (spec::Lidar::LDS_01.range_min, spec::Lidar::LDS_01.range_max),
+            };
+            spec::Lidar {
+                beams: number(c, "count") as u32,
+                range_min,
+                range_max,
+            }
+        }
+        _ => spec::Lidar::LDS_01,
+    }
+}
+
+/// The typed goals of a checked `goals:` value.
+fn arena_goals_of(v: &Value) -> spec::ArenaGoals {
+    match v {
+        Value::Call(c) if c.name == "fixed" => spec::ArenaGoals::Fixed(Point {
+            x: number(c, "x"),
+            y: number(c, "y"),
+        }),
+        Value::Call(c) => spec::ArenaGoals::UniformFree {
+            clearance: number(c, "clearance"),
+        },
+        _ => spec::ArenaGoals::DEFAULT,
+    }
+}
+
+fn arena_robot_ty() -> Ty {
+    Ty::Choice(vec![Variant {
+        name: "diff_drive",
+        doc: "differential-drive robot (TurtleBot3 Burger)",
+        params: vec![
+            param(
+                "wheel_speed",
+                positive(),
+                Some(D::Float(spec::Robot::BURGER.wheel_speed)),
+                "maximum wheel speed (m/s)",
+            ),
+            param(
+                "radius",
+                positive(),
+                Some(D::Float(spec::Robot::BURGER.radius)),
+                "body radius (m)",
+            ),
+            param(
+                "track",
+                positive(),
+                Some(D::Float(spec::Robot::BURGER.track)),
+                "distance between the wheels (m; the Burger's wheel separation is 0.160)",
+            ),
+        ],
+    }])
+}
+
+fn arena_lidar_ty() -> Ty {
+    Ty::Choice(vec![Variant {
+        name: "beams",
+        doc: "a planar LiDAR with evenly spaced beams",
+        params: vec![
+            param(
+                "count",
+                Ty::Int { min: 1, max: 4096 },
+                Some(D::Int(i64::from(spec::Lidar::LDS_01.beams))),
+                "number of beams",
+            ),
+            param(
+                "range",
+                Ty::FloatRange { min: 0.0, max: 1000.0 },
+                None,
+                "minimum..maximum range (m)",
+            ),
+        ],
+    }])
+}
+
+fn arena_goals_ty() -> Ty {
+    Ty::Choice(vec![
+        Variant {
+            name: "uniform_free",
+            doc: "uniform over free space",
+            params: vec![param(
+                "clearance",
+                Ty::Float {
+                    min: 0.0,
+                    max: f64::MAX,
+                },
+                Some(D::Float(spec::ArenaGoals::CLEARANCE)),
+                "minimum distance from obstacles (m)",
+            )],
+        },
+        Variant {
+            name: "fixed",
+            doc: "a given point",
+            params: vec![
+                param(
+                    "x",
+                    Ty::Float {
+                        min: f64::MIN,
+                        max: f64::MAX,
+                    },
+                    None,
+                    "x (m)",
+                ),
+                param(
+                    "y",
+                    Ty::Float {
+                        min: f64::MIN,
+                        max: f64::MAX,
+                    },
+                    None,
+                    "y (m)",
+                ),
+            ],
+        },
+    ])
+}
+
+impl Checker<'_> {
+    pub(in crate::check) fn arena(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Arena> {
+        let name = def.name.name.clone();
+        let fields = self.fields(
+            def,
+            &["size", "robot", "lidar", "goals", "start"],
+            &[Form::Box, Form::Wall, Form::Cylinder],
+            "an arena has `size:`, `box`, `wall` and `cylinder` lines, `robot:`, `lidar:`, `goals:` and `start:`",
+        );
+        let size = self.require(def, &fields, "size", "(12.5, 8.0)");
+        let (w, h) = match size {
+            Some(e) => match self.value(m, &e, &Ty::Size)? {
+                Value::Point(w, h) => (w, h),
+                _ => return None,
+            },
+            None => return None,
+        };
+        let mut ok = true;
+        let inside = |checker: &mut Self, p: (f64, f64), e: &Expr| {
+            if p.0 < 0.0 || p.1 < 0.0 || p.0 > w || p.1 > h {
+                checker.report(
+                    Diagnostic::error(
+                        "E0307",
+                        format!("({}, {}) lies outside arena `{name}` ({w} x {h})", p.0, p.1),
+                    )
+                    .at(e.span, "outside the arena"),
+                );
+                false
+            } else {
+                true
+            }
+        };
+        let mut obstacles = Vec::new();
+        for entry in &def.body {
+            match &entry.kind {
+                EntryKind::Box { at, size } => {
+                    let c = self.point(m, at);
+                    let s = self.value(m, size, &Ty::Size);
+                    if let (Some(c), Some(Value::Point(sw, sh))) = (c, s) {
+                        ok &= inside(self, c, at);
+                        obstacles.push(spec::Obstacle::Box {
+                            centre: Point { x: c.0, y: c.1 },
+                            size: Point { x: sw, y: sh },
+                        });
+                    } else {
+                        ok = false;
+                    }
+                }
+                EntryKind::Wall { from, to } => {
+                    let (a, b) = (self.point(m, from), self.point(m, to));
+                    if let (Some(a), Some(b)) = (a, b) {
+                        ok &= inside(self, a, from);
+                        ok &= inside(self, b, to);
+                        if a == b {
+                            self.report(
+                                Diagnostic::error("E0311", "this wall has no length")
+                                    .at(entry.span, "both ends are the same point"),
+                            );
+                            ok = false;
+                        }
+                        obstacles.push(spec::Obstacle::Wall(Segment {
+                            from: Point { x: a.0, y: a.1 },
+                            to: Point { x: b.0, y: b.1 },
+                        }));
+                    } else {
+                        ok = false;
+                    }
+                }
+                EntryKind::Cylinder { at, radius } => {
+                    let c = self.point(m, at);
+                    let r = self.float_in(m, radius, f64::MIN_POSITIVE, f64::MAX);
+                    if let (Some(c), Some(r)) = (c, r) {
+                        ok &= inside(self, c, at);
+                        obstacles.push(spec::Obstacle::Cylinder {
+                            centre: Point { x: c.0, y: c.1 },
+                            radius: r,
+                        });
+                    } else {
+                        ok = false;
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut opt = |checker: &mut Self, key: &str, ty: Ty| -> Option<Value> {
+            let e = fields.get(key)?.clone();
+            let v = checker.value(m, &e, &ty);
+            ok &= v.is_some();
+            v
+        };
+        let robot = opt(self, "robot", arena_robot_ty());
+        let lidar = opt(self, "lidar", arena_lidar_ty());
+        let goals = opt(self, "goals", arena_goals_ty());
+        if let (Some(Value::Call(c)), Some(e)) = (&goals, fields.get("goals")) {
+            if c.name == "fixed" {
+                let get = |k: &str| match c.params.get(k) {
+                    Some(Value::Float(x)) => *x,
+                    Some(Value::Int(n)) => *n as f64,
+                    _ => 0.0,
+                };
+                ok &= inside(self, (get("x"), get("y")), e);
+            }
+        }
+        let start = match fields.get("start").cloned() {
+            Some(e) => match self.point(m, &e) {
+                Some(p) => {
+                    ok &= inside(self, p, &e);
+                    Some(Point { x: p.0, y: p.1 })
+                }
+                None => {
+                    ok = false;
+                    None
+                }
+            },
+            None => None,
+        };
+        ok.then_some(spec::Arena {
+            doc,
+            width: w,
+            height: h,
+            obstacles,
+            robot: robot.map_or(spec::Robot::BURGER, |v| robot_of(&v)),
+            lidar: lidar.map_or(spec::Lidar::LDS_01, |v| lidar_of(&v)),
+            goals: goals.map_or(spec::ArenaGoals::DEFAULT, |v| arena_goals_of(&v)),
+            start,
+        })
+    }
+}

@@ -817,14 +817,14 @@ pub fn planner(
     reach_threshold: f64,
     seed: u64,
 ) -> Result<crate::plan::Planner, BuildError> {
-    use crate::plan::{Kind, Settings, TcSettings};
+    use crate::plan::{PlannerKind, Settings, TcSettings};
     let p = Params { item, c: component };
     let kind = match component.name.as_str() {
-        "rgl" => Kind::Rgl,
-        "po_rgl" => Kind::PoRgl,
-        "tc_rgl" => Kind::TcRgl,
-        "sorb" => Kind::Sorb,
-        "sgm" => Kind::Sgm,
+        "rgl" => PlannerKind::Rgl,
+        "po_rgl" => PlannerKind::PoRgl,
+        "tc_rgl" => PlannerKind::TcRgl,
+        "sorb" => PlannerKind::Sorb,
+        "sgm" => PlannerKind::Sgm,
         other => return Err(fault(item, format!("`{other}` is not a planner"))),
     };
     let opt = |key: &str| component.params.contains_key(key);
@@ -833,7 +833,7 @@ pub fn planner(
         Some(Value::Float(g)) => *g as f32,
         _ => 0.99,
     };
-    let tc = if kind == Kind::TcRgl {
+    let tc = if kind == PlannerKind::TcRgl {
         Some(TcSettings {
             hidden: p.ints("hidden")?,
             lr: p.float("lr")?,

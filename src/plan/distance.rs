@@ -77,9 +77,9 @@ impl Distance for ValueDistance<'_> {
 /// the score of a zero displacement is well above 0 (the policy's
 /// trajectories revisit states, so both labels see small displacements)
 /// and every visited state would become a node.
-pub struct TcDistance<'a>(pub &'a mut TcNet);
+pub struct TcDistance(pub TcNet);
 
-impl Distance for TcDistance<'_> {
+impl Distance for TcDistance {
     fn distances(&mut self, from: &[f32], to: &[f32], n: usize, out: &mut [f32]) {
         let gd = from.len() / n.max(1);
         let zero = vec![0f32; gd];

@@ -3,11 +3,20 @@
 //! costs, shortest paths, count-based exploration and growth from
 //! exploration trajectories. `distance` measures goals with the learner's
 //! values (d^π, or steps) or TC-RGL's network; `planner` is the controller
-//! the runtime drives: RGL, PO-RGL, TC-RGL, SoRB and SGM.
+//! the runtime drives, and `variant` the trait for what its variants
+//! decide, one file each: `rgl`, `po_rgl`, `tc_rgl`, `sorb`, `sgm`.
 
 pub mod distance;
 pub mod graph;
 pub mod order;
 pub mod planner;
+mod po_rgl;
+mod rgl;
+mod sgm;
+mod sorb;
+mod tc_rgl;
+mod variant;
 
-pub use planner::{Change, Kind, Outcome, Planner, Settings, Target, Task, TcSettings};
+pub use planner::{Change, Outcome, Planner, PlannerKind, Settings, Target, Task};
+pub use sgm::two_way_consistent;
+pub use tc_rgl::TcSettings;

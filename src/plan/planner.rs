@@ -9,32 +9,38 @@
 //! [`Planner::finish`] learns from what happened. Tasks are values the
 //! caller owns, so an evaluation can run in the middle of a training task.
 //!
-//! What the variants share: a [`ReachGraph`] over goal-space waypoints,
-//! shortest paths computed once per task, subgoals that count as reached
-//! within `eta_reach` of P(s) (goal-space distance, the reference code's
-//! `tolerance_radius`), `reach_steps` steps per subgoal. They differ in
-//! where nodes come from and what a training task does:
+//! What the variants share, here: a [`ReachGraph`] over goal-space
+//! waypoints, shortest paths computed once per task, subgoals that count as
+//! reached within `eta_reach` of P(s) (goal-space distance, the reference
+//! code's `tolerance_radius`), `reach_steps` steps per subgoal, replanning
+//! of test tasks around their own failures. What differs is a [`Variant`],
+//! one file each:
 //!
 //! | kind | nodes | training task | distance |
 //! | --- | --- | --- | --- |
-//! | RGL | the start, then `grow` from exploration | node on reset, count-based exploration node, follow the plan (a failed edge becomes +∞), explore `explore_steps` steps towards random goals within `explore_range`, grow | d^π |
-//! | PO-RGL | `nodes` goals drawn uniformly over free space, edges below `eta_edge` | reach the env's goal through the graph, prune failed edges | d^π |
-//! | TC-RGL | as RGL | as RGL | temporal-correlation network |
-//! | SoRB | `nodes` states drawn from everything the agent visited in pretraining, edges up to `max_edge` steps | reach the env's goal; the graph is fixed | V in steps |
-//! | SGM | as SoRB, then nodes merged by two-way consistency (`prune`) | reach the env's goal; failed edges removed (cleanup) | V in steps |
+//! | RGL (`rgl.rs`) | the start, then `grow` from exploration | node on reset, count-based exploration node, follow the plan (a failed edge becomes +∞), explore `explore_steps` steps towards random goals within `explore_range`, grow | d^π |
+//! | PO-RGL (`po_rgl.rs`) | `nodes` goals drawn uniformly over free space, edges below `eta_edge` | reach the env's goal through the graph, prune failed edges | d^π |
+//! | TC-RGL (`tc_rgl.rs`) | as RGL | as RGL | temporal-correlation network |
+//! | SoRB (`sorb.rs`) | `nodes` states drawn from everything the agent visited in pretraining, edges up to `max_edge` steps | reach the env's goal; the graph is fixed | V in steps |
+//! | SGM (`sgm.rs`) | as SoRB, then nodes merged by two-way consistency (`prune`) | reach the env's goal; failed edges removed (cleanup) | V in steps |
 
 use petgraph::graph::NodeIndex;
-use rand::{Rng as _, SeedableRng};
+use rand::SeedableRng;
 
-use super::distance::{Scale, TcDistance, ValueDistance};
+use super::distance::Scale;
 use super::graph::{Distance, GrowRule, ReachGraph};
+use super::po_rgl::PoRgl;
+use super::rgl::{Explore, Rgl};
+use super::sgm::Sgm;
+use super::sorb::Sorb;
+use super::tc_rgl::{TcRgl, TcSettings};
+use super::variant::{Shared, Variant};
 use crate::env::Rng;
 use crate::learn::agent::{LearnError, Learner};
-use crate::learn::tc::TcNet;
 
 /// Which planner.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
+pub enum PlannerKind {
     Rgl,
     PoRgl,
     TcRgl,
@@ -42,43 +48,33 @@ pub enum Kind {
     Sgm,
 }
 
-impl Kind {
+impl PlannerKind {
     pub fn name(self) -> &'static str {
         match self {
-            Kind::Rgl => "rgl",
-            Kind::PoRgl => "po_rgl",
-            Kind::TcRgl => "tc_rgl",
-            Kind::Sorb => "sorb",
-            Kind::Sgm => "sgm",
+            PlannerKind::Rgl => "rgl",
+            PlannerKind::PoRgl => "po_rgl",
+            PlannerKind::TcRgl => "tc_rgl",
+            PlannerKind::Sorb => "sorb",
+            PlannerKind::Sgm => "sgm",
         }
     }
 
-    /// Whether training tasks explore and grow the graph.
-    pub fn grows(self) -> bool {
-        matches!(self, Kind::Rgl | Kind::TcRgl)
+    /// What this kind decides, for `settings`.
+    fn variant(self, settings: &Settings) -> Box<dyn Variant> {
+        match self {
+            PlannerKind::Rgl => Box::new(Rgl),
+            PlannerKind::PoRgl => Box::new(PoRgl),
+            PlannerKind::TcRgl => Box::new(TcRgl::new(settings.tc.clone())),
+            PlannerKind::Sorb => Box::new(Sorb::default()),
+            PlannerKind::Sgm => Box::new(Sgm::default()),
+        }
     }
-
-    /// Whether a failed traversal prunes its edge.
-    fn prunes(self) -> bool {
-        !matches!(self, Kind::Sorb)
-    }
-}
-
-/// The temporal-correlation network of TC-RGL.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TcSettings {
-    pub hidden: Vec<usize>,
-    pub lr: f64,
-    pub batch: usize,
-    pub edge_length: usize,
-    /// Updates after pretraining.
-    pub updates: usize,
 }
 
 /// Every planner parameter (those a kind does not use are ignored).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
-    pub kind: Kind,
+    pub kind: PlannerKind,
     /// RGL: a candidate farther than this from every node becomes a node.
     pub eta_node: f32,
     /// RGL, PO-RGL: nodes closer than this are linked.
@@ -160,15 +156,6 @@ impl Task {
     }
 }
 
-#[derive(Clone, Debug)]
-struct Explore {
-    center: Vec<f32>,
-    target: Vec<f32>,
-    taken: u32,
-    /// Steps spent on `target`.
-    tried: u32,
-}
-
 /// What `finish` changed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Change {
@@ -182,161 +169,97 @@ impl Change {
     }
 }
 
-/// A graph planner.
+/// A graph planner: the shared controller and its variant.
 pub struct Planner {
-    s: Settings,
-    graph: ReachGraph,
-    goal_dim: usize,
-    template: Vec<f32>,
-    goal_dims: Vec<usize>,
-    scale: Scale,
-    tc: Option<TcNet>,
-    rng: Rng,
-    /// Pretraining episodes the policy completed: start observations and goals.
-    success_obs: Vec<f32>,
-    success_goals: Vec<f32>,
-    /// SoRB/SGM: a uniform sample of every P(s) recorded (reservoir).
-    reservoir: Vec<f32>,
-    seen: u64,
-    /// TC-RGL: pretraining trajectories.
-    trajectories: Vec<Vec<f32>>,
-    current: Vec<f32>,
+    shared: Shared,
+    variant: Box<dyn Variant>,
 }
 
-fn euclid(a: &[f32], b: &[f32]) -> f32 {
+pub(crate) fn euclid(a: &[f32], b: &[f32]) -> f32 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt()
 }
 
 impl Planner {
     /// A planner for goals of `goal_dim` entries, drawing from `rng` (its own stream).
     pub fn new(settings: Settings, goal_dim: usize, rng: Rng) -> Planner {
-        let scale = match settings.kind {
-            Kind::Sorb | Kind::Sgm => Scale::Steps { gamma: settings.gamma },
-            _ => Scale::Normalised {
-                norm: 1.0 / (1.0 - settings.gamma).max(1e-6),
-            },
-        };
+        let variant = settings.kind.variant(&settings);
+        let scale = variant.scale(&settings);
         Planner {
-            s: settings,
-            graph: ReachGraph::new(),
-            goal_dim,
-            template: Vec::new(),
-            goal_dims: (0..goal_dim).collect(),
-            scale,
-            tc: None,
-            rng,
-            success_obs: Vec::new(),
-            success_goals: Vec::new(),
-            reservoir: Vec::new(),
-            seen: 0,
-            trajectories: Vec::new(),
-            current: Vec::new(),
+            shared: Shared {
+                s: settings,
+                graph: ReachGraph::new(),
+                goal_dim,
+                template: Vec::new(),
+                goal_dims: (0..goal_dim).collect(),
+                scale,
+                rng,
+                success_obs: Vec::new(),
+                success_goals: Vec::new(),
+            },
+            variant,
         }
     }
 
-    pub fn kind(&self) -> Kind {
-        self.s.kind
+    pub fn kind(&self) -> PlannerKind {
+        self.shared.s.kind
     }
 
     pub fn settings(&self) -> &Settings {
-        &self.s
+        &self.shared.s
     }
 
     pub fn graph(&self) -> &ReachGraph {
-        &self.graph
+        &self.shared.graph
+    }
+
+    /// Whether training tasks explore and grow the graph (they are begun
+    /// without a goal and run to the planner's end, not the env's goal).
+    pub fn grows(&self) -> bool {
+        self.variant.grows()
+    }
+
+    /// How many goals drawn uniformly over free space `prepare` wants.
+    pub fn uniform_goals(&self) -> usize {
+        self.variant.uniform_goals(&self.shared.s)
     }
 
     /// A state of the policy's training (pretraining, or flat training
     /// before the planner takes over): `first` marks an episode's start.
     pub fn record(&mut self, achieved: &[f32], first: bool) {
-        match self.s.kind {
-            Kind::Sorb | Kind::Sgm => {
-                self.seen += 1;
-                let cap = self.s.nodes;
-                if self.reservoir.len() < cap * self.goal_dim {
-                    self.reservoir.extend_from_slice(achieved);
-                } else {
-                    let k = self.rng.random_range(0..self.seen) as usize;
-                    if k < cap {
-                        self.reservoir[k * self.goal_dim..(k + 1) * self.goal_dim].copy_from_slice(achieved);
-                    }
-                }
-            }
-            Kind::TcRgl => {
-                if first && !self.current.is_empty() {
-                    self.trajectories.push(std::mem::take(&mut self.current));
-                }
-                self.current.extend_from_slice(achieved);
-            }
-            Kind::Rgl | Kind::PoRgl => {}
-        }
+        self.variant.record(&mut self.shared, achieved, first);
     }
 
     /// A pretraining episode that reached its goal, from observation `start`.
     pub fn record_success(&mut self, start: &[f32], goal: &[f32]) {
-        self.success_obs.extend_from_slice(start);
-        self.success_goals.extend_from_slice(goal);
+        self.shared.success_obs.extend_from_slice(start);
+        self.shared.success_goals.extend_from_slice(goal);
     }
 
     /// How states are made from goals (P̄): `template` is an observation
     /// of the env whose entries `goal_dims` are overwritten by the goal.
     pub fn set_template(&mut self, template: &[f32], goal_dims: &[usize]) {
-        self.template = template.to_vec();
-        self.goal_dims = goal_dims.to_vec();
+        self.shared.template = template.to_vec();
+        self.shared.goal_dims = goal_dims.to_vec();
     }
 
     /// The policy is final: fix the distance and build the initial graph.
     /// `uniform` holds goals drawn uniformly over free space (PO-RGL's nodes).
     pub fn prepare(&mut self, learner: &mut dyn Learner, uniform: &[f32]) -> Result<(), LearnError> {
-        if let Scale::Normalised { norm } = self.scale {
-            let n = self.success_goals.len() / self.goal_dim.max(1);
+        let sh = &mut self.shared;
+        if let Scale::Normalised { norm } = sh.scale {
+            let n = sh.success_goals.len() / sh.goal_dim.max(1);
             if n > 0 {
                 let mut v = vec![0f32; n];
-                learner.values(&self.success_obs, &self.success_goals, n, &mut v);
+                learner.values(&sh.success_obs, &sh.success_goals, n, &mut v);
                 let widest = v.iter().map(|x| -x).fold(0f32, f32::max);
                 if widest.is_finite() && widest > 0.0 {
-                    self.scale = Scale::Normalised { norm: widest };
+                    sh.scale = Scale::Normalised { norm: widest };
                 } else {
-                    self.scale = Scale::Normalised { norm };
+                    sh.scale = Scale::Normalised { norm };
                 }
             }
         }
-        if let (Kind::TcRgl, Some(tc)) = (self.s.kind, &self.s.tc) {
-            let mut net = TcNet::new(
-                self.goal_dim,
-                &tc.hidden,
-                tc.lr,
-                tc.batch,
-                tc.edge_length,
-                &mut self.rng,
-            )?;
-            if !self.current.is_empty() {
-                self.trajectories.push(std::mem::take(&mut self.current));
-            }
-            for t in &self.trajectories {
-                net.add_trajectory(t);
-            }
-            net.train(tc.updates, &mut self.rng)?;
-            self.tc = Some(net);
-        }
-        match self.s.kind {
-            Kind::PoRgl => {
-                let goals = uniform[..uniform.len().min(self.s.nodes * self.goal_dim)].to_vec();
-                let limit = self.s.eta_edge;
-                self.complete_graph(learner, &goals, |d| d <= limit);
-            }
-            Kind::Sorb => {
-                let goals = self.reservoir.clone();
-                let limit = self.s.max_edge;
-                self.complete_graph(learner, &goals, |d| d <= limit);
-            }
-            Kind::Sgm => {
-                let goals = self.reservoir.clone();
-                self.sparse_graph(learner, &goals);
-            }
-            Kind::Rgl | Kind::TcRgl => {}
-        }
-        Ok(())
+        self.variant.prepare(sh, learner, uniform)
     }
 
     /// Run `f` with the planner's distance.
@@ -345,84 +268,7 @@ impl Planner {
         learner: &mut dyn Learner,
         f: impl FnOnce(&mut ReachGraph, &mut dyn Distance, &Settings) -> R,
     ) -> R {
-        match &mut self.tc {
-            Some(net) => f(&mut self.graph, &mut TcDistance(net), &self.s),
-            None => {
-                let mut d = ValueDistance {
-                    learner,
-                    template: &self.template,
-                    goal_dims: &self.goal_dims,
-                    scale: self.scale,
-                };
-                f(&mut self.graph, &mut d, &self.s)
-            }
-        }
-    }
-
-    /// Distances between every ordered pair of `goals` (row-major n×n).
-    fn matrix(&mut self, learner: &mut dyn Learner, goals: &[f32]) -> Vec<f32> {
-        let gd = self.goal_dim;
-        let n = goals.len() / gd;
-        let mut out = vec![0f32; n * n];
-        // one row of pairs per call keeps memory at O(n)
-        let mut from = Vec::with_capacity(n * gd);
-        let mut to = Vec::with_capacity(n * gd);
-        for i in 0..n {
-            from.clear();
-            to.clear();
-            for j in 0..n {
-                from.extend_from_slice(&goals[i * gd..(i + 1) * gd]);
-                to.extend_from_slice(&goals[j * gd..(j + 1) * gd]);
-            }
-            self.with_distance(learner, |_, d, _| {
-                d.distances(&from, &to, n, &mut out[i * n..(i + 1) * n])
-            });
-        }
-        out
-    }
-
-    /// Nodes at `goals`, an edge i → j wherever `keep(d(i, j))`.
-    fn complete_graph(&mut self, learner: &mut dyn Learner, goals: &[f32], keep: impl Fn(f32) -> bool) {
-        let gd = self.goal_dim;
-        let n = goals.len() / gd;
-        let d = self.matrix(learner, goals);
-        let ids: Vec<NodeIndex> = (0..n)
-            .map(|i| self.graph.add_node(goals[i * gd..(i + 1) * gd].to_vec()))
-            .collect();
-        for i in 0..n {
-            for j in 0..n {
-                if i != j && keep(d[i * n + j]) {
-                    self.graph.link(ids[i], ids[j], f64::from(d[i * n + j]));
-                }
-            }
-        }
-    }
-
-    /// SGM's graph: candidates merged by two-way consistency, then edges up to `max_edge`.
-    fn sparse_graph(&mut self, learner: &mut dyn Learner, goals: &[f32]) {
-        let gd = self.goal_dim;
-        let n = goals.len() / gd;
-        let d = self.matrix(learner, goals);
-        let kept = two_way_consistent(&d, n, self.s.prune);
-        let ids: Vec<NodeIndex> = kept
-            .iter()
-            .map(|&i| self.graph.add_node(goals[i * gd..(i + 1) * gd].to_vec()))
-            .collect();
-        for (a, &i) in kept.iter().enumerate() {
-            for (b, &j) in kept.iter().enumerate() {
-                if i != j && d[i * n + j] <= self.s.max_edge {
-                    self.graph.link(ids[a], ids[b], f64::from(d[i * n + j]));
-                }
-            }
-        }
-    }
-
-    /// The distance threshold below which a goal is pursued directly.
-    fn direct_limit(&self) -> f32 {
-        match self.s.kind {
-            Kind::Sorb | Kind::Sgm => self.s.max_edge,
-            _ => self.s.eta_edge,
-        }
+        self.shared.with_distance(self.variant.distance(), learner, f)
     }
 
     /// Plan a task from P(s₀) = `start`. With a `goal`, the plan leads
@@ -448,7 +294,7 @@ impl Planner {
         };
         match goal {
             None => {
-                let grows = self.s.kind.grows();
+                let grows = self.variant.grows();
                 task.path = self.with_distance(learner, |g, d, s| {
                     // a node the agent stands on wins: V(s, s) is never trained, so
                     // d^π(g, g) can exceed the distance to a node behind a wall
@@ -474,7 +320,7 @@ impl Planner {
     /// avoiding what failed earlier in `task`; empty to go straight for the
     /// goal (it is near, or there is no path).
     fn route(&mut self, start: &[f32], goal: &[f32], task: &Task, learner: &mut dyn Learner) -> Vec<NodeIndex> {
-        let limit = self.direct_limit();
+        let limit = self.variant.direct_limit(&self.shared.s);
         let first_try = task.replans == 0;
         self.with_distance(learner, |g, d, s| {
             let mut direct = [0f32];
@@ -506,7 +352,7 @@ impl Planner {
         let Some(goal) = task.goal.clone() else {
             return false;
         };
-        if task.training || task.replans >= self.s.replans {
+        if task.training || task.replans >= self.shared.s.replans {
             return false;
         }
         if task.at >= task.path.len() {
@@ -545,14 +391,14 @@ impl Planner {
         }
         while task.at < task.path.len() {
             let v = task.path[task.at];
-            if euclid(achieved, &self.graph.node(v).goal) <= self.s.eta_reach {
+            if euclid(achieved, &self.shared.graph.node(v).goal) <= self.shared.s.eta_reach {
                 task.at += 1;
                 task.steps = 0;
                 continue;
             }
-            if task.steps >= self.s.reach_steps {
-                if task.training && task.at > 0 && self.s.kind.prunes() {
-                    self.graph.prune(task.path[task.at - 1], v);
+            if task.steps >= self.shared.s.reach_steps {
+                if task.training && task.at > 0 && self.variant.prunes() {
+                    self.shared.graph.prune(task.path[task.at - 1], v);
                     task.pruned += 1;
                 }
                 if self.replan(task, achieved, learner) {
@@ -562,12 +408,12 @@ impl Planner {
                 return None;
             }
             task.steps += 1;
-            goal.copy_from_slice(&self.graph.node(v).goal);
+            goal.copy_from_slice(&self.shared.graph.node(v).goal);
             return Some(Target::Reach);
         }
         if task.goal.is_some() {
             // The final goal: the env says when it is reached.
-            if task.steps >= self.s.reach_steps {
+            if task.steps >= self.shared.s.reach_steps {
                 if self.replan(task, achieved, learner) {
                     return self.next(task, achieved, goal, learner);
                 }
@@ -580,60 +426,26 @@ impl Planner {
         }
         // RGL: the exploration node is reached (or the plan was empty).
         let center = match task.path.last() {
-            Some(&v) => self.graph.node(v).goal.clone(),
+            Some(&v) => self.shared.graph.node(v).goal.clone(),
             None => achieved.to_vec(),
         };
-        let target = self.explore_goal(&center);
-        task.explore = Some(Explore {
-            center,
-            target,
-            taken: 0,
-            tried: 0,
-        });
+        task.explore = Some(Explore::around(center, &self.shared.s, &mut self.shared.rng));
         self.explore_step(task, achieved, goal)
     }
 
     fn explore_step(&mut self, task: &mut Task, achieved: &[f32], goal: &mut [f32]) -> Option<Target> {
-        let (reach, budget, chain) = (self.s.eta_reach, self.s.explore_steps, self.s.explore_chain);
-        let patience = self.s.explore_patience;
         let ex = task.explore.as_mut()?;
-        if ex.taken > 0 {
-            task.visited.extend_from_slice(achieved);
-        }
-        if ex.taken >= budget {
+        let target = ex.step(
+            achieved,
+            goal,
+            &mut task.visited,
+            &self.shared.s,
+            &mut self.shared.rng,
+        );
+        if target.is_none() {
             task.outcome = Outcome::Explored;
-            return None;
         }
-        if euclid(achieved, &ex.target) <= reach {
-            let center = if chain { achieved.to_vec() } else { ex.center.clone() };
-            ex.target = self.explore_goal(&center);
-            ex.tried = 0;
-        } else if patience > 0 && ex.tried >= patience {
-            // out of reach (behind or inside a wall): try another direction
-            ex.target = self.explore_goal(&ex.center.clone());
-            ex.tried = 0;
-        }
-        ex.taken += 1;
-        ex.tried += 1;
-        goal.copy_from_slice(&ex.target);
-        Some(Target::Explore)
-    }
-
-    /// A goal at distance `explore_range` from `center` in a uniformly random direction.
-    fn explore_goal(&mut self, center: &[f32]) -> Vec<f32> {
-        let mut dir: Vec<f32> = (0..center.len())
-            .map(|_| {
-                // Box–Muller: isotropic directions in any dimension
-                let u1: f32 = self.rng.random_range(f32::EPSILON..1.0);
-                let u2: f32 = self.rng.random();
-                (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
-            })
-            .collect();
-        let norm = dir.iter().map(|x| x * x).sum::<f32>().sqrt().max(1e-12);
-        for (d, c) in dir.iter_mut().zip(center) {
-            *d = c + *d / norm * self.s.explore_range;
-        }
-        dir
+        target
     }
 
     /// The task is over: RGL grows the graph from the explored states.
@@ -642,34 +454,16 @@ impl Planner {
             nodes_added: 0,
             edges_pruned: task.pruned,
         };
-        if task.training && self.s.kind.grows() && !task.visited.is_empty() {
+        if task.training && self.variant.grows() && !task.visited.is_empty() {
             let rule = GrowRule {
-                eta_node: self.s.eta_node,
-                eta_edge: self.s.eta_edge,
+                eta_node: self.shared.s.eta_node,
+                eta_edge: self.shared.s.eta_edge,
             };
-            let gd = self.goal_dim;
+            let gd = self.shared.goal_dim;
             change.nodes_added = self.with_distance(learner, |g, d, _| g.grow(&task.visited, gd, rule, d).len());
         }
         change
     }
-}
-
-/// SGM's node merging (Emmons et al. 2020): candidates in order, each kept
-/// unless some kept node is two-way consistent with it, i.e. both
-/// max_w |d(c, w) − d(v, w)| and max_w |d(w, c) − d(w, v)| over the kept
-/// nodes w are at most `tau`. `d` is the n×n distance matrix.
-pub fn two_way_consistent(d: &[f32], n: usize, tau: f32) -> Vec<usize> {
-    let mut kept: Vec<usize> = Vec::new();
-    for c in 0..n {
-        let redundant = kept.iter().any(|&v| {
-            kept.iter()
-                .all(|&w| (d[c * n + w] - d[v * n + w]).abs() <= tau && (d[w * n + c] - d[w * n + v]).abs() <= tau)
-        });
-        if !redundant {
-            kept.push(c);
-        }
-    }
-    kept
 }
 
 /// A planner rng stream of a job seed.
@@ -730,7 +524,7 @@ mod tests {
     }
 
     /// Settings where d = Euclidean distance (γ = 0 gives V_max − V_min = 1).
-    fn settings(kind: Kind) -> Settings {
+    fn settings(kind: PlannerKind) -> Settings {
         Settings {
             kind,
             eta_node: 1.0,
@@ -750,7 +544,7 @@ mod tests {
         }
     }
 
-    fn planner(kind: Kind, learner: &mut dyn Learner, uniform: &[f32]) -> Planner {
+    fn planner(kind: PlannerKind, learner: &mut dyn Learner, uniform: &[f32]) -> Planner {
         let mut p = Planner::new(settings(kind), 2, planner_rng(0));
         p.set_template(&[0.0, 0.0], &[0, 1]);
         p.prepare(learner, uniform).expect("prepare");
@@ -772,7 +566,7 @@ mod tests {
     fn a_wall_edge_is_pruned_after_one_failed_training_traversal_but_not_by_a_test() {
         let mut l = straight();
         // two nodes 5 apart, linked both ways; the goal lies beyond the second
-        let mut p = planner(Kind::PoRgl, &mut l, &[0.0, 0.0, 5.0, 0.0]);
+        let mut p = planner(PlannerKind::PoRgl, &mut l, &[0.0, 0.0, 5.0, 0.0]);
         let (a, b) = (NodeIndex::new(0), NodeIndex::new(1));
         assert_eq!(p.graph().cost(a, b), Some(5.0));
         // a test task from a: the agent is stuck behind a wall the value cannot see
@@ -797,7 +591,7 @@ mod tests {
     #[test]
     fn rgl_adds_the_start_explores_at_the_range_and_grows_nodes_with_in_edges() {
         let mut l = straight();
-        let mut p = planner(Kind::Rgl, &mut l, &[]);
+        let mut p = planner(PlannerKind::Rgl, &mut l, &[]);
         assert_eq!(p.graph().node_count(), 0);
         let mut task = p.begin(&[0.0, 0.0], None, true, &mut l);
         assert_eq!(p.graph().node_count(), 1, "a node at the first start");
@@ -835,7 +629,7 @@ mod tests {
     fn an_exploration_goal_out_of_reach_is_replaced_after_explore_patience_steps() {
         let mut l = straight();
         let mut targets = |patience: u32| {
-            let mut s = settings(Kind::Rgl);
+            let mut s = settings(PlannerKind::Rgl);
             s.explore_patience = patience;
             let mut p = Planner::new(s, 2, planner_rng(0));
             p.set_template(&[0.0, 0.0], &[0, 1]);
@@ -877,7 +671,7 @@ mod tests {
     fn a_failed_last_hop_in_a_test_replans_to_another_node() {
         let mut l = straight();
         // b is nearest the goal but (say) behind a wall; c is the other way round
-        let mut p = planner(Kind::PoRgl, &mut l, &[0.0, 0.0, 5.0, 0.0]);
+        let mut p = planner(PlannerKind::PoRgl, &mut l, &[0.0, 0.0, 5.0, 0.0]);
         let mut task = p.begin(&[0.0, 0.0], Some(&[9.0, 0.0]), false, &mut l);
         let mut goal = [0f32; 2];
         // a is reached at once: on to b
@@ -897,18 +691,6 @@ mod tests {
     }
 
     #[test]
-    fn two_way_consistency_merges_interchangeable_candidates_only() {
-        // 0 and 1 are interchangeable (same distances to everything); 2 is far from both
-        let d = [
-            0.0, 0.2, 5.0, //
-            0.2, 0.0, 5.1, //
-            5.0, 5.1, 0.0,
-        ];
-        assert_eq!(two_way_consistent(&d, 3, 0.5), vec![0, 2]);
-        assert_eq!(two_way_consistent(&d, 3, 0.05), vec![0, 1, 2]);
-    }
-
-    #[test]
     fn steps_planners_read_values_as_steps_and_link_up_to_max_edge() {
         let mut l = straight();
         let mut p = Planner::new(
@@ -916,7 +698,7 @@ mod tests {
                 gamma: 0.9,
                 max_edge: 3.0,
                 nodes: 3,
-                ..settings(Kind::Sorb)
+                ..settings(PlannerKind::Sorb)
             },
             2,
             planner_rng(0),

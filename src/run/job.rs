@@ -381,7 +381,7 @@ impl Trainer<'_> {
         to_f32(&self.obs, &mut self.obs32);
         to_f32(&self.goal, &mut self.goal32);
         to_f32(&self.achieved, &mut self.achieved32);
-        let grows = planner.kind().grows();
+        let grows = planner.grows();
         let goal = (!grows).then_some(&self.goal32[..]);
         let mut task = planner.begin(&self.achieved32, goal, true, self.learner.as_mut());
         self.plan = task.path().iter().map(|v| v.index()).collect();
@@ -439,11 +439,7 @@ impl Trainer<'_> {
             return Ok(());
         };
         let mut rng = stream(seed, 5);
-        let wanted = if planner.kind() == crate::plan::Kind::PoRgl {
-            planner.settings().nodes
-        } else {
-            0
-        };
+        let wanted = planner.uniform_goals();
         let mut uniform = Vec::with_capacity(wanted * self.goal.len());
         let mut g = vec![0.0; self.goal.len()];
         for _ in 0..wanted {

@@ -1,0 +1,71 @@
+//! SoRB (Eysenbach et al. 2019): the graph is built once, on `nodes` states
+//! drawn uniformly from everything the agent visited in pretraining, with
+//! an edge wherever the policy predicts at most `max_edge` steps (values
+//! read as steps); a training task reaches the env's goal, and the graph
+//! stays fixed.
+
+use rand::Rng as _;
+
+use super::distance::Scale;
+use super::planner::Settings;
+use super::variant::{Shared, Variant};
+use crate::learn::agent::{LearnError, Learner};
+
+/// A uniform sample of `nodes` of the P(s) recorded, by reservoir
+/// sampling on the planner's stream (SoRB's and SGM's candidate nodes).
+#[derive(Default)]
+pub(crate) struct Reservoir {
+    /// The sample, row-major.
+    pub goals: Vec<f32>,
+    seen: u64,
+}
+
+impl Reservoir {
+    pub fn record(&mut self, shared: &mut Shared, achieved: &[f32]) {
+        self.seen += 1;
+        let (cap, gd) = (shared.s.nodes, shared.goal_dim);
+        if self.goals.len() < cap * gd {
+            self.goals.extend_from_slice(achieved);
+        } else {
+            let k = shared.rng.random_range(0..self.seen) as usize;
+            if k < cap {
+                self.goals[k * gd..(k + 1) * gd].copy_from_slice(achieved);
+            }
+        }
+    }
+}
+
+/// Values as predicted steps under the policy's discount (SoRB, SGM).
+pub(crate) fn steps(s: &Settings) -> Scale {
+    Scale::Steps { gamma: s.gamma }
+}
+
+/// SoRB.
+#[derive(Default)]
+pub(crate) struct Sorb {
+    reservoir: Reservoir,
+}
+
+impl Variant for Sorb {
+    fn prunes(&self) -> bool {
+        false
+    }
+
+    fn scale(&self, s: &Settings) -> Scale {
+        steps(s)
+    }
+
+    fn direct_limit(&self, s: &Settings) -> f32 {
+        s.max_edge
+    }
+
+    fn record(&mut self, shared: &mut Shared, achieved: &[f32], _first: bool) {
+        self.reservoir.record(shared, achieved);
+    }
+
+    fn prepare(&mut self, shared: &mut Shared, learner: &mut dyn Learner, _uniform: &[f32]) -> Result<(), LearnError> {
+        let limit = shared.s.max_edge;
+        shared.complete_graph(learner, &self.reservoir.goals, |d| d <= limit);
+        Ok(())
+    }
+}

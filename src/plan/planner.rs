@@ -435,13 +435,7 @@ impl Planner {
 
     fn explore_step(&mut self, task: &mut Task, achieved: &[f32], goal: &mut [f32]) -> Option<Target> {
         let ex = task.explore.as_mut()?;
-        let target = ex.step(
-            achieved,
-            goal,
-            &mut task.visited,
-            &self.shared.s,
-            &mut self.shared.rng,
-        );
+        let target = ex.step(achieved, goal, &mut task.visited, &self.shared.s, &mut self.shared.rng);
         if target.is_none() {
             task.outcome = Outcome::Explored;
         }

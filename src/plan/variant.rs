@@ -60,7 +60,12 @@ pub(crate) trait Variant: Send {
 
     /// The policy is final: fit a distance of the variant's own and build
     /// the first graph. `uniform` holds `uniform_goals` goals, row-major.
-    fn prepare(&mut self, _shared: &mut Shared, _learner: &mut dyn Learner, _uniform: &[f32]) -> Result<(), LearnError> {
+    fn prepare(
+        &mut self,
+        _shared: &mut Shared,
+        _learner: &mut dyn Learner,
+        _uniform: &[f32],
+    ) -> Result<(), LearnError> {
         Ok(())
     }
 

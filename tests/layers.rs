@@ -232,6 +232,19 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ),
 ];
 
+/// The crate root's macros (`outln!`, `errln!`, `out!`), which any module
+/// may use.
+const ROOT_MACROS: &[&str] = &["outln", "errln", "out"];
+
+/// Backward imports that remain, each by file and module. A new one fails
+/// the test; removing one fails it too until its line here is struck, so
+/// the list only shrinks. The runtime still draws its own plots and route
+/// pictures: moving them into a results sink removes these two.
+const KNOWN_BACKWARD: &[&str] = &[
+    "src/run/job.rs: `run` uses `crate::render`",
+    "src/run/plots.rs: `run` uses `crate::render`",
+];
+
 /// The top-level module a file of `src/` belongs to (`None` for the crate
 /// roots).
 fn module_of(path: &Path) -> Option<String> {
@@ -309,7 +322,8 @@ fn backward_imports(files: &[(PathBuf, String)]) -> Vec<String> {
             .map(|(_, a)| *a)
             .unwrap_or_else(|| panic!("module `{module}` ({}) has no row in ALLOWED", path.display()));
         for used in crate_modules(&library_code(path, text)) {
-            if used != module && used != "self" && used != "super" && !allowed.contains(&used.as_str()) {
+            let root = ROOT_MACROS.contains(&used.as_str());
+            if used != module && used != "self" && used != "super" && !root && !allowed.contains(&used.as_str()) {
                 found.push(format!("{}: `{module}` uses `crate::{used}`", path.display()));
             }
         }
@@ -335,7 +349,16 @@ fn every_source_file() -> Vec<(PathBuf, String)> {
 #[test]
 fn dependencies_point_one_way() {
     let found = backward_imports(&every_source_file());
-    assert!(found.is_empty(), "backward imports:\n{}", found.join("\n"));
+    let new: Vec<&String> = found.iter().filter(|f| !KNOWN_BACKWARD.contains(&f.as_str())).collect();
+    assert!(new.is_empty(), "backward imports:\n{new:#?}");
+    let gone: Vec<&&str> = KNOWN_BACKWARD
+        .iter()
+        .filter(|k| !found.iter().any(|f| f == *k))
+        .collect();
+    assert!(
+        gone.is_empty(),
+        "no longer backward, strike from KNOWN_BACKWARD: {gone:#?}"
+    );
 }
 
 #[test]

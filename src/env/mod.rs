@@ -37,6 +37,9 @@ use crate::signature::Signature;
 use crate::spec::{self, BuildError, Params, Spec};
 use crate::world::{Frame, Worlds};
 
+/// How an env kind is built from its checked parameters.
+pub type EnvBuilder = fn(&Spec, Params<'_>, &mut Worlds) -> Result<Box<dyn GoalEnv + Send>, BuildError>;
+
 /// An env kind as the registry lists it: its signature, and how to build
 /// it from its checked parameters.
 pub struct EnvDescriptor {
@@ -46,7 +49,7 @@ pub struct EnvDescriptor {
     pub discrete: fn(Params<'_>) -> Option<bool>,
     /// How the kind's `fixed(x, y)` starts and goals are written.
     pub positions: Positions,
-    pub build: fn(&Spec, Params<'_>, &mut Worlds) -> Result<Box<dyn GoalEnv + Send>, BuildError>,
+    pub build: EnvBuilder,
     /// The maze the env moves in and the frame of its coordinates, for
     /// drawing (`None` for kinds that move in no maze).
     pub maze: fn(&Spec, Params<'_>) -> Option<(spec::Maze, Frame)>,

@@ -24,6 +24,9 @@ use crate::signature::Signature;
 use crate::spec::{fault, BuildError, Component, Params, Value};
 use agent::{Learner, Spaces};
 
+/// How a learner is built from its checked parameters.
+pub type LearnerBuilder = fn(Params<'_>, Spaces, f64, &mut crate::rng::Rng) -> Result<Box<dyn Learner>, BuildError>;
+
 /// A learner as the registry lists it: its signature, the actions it can
 /// take, and how to build it from its checked parameters.
 pub struct LearnerDescriptor {
@@ -33,7 +36,7 @@ pub struct LearnerDescriptor {
     pub discrete: Option<bool>,
     /// Build for an env with these spaces and goal threshold, drawing the
     /// initial weights from the rng.
-    pub build: fn(Params<'_>, Spaces, f64, &mut crate::rng::Rng) -> Result<Box<dyn Learner>, BuildError>,
+    pub build: LearnerBuilder,
 }
 
 /// Build learner `component` (of agent `item`) with the checks every

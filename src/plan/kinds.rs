@@ -1,7 +1,8 @@
 //! The planners as the registry lists them: each one's signature and how its
 //! parameters become the [`Planner`]'s [`Settings`].
 
-use super::planner::{planner_rng, Kind, Planner, Settings, TcSettings};
+use super::planner::{planner_rng, Planner, PlannerKind, Settings};
+use super::tc_rgl::TcSettings;
 use crate::learn::params::hidden;
 use crate::signature::params::{choice, component, int, p, positive, positive_int, unit_interval, v};
 use crate::signature::{Default as D, Family, Param, Signature};
@@ -10,7 +11,7 @@ use crate::spec::{BuildError, Component, Params, Value};
 /// A planner as the registry lists it.
 pub struct PlannerDescriptor {
     pub signature: fn() -> Signature,
-    pub kind: Kind,
+    pub kind: PlannerKind,
 }
 
 impl PlannerDescriptor {
@@ -41,7 +42,7 @@ pub static RGL: PlannerDescriptor = PlannerDescriptor {
             rgl_params(),
         )
     },
-    kind: Kind::Rgl,
+    kind: PlannerKind::Rgl,
 };
 
 pub static PO_RGL: PlannerDescriptor = PlannerDescriptor {
@@ -60,7 +61,7 @@ pub static PO_RGL: PlannerDescriptor = PlannerDescriptor {
             po,
         )
     },
-    kind: Kind::PoRgl,
+    kind: PlannerKind::PoRgl,
 };
 
 pub static TC_RGL: PlannerDescriptor = PlannerDescriptor {
@@ -95,7 +96,7 @@ pub static TC_RGL: PlannerDescriptor = PlannerDescriptor {
             tc,
         )
     },
-    kind: Kind::TcRgl,
+    kind: PlannerKind::TcRgl,
 };
 
 pub static SORB: PlannerDescriptor = PlannerDescriptor {
@@ -117,7 +118,7 @@ pub static SORB: PlannerDescriptor = PlannerDescriptor {
             ],
         )
     },
-    kind: Kind::Sorb,
+    kind: PlannerKind::Sorb,
 };
 
 pub static SGM: PlannerDescriptor = PlannerDescriptor {
@@ -145,7 +146,7 @@ pub static SGM: PlannerDescriptor = PlannerDescriptor {
             ],
         )
     },
-    kind: Kind::Sgm,
+    kind: PlannerKind::Sgm,
 };
 
 fn replans() -> Param {
@@ -179,7 +180,12 @@ fn rgl_params() -> Vec<Param> {
     ]
 }
 
-fn settings(kind: Kind, p: Params<'_>, policy: &Component, reach_threshold: f64) -> Result<Settings, BuildError> {
+fn settings(
+    kind: PlannerKind,
+    p: Params<'_>,
+    policy: &Component,
+    reach_threshold: f64,
+) -> Result<Settings, BuildError> {
     let component = p.c;
     let opt = |key: &str| component.params.contains_key(key);
     let float = |key: &str, default: f64| if opt(key) { p.float(key) } else { Ok(default) };
@@ -187,7 +193,7 @@ fn settings(kind: Kind, p: Params<'_>, policy: &Component, reach_threshold: f64)
         Some(Value::Float(g)) => *g as f32,
         _ => 0.99,
     };
-    let tc = if kind == Kind::TcRgl {
+    let tc = if kind == PlannerKind::TcRgl {
         Some(TcSettings {
             hidden: p.ints("hidden")?,
             lr: p.float("lr")?,

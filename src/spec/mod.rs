@@ -280,7 +280,7 @@ impl Rewards {
     pub fn sparse() -> Rewards {
         Rewards {
             doc: None,
-            each_step: vec![Formula::Number(-1.0)],
+            each_step: vec![Formula::Neg(Box::new(Formula::Number(1.0)))],
             rules: vec![RewardRule {
                 event: EventSpec {
                     name: "reach".into(),

@@ -33,6 +33,12 @@ impl std::fmt::Display for BuildError {
 
 impl std::error::Error for BuildError {}
 
+impl From<BuildError> for crate::diag::Diagnostic {
+    fn from(e: BuildError) -> Self {
+        crate::diag::Diagnostic::error(crate::diag::codes::BUILD, e.0)
+    }
+}
+
 fn fault(item: &str, what: impl std::fmt::Display) -> BuildError {
     BuildError(format!("spec item `{item}`: {what}"))
 }

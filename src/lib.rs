@@ -1,6 +1,11 @@
 //! reach: a declarative experiment language for goal-based RL navigation.
 //!
 //! See `ARCHITECTURE.md` for the layers and their invariants.
+//!
+//! No `unwrap` or `expect` on anything a user controls: faults are
+//! [`diag::Diagnostic`]s (or errors that become one). The few invariants
+//! that may panic carry a named `#[allow]` with the reason.
+#![deny(clippy::unwrap_used, clippy::expect_used)]
 
 /// `println!` that never panics: when stdout is closed (`reach run … | head`)
 /// the line is dropped. What it reports is already on disk; a run must not

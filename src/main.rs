@@ -1,6 +1,9 @@
 //! The `reach` command line.
 //!
 //! Exit codes: 0 success, 1 the script has errors, 2 usage or I/O errors.
+//! Every error is a [`Diagnostic`], printed through `reach::diag` in the
+//! `--message-format` asked for.
+#![deny(clippy::unwrap_used, clippy::expect_used)]
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -9,10 +12,11 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use reach::check::{self, Checked, DiskLoader};
-use reach::diag::{render_human, render_json, ColorMode};
+use reach::diag::{codes, render as show, ColorMode, Diagnostic, Format as Shown};
 use reach::registry::{describe_signature, Family, Registry};
 use reach::render::{Format, RenderError};
 use reach::run::RunOptions;
+use reach::span::SourceMap;
 
 #[derive(Parser)]
 #[command(
@@ -171,41 +175,99 @@ enum Emit {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage_error(&e),
+    };
     match run(&cli) {
         Ok(code) => code,
-        // `reach compile x | head`: a closed pipe is the reader's choice, not an error.
-        Err(e)
-            if e.downcast_ref::<std::io::Error>()
-                .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe) =>
-        {
-            ExitCode::SUCCESS
-        }
         Err(e) => {
-            reach::errln!("error: {e:#}");
+            emit(&cli, &[e]);
             ExitCode::from(2)
         }
     }
 }
 
-fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
+/// Bad arguments: clap's own text (usage and all), or under
+/// `--message-format json` one diagnostic whose notes hold the usage.
+fn usage_error(e: &clap::Error) -> ExitCode {
+    let args: Vec<String> = std::env::args().collect();
+    let json = args
+        .windows(2)
+        .any(|w| w[0] == "--message-format" && w[1] == "json")
+        || args.iter().any(|a| a == "--message-format=json");
+    if !json || !e.use_stderr() {
+        e.exit()
+    }
+    let text = e.render().to_string();
+    let mut lines = text.trim().lines();
+    let message = lines.next().unwrap_or_default();
+    let rest = lines.collect::<Vec<_>>().join("\n");
+    let mut fault = Diagnostic::error(codes::BAD_ARGUMENT, message.strip_prefix("error: ").unwrap_or(message));
+    if !rest.trim().is_empty() {
+        fault = fault.note(rest.trim());
+    }
+    let text = show(&SourceMap::default(), &[fault], Shown::Json);
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
+    ExitCode::from(2)
+}
+
+/// What stops a command: one diagnostic (exit code 2).
+type Outcome = Result<ExitCode, Diagnostic>;
+
+/// Print span-less diagnostics to stderr in the chosen format.
+fn emit(cli: &Cli, diagnostics: &[Diagnostic]) {
+    let text = show(&SourceMap::default(), diagnostics, format(cli));
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
+}
+
+/// `--message-format` and `--color`, for stderr.
+fn format(cli: &Cli) -> Shown {
+    match cli.message_format {
+        MessageFormat::Json => Shown::Json,
+        MessageFormat::Human => Shown::Human(match cli.color {
+            Color::Always => ColorMode::Always,
+            Color::Never => ColorMode::Never,
+            Color::Auto if std::io::stderr().is_terminal() => ColorMode::Always,
+            Color::Auto => ColorMode::Never,
+        }),
+    }
+}
+
+/// Write to stdout. `reach compile x | head`: a closed pipe is the reader's
+/// choice, not an error.
+fn print(bytes: &[u8]) -> Result<(), Diagnostic> {
+    match std::io::stdout().lock().write_all(bytes) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(Diagnostic::error(codes::CANNOT_WRITE, format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// A script that cannot be read.
+fn unreadable(e: check::ReadError) -> Diagnostic {
+    Diagnostic::error(codes::CANNOT_READ, e.to_string())
+}
+
+fn run(cli: &Cli) -> Outcome {
     match &cli.command {
         Command::Check { files } => {
             // Every file is checked; the exit code is the worst outcome.
-            let (mut failed, mut unreadable) = (false, false);
+            let (mut failed, mut unreadable_file) = (false, false);
             for file in files {
                 match check::check_path(file, &DiskLoader) {
                     Ok(checked) => {
-                        report(cli, &checked)?;
+                        report(cli, &checked);
                         failed |= checked.spec.is_none();
                     }
                     Err(e) => {
-                        reach::errln!("error: {e}");
-                        unreadable = true;
+                        emit(cli, &[unreadable(e)]);
+                        unreadable_file = true;
                     }
                 }
             }
-            Ok(if unreadable {
+            Ok(if unreadable_file {
                 ExitCode::from(2)
             } else if failed {
                 ExitCode::from(1)
@@ -214,17 +276,17 @@ fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
             })
         }
         Command::Compile { file, emit } => {
-            let checked = check::check_path(file, &DiskLoader)?;
-            report(cli, &checked)?;
+            let checked = check::check_path(file, &DiskLoader).map_err(unreadable)?;
+            report(cli, &checked);
             let Some(spec) = &checked.spec else {
                 return Ok(ExitCode::from(1));
             };
             let text = match emit {
-                Emit::Ron => spec.to_ron()?,
-                Emit::Json => spec.to_json()?,
-            };
-            let mut out = std::io::stdout().lock();
-            writeln!(out, "{text}")?;
+                Emit::Ron => spec.to_ron().map_err(|e| e.to_string()),
+                Emit::Json => spec.to_json().map_err(|e| e.to_string()),
+            }
+            .map_err(|e| Diagnostic::error(codes::INTERNAL, format!("cannot serialise the spec: {e}")))?;
+            print(format!("{text}\n").as_bytes())?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Run {
@@ -263,7 +325,10 @@ fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
         } => {
             let timeout = match timeout {
                 Some(t) if !(t.is_finite() && *t > 0.0) => {
-                    anyhow::bail!("--timeout must be a positive number of seconds")
+                    return Err(Diagnostic::error(
+                        codes::BAD_ARGUMENT,
+                        "--timeout must be a positive number of seconds",
+                    ));
                 }
                 t => t.map(std::time::Duration::from_secs_f64),
             };
@@ -273,18 +338,20 @@ fn run(cli: &Cli) -> anyhow::Result<ExitCode> {
                 count: *count,
                 timeout,
             };
-            match format {
-                WatchFormat::Jsonl => reach::live::watch::jsonl(&options, &mut std::io::stdout().lock())?,
+            let watched = match format {
+                WatchFormat::Jsonl => reach::live::watch::jsonl(&options, &mut std::io::stdout().lock()),
                 WatchFormat::Tui => {
                     if !std::io::stdout().is_terminal() {
-                        anyhow::bail!("the dashboard needs a terminal; use --format jsonl to print the messages");
+                        return Err(Diagnostic::error(codes::TERMINAL, "the dashboard needs a terminal")
+                            .help("use --format jsonl to print the messages"));
                     }
-                    reach::live::watch::tui(&options)?
+                    reach::live::watch::tui(&options)
                 }
-            }
+            };
+            watched.map_err(|e| Diagnostic::error(codes::LIVE, format!("{e:#}")))?;
             Ok(ExitCode::SUCCESS)
         }
-        Command::Help { name } => help(name.as_deref()),
+        Command::Help { name } => help(cli, name.as_deref()),
         Command::Render {
             file,
             item,
@@ -321,7 +388,7 @@ struct RunArgs {
     zenoh: reach::live::ZenohOptions,
 }
 
-fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) -> anyhow::Result<ExitCode> {
+fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) -> Outcome {
     let RunArgs {
         seeds,
         plots,
@@ -333,28 +400,33 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         zenoh,
     } = args;
     if let Some(key) = &publish {
-        reach::live::check_prefix(key).map_err(|e| anyhow::anyhow!("--publish: {e}"))?;
+        reach::live::check_prefix(key)
+            .map_err(|e| Diagnostic::error(codes::BAD_ARGUMENT, format!("--publish: {e}")))?;
     }
     // a bad zenoh configuration is an error now, not after the first experiment
-    reach::live::config(&zenoh)?;
+    reach::live::config(&zenoh).map_err(|e| Diagnostic::error(codes::LIVE, e.to_string()))?;
     let from_ron;
     let checked;
     let spec = if file.extension().is_some_and(|e| e == "ron") {
         // a run's spec.ron: the exact spec, already checked when it was written
-        let text = std::fs::read_to_string(file).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", file.display()))?;
+        let text = std::fs::read_to_string(file)
+            .map_err(|e| Diagnostic::error(codes::CANNOT_READ, format!("cannot read {}: {e}", file.display())))?;
         from_ron = reach::spec::Spec::from_ron(&text).map_err(|e| {
-            anyhow::anyhow!(
-                "{}:{}:{}: not a reach spec: {}",
-                file.display(),
-                e.position.line,
-                e.position.col,
-                e.code
+            Diagnostic::error(
+                codes::NOT_A_SPEC,
+                format!(
+                    "{}:{}:{}: not a reach spec: {}",
+                    file.display(),
+                    e.position.line,
+                    e.position.col,
+                    e.code
+                ),
             )
         })?;
         &from_ron
     } else {
-        checked = check::check_path(file, &DiskLoader)?;
-        report(cli, &checked)?;
+        checked = check::check_path(file, &DiskLoader).map_err(unreadable)?;
+        report(cli, &checked);
         match &checked.spec {
             Some(spec) => spec,
             None => return Ok(ExitCode::from(1)),
@@ -365,22 +437,29 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         Some(name) => {
             let Some(id) = root.iter().find(|id| id.as_str() == name) else {
                 let known: Vec<&str> = root.iter().map(|s| s.as_str()).collect();
-                anyhow::bail!(
-                    "`{}` has no experiment `{name}`; it has: {}",
-                    file.display(),
-                    if known.is_empty() {
-                        "none".to_string()
-                    } else {
-                        known.join(", ")
-                    }
-                );
+                return Err(Diagnostic::error(
+                    codes::UNKNOWN_EXPERIMENT,
+                    format!(
+                        "`{}` has no experiment `{name}`; it has: {}",
+                        file.display(),
+                        if known.is_empty() {
+                            "none".to_string()
+                        } else {
+                            known.join(", ")
+                        }
+                    ),
+                )
+                .maybe_help(reach::diag::did_you_mean(name, known.iter().copied())));
             };
             vec![(*id).clone()]
         }
         None => root.iter().map(|s| s.to_string()).collect(),
     };
     if chosen.is_empty() {
-        anyhow::bail!("`{}` defines no experiment to run", file.display());
+        return Err(Diagnostic::error(
+            codes::NO_EXPERIMENT,
+            format!("`{}` defines no experiment to run", file.display()),
+        ));
     }
     let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut failed = false;
@@ -413,7 +492,8 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
                     }
                     // the results matter more than the live view
                     Err(e) => {
-                        reach::errln!("warning: experiment `{id}`: not publishing: {e}");
+                        let warning = Diagnostic::warning(codes::LIVE, format!("experiment `{id}`: not publishing: {e}"));
+                        emit(cli, &[warning]);
                         None
                     }
                 }
@@ -427,10 +507,13 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         if let Some(p) = publisher {
             p.finish();
         }
-        let report = report?;
-        for e in &report.errors {
-            reach::errln!("error: experiment `{id}`: {e}");
-        }
+        let report = report.map_err(|e| Diagnostic::from(e).context(format_args!("experiment `{id}`")))?;
+        let faults: Vec<Diagnostic> = report
+            .errors
+            .iter()
+            .map(|e| e.clone().context(format_args!("experiment `{id}`")))
+            .collect();
+        emit(cli, &faults);
         failed |= !report.errors.is_empty();
         let steps: u64 = report.jobs.iter().map(|j| j.steps).sum();
         let secs = started.elapsed().as_secs_f64();
@@ -470,14 +553,14 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
     Ok(if failed { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }
 
-fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool) -> anyhow::Result<ExitCode> {
+fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool) -> Outcome {
     if let Some(path) = output {
         if Format::from_path(path).is_none() {
-            anyhow::bail!(RenderError::UnknownFormat(path.to_path_buf()));
+            return Err(RenderError::UnknownFormat(path.to_path_buf()).into());
         }
     }
-    let checked = check::check_path(file, &DiskLoader)?;
-    report(cli, &checked)?;
+    let checked = check::check_path(file, &DiskLoader).map_err(unreadable)?;
+    report(cli, &checked);
     if checked.spec.is_none() {
         return Ok(ExitCode::from(1));
     }
@@ -487,45 +570,36 @@ fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool
         _ => {
             let maze = found
                 .as_text()
-                .map_err(|e| anyhow::anyhow!("{e}; use `-o FILE.png` or `-o FILE.svg`"))?;
+                .map_err(|e| Diagnostic::error(codes::NOTHING_TO_DRAW, e).help("use `-o FILE.png` or `-o FILE.svg`"))?;
             let text = reach::render::ascii(maze);
-            for note in &text.notes {
-                reach::errln!("warning: {note}");
-            }
-            std::io::stdout().lock().write_all(text.text.as_bytes())?;
+            let notes: Vec<Diagnostic> = text
+                .notes
+                .iter()
+                .map(|note| Diagnostic::warning(codes::NOT_SHOWN, note.clone()))
+                .collect();
+            emit(cli, &notes);
+            print(text.text.as_bytes())?;
         }
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// Print diagnostics to stderr in the chosen format.
-fn report(cli: &Cli, checked: &Checked) -> anyhow::Result<()> {
+/// Print a script's diagnostics to stderr in the chosen format.
+fn report(cli: &Cli, checked: &Checked) {
     if checked.diagnostics.is_empty() {
-        return Ok(());
+        return;
     }
-    let text = match cli.message_format {
-        MessageFormat::Json => render_json(&checked.sources, &checked.diagnostics),
-        MessageFormat::Human => {
-            let color = match cli.color {
-                Color::Always => ColorMode::Always,
-                Color::Never => ColorMode::Never,
-                Color::Auto if std::io::stderr().is_terminal() => ColorMode::Always,
-                Color::Auto => ColorMode::Never,
-            };
-            let mut text = render_human(&checked.sources, &checked.diagnostics, color);
-            let errors = checked.error_count();
-            if errors > 0 {
-                let s = if errors == 1 { "" } else { "s" };
-                text.push_str(&format!("error: could not check the script: {errors} error{s}\n"));
-            }
-            text
-        }
-    };
-    std::io::stderr().lock().write_all(text.as_bytes())?;
-    Ok(())
+    let format = format(cli);
+    let mut text = show(&checked.sources, &checked.diagnostics, format);
+    let errors = checked.error_count();
+    if errors > 0 && format != Shown::Json {
+        let s = if errors == 1 { "" } else { "s" };
+        text.push_str(&format!("error: could not check the script: {errors} error{s}\n"));
+    }
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }
 
-fn help(name: Option<&str>) -> anyhow::Result<ExitCode> {
+fn help(cli: &Cli, name: Option<&str>) -> Outcome {
     let registry = Registry::get();
     let mut out = String::new();
     match name {
@@ -550,10 +624,10 @@ fn help(name: Option<&str>) -> anyhow::Result<ExitCode> {
             let found: Vec<_> = registry.components.iter().filter(|c| c.name == name).collect();
             if found.is_empty() {
                 let names = registry.components.iter().map(|c| c.name);
-                let hint = reach::diag::did_you_mean(name, names)
-                    .map(|h| format!("; {h}"))
-                    .unwrap_or_default();
-                reach::errln!("error: no component named `{name}`{hint}\n  `reach help` lists them all");
+                let unknown = Diagnostic::error(codes::UNKNOWN_COMPONENT, format!("no component named `{name}`"))
+                    .maybe_help(reach::diag::did_you_mean(name, names))
+                    .note("`reach help` lists them all");
+                emit(cli, &[unknown]);
                 return Ok(ExitCode::from(2));
             }
             for sig in found {
@@ -561,7 +635,7 @@ fn help(name: Option<&str>) -> anyhow::Result<ExitCode> {
             }
         }
     }
-    std::io::stdout().lock().write_all(out.as_bytes())?;
+    print(out.as_bytes())?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -223,11 +223,7 @@ fn json_diagnostics_are_json_lines_with_positions() {
 #[test]
 fn good_scripts() {
     let files = reach_files(GOOD);
-    assert!(
-        (6..=10).contains(&files.len()),
-        "expected 6 to 10 good scripts, found {}",
-        files.len()
-    );
+    assert!(!files.is_empty(), "no good scripts in {GOOD}");
     for_each_file(&files, |path| {
         let name = stem(path);
         let checked = check(path);

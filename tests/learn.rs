@@ -291,6 +291,8 @@ experiment blowup {
     let report = run::run(&spec, "blowup", &o).expect("the run itself completes");
     assert_eq!(report.errors.len(), 1, "{:?}", report.errors);
     let e = &report.errors[0];
+    assert_eq!(e.code, "E1003", "a job's fault: {e:?}");
+    let e = &e.message;
     assert!(
         e.contains("learner `dqn`") && e.contains("TD loss") && e.contains("at update"),
         "{e}"

@@ -218,7 +218,8 @@ fn unknown_items_exit_2_with_a_suggestion() {
     assert_eq!(out.status.code(), Some(2));
     let err = stderr(&out);
     assert!(
-        err.starts_with("error: no maze or env named `two_room`; did you mean `two_rooms`?"),
+        err.starts_with("error[E0810]: no maze or env named `two_room`\n")
+            && err.contains("= help: did you mean `two_rooms`?"),
         "{err}"
     );
     assert!(
@@ -247,7 +248,7 @@ fn bad_output_paths_exit_2_and_write_nothing() {
     assert_eq!(out.status.code(), Some(2));
     let err = stderr(&out);
     assert!(
-        err.starts_with(&format!("error: cannot write `{}`", missing.display())),
+        err.starts_with(&format!("error[E0802]: cannot write `{}`", missing.display())),
         "{err}"
     );
     assert!(!missing.exists());

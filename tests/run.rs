@@ -369,7 +369,7 @@ fn a_cancelled_run_stops_every_job_and_keeps_its_rows() {
     }
     assert_eq!(report.errors.len(), 4, "{:?}", report.errors);
     assert!(
-        report.errors[0].contains("cancelled after 0 steps"),
+        report.errors[0].code == "E1004" && report.errors[0].message.contains("cancelled after 0 steps"),
         "{:?}",
         report.errors
     );

@@ -2,11 +2,15 @@
 //!
 //! Every phase reports problems as [`Diagnostic`]s carrying a code, a message,
 //! labelled spans and an optional help line. They are rendered in exactly one
-//! place, [`render`]; nothing else formats user-facing errors.
+//! place, [`render`]; nothing else formats user-facing errors. Faults
+//! without a place in a script (a file that cannot be read, a job whose
+//! checkpoint does not fit) are diagnostics too, without labels; their codes
+//! are named in [`codes`].
 
+pub mod codes;
 mod render;
 
-pub use render::{render_human, render_json, ColorMode};
+pub use render::{render, render_human, render_json, ColorMode, Format};
 
 use crate::span::Span;
 
@@ -112,7 +116,23 @@ impl Diagnostic {
             .or(self.labels.first())
             .map(|l| l.span)
     }
+
+    /// The same diagnostic with `context` before its message
+    /// (`experiment `x`: ` before a job's fault).
+    pub fn context(mut self, context: impl std::fmt::Display) -> Diagnostic {
+        self.message = format!("{context}: {}", self.message);
+        self
+    }
 }
+
+/// The message alone, for callers that fold a diagnostic into text of their own.
+impl std::fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Diagnostic {}
 
 /// "did you mean `x`?" for a misspelt name, from the candidates given.
 pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<String> {

@@ -26,6 +26,21 @@ pub enum ColorMode {
     Always,
 }
 
+/// How diagnostics are printed: `--message-format` and `--color`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Human(ColorMode),
+    Json,
+}
+
+/// Render diagnostics in `format`: rustc-style or JSON lines.
+pub fn render(sources: &SourceMap, diagnostics: &[Diagnostic], format: Format) -> String {
+    match format {
+        Format::Human(color) => render_human(sources, diagnostics, color),
+        Format::Json => render_json(sources, diagnostics),
+    }
+}
+
 /// Render diagnostics rustc-style, one after another.
 pub fn render_human(sources: &SourceMap, diagnostics: &[Diagnostic], color: ColorMode) -> String {
     let mut buffer = match color {

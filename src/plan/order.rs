@@ -37,11 +37,12 @@ pub struct Costs {
 }
 
 impl Costs {
-    /// Costs of `n` nodes from a row-major `d`. Panics if `d.len() != n * n`
-    /// (a caller bug).
-    pub fn new(n: usize, d: Vec<f64>) -> Costs {
-        assert_eq!(d.len(), n * n, "a cost matrix of {n} nodes needs {} entries", n * n);
-        Costs { n, d }
+    /// Costs of `n` nodes from a row-major `d`, which must hold `n * n` entries.
+    pub fn new(n: usize, d: Vec<f64>) -> Result<Costs, OrderError> {
+        if d.len() != n * n {
+            return Err(OrderError::Size { nodes: n, entries: d.len() });
+        }
+        Ok(Costs { n, d })
     }
 
     /// Costs of `n` nodes with `cost(i, j) = f(i, j)`.
@@ -111,6 +112,8 @@ pub enum OrderError {
         /// `MAX_EXACT`.
         max: usize,
     },
+    /// A cost matrix whose entries are not `nodes * nodes`.
+    Size { nodes: usize, entries: usize },
 }
 
 impl fmt::Display for OrderError {
@@ -120,6 +123,11 @@ impl fmt::Display for OrderError {
                 f,
                 "the exact orderer handles at most {max} targets, got {targets} \
                  (its time grows as 2^targets); use `aco` or `nearest_neighbour` for more"
+            ),
+            OrderError::Size { nodes, entries } => write!(
+                f,
+                "a cost matrix of {nodes} nodes needs {} entries, got {entries}",
+                nodes * nodes
             ),
         }
     }
@@ -326,6 +334,10 @@ fn nearest(local: &Local) -> Vec<usize> {
                 best = Some((j, l));
             }
         }
+        #[allow(
+            clippy::expect_used,
+            reason = "invariant: the loop runs m - 1 times over m - 1 targets, so one is unvisited"
+        )]
         let (j, _) = best.expect("an unvisited target remains while the path is short");
         visited[j] = true;
         path.push(j);
@@ -664,6 +676,10 @@ fn aco(local: &Local, p: &AcoParams, rng: &mut Rng) -> Vec<usize> {
 /// all vanish among the unvisited, by the log weights `lw` renormalised
 /// over the unvisited; failing that uniformly over the unvisited with a
 /// finite cost, or over all the unvisited.
+#[allow(
+    clippy::expect_used,
+    reason = "invariant: `pick` is drawn below the count of the options it indexes"
+)]
 fn choose(w: &[f64], lw: &[f64], c: &[f64], visited: &[bool], rng: &mut Rng) -> usize {
     let open = || (1..w.len()).filter(|&j| !visited[j]);
     let total: f64 = open().map(|j| w[j]).sum();
@@ -691,6 +707,10 @@ fn choose(w: &[f64], lw: &[f64], c: &[f64], visited: &[bool], rng: &mut Rng) -> 
 }
 
 /// A draw ∝ weight; `total` is the sum of the weights (> 0).
+#[allow(
+    clippy::expect_used,
+    reason = "invariant: callers pass a positive total, so some weight is positive"
+)]
 fn roulette(options: impl Iterator<Item = (usize, f64)>, total: f64, rng: &mut Rng) -> usize {
     let r = rng.random::<f64>() * total;
     let mut acc = 0.0;
@@ -828,18 +848,19 @@ mod tests {
 
     #[test]
     fn tour_cost_sums_consecutive_legs_from_the_start() {
-        let costs = Costs::new(3, vec![0.0, 1.0, 5.0, 2.0, 0.0, 3.0, 7.0, 4.0, 0.0]);
+        let costs = Costs::new(3, vec![0.0, 1.0, 5.0, 2.0, 0.0, 3.0, 7.0, 4.0, 0.0]).unwrap();
         assert_eq!(tour_cost(&costs, 0, &[1, 2]), 1.0 + 3.0);
         assert_eq!(tour_cost(&costs, 0, &[2, 1]), 5.0 + 4.0);
         assert_eq!(tour_cost(&costs, 2, &[]), 0.0);
-        let blocked = Costs::new(2, vec![0.0, f64::INFINITY, 1.0, 0.0]);
+        let blocked = Costs::new(2, vec![0.0, f64::INFINITY, 1.0, 0.0]).unwrap();
         assert_eq!(tour_cost(&blocked, 0, &[1]), f64::INFINITY);
     }
 
     #[test]
-    #[should_panic(expected = "needs 9 entries")]
-    fn costs_of_the_wrong_size_are_a_caller_bug() {
-        Costs::new(3, vec![0.0; 8]);
+    fn costs_of_the_wrong_size_are_refused() {
+        let e = Costs::new(3, vec![0.0; 8]).expect_err("8 entries for 3 nodes");
+        assert_eq!(e, OrderError::Size { nodes: 3, entries: 8 });
+        assert!(e.to_string().contains("needs 9 entries, got 8"), "{e}");
     }
 
     #[test]
@@ -950,7 +971,7 @@ mod tests {
         assert_eq!(got, vec![2, 3, 1, 4]);
         assert_eq!(tour_cost(&costs, 0, &got), 1.0 + 2.0 + 2.0 + 7.0);
         // asymmetric: the row of the current node decides
-        let costs = Costs::new(3, vec![0.0, 2.0, 1.0, 9.0, 0.0, 9.0, 9.0, 1.0, 0.0]);
+        let costs = Costs::new(3, vec![0.0, 2.0, 1.0, 9.0, 0.0, 9.0, 9.0, 1.0, 0.0]).unwrap();
         assert_eq!(
             order(&nn, &costs, 0, &[1, 2], &mut rng(0)).expect("never fails"),
             vec![2, 1]
@@ -1243,7 +1264,7 @@ mod tests {
             picks in prop::collection::vec(0usize..8, 0..12),
             seed in any::<u64>(),
         ) {
-            let costs = Costs::new(n, raw[..n * n].to_vec());
+            let costs = Costs::new(n, raw[..n * n].to_vec()).unwrap();
             let start = start % n;
             let targets: Vec<usize> = picks.iter().map(|&t| t % n).collect();
             for o in all_orderers() {

@@ -110,42 +110,67 @@ pub struct Known {
     pub stdlib: Vec<String>,
 }
 
+impl Known {
+    /// One line per kind of name: `mazes in the script: …`.
+    fn lines(&self) -> Vec<String> {
+        let Known {
+            mazes,
+            roads,
+            envs,
+            stdlib,
+        } = self;
+        let list = |names: &[String]| {
+            if names.is_empty() {
+                "none".to_string()
+            } else {
+                one_of(names)
+            }
+        };
+        let mut lines = vec![format!("mazes in the script: {}", list(mazes))];
+        if !roads.is_empty() {
+            lines.push(format!("roads in the script: {}", list(roads)));
+        }
+        lines.push(format!("envs in the script: {}", list(envs)));
+        if !stdlib.is_empty() {
+            let names: Vec<&str> = stdlib
+                .iter()
+                .map(|id| id.strip_prefix("std::mazes::").unwrap_or(id))
+                .collect();
+            lines.push(format!("stdlib mazes: std::mazes::{{{}}}", names.join(", ")));
+        }
+        lines
+    }
+}
+
 impl std::fmt::Display for FindError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             FindError::Unknown { item, hint, known } => {
-                let Known {
-                    mazes,
-                    roads,
-                    envs,
-                    stdlib,
-                } = known.as_ref();
                 write!(f, "no maze or env named `{item}`")?;
                 if let Some(hint) = hint {
                     write!(f, "; {hint}")?;
                 }
-                let list = |names: &[String]| {
-                    if names.is_empty() {
-                        "none".to_string()
-                    } else {
-                        one_of(names)
-                    }
-                };
-                write!(f, "\n  mazes in the script: {}", list(mazes))?;
-                if !roads.is_empty() {
-                    write!(f, "\n  roads in the script: {}", list(roads))?;
-                }
-                write!(f, "\n  envs in the script: {}", list(envs))?;
-                if !stdlib.is_empty() {
-                    let names: Vec<&str> = stdlib
-                        .iter()
-                        .map(|id| id.strip_prefix("std::mazes::").unwrap_or(id))
-                        .collect();
-                    write!(f, "\n  stdlib mazes: std::mazes::{{{}}}", names.join(", "))?;
+                for line in known.lines() {
+                    write!(f, "\n  {line}")?;
                 }
                 Ok(())
             }
             FindError::NotAMaze { item, reason } => write!(f, "cannot draw `{item}`: {reason}"),
+        }
+    }
+}
+
+/// The suggestion as help, the names that could have been given as notes.
+impl From<FindError> for crate::diag::Diagnostic {
+    fn from(e: FindError) -> Self {
+        use crate::diag::{codes, Diagnostic};
+        match &e {
+            FindError::Unknown { item, hint, known } => known.lines().into_iter().fold(
+                Diagnostic::error(codes::UNKNOWN_ITEM, format!("no maze or env named `{item}`"))
+                    .maybe_help(hint.clone()),
+                Diagnostic::note,
+            ),
+            FindError::NotAMaze { .. } => Diagnostic::error(codes::NOTHING_TO_DRAW, e.to_string()),
         }
     }
 }

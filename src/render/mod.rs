@@ -183,6 +183,18 @@ impl std::fmt::Display for RenderError {
 
 impl std::error::Error for RenderError {}
 
+impl From<RenderError> for crate::diag::Diagnostic {
+    fn from(e: RenderError) -> Self {
+        use crate::diag::{codes, Diagnostic};
+        let code = match &e {
+            RenderError::UnknownFormat(_) => codes::PICTURE_FORMAT,
+            RenderError::Write { .. } => codes::CANNOT_WRITE,
+            _ => codes::DRAWING,
+        };
+        Diagnostic::error(code, e.to_string())
+    }
+}
+
 // ------------------------------------------------------------ colours
 
 /// Free tiles and the background.

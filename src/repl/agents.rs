@@ -12,6 +12,7 @@ use super::commands::{output_flag, point, usage};
 use super::draw::{self, Mark};
 use super::{counted, Reply, Session};
 use crate::build::{self, Worlds};
+use crate::diag::{codes, Diagnostic};
 use crate::learn::checkpoint;
 use crate::run::{self, Event, JobId, RunOptions, Sink, Trained};
 use crate::spec::{self, Spec};
@@ -109,14 +110,20 @@ impl Session {
             return usage(":train");
         }
         let Some(n) = whole(amount).filter(|n| *n > 0) else {
-            return Reply::error(format!(
-                "error: `{amount}` is not a positive whole number of steps or episodes"
+            return Reply::fault(Diagnostic::error(
+                codes::USAGE,
+                format!("`{amount}` is not a positive whole number of steps or episodes"),
             ));
         };
         let episodes = match unit.as_str() {
             "steps" | "step" => false,
             "episodes" | "episode" => true,
-            other => return Reply::error(format!("error: `{other}`: train `for N steps` or `for N episodes`")),
+            other => {
+                return Reply::fault(
+                    Diagnostic::error(codes::USAGE, format!("`{other}` is not a unit of training"))
+                        .help("train `for N steps` or `for N episodes`"),
+                )
+            }
         };
         let (mut seed, mut rewards_name) = (0u64, None);
         let mut k = 0;
@@ -124,7 +131,11 @@ impl Session {
             match (rest[k].as_str(), rest.get(k + 1)) {
                 ("seed", Some(s)) => match whole(s) {
                     Some(s) => seed = s,
-                    None => return Reply::error(format!("error: `{s}` is not a seed: write a whole number")),
+                    None => {
+                        return Reply::fault(
+                            Diagnostic::error(codes::USAGE, format!("`{s}` is not a seed")).help("write a whole number"),
+                        )
+                    }
                 },
                 ("rewards", Some(r)) => rewards_name = Some(r.clone()),
                 _ => return usage(":train"),
@@ -179,7 +190,12 @@ impl Session {
         self.interrupt.store(false, Ordering::Relaxed);
         let (out, trained) = match result {
             Ok(x) => x,
-            Err(e) => return Reply::error(format!("error: training `{agent}` in `{env}` failed: {e}")),
+            Err(e) => {
+                return Reply::fault(Diagnostic::error(
+                    codes::JOB,
+                    format!("training `{agent}` in `{env}` failed: {e}"),
+                ))
+            }
         };
         let mut text = if out.cancelled && !sink.limit_hit.load(Ordering::Relaxed) {
             format!(
@@ -242,10 +258,13 @@ impl Session {
             return Ok(a);
         }
         self.agent_id(name)?;
-        Err(Reply::error(format!(
-            "error: agent `{name}` has not been trained in this session: `:train {name} in ENV for N steps` \
-             (or `:load-agent {name} FILE`)"
-        )))
+        Err(Reply::fault(
+            Diagnostic::error(
+                codes::NOT_READY,
+                format!("agent `{name}` has not been trained in this session"),
+            )
+            .help(format!("`:train {name} in ENV for N steps` (or `:load-agent {name} FILE`)")),
+        ))
     }
 
     /// The trained planner agent `name` and the maze of its env.
@@ -253,17 +272,22 @@ impl Session {
         let a = self.trained(name)?;
         if a.trained.planner.is_none() {
             let has = self.spec.agents.get(&a.agent_id).is_some_and(|s| s.planner.is_some());
-            return Err(Reply::error(if has {
-                format!("error: agent `{name}` was loaded from a checkpoint, which holds no graph: `:train` it")
+            return Err(Reply::fault(if has {
+                Diagnostic::error(
+                    codes::NOT_READY,
+                    format!("agent `{name}` was loaded from a checkpoint, which holds no graph"),
+                )
+                .help(format!("`:train {name}` builds one"))
             } else {
-                format!("error: agent `{name}` has no `planner:`; only planner agents have waypoints and a graph")
+                Diagnostic::error(codes::WRONG_KIND, format!("agent `{name}` has no `planner:`"))
+                    .note("only planner agents have waypoints and a graph")
             }));
         }
         match build::maze_of(&self.spec, &a.env_id) {
             Some((maze, frame)) => Ok((a, maze, frame)),
-            None => Err(Reply::error(format!(
-                "error: env `{}` has no maze to draw a plan on",
-                a.env_id
+            None => Err(Reply::fault(Diagnostic::error(
+                codes::WRONG_KIND,
+                format!("env `{}` has no maze to draw a plan on", a.env_id),
             ))),
         }
     }
@@ -290,14 +314,18 @@ impl Session {
                 (x >= 0.0 && y >= 0.0 && x.fract() == 0.0 && y.fract() == 0.0).then_some((x as u32, y as u32))
             });
             let Some(tile) = tile.filter(|&(c, r)| c < maze.width && r < maze.height) else {
-                return Reply::error(format!(
-                    "error: `{word}` is not a tile of the maze: write `(column, row)`, both from 0, \
-                     inside {} x {}",
-                    maze.width, maze.height
-                ));
+                return Reply::fault(
+                    Diagnostic::error(codes::USAGE, format!("`{word}` is not a tile of the maze")).help(format!(
+                        "write `(column, row)`, both from 0, inside {} x {}",
+                        maze.width, maze.height
+                    )),
+                );
             };
             if draw::is_wall(&maze, tile) {
-                return Reply::error(format!("error: tile ({}, {}) is a wall", tile.0, tile.1));
+                return Reply::fault(Diagnostic::error(
+                    codes::USAGE,
+                    format!("tile ({}, {}) is a wall", tile.0, tile.1),
+                ));
             }
             tiles.push(tile);
         }
@@ -313,11 +341,14 @@ impl Session {
             .collect();
         let name = agent.clone();
         let Some(a) = self.agents.get_mut(&name) else {
-            return Reply::error(format!("error: agent `{name}` has not been trained"));
+            return Reply::fault(Diagnostic::error(
+                codes::NOT_READY,
+                format!("agent `{name}` has not been trained"),
+            ));
         };
         let Trained { learner, planner } = &mut a.trained;
         let Some(planner) = planner.as_mut() else {
-            return Reply::error(format!("error: agent `{name}` has no planner"));
+            return Reply::fault(Diagnostic::error(codes::WRONG_KIND, format!("agent `{name}` has no planner")));
         };
         let task = planner.begin(&start, Some(&goal), false, learner.as_mut());
         let graph = planner.graph();
@@ -395,7 +426,7 @@ impl Session {
             Err(r) => return r,
         };
         let Some(planner) = a.trained.planner.as_ref() else {
-            return Reply::error(format!("error: agent `{agent}` has no planner"));
+            return Reply::fault(Diagnostic::error(codes::WRONG_KIND, format!("agent `{agent}` has no planner")));
         };
         let g = planner.graph();
         let (edges, finite) = (g.edge_count(), g.finite_edge_count());
@@ -436,7 +467,7 @@ impl Session {
                 text.push_str(&format!("wrote `{file}`\n"));
                 Reply::ok(text)
             }
-            Err(e) => Reply::error(format!("{text}error: {e}")),
+            Err(e) => Reply::fault_after(text, e.into()),
         }
     }
 
@@ -446,7 +477,12 @@ impl Session {
             [name] => (name, None),
             [name, kw, n, unit] if kw == "for" && (unit == "steps" || unit == "step") => match whole(n) {
                 Some(n) if n > 0 => (name, Some(n)),
-                _ => return Reply::error(format!("error: `{n}` is not a positive whole number of steps")),
+                _ => {
+                    return Reply::fault(Diagnostic::error(
+                        codes::USAGE,
+                        format!("`{n}` is not a positive whole number of steps"),
+                    ))
+                }
             },
             _ => return usage(":run"),
         };
@@ -467,9 +503,12 @@ impl Session {
         }
         if let (Some(n), Some(exp)) = (budget, spec.experiments.get_mut(&id)) {
             if n > exp.budget_steps {
-                return Reply::error(format!(
-                    "error: experiment `{name}` runs for {} steps; `for {n} steps` can only shorten it",
-                    exp.budget_steps
+                return Reply::fault(Diagnostic::error(
+                    codes::USAGE,
+                    format!(
+                        "experiment `{name}` runs for {} steps; `for {n} steps` can only shorten it",
+                        exp.budget_steps
+                    ),
                 ));
             }
             if n < exp.budget_steps {
@@ -487,7 +526,7 @@ impl Session {
         self.interrupt.store(false, Ordering::Relaxed);
         let report = match result {
             Ok(r) => r,
-            Err(e) => return Reply::error(format!("error: experiment `{name}`: {e}")),
+            Err(e) => return Reply::fault(Diagnostic::from(e).context(format_args!("experiment `{name}`"))),
         };
         let steps: u64 = report.jobs.iter().map(|j| j.steps).sum();
         let mut text = format!(
@@ -506,13 +545,10 @@ impl Session {
         for f in &report.files {
             text.push_str(&format!("  wrote {}\n", f.display()));
         }
-        for e in &report.errors {
-            text.push_str(&format!("error: {e}\n"));
-        }
         if report.errors.is_empty() {
             Reply::ok(text)
         } else {
-            Reply::error(text)
+            Reply::faults_after(text, report.errors)
         }
     }
 
@@ -531,15 +567,17 @@ impl Session {
             .get(&a.agent_id)
             .and_then(|s| s.policy.as_ref().or(s.navigator.as_ref()))
         else {
-            return Reply::error(format!("error: agent `{agent}` has no learner"));
+            return Reply::fault(Diagnostic::error(codes::WRONG_KIND, format!("agent `{agent}` has no learner")));
         };
         let hash = checkpoint::fnv1a(&ron::to_string(component).unwrap_or_default());
         let path = self.resolve(Path::new(file));
         if path.is_dir() {
-            return Reply::error(format!(
-                "error: `{file}` is a directory; name the checkpoint file, e.g. `{}`",
-                Path::new(file).join(format!("{agent}.safetensors")).display()
-            ));
+            return Reply::fault(
+                Diagnostic::error(codes::CHECKPOINT_SAVE, format!("`{file}` is a directory")).help(format!(
+                    "name the checkpoint file, e.g. `{}`",
+                    Path::new(file).join(format!("{agent}.safetensors")).display()
+                )),
+            );
         }
         match checkpoint::save(&path, a.trained.learner.as_ref(), &hash, a.steps) {
             Ok(()) => Reply::ok(format!(
@@ -548,7 +586,7 @@ impl Session {
                 a.steps,
                 checkpoint::weights_path(Path::new(file)).display()
             )),
-            Err(e) => Reply::error(format!("error: {e}")),
+            Err(e) => Reply::fault(Diagnostic::error(codes::CHECKPOINT_SAVE, e.to_string())),
         }
     }
 
@@ -571,12 +609,12 @@ impl Session {
                         "loaded `{}` into `{agent}` ({}, saved after {} steps)",
                         file, h.algorithm, h.step
                     )),
-                    Err(e) => Reply::error(format!("error: {e}")),
+                    Err(e) => Reply::fault(Diagnostic::error(codes::CHECKPOINT_LOAD, e.to_string())),
                 };
             }
         }
         let Some(spec_agent) = self.spec.agents.get(&agent_id) else {
-            return Reply::error(format!("error: no agent `{agent}`"));
+            return Reply::fault(Diagnostic::error(codes::UNKNOWN_NAME, format!("no agent `{agent}`")));
         };
         let env_id = match env {
             Some(e) => match self.env_id(e) {
@@ -586,19 +624,22 @@ impl Session {
             None => match &spec_agent.pretrain {
                 Some(p) => p.env.clone(),
                 None => {
-                    return Reply::error(format!(
-                        "error: agent `{agent}` is not trained and has no pretraining env: \
-                         `:load-agent {agent} {file} in ENV` says which env its learner acts in"
-                    ))
+                    return Reply::fault(
+                        Diagnostic::error(
+                            codes::NOT_READY,
+                            format!("agent `{agent}` is not trained and has no pretraining env"),
+                        )
+                        .help(format!("`:load-agent {agent} {file} in ENV` says which env its learner acts in")),
+                    )
                 }
             },
         };
         let Some(component) = spec_agent.policy.as_ref().or(spec_agent.navigator.as_ref()) else {
-            return Reply::error(format!("error: agent `{agent}` has no learner"));
+            return Reply::fault(Diagnostic::error(codes::WRONG_KIND, format!("agent `{agent}` has no learner")));
         };
         let env = match build::env(&self.spec, &env_id, &mut Worlds::default()) {
             Ok(e) => e,
-            Err(e) => return Reply::error(format!("error: {e}")),
+            Err(e) => return Reply::fault(e.into()),
         };
         let mut rng = crate::env::Rng::seed_from_u64(0);
         rng.set_stream(1);
@@ -610,11 +651,11 @@ impl Session {
             &mut rng,
         ) {
             Ok(l) => l,
-            Err(e) => return Reply::error(format!("error: {e}")),
+            Err(e) => return Reply::fault(e.into()),
         };
         let header = match checkpoint::load(&path, learner.as_mut()) {
             Ok(h) => h,
-            Err(e) => return Reply::error(format!("error: {e}")),
+            Err(e) => return Reply::fault(Diagnostic::error(codes::CHECKPOINT_LOAD, e.to_string())),
         };
         let footprint = agent_footprint(&self.spec, &agent_id, &env_id, None);
         let mut text = format!(

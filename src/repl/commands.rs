@@ -5,6 +5,7 @@ use std::path::Path;
 use super::input::COMMANDS;
 use super::{Reply, Session};
 use crate::check::DiskLoader;
+use crate::diag::{codes, Diagnostic};
 use crate::registry::{describe_signature, Family, Registry};
 use crate::render::{self, Format};
 
@@ -49,14 +50,20 @@ pub(super) fn output_flag(words: &mut Vec<String>) -> Result<Option<String>, Rep
     match words.iter().position(|w| w == "-o" || w == "--output") {
         Some(k) => {
             if k + 1 >= words.len() {
-                return Err(Reply::error("error: `-o` needs a file name: `-o maze.png`"));
+                return Err(Reply::fault(
+                    Diagnostic::error(codes::USAGE, "`-o` needs a file name").help("`-o maze.png`"),
+                ));
             }
             let file = words.remove(k + 1);
             words.remove(k);
             if Format::from_path(Path::new(&file)).is_none() {
-                return Err(Reply::error(format!(
-                    "error: cannot tell the picture format of `{file}`: use a `.png` or `.svg` file"
-                )));
+                return Err(Reply::fault(
+                    Diagnostic::error(
+                        codes::PICTURE_FORMAT,
+                        format!("cannot tell the picture format of `{file}`"),
+                    )
+                    .help("use a `.png` or `.svg` file"),
+                ));
             }
             Ok(Some(file))
         }
@@ -66,7 +73,7 @@ pub(super) fn output_flag(words: &mut Vec<String>) -> Result<Option<String>, Rep
 
 pub(super) fn usage(name: &str) -> Reply {
     let syntax = COMMANDS.iter().find(|c| c.name == name).map_or(name, |c| c.syntax);
-    Reply::error(format!("error: usage: {syntax}"))
+    Reply::fault(Diagnostic::error(codes::USAGE, format!("usage: {syntax}")))
 }
 
 impl Session {
@@ -83,7 +90,7 @@ impl Session {
             },
             ":help" | ":h" => help(rest),
             ":load" => match args.as_slice() {
-                [file] => self.load(Path::new(file)),
+                [file] => self.load_file(Path::new(file)),
                 _ => usage(":load"),
             },
             ":reload" => self.reload(),
@@ -126,12 +133,11 @@ impl Session {
             ":load-agent" => self.load_agent(&args),
             other => {
                 let names = COMMANDS.iter().map(|c| c.name);
-                let hint = crate::diag::did_you_mean(other, names)
-                    .map(|h| format!("; {h}"))
-                    .unwrap_or_default();
-                Reply::error(format!(
-                    "error: unknown command `{other}`{hint}\n  `:help` lists the commands"
-                ))
+                Reply::fault(
+                    Diagnostic::error(codes::UNKNOWN_COMMAND, format!("unknown command `{other}`"))
+                        .maybe_help(crate::diag::did_you_mean(other, names))
+                        .note("`:help` lists the commands"),
+                )
             }
         }
     }
@@ -163,10 +169,15 @@ impl Session {
     fn show_item(&self, name: &str) -> Reply {
         let Some(id) = self.id_of(name).map(str::to_string) else {
             if self.chunks.iter().any(|c| c.name.as_deref() == Some(name)) {
-                return Reply::error(format!(
-                    "error: `{name}` is a let: lets have no spec of their own, they are expanded where they \
-                     are used; `:type {name}` shows its value"
-                ));
+                return Reply::fault(
+                    Diagnostic::error(
+                        codes::WRONG_KIND,
+                        format!(
+                            "`{name}` is a let: lets have no spec of their own, they are expanded where they are used"
+                        ),
+                    )
+                    .help(format!("`:type {name}` shows its value")),
+                );
             }
             let known: Vec<&String> = self.checked.names.keys().collect();
             return self.unknown("item", name, &known);
@@ -191,19 +202,19 @@ impl Session {
         };
         match text {
             Ok(t) => Reply::ok(format!("// {id}\n{t}")),
-            Err(e) => Reply::error(format!("error: {e}")),
+            Err(e) => Reply::fault(Diagnostic::error(codes::INTERNAL, e)),
         }
     }
 
     fn render_item(&self, item: &str, out: Option<&str>) -> Reply {
         let found = match render::find(&self.checked, item, &DiskLoader) {
             Ok(f) => f,
-            Err(e) => return Reply::error(format!("error: {e}")),
+            Err(e) => return Reply::fault(e.into()),
         };
         if let Some(file) = out {
             return match found.write(&self.resolve(Path::new(file))) {
                 Ok(what) => Reply::ok(format!("wrote `{file}`: {what}")),
-                Err(e) => Reply::error(format!("error: {e}")),
+                Err(e) => Reply::fault(e.into()),
             };
         }
         match found.as_text() {
@@ -215,7 +226,9 @@ impl Session {
                 }
                 Reply::ok(s)
             }
-            Err(e) => Reply::error(format!("error: {e}; use `:render {item} -o FILE.png`")),
+            Err(e) => Reply::fault(
+                Diagnostic::error(codes::NOTHING_TO_DRAW, e).help(format!("use `:render {item} -o FILE.png`")),
+            ),
         }
     }
 }
@@ -271,12 +284,14 @@ fn help(topic: &str) -> Reply {
         .iter()
         .map(|c| c.name.trim_start_matches(':'))
         .chain(registry.components.iter().map(|c| c.name));
-    let hint = crate::diag::did_you_mean(topic.trim_start_matches(':'), candidates)
-        .map(|h| format!("; {h}"))
-        .unwrap_or_default();
-    Reply::error(format!(
-        "error: no command or component named `{topic}`{hint}\n  `:help` lists them all"
-    ))
+    Reply::fault(
+        Diagnostic::error(
+            codes::UNKNOWN_COMMAND,
+            format!("no command or component named `{topic}`"),
+        )
+        .maybe_help(crate::diag::did_you_mean(topic.trim_start_matches(':'), candidates))
+        .note("`:help` lists them all"),
+    )
 }
 
 #[cfg(test)]

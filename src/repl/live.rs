@@ -8,6 +8,7 @@ use rand::SeedableRng;
 use super::draw::{self, Mark};
 use super::{Reply, Session};
 use crate::build::{self, Worlds};
+use crate::diag::{codes, Diagnostic};
 use crate::env::{Action, ActionSpace, GoalEnv, Rng};
 use crate::reward::RewardProgram;
 use crate::spec::{self, Spec};
@@ -231,10 +232,16 @@ impl Session {
             .stdlib_rewards()
             .map(|(r, what)| format!(" (`{r}`, after `use std::rewards::{{{r}}}`, is {what})"))
             .unwrap_or_default();
-        Some(Reply::error(format!(
-            "error: env `{env_id}` is a `{kind}`, which has no goal for the default rewards \
-             (-1 a step, 0 and the end at `reach goal`)\n  give rewards: `{form}`{example}"
-        )))
+        Some(Reply::fault(
+            Diagnostic::error(
+                "E0411",
+                format!(
+                    "env `{env_id}` is a `{kind}`, which has no goal for the default rewards \
+                     (-1 a step, 0 and the end at `reach goal`)"
+                ),
+            )
+            .help(format!("give rewards: `{form}`{example}")),
+        ))
     }
 
     pub(super) fn open_env(&mut self, args: &[String]) -> Reply {
@@ -274,11 +281,16 @@ impl Session {
         let mut worlds = Worlds::default();
         let env = match build::env(&self.spec, &env_id, &mut worlds) {
             Ok(env) => env,
-            Err(e) => return Reply::error(format!("error: cannot open env `{name}`: {e}")),
+            Err(e) => return Reply::fault(Diagnostic::from(e).context(format_args!("cannot open env `{name}`"))),
         };
         let program = match RewardProgram::compile(&rewards, env.event_names(), env.signal_names()) {
             Ok(p) => p,
-            Err(e) => return Reply::error(format!("error: the rewards do not fit env `{name}`: {e}")),
+            Err(e) => {
+                return Reply::fault(Diagnostic::error(
+                    codes::BUILD,
+                    format!("the rewards do not fit env `{name}`: {e}"),
+                ))
+            }
         };
         let signals = vec![0.0; env.signal_names().len()];
         let mut live = Live {
@@ -309,7 +321,12 @@ impl Session {
             [] => 0,
             [s] => match s.parse::<u64>() {
                 Ok(s) => s,
-                Err(_) => return Reply::error(format!("error: `{s}` is not a seed: write a whole number such as `3`")),
+                Err(_) => {
+                    return Reply::fault(
+                        Diagnostic::error(codes::USAGE, format!("`{s}` is not a seed"))
+                            .help("write a whole number such as `3`"),
+                    )
+                }
             },
             _ => return super::commands::usage(":reset"),
         };
@@ -354,7 +371,12 @@ impl Session {
             let (what, times) = match word.rsplit_once('*') {
                 Some((w, n)) => match n.parse::<usize>() {
                     Ok(n) if (1..=10_000).contains(&n) => (w, n),
-                    _ => return Reply::error(format!("error: `{word}`: repeat with `*N`, N from 1 to 10000")),
+                    _ => {
+                        return Reply::fault(
+                            Diagnostic::error(codes::USAGE, format!("`{word}` is not a repeated action"))
+                                .help("repeat with `*N`, N from 1 to 10000"),
+                        )
+                    }
                 },
                 None => (word.as_str(), 1),
             };
@@ -381,25 +403,30 @@ impl Session {
                             };
                             let hint = if grid {
                                 crate::diag::did_you_mean(what, GRID_MOVES.iter().map(|(l, _)| *l))
-                                    .map(|h| format!("; {h}"))
-                                    .unwrap_or_default()
                             } else {
-                                String::new()
+                                None
                             };
-                            return Reply::error(format!(
-                                "error: `{what}` is not an action of env `{}`{hint}\n  its actions: {actions}",
-                                live.name
-                            ));
+                            return Reply::fault(
+                                Diagnostic::error(
+                                    codes::USAGE,
+                                    format!("`{what}` is not an action of env `{}`", live.name),
+                                )
+                                .maybe_help(hint)
+                                .note(format!("its actions: {actions}")),
+                            );
                         }
                     }
                 }
                 ActionSpace::Continuous(dim) => match super::commands::point(what) {
                     Some((x, y)) if dim == 2 && [x, y].iter().all(|v| (-1.0..=1.0).contains(v)) => vec![x, y],
                     _ => {
-                        return Reply::error(format!(
-                        "error: `{what}` is not an action of env `{}`: write a move `(dx, dy)` with both in [-1, 1]",
-                        live.name
-                    ))
+                        return Reply::fault(
+                            Diagnostic::error(
+                                codes::USAGE,
+                                format!("`{what}` is not an action of env `{}`", live.name),
+                            )
+                            .help("write a move `(dx, dy)` with both in [-1, 1]"),
+                        )
                     }
                 },
             };
@@ -418,10 +445,7 @@ impl Session {
                         out.push_str(&line);
                         out.push('\n');
                     }
-                    Err(e) => {
-                        out.push_str(&format!("error: {e}\n"));
-                        return Reply::error(out);
-                    }
+                    Err(e) => return Reply::fault_after(out, Diagnostic::error(codes::JOB, e)),
                 }
             }
         }
@@ -449,5 +473,5 @@ impl Session {
 }
 
 fn no_live() -> Reply {
-    Reply::error("error: no live env: `:env ENV` opens one")
+    Reply::fault(Diagnostic::error(codes::NOT_READY, "no live env").help("`:env ENV` opens one"))
 }

@@ -31,7 +31,7 @@ use std::sync::Arc;
 pub use input::{complete, needs_more, transcript, COMMANDS};
 
 use crate::check::{self, Checked, DiskLoader, Shown};
-use crate::diag::{render_human, render_json, ColorMode, Diagnostic};
+use crate::diag::{codes, render, render_human, render_json, ColorMode, Diagnostic, Format};
 use crate::span::{FileId, SourceMap, Span};
 use crate::spec::{self, Spec};
 use crate::syntax::ast;
@@ -69,6 +69,9 @@ pub struct Reply {
     pub failed: bool,
     /// `:quit`.
     pub quit: bool,
+    /// Faults to show after `text`, rendered by the session as it presents
+    /// diagnostics (human or JSON) before the reply leaves it.
+    faults: Vec<Diagnostic>,
 }
 
 impl Reply {
@@ -83,9 +86,41 @@ impl Reply {
         Reply {
             text: with_newline(text.into()),
             failed: true,
+            ..Reply::default()
+        }
+    }
+
+    /// A failed input: `fault`, shown as every diagnostic is.
+    fn fault(fault: Diagnostic) -> Reply {
+        Reply {
+            failed: true,
+            faults: vec![fault],
+            ..Reply::default()
+        }
+    }
+
+    /// A failed input that showed `text` before `fault` (a partial run).
+    fn fault_after(text: impl Into<String>, fault: Diagnostic) -> Reply {
+        Reply::faults_after(text, vec![fault])
+    }
+
+    /// A failed input that showed `text` before `faults`.
+    fn faults_after(text: impl Into<String>, faults: Vec<Diagnostic>) -> Reply {
+        Reply {
+            text: with_newline(text.into()),
+            failed: true,
+            faults,
             quit: false,
         }
     }
+}
+
+/// A file the session cannot read.
+fn cannot_read(path: &Path, e: std::io::Error) -> Reply {
+    Reply::fault(Diagnostic::error(
+        codes::CANNOT_READ,
+        format!("cannot read `{}`: {e}", path.display()),
+    ))
 }
 
 fn with_newline(mut text: String) -> String {
@@ -181,6 +216,28 @@ impl Session {
 
     /// Evaluate one input: a `:command`, items to define, or an expression.
     pub fn eval(&mut self, input: &str) -> Reply {
+        let reply = self.eval_input(input);
+        self.present(reply)
+    }
+
+    /// Render a reply's faults into its text, in the session's format.
+    fn present(&self, mut reply: Reply) -> Reply {
+        if reply.faults.is_empty() {
+            return reply;
+        }
+        let format = if self.config.json {
+            Format::Json
+        } else if self.config.color {
+            Format::Human(ColorMode::Always)
+        } else {
+            Format::Human(ColorMode::Never)
+        };
+        let faults = std::mem::take(&mut reply.faults);
+        reply.text.push_str(&render(&SourceMap::default(), &faults, format));
+        reply
+    }
+
+    fn eval_input(&mut self, input: &str) -> Reply {
         self.interrupt.store(false, Ordering::Relaxed);
         let trimmed = input.trim();
         if trimmed.is_empty() {
@@ -200,13 +257,23 @@ impl Session {
 
     /// Load a file into the session (`reach repl FILE`, `:load FILE`).
     pub fn load(&mut self, path: &Path) -> Reply {
+        let reply = self.load_file(path);
+        self.present(reply)
+    }
+
+    fn load_file(&mut self, path: &Path) -> Reply {
         let full = self.resolve(path);
         let text = match std::fs::read(&full) {
             Ok(bytes) => match String::from_utf8(bytes) {
                 Ok(text) => text,
-                Err(_) => return Reply::error(format!("error: `{}` is not UTF-8 text", path.display())),
+                Err(_) => {
+                    return Reply::fault(Diagnostic::error(
+                        "E0103",
+                        format!("`{}` is not UTF-8 text", path.display()),
+                    ))
+                }
             },
-            Err(e) => return Reply::error(format!("error: cannot read `{}`: {e}", path.display())),
+            Err(e) => return cannot_read(path, e),
         };
         let origin = Origin {
             name: path.display().to_string(),
@@ -487,9 +554,7 @@ impl Session {
 
     /// "unknown env `x`; did you mean `y`?" over the names of one kind.
     fn unknown(&self, what: &str, name: &str, known: &[&String]) -> Reply {
-        let hint = crate::diag::did_you_mean(name, known.iter().map(|s| s.as_str()))
-            .map(|h| format!("; {h}"))
-            .unwrap_or_default();
+        let hint = crate::diag::did_you_mean(name, known.iter().map(|s| s.as_str()));
         let list = if known.is_empty() {
             format!("the session has no {what}")
         } else {
@@ -511,7 +576,11 @@ impl Session {
             .find_map(|(kind, here)| here.then_some(kind))
         });
         let is = other.map(|kind| format!(": `{name}` is {kind}")).unwrap_or_default();
-        Reply::error(format!("error: no {what} named `{name}`{is}{hint}\n  {list}"))
+        Reply::fault(
+            Diagnostic::error(codes::UNKNOWN_NAME, format!("no {what} named `{name}`{is}"))
+                .maybe_help(hint)
+                .note(list),
+        )
     }
 
     /// Names of the session's items whose spec id is in `map`.
@@ -527,7 +596,9 @@ impl Session {
     /// `:reload`: read every loaded file again; changed ones replace their items.
     fn reload(&mut self) -> Reply {
         if self.files.is_empty() {
-            return Reply::error("error: no file has been loaded (`:load FILE` loads one)");
+            return Reply::fault(
+                Diagnostic::error(codes::NOT_READY, "no file has been loaded").help("`:load FILE` loads one"),
+            );
         }
         let mut chunks = self.chunks.clone();
         let mut new = Vec::new();
@@ -535,7 +606,7 @@ impl Session {
         for path in self.files.clone() {
             let text = match std::fs::read_to_string(&path) {
                 Ok(t) => t,
-                Err(e) => return Reply::error(format!("error: cannot read `{}`: {e}", path.display())),
+                Err(e) => return cannot_read(&path, e),
             };
             let from_file: Vec<usize> = (0..self.origins.len())
                 .filter(|&k| self.origins[k].path.as_ref() == Some(&path))

@@ -16,6 +16,8 @@ use rustyline::validate::{ValidationContext, ValidationResult, Validator};
 use rustyline::{Context, Editor, Helper};
 
 use super::{complete, needs_more, transcript, Config, Session};
+use crate::diag::{codes, render, ColorMode, Diagnostic, Format};
+use crate::span::SourceMap;
 
 /// Completion from the session's names, continuation while input is open.
 struct ReplHelper {
@@ -69,6 +71,21 @@ pub struct Style {
     pub color: Option<bool>,
 }
 
+impl Style {
+    /// Print a fault of the frontend itself on stderr, as the session shows its own.
+    fn fail(&self, fault: Diagnostic) {
+        let format = if self.json {
+            Format::Json
+        } else if self.color.unwrap_or_else(|| std::io::stderr().is_terminal()) {
+            Format::Human(ColorMode::Always)
+        } else {
+            Format::Human(ColorMode::Never)
+        };
+        let text = render(&SourceMap::default(), &[fault], format);
+        let _ = std::io::stderr().lock().write_all(text.as_bytes());
+    }
+}
+
 /// `reach repl [FILE]`: the interactive loop. Returns the exit code.
 pub fn interactive(file: Option<&Path>, style: Style) -> i32 {
     let color = style.color.unwrap_or_else(|| std::io::stdout().is_terminal());
@@ -88,7 +105,10 @@ pub fn interactive(file: Option<&Path>, style: Style) -> i32 {
     let mut editor: Editor<ReplHelper, DefaultHistory> = match Editor::new() {
         Ok(e) => e,
         Err(e) => {
-            crate::errln!("error: cannot start the line editor: {e}");
+            style.fail(Diagnostic::error(
+                codes::TERMINAL,
+                format!("cannot start the line editor: {e}"),
+            ));
             return 2;
         }
     };
@@ -128,7 +148,7 @@ pub fn interactive(file: Option<&Path>, style: Style) -> i32 {
             }
             Err(ReadlineError::Eof) => break,
             Err(e) => {
-                crate::errln!("error: {e}");
+                style.fail(Diagnostic::error(codes::TERMINAL, format!("cannot read the line: {e}")));
                 break;
             }
         }
@@ -150,7 +170,10 @@ pub fn script(file: Option<&Path>, script: &Path, style: Style) -> i32 {
     let text = match std::fs::read_to_string(script) {
         Ok(t) => t,
         Err(e) => {
-            crate::errln!("error: cannot read `{}`: {e}", script.display());
+            style.fail(Diagnostic::error(
+                codes::CANNOT_READ,
+                format!("cannot read `{}`: {e}", script.display()),
+            ));
             return 2;
         }
     };

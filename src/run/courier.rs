@@ -145,7 +145,8 @@ impl Courier {
             }
         }
         let targets: Vec<usize> = (1..k).collect();
-        let ordered = order(&self.orderer, &Costs::new(k, d), 0, &targets, &mut self.rng).map_err(|e| e.to_string())?;
+        let costs = Costs::new(k, d).map_err(|e| e.to_string())?;
+        let ordered = order(&self.orderer, &costs, 0, &targets, &mut self.rng).map_err(|e| e.to_string())?;
         self.order = ordered.into_iter().map(|i| nodes[i]).collect();
         self.ordered_for.clone_from(&self.remaining);
         self.planned_at = here;

@@ -72,7 +72,7 @@ pub struct JobOutput {
     pub steps: u64,
     pub updates: u64,
     pub checkpoint: Option<std::path::PathBuf>,
-    pub error: Option<String>,
+    pub error: Option<crate::diag::Diagnostic>,
     /// The job was cancelled ([`RunOptions::cancel`]) after `steps` steps.
     pub cancelled: bool,
 }
@@ -758,13 +758,13 @@ pub(crate) fn run_job(
     sink.event(&id, &Event::Start { budget });
     let mut learner = None;
     if let Err(e) = run_inner(spec, job, opts, sink, &mut out, &mut learner) {
-        out.error = Some(e);
+        out.error = Some(e.0);
     }
     sink.event(
         &id,
         &Event::End {
             steps: out.steps,
-            error: out.error.as_deref(),
+            error: out.error.as_ref().map(|e| e.message.as_str()),
         },
     );
     (out, learner)
@@ -777,7 +777,7 @@ fn run_inner(
     sink: &dyn super::Sink,
     out: &mut JobOutput,
     keep: &mut Option<Trained>,
-) -> Result<(), String> {
+) -> Result<(), super::fault::JobFault> {
     let exp = &spec.experiments[&job.experiment];
     let agent = &spec.agents[&job.agent];
     let (rewards, rewards_id) = match &exp.rewards {
@@ -815,7 +815,7 @@ fn run_inner(
     let spec_hash = checkpoint::fnv1a(&learner_ron);
     if let Some(path) = &agent.load {
         let path = resolve(&opts.base_dir, path);
-        let header = checkpoint::load(&path, learner.as_mut()).map_err(|e| e.to_string())?;
+        let header = checkpoint::load(&path, learner.as_mut()).map_err(super::fault::JobFault::load)?;
         if header.spec_hash != spec_hash && opts.progress {
             crate::errln!(
                 "note: {} was saved from a differently configured `{}` learner; its weights fit and are used",
@@ -962,7 +962,7 @@ fn run_inner(
             let path = dir.join(format!("{}-seed{}", job.label, job.seed));
             checkpoint::save(&path, t.learner.as_ref(), &spec_hash, t.step)
                 .map(|()| t.out.checkpoint = Some(checkpoint::weights_path(&path)))
-                .map_err(|e| e.to_string())
+                .map_err(super::fault::JobFault::save)
         }
         _ => Ok(()),
     };
@@ -970,5 +970,6 @@ fn run_inner(
         learner: t.learner,
         planner: t.planner,
     });
-    result.and(saved)
+    result?;
+    saved
 }

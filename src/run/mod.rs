@@ -11,6 +11,7 @@
 pub mod courier;
 mod csv;
 pub mod events;
+mod fault;
 mod job;
 mod plots;
 
@@ -21,6 +22,7 @@ use std::sync::{Arc, Mutex};
 pub use events::{Event, JobId, Sink};
 pub use job::{default_rewards, Curriculum, EpisodeRow, EvalRow, GraphSnapshot, JobOutput, Trained};
 
+use crate::diag::{codes, Diagnostic};
 use crate::spec::Spec;
 
 /// The metrics a planner's graph reports at every evaluation.
@@ -82,8 +84,8 @@ pub struct Report {
     pub output: Option<PathBuf>,
     pub files: Vec<PathBuf>,
     pub jobs: Vec<JobOutput>,
-    /// Faults of failed jobs, in job order.
-    pub errors: Vec<String>,
+    /// Faults of failed jobs, in job order, and of the results' files.
+    pub errors: Vec<Diagnostic>,
 }
 
 /// A fault that stops the whole run before or after the jobs.
@@ -97,6 +99,12 @@ impl std::fmt::Display for RunError {
 }
 
 impl std::error::Error for RunError {}
+
+impl From<RunError> for crate::diag::Diagnostic {
+    fn from(e: RunError) -> Self {
+        crate::diag::Diagnostic::error(crate::diag::codes::RUN, e.0)
+    }
+}
 
 /// Run experiment `id` of `spec`.
 pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError> {
@@ -195,7 +203,7 @@ pub fn run_with(spec: &Spec, id: &str, opts: &RunOptions, listener: &dyn Sink) -
                                 env: j.env.clone(),
                                 agent: j.label.clone(),
                                 seed: j.seed,
-                                error: Some(error),
+                                error: Some(Diagnostic::error(codes::INTERNAL, error)),
                                 ..JobOutput::default()
                             }
                         });
@@ -227,11 +235,11 @@ pub fn run_with(spec: &Spec, id: &str, opts: &RunOptions, listener: &dyn Sink) -
         if let Some(e) = &out.error {
             report
                 .errors
-                .push(format!("agent `{}` seed {}: {e}", out.agent, out.seed));
+                .push(e.clone().context(format_args!("agent `{}` seed {}", out.agent, out.seed)));
         } else if out.cancelled {
-            report.errors.push(format!(
-                "agent `{}` seed {}: cancelled after {} steps",
-                out.agent, out.seed, out.steps
+            report.errors.push(Diagnostic::error(
+                codes::CANCELLED,
+                format!("agent `{}` seed {}: cancelled after {} steps", out.agent, out.seed, out.steps),
             ));
         }
         report.jobs.push(out);
@@ -241,12 +249,15 @@ pub fn run_with(spec: &Spec, id: &str, opts: &RunOptions, listener: &dyn Sink) -
         files.extend(csv::write_all(dir, &outs)?);
         if let Some(e) = write_fault.into_inner().ok().flatten() {
             // the last write succeeded, so the files are complete; say what failed before
-            report.errors.push(format!("an intermediate write failed: {e}"));
+            report.errors.push(Diagnostic::error(
+                codes::INTERMEDIATE_WRITE,
+                format!("an intermediate write failed: {e}"),
+            ));
         }
         if opts.plots {
             match plots::draw(spec, id, dir, &report.jobs) {
                 Ok(mut drawn) => files.append(&mut drawn),
-                Err(e) => report.errors.push(format!("plots: {e}")),
+                Err(e) => report.errors.push(Diagnostic::error(codes::PLOTS, format!("plots: {e}"))),
             }
         }
     }
@@ -318,7 +329,8 @@ pub fn train_with(
     match job::run_job(spec, &j, opts, sink) {
         (out, Some(trained)) if out.error.is_none() => Ok((out, trained)),
         (out, _) => Err(RunError(
-            out.error.unwrap_or_else(|| "the job produced no learner".into()),
+            out.error
+                .map_or_else(|| "the job produced no learner".into(), |e| e.message),
         )),
     }
 }

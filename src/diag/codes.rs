@@ -1,0 +1,76 @@
+//! The codes of diagnostics that have no place in a script: the command
+//! line and files, the runtime, checkpoints and the REPL's commands. The
+//! checker's codes (E00xx–E07xx) are written where they are reported; every
+//! code is listed in `docs/errors.md`.
+
+// ------------------------------------------------ command line and files (E08xx)
+
+/// A file cannot be read (a script, a spec, a transcript, a file to `:load`).
+pub const CANNOT_READ: &str = "E0801";
+/// A file or directory cannot be written.
+pub const CANNOT_WRITE: &str = "E0802";
+/// A command-line value out of its range (`--timeout`, `--publish`).
+pub const BAD_ARGUMENT: &str = "E0803";
+/// `reach run FILE NAME` names no experiment of the script.
+pub const UNKNOWN_EXPERIMENT: &str = "E0804";
+/// `reach run` of a script that defines no experiment.
+pub const NO_EXPERIMENT: &str = "E0805";
+/// A `.ron` file that is not a reach spec.
+pub const NOT_A_SPEC: &str = "E0806";
+/// `reach help NAME` of no component.
+pub const UNKNOWN_COMPONENT: &str = "E0807";
+/// zenoh: a bad configuration, or the session cannot start.
+pub const LIVE: &str = "E0808";
+/// The terminal is needed and missing, or fails (the dashboard, the line editor).
+pub const TERMINAL: &str = "E0809";
+
+// ------------------------------------------------ pictures (E08xx, from E0810)
+
+/// `reach render` / `:render` of a name that is no maze, road, arena or env.
+pub const UNKNOWN_ITEM: &str = "E0810";
+/// The item exists but has no picture of the kind asked for.
+pub const NOTHING_TO_DRAW: &str = "E0811";
+/// An output file that is neither `.png` nor `.svg`.
+pub const PICTURE_FORMAT: &str = "E0812";
+/// Drawing or writing a picture failed.
+pub const DRAWING: &str = "E0813";
+/// Warning: part of an item cannot be shown as text (a point off the tiles, a diagonal wall).
+pub const NOT_SHOWN: &str = "W0811";
+
+// ------------------------------------------------ the runtime (E10xx)
+
+/// A spec the runtime cannot build (a hand-edited `spec.ron`).
+pub const BUILD: &str = "E1001";
+/// The run cannot start or write its results.
+pub const RUN: &str = "E1002";
+/// A job failed: a NaN loss, a non-finite reward, a component that does not fit.
+pub const JOB: &str = "E1003";
+/// A job was cancelled before its budget.
+pub const CANCELLED: &str = "E1004";
+/// The plots of a run could not be drawn (the CSV files were written).
+pub const PLOTS: &str = "E1005";
+/// A write of the results during the run failed (the last one succeeded).
+pub const INTERMEDIATE_WRITE: &str = "E1006";
+
+// ------------------------------------------------ checkpoints (E11xx)
+
+/// A checkpoint cannot be loaded: missing, not a checkpoint, or of other shapes.
+pub const CHECKPOINT_LOAD: &str = "E1101";
+/// A checkpoint cannot be saved.
+pub const CHECKPOINT_SAVE: &str = "E1102";
+
+// ------------------------------------------------ REPL commands (E12xx)
+
+/// An unknown `:command`, or `:help` of an unknown topic.
+pub const UNKNOWN_COMMAND: &str = "E1201";
+/// A command's arguments do not parse (usage, a step count, a tile, an action).
+pub const USAGE: &str = "E1202";
+/// A command names no item, agent or env of the session.
+pub const UNKNOWN_NAME: &str = "E1203";
+/// A command needs state the session lacks: a live env, a trained agent, a loaded file.
+pub const NOT_READY: &str = "E1204";
+/// A command given a thing of the wrong kind (a let, an agent without a planner).
+pub const WRONG_KIND: &str = "E1205";
+
+/// A bug in reach (a panic caught in a job): please report it.
+pub const INTERNAL: &str = "E0999";

@@ -192,9 +192,7 @@ fn main() -> ExitCode {
 /// `--message-format json` one diagnostic whose notes hold the usage.
 fn usage_error(e: &clap::Error) -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
-    let json = args
-        .windows(2)
-        .any(|w| w[0] == "--message-format" && w[1] == "json")
+    let json = args.windows(2).any(|w| w[0] == "--message-format" && w[1] == "json")
         || args.iter().any(|a| a == "--message-format=json");
     if !json || !e.use_stderr() {
         e.exit()
@@ -238,9 +236,10 @@ fn format(cli: &Cli) -> Shown {
 /// choice, not an error.
 fn print(bytes: &[u8]) -> Result<(), Diagnostic> {
     match std::io::stdout().lock().write_all(bytes) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(Diagnostic::error(codes::CANNOT_WRITE, format!("cannot write to stdout: {e}")))
-        }
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Diagnostic::error(
+            codes::CANNOT_WRITE,
+            format!("cannot write to stdout: {e}"),
+        )),
         _ => Ok(()),
     }
 }
@@ -492,7 +491,8 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
                     }
                     // the results matter more than the live view
                     Err(e) => {
-                        let warning = Diagnostic::warning(codes::LIVE, format!("experiment `{id}`: not publishing: {e}"));
+                        let warning =
+                            Diagnostic::warning(codes::LIVE, format!("experiment `{id}`: not publishing: {e}"));
                         emit(cli, &[warning]);
                         None
                     }

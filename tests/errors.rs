@@ -25,7 +25,10 @@ fn one_json_diagnostic(text: &str) -> serde_json::Value {
     assert_eq!(lines.len(), 1, "one JSON line expected:\n{text}");
     let value: serde_json::Value = serde_json::from_str(lines[0]).expect("a JSON object");
     assert_eq!(value["severity"], "error", "{value}");
-    assert!(value["labels"].as_array().is_some_and(Vec::is_empty), "no place in a script: {value}");
+    assert!(
+        value["labels"].as_array().is_some_and(Vec::is_empty),
+        "no place in a script: {value}"
+    );
     value
 }
 
@@ -92,7 +95,14 @@ fn an_unknown_render_item_is_one_json_diagnostic() {
     std::fs::write(dir.join("mazes.reach"), MAZES).expect("script");
     let render = |format: &str| {
         reach(&dir)
-            .args(["render", "mazes.reach", "two_room", "--ascii", "--message-format", format])
+            .args([
+                "render",
+                "mazes.reach",
+                "two_room",
+                "--ascii",
+                "--message-format",
+                format,
+            ])
             .output()
             .expect("reach runs")
     };
@@ -153,10 +163,16 @@ fn cli_faults_are_diagnostics_too() {
         .expect("reach runs");
     assert_eq!(out.status.code(), Some(2));
     let value = one_json_diagnostic(&stderr(&out));
-    assert_eq!((&value["code"], &value["help"]), (&"E0807".into(), &"did you mean `rgl`?".into()));
+    assert_eq!(
+        (&value["code"], &value["help"]),
+        (&"E0807".into(), &"did you mean `rgl`?".into())
+    );
     // an experiment the script lacks, in the human format
     std::fs::write(dir.join("bad.reach"), BAD_CHECKPOINT).expect("script");
-    let out = reach(&dir).args(["run", "bad.reach", "nosuch"]).output().expect("reach runs");
+    let out = reach(&dir)
+        .args(["run", "bad.reach", "nosuch"])
+        .output()
+        .expect("reach runs");
     assert_eq!(out.status.code(), Some(2));
     assert!(
         stderr(&out).starts_with("error[E0804]: `bad.reach` has no experiment `nosuch`; it has: again"),

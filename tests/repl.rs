@@ -151,7 +151,8 @@ fn a_tiny_agent_trains_deterministically_and_round_trips_a_checkpoint() {
     std::fs::create_dir_all(dir.join("ckpts")).unwrap();
     let text = fails(&mut s, ":save flat ckpts");
     assert!(
-        text.contains("`ckpts` is a directory; name the checkpoint file, e.g. `ckpts/flat.safetensors`"),
+        text.contains("error[E1102]: `ckpts` is a directory")
+            && text.contains("help: name the checkpoint file, e.g. `ckpts/flat.safetensors`"),
         "{text}"
     );
     assert!(

@@ -40,7 +40,10 @@ impl Costs {
     /// Costs of `n` nodes from a row-major `d`, which must hold `n * n` entries.
     pub fn new(n: usize, d: Vec<f64>) -> Result<Costs, OrderError> {
         if d.len() != n * n {
-            return Err(OrderError::Size { nodes: n, entries: d.len() });
+            return Err(OrderError::Size {
+                nodes: n,
+                entries: d.len(),
+            });
         }
         Ok(Costs { n, d })
     }

@@ -133,7 +133,8 @@ impl Session {
                     Some(s) => seed = s,
                     None => {
                         return Reply::fault(
-                            Diagnostic::error(codes::USAGE, format!("`{s}` is not a seed")).help("write a whole number"),
+                            Diagnostic::error(codes::USAGE, format!("`{s}` is not a seed"))
+                                .help("write a whole number"),
                         )
                     }
                 },
@@ -263,7 +264,9 @@ impl Session {
                 codes::NOT_READY,
                 format!("agent `{name}` has not been trained in this session"),
             )
-            .help(format!("`:train {name} in ENV for N steps` (or `:load-agent {name} FILE`)")),
+            .help(format!(
+                "`:train {name} in ENV for N steps` (or `:load-agent {name} FILE`)"
+            )),
         ))
     }
 
@@ -348,7 +351,10 @@ impl Session {
         };
         let Trained { learner, planner } = &mut a.trained;
         let Some(planner) = planner.as_mut() else {
-            return Reply::fault(Diagnostic::error(codes::WRONG_KIND, format!("agent `{name}` has no planner")));
+            return Reply::fault(Diagnostic::error(
+                codes::WRONG_KIND,
+                format!("agent `{name}` has no planner"),
+            ));
         };
         let task = planner.begin(&start, Some(&goal), false, learner.as_mut());
         let graph = planner.graph();
@@ -426,7 +432,10 @@ impl Session {
             Err(r) => return r,
         };
         let Some(planner) = a.trained.planner.as_ref() else {
-            return Reply::fault(Diagnostic::error(codes::WRONG_KIND, format!("agent `{agent}` has no planner")));
+            return Reply::fault(Diagnostic::error(
+                codes::WRONG_KIND,
+                format!("agent `{agent}` has no planner"),
+            ));
         };
         let g = planner.graph();
         let (edges, finite) = (g.edge_count(), g.finite_edge_count());
@@ -567,7 +576,10 @@ impl Session {
             .get(&a.agent_id)
             .and_then(|s| s.policy.as_ref().or(s.navigator.as_ref()))
         else {
-            return Reply::fault(Diagnostic::error(codes::WRONG_KIND, format!("agent `{agent}` has no learner")));
+            return Reply::fault(Diagnostic::error(
+                codes::WRONG_KIND,
+                format!("agent `{agent}` has no learner"),
+            ));
         };
         let hash = checkpoint::fnv1a(&ron::to_string(component).unwrap_or_default());
         let path = self.resolve(Path::new(file));
@@ -629,13 +641,18 @@ impl Session {
                             codes::NOT_READY,
                             format!("agent `{agent}` is not trained and has no pretraining env"),
                         )
-                        .help(format!("`:load-agent {agent} {file} in ENV` says which env its learner acts in")),
+                        .help(format!(
+                            "`:load-agent {agent} {file} in ENV` says which env its learner acts in"
+                        )),
                     )
                 }
             },
         };
         let Some(component) = spec_agent.policy.as_ref().or(spec_agent.navigator.as_ref()) else {
-            return Reply::fault(Diagnostic::error(codes::WRONG_KIND, format!("agent `{agent}` has no learner")));
+            return Reply::fault(Diagnostic::error(
+                codes::WRONG_KIND,
+                format!("agent `{agent}` has no learner"),
+            ));
         };
         let env = match build::env(&self.spec, &env_id, &mut Worlds::default()) {
             Ok(e) => e,

@@ -233,13 +233,17 @@ pub fn run_with(spec: &Spec, id: &str, opts: &RunOptions, listener: &dyn Sink) -
     };
     for (_, out) in results {
         if let Some(e) = &out.error {
-            report
-                .errors
-                .push(e.clone().context(format_args!("agent `{}` seed {}", out.agent, out.seed)));
+            report.errors.push(
+                e.clone()
+                    .context(format_args!("agent `{}` seed {}", out.agent, out.seed)),
+            );
         } else if out.cancelled {
             report.errors.push(Diagnostic::error(
                 codes::CANCELLED,
-                format!("agent `{}` seed {}: cancelled after {} steps", out.agent, out.seed, out.steps),
+                format!(
+                    "agent `{}` seed {}: cancelled after {} steps",
+                    out.agent, out.seed, out.steps
+                ),
             ));
         }
         report.jobs.push(out);
@@ -257,7 +261,9 @@ pub fn run_with(spec: &Spec, id: &str, opts: &RunOptions, listener: &dyn Sink) -
         if opts.plots {
             match plots::draw(spec, id, dir, &report.jobs) {
                 Ok(mut drawn) => files.append(&mut drawn),
-                Err(e) => report.errors.push(Diagnostic::error(codes::PLOTS, format!("plots: {e}"))),
+                Err(e) => report
+                    .errors
+                    .push(Diagnostic::error(codes::PLOTS, format!("plots: {e}"))),
             }
         }
     }

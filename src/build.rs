@@ -14,6 +14,12 @@ use crate::world::Frame;
 pub use crate::spec::BuildError;
 pub use crate::world::{open_field, validate_maze, Worlds};
 
+impl From<BuildError> for crate::diag::Diagnostic {
+    fn from(e: BuildError) -> Self {
+        crate::diag::Diagnostic::error(crate::diag::codes::BUILD, e.0)
+    }
+}
+
 /// Construct the environment `id` of the spec.
 pub fn env(spec: &Spec, id: &str, worlds: &mut Worlds) -> Result<Box<dyn GoalEnv + Send>, BuildError> {
     let env = spec.envs.get(id).ok_or_else(|| fault(id, "no such env in the spec"))?;

@@ -60,7 +60,6 @@ fn main() {
     let spec = checked.spec.expect("the bench script checks");
     let opts = RunOptions {
         jobs: 1,
-        plots: false,
         ..RunOptions::new(".")
     };
     let dir = std::env::temp_dir().join(format!("reach-bench-publish-{}", std::process::id()));

@@ -73,7 +73,6 @@ fn main() {
     let spec = checked.spec.expect("the bench script checks");
     let opts = RunOptions {
         jobs: 1,
-        plots: false,
         ..RunOptions::new(".")
     };
     println!(

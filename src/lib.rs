@@ -34,6 +34,7 @@ macro_rules! errln {
     }};
 }
 
+pub mod app;
 pub mod build;
 pub mod check;
 pub mod diag;
@@ -44,6 +45,7 @@ pub mod plan;
 pub mod registry;
 pub mod render;
 pub mod repl;
+pub mod results;
 pub mod reward;
 pub mod run;
 pub mod span;

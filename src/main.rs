@@ -8,10 +8,12 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+use reach::app::select::dir_for;
 use reach::check::{self, Checked, DiskLoader};
 use reach::diag::{render_human, render_json, ColorMode};
 use reach::registry::{describe_signature, Family, Registry};
 use reach::render::{Format, RenderError};
+use reach::results::Options;
 use reach::run::RunOptions;
 
 #[derive(Parser)]
@@ -360,44 +362,21 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             None => return Ok(ExitCode::from(1)),
         }
     };
-    let root: Vec<&String> = spec.experiments.keys().filter(|id| !id.contains("::")).collect();
-    let chosen: Vec<String> = match only {
-        Some(name) => {
-            let Some(id) = root.iter().find(|id| id.as_str() == name) else {
-                let known: Vec<&str> = root.iter().map(|s| s.as_str()).collect();
-                anyhow::bail!(
-                    "`{}` has no experiment `{name}`; it has: {}",
-                    file.display(),
-                    if known.is_empty() {
-                        "none".to_string()
-                    } else {
-                        known.join(", ")
-                    }
-                );
-            };
-            vec![(*id).clone()]
-        }
-        None => root.iter().map(|s| s.to_string()).collect(),
-    };
-    if chosen.is_empty() {
-        anyhow::bail!("`{}` defines no experiment to run", file.display());
-    }
+    let chosen = reach::app::select::experiments(spec, file, only)?;
     let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut failed = false;
     for id in &chosen {
-        let opts = RunOptions {
+        let opts = Options {
+            run: RunOptions {
+                jobs: jobs.unwrap_or_else(reach::learn::threads::cores),
+                seeds: seeds.clone(),
+                ..RunOptions::new(base_dir.clone())
+            },
             // several experiments with one --out each get a subdirectory
-            output: out
-                .as_ref()
-                .map(|o| if chosen.len() > 1 { o.join(id) } else { o.clone() }),
-            save: save
-                .as_ref()
-                .map(|d| if chosen.len() > 1 { d.join(id) } else { d.clone() }),
-            jobs: jobs.unwrap_or_else(reach::learn::threads::cores),
+            output: out.as_ref().map(|o| dir_for(o, id, chosen.len())),
+            save: save.as_ref().map(|d| dir_for(d, id, chosen.len())),
             progress: !quiet,
-            seeds: seeds.clone(),
             plots,
-            ..RunOptions::new(base_dir.clone())
         };
         let started = std::time::Instant::now();
         let live = reach::live::publish::PublishOptions::of(&spec.experiments[id], publish.as_deref(), zenoh.clone());
@@ -421,8 +400,8 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             None => None,
         };
         let report = match &publisher {
-            Some(p) => reach::run::run_with(spec, id, &opts, p),
-            None => reach::run::run(spec, id, &opts),
+            Some(p) => reach::results::run_with(spec, id, &opts, p),
+            None => reach::results::run(spec, id, &opts),
         };
         if let Some(p) = publisher {
             p.finish();

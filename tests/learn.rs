@@ -8,6 +8,7 @@ use reach::build::{self, Worlds};
 use reach::check::{check_source, MemoryLoader};
 use reach::env::{maze_event, Action, ActionSpace, GoalEnv, Rng};
 use reach::learn::agent::{ActionBuf, Learner};
+use reach::results;
 use reach::run::{self, RunOptions};
 use reach::spec::Spec;
 
@@ -20,8 +21,16 @@ fn spec_of(source: &str) -> Spec {
 fn opts() -> RunOptions {
     RunOptions {
         jobs: 1,
-        plots: false,
         ..RunOptions::new(".")
+    }
+}
+
+/// [`opts`], keeping results but drawing no plots.
+fn kept() -> results::Options {
+    results::Options {
+        run: opts(),
+        plots: false,
+        ..results::Options::new(".")
     }
 }
 
@@ -250,10 +259,10 @@ fn the_same_script_and_seed_write_the_same_csv_bytes() {
     let mut bytes = Vec::new();
     for k in 0..2 {
         let dir = temp_dir(&format!("csv{k}"));
-        let mut o = opts();
+        let mut o = kept();
         o.output = Some(dir.clone());
-        o.jobs = 2;
-        let report = run::run(&spec, "hall_run", &o).expect("runs");
+        o.run.jobs = 2;
+        let report = results::run(&spec, "hall_run", &o).expect("runs");
         assert!(report.errors.is_empty(), "{:?}", report.errors);
         let evals = std::fs::read(dir.join("metrics.csv")).unwrap();
         let episodes = std::fs::read(dir.join("episodes.csv")).unwrap();
@@ -286,9 +295,9 @@ experiment blowup {
 "#,
     );
     let dir = temp_dir("nan");
-    let mut o = opts();
+    let mut o = kept();
     o.output = Some(dir.clone());
-    let report = run::run(&spec, "blowup", &o).expect("the run itself completes");
+    let report = results::run(&spec, "blowup", &o).expect("the run itself completes");
     assert_eq!(report.errors.len(), 1, "{:?}", report.errors);
     let e = &report.errors[0];
     assert!(
@@ -307,9 +316,9 @@ fn checkpoints_round_trip_and_a_wrong_shape_names_both_shapes() {
     let small = GRID.replace("budget: 5_000 steps", "budget: 300 steps");
     let spec = spec_of(&small);
     let dir = temp_dir("ckpt");
-    let mut o = opts();
+    let mut o = kept();
     o.save = Some(dir.clone());
-    let (_, trained) = run::train(&spec, "grid", "dqn_tilo", 0, &o).expect("training runs");
+    let (_, trained) = results::train(&spec, "grid", "dqn_tilo", 0, &o).expect("training runs");
     let file = dir.join("dqn_tilo-seed0.safetensors");
     assert!(file.exists() && dir.join("dqn_tilo-seed0.ron").exists());
     let header = std::fs::read_to_string(dir.join("dqn_tilo-seed0.ron")).unwrap();

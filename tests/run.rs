@@ -354,14 +354,17 @@ fn a_cancelled_run_stops_every_job_and_keeps_its_rows() {
     let checked = reach::check::check_source("run.reach", SCRIPT, &reach::check::MemoryLoader::new());
     let spec = checked.spec.expect("the script checks");
     let dir = temp_dir("cancel");
-    let opts = reach::run::RunOptions {
+    let opts = reach::results::Options {
+        run: reach::run::RunOptions {
+            jobs: 1,
+            cancel: Some(Arc::new(AtomicBool::new(true))),
+            ..reach::run::RunOptions::new(".")
+        },
         output: Some(dir.clone()),
         plots: false,
-        jobs: 1,
-        cancel: Some(Arc::new(AtomicBool::new(true))),
-        ..reach::run::RunOptions::new(".")
+        ..reach::results::Options::new(".")
     };
-    let report = reach::run::run(&spec, "small", &opts).expect("the run starts");
+    let report = reach::results::run(&spec, "small", &opts).expect("the run starts");
     assert_eq!(report.jobs.len(), 4);
     for job in &report.jobs {
         assert!(job.cancelled && job.error.is_none(), "{job:?}");
@@ -377,8 +380,9 @@ fn a_cancelled_run_stops_every_job_and_keeps_its_rows() {
     let metrics = std::fs::read_to_string(dir.join("metrics.csv")).expect("metrics.csv");
     assert!(metrics.lines().count() > 1, "{metrics}");
     // without the flag, the same options run to the budget
-    let full = reach::run::RunOptions { cancel: None, ..opts };
-    let report = reach::run::run(&spec, "small", &full).expect("the run");
+    let mut full = opts;
+    full.run.cancel = None;
+    let report = reach::results::run(&spec, "small", &full).expect("the run");
     assert!(report.jobs.iter().all(|j| !j.cancelled && j.steps == 600));
 }
 

@@ -20,6 +20,7 @@ use zenoh::Wait;
 use super::schema::{self, Graph, GraphEdge, GraphNode, Metric, RunEvent, RunSummary, Snapshot, State, World};
 use super::{LiveError, ZenohOptions};
 use crate::run::events::{Event, JobId, Sink};
+use crate::run::GraphSnapshot;
 use crate::spec::{self, Spec};
 use crate::world::Frame;
 
@@ -109,7 +110,7 @@ struct Shared {
     pending_state: AtomicUsize,
 }
 
-/// Publishes one experiment's run; give it to `run::run_with` as the sink.
+/// Publishes one experiment's run; give it to `results::run_with` (or `run::run_with`) as the sink.
 pub struct Publisher {
     shared: Arc<Shared>,
     tx: Mutex<Option<Sender<Out>>>,
@@ -335,14 +336,8 @@ impl Publisher {
         }
     }
 
-    fn graph(
-        &self,
-        job: &JobId<'_>,
-        step: u64,
-        graph: &crate::plan::graph::ReachGraph,
-        plan: &[usize],
-        evaluation: bool,
-    ) {
+    fn graph(&self, job: &JobId<'_>, graph: &GraphSnapshot, evaluation: bool) {
+        let (step, plan) = (graph.step, &graph.plan);
         // under the lock only the cheap part: is a message due, and what was sent before
         let every = self.shared.graph_every;
         let Some(Some(prev)) = self.with_job(job, |j| match &j.graph {
@@ -352,18 +347,23 @@ impl Publisher {
         }) else {
             return;
         };
-        let nodes = graph.nodes().map(|(v, n)| GraphNode {
-            id: v.index(),
-            position: self.to_map(
-                self.shared.run.env.as_str(),
-                &n.goal.iter().map(|&x| x as f64).collect::<Vec<_>>(),
-            ),
-            visits: n.explored,
-        });
-        let edges = graph.edges().enumerate().map(|(id, (a, b, cost))| GraphEdge {
+        let nodes = graph
+            .nodes
+            .iter()
+            .zip(&graph.visits)
+            .enumerate()
+            .map(|(id, (goal, &visits))| GraphNode {
+                id,
+                position: self.to_map(
+                    self.shared.run.env.as_str(),
+                    &goal.iter().map(|&x| x as f64).collect::<Vec<_>>(),
+                ),
+                visits,
+            });
+        let edges = graph.edges.iter().enumerate().map(|(id, &(from, to, cost))| GraphEdge {
             id,
-            from: a.index(),
-            to: b.index(),
+            from,
+            to,
             weight: cost.is_finite().then_some(cost),
             finite: cost.is_finite(),
             pruned: !cost.is_finite(),
@@ -407,8 +407,8 @@ impl Publisher {
             step,
             seq,
             full: prev.is_none(),
-            node_count: graph.node_count(),
-            edge_count: graph.edge_count(),
+            node_count: graph.nodes.len(),
+            edge_count: graph.edges.len(),
             nodes: sent_nodes,
             edges: sent_edges,
             plan: plan.to_vec(),
@@ -417,8 +417,8 @@ impl Publisher {
         let track = Arc::new(GraphTrack {
             seq,
             step,
-            node_count: graph.node_count(),
-            edge_count: graph.edge_count(),
+            node_count: graph.nodes.len(),
+            edge_count: graph.edges.len(),
             nodes: seen_nodes,
             edges: seen_edges,
             plan: plan.to_vec(),
@@ -433,17 +433,12 @@ impl Publisher {
 impl Sink for Publisher {
     fn event(&self, job: &JobId<'_>, event: &Event<'_>) {
         match event {
-            Event::Step { .. } | Event::Graph { .. } => {}
+            Event::Step { .. } | Event::Graph { .. } | Event::Note(_) | Event::Finished(_) => {}
             Event::Episode(row) => {
                 self.with_job(job, |j| j.last_return = Some(finite(row.reward)));
             }
             Event::State(s) => self.state(job, s),
-            Event::GraphState {
-                step,
-                graph,
-                plan,
-                evaluation,
-            } => self.graph(job, *step, graph, plan, *evaluation),
+            Event::GraphState { graph, evaluation } => self.graph(job, graph, *evaluation),
             Event::Start { budget } => {
                 self.with_job(job, |j| j.budget = *budget);
                 self.job_event(job, "job_start", 0, |e| {

@@ -162,12 +162,11 @@ impl Session {
         );
         let opts = RunOptions {
             jobs: 1,
-            plots: false,
             cancel: Some(self.interrupt.clone()),
             ..RunOptions::new(self.config.base_dir.clone())
         };
         // (an episode budget has no length for a bar)
-        let progress = (self.config.progress && !episodes).then(run::events::Progress::new);
+        let progress = (self.config.progress && !episodes).then(crate::results::progress::Progress::new);
         let sink = TrainSink {
             cancel: &self.interrupt,
             episodes: episodes.then_some(n),
@@ -478,12 +477,15 @@ impl Session {
             }
             exp.budget_steps = n;
         }
-        let opts = RunOptions {
+        let opts = crate::results::Options {
+            run: RunOptions {
+                cancel: Some(self.interrupt.clone()),
+                ..RunOptions::new(self.config.base_dir.clone())
+            },
             progress: self.config.progress,
-            cancel: Some(self.interrupt.clone()),
-            ..RunOptions::new(self.config.base_dir.clone())
+            ..crate::results::Options::new(self.config.base_dir.clone())
         };
-        let result = run::run(&spec, &id, &opts);
+        let result = crate::results::run(&spec, &id, &opts);
         self.interrupt.store(false, Ordering::Relaxed);
         let report = match result {
             Ok(r) => r,

@@ -1,19 +1,15 @@
 //! What a running job reports, and the sinks that listen.
 //!
-//! The runner emits [`Event`]s to one [`Sink`] it knows nothing about; the
-//! CLI's are a progress bar per job on a terminal ([`Progress`]), plain log
-//! lines otherwise ([`Lines`]), or nothing ([`Quiet`]). Several sinks
-//! combine with [`Fanout`]. Sinks are shared by the jobs running on every
-//! core, so they take `&self` and must be cheap on [`Event::Step`], which
-//! comes once per env step.
+//! The runner emits [`Event`]s to one [`Sink`] it knows nothing about:
+//! progress bars, CSV tables and checkpoints (the results layer) and the
+//! live publisher are all sinks, combined with [`Fanout`].
+//! Sinks are shared by the jobs running on every core, so they take `&self`
+//! and must be cheap on [`Event::Step`], which comes once per env step.
 
-use std::collections::HashMap;
-use std::sync::Mutex;
-use std::time::Duration;
+use std::path::PathBuf;
 
-use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
-
-use super::{is_graph_metric, EpisodeRow};
+use super::output::{EpisodeRow, GraphSnapshot, JobOutput};
+use crate::learn::agent::Learner;
 
 /// Which job an event comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -52,11 +48,18 @@ pub enum Event<'a> {
         phase: &'a str,
         step: u64,
     },
+    /// Something the person running the job may want to know (for
+    /// example a checkpoint saved from another configuration).
+    Note(&'a str),
     /// The job is over, with its fault if it failed.
     End {
         steps: u64,
         error: Option<&'a str>,
     },
+    /// After a job of a run ended (its [`Event::End`] told): every finished
+    /// job's output so far, in job order. The runner sends these one at a
+    /// time, so a sink can rewrite its files from them.
+    Finished(&'a [&'a JobOutput]),
     /// Where the agent is, every [`Sink::state_every`] steps (none unless a sink asks).
     State(&'a State<'a>),
     /// A planner's whole graph and the current plan, when a sink wants
@@ -64,9 +67,7 @@ pub enum Event<'a> {
     /// task that changed it or planned anew, and at every evaluation
     /// (`evaluation: true`).
     GraphState {
-        step: u64,
-        graph: &'a crate::plan::graph::ReachGraph,
-        plan: &'a [usize],
+        graph: &'a GraphSnapshot,
         evaluation: bool,
     },
 }
@@ -104,6 +105,15 @@ impl Event<'_> {
     }
 }
 
+/// A job's final learner, offered to the sinks once it finished without a fault.
+pub struct Ready<'a> {
+    pub learner: &'a dyn Learner,
+    /// A hash of the learner's configuration in the spec.
+    pub spec_hash: &'a str,
+    /// Env steps trained.
+    pub steps: u64,
+}
+
 /// A listener to running jobs.
 pub trait Sink: Sync {
     fn event(&self, job: &JobId<'_>, event: &Event<'_>);
@@ -117,6 +127,12 @@ pub trait Sink: Sync {
     fn wants_graphs(&self) -> bool {
         false
     }
+
+    /// The job's learner is final: keep it if this sink keeps learners
+    /// (checkpoints), and say where. A fault here fails the job.
+    fn save(&self, _job: &JobId<'_>, _ready: &Ready<'_>) -> Result<Option<PathBuf>, String> {
+        Ok(None)
+    }
 }
 
 /// Ignores everything.
@@ -124,92 +140,6 @@ pub struct Quiet;
 
 impl Sink for Quiet {
     fn event(&self, _: &JobId<'_>, _: &Event<'_>) {}
-}
-
-/// Plain lines on stderr: one per evaluation metric, phase and job end.
-pub struct Lines;
-
-impl Sink for Lines {
-    fn event(&self, job: &JobId<'_>, event: &Event<'_>) {
-        let who = format!("{} seed {}", job.agent, job.seed);
-        match event {
-            Event::Metric { step, metric, value } if !is_graph_metric(metric) => {
-                crate::errln!("{who} step {step:>8}: {metric} {value:.3}");
-            }
-            Event::Phase { phase, step } => crate::errln!("{who} step {step:>8}: {phase} begins"),
-            Event::End { steps, error: None } => crate::errln!("{who}: done after {steps} steps"),
-            Event::End { steps, error: Some(e) } => crate::errln!("{who}: failed after {steps} steps: {e}"),
-            _ => {}
-        }
-    }
-}
-
-/// A progress bar per job (steps, ETA, the latest accuracy and graph size).
-pub struct Progress {
-    multi: MultiProgress,
-    bars: Mutex<HashMap<(String, u64), ProgressBar>>,
-    style: ProgressStyle,
-}
-
-impl Progress {
-    pub fn new() -> Progress {
-        let style = ProgressStyle::with_template("{prefix:>24} [{bar:30}] {pos:>7}/{len:7} {eta:>4} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> ");
-        Progress {
-            multi: MultiProgress::with_draw_target(ProgressDrawTarget::stderr_with_hz(4)),
-            bars: Mutex::new(HashMap::new()),
-            style,
-        }
-    }
-
-    fn bar(&self, job: &JobId<'_>) -> Option<ProgressBar> {
-        let bars = self.bars.lock().ok()?;
-        bars.get(&(job.agent.to_string(), job.seed)).cloned()
-    }
-}
-
-impl Default for Progress {
-    fn default() -> Progress {
-        Progress::new()
-    }
-}
-
-impl Sink for Progress {
-    fn event(&self, job: &JobId<'_>, event: &Event<'_>) {
-        match event {
-            Event::Start { budget } => {
-                let bar = self.multi.add(ProgressBar::new(*budget));
-                bar.set_style(self.style.clone());
-                bar.set_prefix(format!("{} seed {}", job.agent, job.seed));
-                bar.enable_steady_tick(Duration::from_millis(500));
-                if let Ok(mut bars) = self.bars.lock() {
-                    bars.insert((job.agent.to_string(), job.seed), bar);
-                }
-            }
-            // a lock per step would serialise the jobs: update every 1024 steps
-            Event::Step { step } if step % 1024 == 0 => {
-                if let Some(bar) = self.bar(job) {
-                    bar.set_position(*step);
-                }
-            }
-            Event::Metric { metric, value, .. } if !is_graph_metric(metric) => {
-                if let Some(bar) = self.bar(job) {
-                    bar.set_message(format!("{metric} {value:.2}"));
-                }
-            }
-            Event::End { steps, error } => {
-                if let Some(bar) = self.bar(job) {
-                    bar.set_position(*steps);
-                    match error {
-                        None => bar.finish(),
-                        Some(e) => bar.abandon_with_message(format!("failed: {e}")),
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
 }
 
 /// Every event to each of several sinks.
@@ -228,5 +158,16 @@ impl Sink for Fanout<'_> {
 
     fn wants_graphs(&self) -> bool {
         self.0.iter().any(|s| s.wants_graphs())
+    }
+
+    /// Every sink saves; the first fault stops the others.
+    fn save(&self, job: &JobId<'_>, ready: &Ready<'_>) -> Result<Option<PathBuf>, String> {
+        let mut saved = None;
+        for s in &self.0 {
+            if let Some(path) = s.save(job, ready)? {
+                saved = Some(path);
+            }
+        }
+        Ok(saved)
     }
 }

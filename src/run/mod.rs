@@ -1,25 +1,33 @@
-//! The experiment runtime: train agents in environments under reward rules,
-//! evaluate them on a schedule, and write tidy CSV.
+//! The experiment runtime: train agents in environments under reward rules
+//! and evaluate them on a schedule, emitting [`Event`]s to a [`Sink`] and
+//! returning a [`Report`]. Writing results (CSV, `spec.ron`, plots,
+//! checkpoints) and showing progress are sinks of the results layer; the
+//! runtime writes nothing.
 //!
 //! One job is one (agent, seed) pair. Jobs are independent and run on
 //! separate cores (each learner computes on one thread, see
 //! [`crate::learn::threads`]); every random draw of a job comes from streams
 //! of its seed, so results do not depend on scheduling and the same script
-//! and seed give the same bytes. Results are gathered and written sorted,
-//! including the rows of a job that failed part-way.
+//! and seed give the same bytes. Results are gathered sorted, including the
+//! rows of a job that failed part-way.
 
+mod assemble;
 pub mod courier;
-mod csv;
+mod episode;
+mod evaluate;
 pub mod events;
 mod job;
-mod plots;
+mod output;
+mod rewarded;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
-pub use events::{Event, JobId, Sink};
-pub use job::{default_rewards, Curriculum, EpisodeRow, EvalRow, GraphSnapshot, JobOutput, Trained};
+pub use assemble::Curriculum;
+pub use events::{Event, Fanout, JobId, Quiet, Ready, Sink};
+pub use output::{EpisodeRow, EvalRow, GraphSnapshot, JobOutput, Route, Trained};
+pub use rewarded::default_rewards;
 
 use crate::spec::Spec;
 
@@ -31,23 +39,15 @@ pub fn is_graph_metric(metric: &str) -> bool {
     GRAPH_METRICS.contains(&metric)
 }
 
-/// How to run an experiment.
+/// How to run an experiment's jobs.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
-    /// Where results go; overrides the experiment's `output:`.
-    pub output: Option<PathBuf>,
-    /// Save each job's learner here as a checkpoint.
-    pub save: Option<PathBuf>,
     /// Directory that relative `load:` paths are resolved against (the script's).
     pub base_dir: PathBuf,
     /// Jobs run at once (default: the machine's cores).
     pub jobs: usize,
-    /// Report progress on stderr: a bar per job on a terminal, log lines otherwise.
-    pub progress: bool,
     /// Run these seeds instead of the experiment's `seeds:`.
     pub seeds: Option<Vec<u64>>,
-    /// Draw the plots (PNG and SVG) next to the CSV files.
-    pub plots: bool,
     /// Cooperative cancellation: once set, every job stops at its next env
     /// step (or before its next episode), keeps what it has, and reports
     /// [`JobOutput::cancelled`]. `None`: jobs run to their budget.
@@ -55,17 +55,13 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
-    /// Defaults for a script in `base_dir`: no output override, progress
-    /// off, one job per core, plots on.
+    /// Defaults for a script in `base_dir`: one job per core, the
+    /// experiment's seeds, no cancellation.
     pub fn new(base_dir: impl Into<PathBuf>) -> RunOptions {
         RunOptions {
-            output: None,
-            save: None,
             base_dir: base_dir.into(),
             jobs: crate::learn::threads::cores(),
-            progress: false,
             seeds: None,
-            plots: true,
             cancel: None,
         }
     }
@@ -79,8 +75,7 @@ impl RunOptions {
 /// What a run produced.
 #[derive(Debug, Default)]
 pub struct Report {
-    pub output: Option<PathBuf>,
-    pub files: Vec<PathBuf>,
+    /// Every job's output, in job order.
     pub jobs: Vec<JobOutput>,
     /// Faults of failed jobs, in job order.
     pub errors: Vec<String>,
@@ -98,70 +93,82 @@ impl std::fmt::Display for RunError {
 
 impl std::error::Error for RunError {}
 
-/// Run experiment `id` of `spec`.
-pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError> {
-    run_with(spec, id, opts, &events::Quiet)
+/// The jobs of one run of an experiment: (agent, seed) pairs in order.
+pub struct Plan {
+    experiment: String,
+    jobs: Vec<job::Job>,
 }
 
-/// Run experiment `id` of `spec`, telling `listener` (as well as the
-/// progress display) what the jobs do.
-pub fn run_with(spec: &Spec, id: &str, opts: &RunOptions, listener: &dyn Sink) -> Result<Report, RunError> {
-    crate::learn::threads::tune_allocator();
-    let exp = spec
-        .experiments
-        .get(id)
-        .ok_or_else(|| RunError(format!("the spec has no experiment `{id}`")))?;
-    let mut jobs = Vec::new();
-    for (k, agent) in exp.agents.iter().enumerate() {
-        if exp.agents[..k].contains(agent) {
-            return Err(RunError(format!(
-                "experiment `{id}` lists agent `{agent}` twice; its results and checkpoints would collide"
-            )));
+impl Plan {
+    /// Experiment `id` of `spec` with the seeds of `opts`, checked: the
+    /// experiment and its agents exist, and no agent is listed twice.
+    pub fn new(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Plan, RunError> {
+        let exp = spec
+            .experiments
+            .get(id)
+            .ok_or_else(|| RunError(format!("the spec has no experiment `{id}`")))?;
+        let mut jobs = Vec::new();
+        for (k, agent) in exp.agents.iter().enumerate() {
+            if exp.agents[..k].contains(agent) {
+                return Err(RunError(format!(
+                    "experiment `{id}` lists agent `{agent}` twice; its results and checkpoints would collide"
+                )));
+            }
+            if !spec.agents.contains_key(agent) {
+                return Err(RunError(format!(
+                    "experiment `{id}` names agent `{agent}`, which the spec lacks"
+                )));
+            }
+            for &seed in opts.seeds.as_ref().unwrap_or(&exp.seeds) {
+                jobs.push(job::Job {
+                    experiment: id.to_string(),
+                    env: exp.env.clone(),
+                    agent: agent.clone(),
+                    label: label(&exp.agents, agent),
+                    seed,
+                });
+            }
         }
-        if !spec.agents.contains_key(agent) {
-            return Err(RunError(format!(
-                "experiment `{id}` names agent `{agent}`, which the spec lacks"
-            )));
-        }
-        for &seed in opts.seeds.as_ref().unwrap_or(&exp.seeds) {
-            jobs.push(job::Job {
-                experiment: id.to_string(),
-                env: exp.env.clone(),
-                agent: agent.clone(),
-                label: label(&exp.agents, agent),
-                seed,
-            });
-        }
-    }
-    let output = opts.output.clone().or_else(|| exp.output.as_ref().map(PathBuf::from));
-    if let Some(dir) = &output {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| RunError(format!("cannot create the output directory {}: {e}", dir.display())))?;
-        // Fail now, not after hours of training, if results cannot be written.
-        let probe = dir.join(".reach-write-test");
-        std::fs::write(&probe, b"")
-            .and_then(|()| std::fs::remove_file(&probe))
-            .map_err(|e| RunError(format!("cannot write to the output directory {}: {e}", dir.display())))?;
+        Ok(Plan {
+            experiment: id.to_string(),
+            jobs,
+        })
     }
 
-    let mut files = Vec::new();
-    if let Some(dir) = &output {
-        // the exact spec run, so that `reach run DIR/spec.ron` repeats it
-        files.push(csv::write_spec(dir, &spec_of_run(spec, id, opts))?);
+    /// The experiment run.
+    pub fn experiment(&self) -> &str {
+        &self.experiment
     }
-    let progress = events::Progress::new();
-    let shown: &dyn Sink = if !opts.progress {
-        &events::Quiet
-    } else if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        &progress
-    } else {
-        &events::Lines
-    };
-    let both = events::Fanout(vec![shown, listener]);
-    let sink: &dyn Sink = &both;
+
+    /// How many jobs.
+    pub fn len(&self) -> usize {
+        self.jobs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.jobs.is_empty()
+    }
+}
+
+/// Run experiment `id` of `spec`.
+pub fn run(spec: &Spec, id: &str, opts: &RunOptions) -> Result<Report, RunError> {
+    run_with(spec, id, opts, &Quiet)
+}
+
+/// Run experiment `id` of `spec`, telling `sink` what the jobs do.
+pub fn run_with(spec: &Spec, id: &str, opts: &RunOptions, sink: &dyn Sink) -> Result<Report, RunError> {
+    let plan = Plan::new(spec, id, opts)?;
+    Ok(run_plan(spec, &plan, opts, sink))
+}
+
+/// Run the jobs of `plan` on `opts.jobs` threads, telling `sink` what they
+/// do; after each job, `sink` gets [`Event::Finished`] with every job
+/// finished so far.
+pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) -> Report {
+    crate::learn::threads::tune_allocator();
+    let jobs = &plan.jobs;
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, JobOutput)>> = Mutex::new(Vec::new());
-    let write_fault: Mutex<Option<RunError>> = Mutex::new(None);
     let workers = opts.jobs.max(1).min(jobs.len().max(1));
     std::thread::scope(|s| {
         for _ in 0..workers {
@@ -201,28 +208,22 @@ pub fn run_with(spec: &Spec, id: &str, opts: &RunOptions, listener: &dyn Sink) -
                         });
                 if let Ok(mut r) = results.lock() {
                     r.push((k, out));
-                    // Rewrite the tables after every job: a killed run keeps
-                    // complete files with every finished job.
-                    if let Some(dir) = &output {
-                        let mut done: Vec<&(usize, JobOutput)> = r.iter().collect();
-                        done.sort_by_key(|(k, _)| *k);
-                        let outs: Vec<&JobOutput> = done.iter().map(|(_, o)| o).collect();
-                        if let Err(e) = csv::write_all(dir, &outs) {
-                            if let Ok(mut f) = write_fault.lock() {
-                                f.get_or_insert(e);
-                            }
-                        }
-                    }
+                    // under the lock: sinks see the finished jobs one at a time
+                    let mut done: Vec<&(usize, JobOutput)> = r.iter().collect();
+                    done.sort_by_key(|(k, _)| *k);
+                    let outs: Vec<&JobOutput> = done.iter().map(|(_, o)| o).collect();
+                    let id = JobId {
+                        agent: &j.label,
+                        seed: j.seed,
+                    };
+                    sink.event(&id, &Event::Finished(&outs));
                 }
             });
         }
     });
     let mut results = results.into_inner().unwrap_or_default();
     results.sort_by_key(|(k, _)| *k);
-    let mut report = Report {
-        output: output.clone(),
-        ..Report::default()
-    };
+    let mut report = Report::default();
     for (_, out) in results {
         if let Some(e) = &out.error {
             report
@@ -236,31 +237,16 @@ pub fn run_with(spec: &Spec, id: &str, opts: &RunOptions, listener: &dyn Sink) -
         }
         report.jobs.push(out);
     }
-    if let Some(dir) = &output {
-        let outs: Vec<&JobOutput> = report.jobs.iter().collect();
-        files.extend(csv::write_all(dir, &outs)?);
-        if let Some(e) = write_fault.into_inner().ok().flatten() {
-            // the last write succeeded, so the files are complete; say what failed before
-            report.errors.push(format!("an intermediate write failed: {e}"));
-        }
-        if opts.plots {
-            match plots::draw(spec, id, dir, &report.jobs) {
-                Ok(mut drawn) => files.append(&mut drawn),
-                Err(e) => report.errors.push(format!("plots: {e}")),
-            }
-        }
-    }
-    report.files = files;
-    Ok(report)
+    report
 }
 
-/// The spec of one run: experiment `id` alone (with the seeds run), and
-/// everything else the spec holds.
-fn spec_of_run(spec: &Spec, id: &str, opts: &RunOptions) -> Spec {
+/// The spec of one run: experiment `id` alone (with `seeds` when given),
+/// and everything else the spec holds.
+pub fn spec_of_run(spec: &Spec, id: &str, seeds: Option<&[u64]>) -> Spec {
     let mut run = spec.clone();
     run.experiments.retain(|k, _| k == id);
-    if let (Some(exp), Some(seeds)) = (run.experiments.get_mut(id), &opts.seeds) {
-        exp.seeds = seeds.clone();
+    if let (Some(exp), Some(seeds)) = (run.experiments.get_mut(id), seeds) {
+        exp.seeds = seeds.to_vec();
     }
     run
 }
@@ -286,7 +272,7 @@ pub fn train(
     seed: u64,
     opts: &RunOptions,
 ) -> Result<(JobOutput, Box<dyn crate::learn::agent::Learner>), RunError> {
-    train_with(spec, id, agent, seed, opts, &events::Quiet).map(|(out, trained)| (out, trained.learner))
+    train_with(spec, id, agent, seed, opts, &Quiet).map(|(out, trained)| (out, trained.learner))
 }
 
 /// [`train`], reporting to `sink` and handing back the planner too. A job

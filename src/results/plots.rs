@@ -1,14 +1,16 @@
 //! The plots of a run, drawn from its results: each evaluation metric
 //! against interactions (mean ± std over seeds, one line per agent,
 //! pretraining marked), a planner's graph size against interactions, and
-//! the graph snapshots over the maze.
+//! the graph snapshots over the maze, and on road envs one test
+//! episode's route (`routes/`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::{is_graph_metric, JobOutput, GRAPH_METRICS};
 use crate::render::plot::{curves, panels, CurvePlot, Series};
+use crate::render::road::RoadScene;
 use crate::render::{self, Edge, Graph, Options, Scene};
+use crate::run::{is_graph_metric, JobOutput, Route, GRAPH_METRICS};
 use crate::spec::{self, Spec};
 use crate::world::Point;
 
@@ -63,7 +65,7 @@ fn series(jobs: &[JobOutput], metric: &str, label: impl Fn(&str) -> String) -> V
 }
 
 /// Draw every plot of experiment `id` into `dir`; returns the files written.
-pub(super) fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec<PathBuf>, String> {
+pub fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec<PathBuf>, String> {
     let mut files = Vec::new();
     let marks = pretraining_marks(jobs);
     let mut metrics: Vec<&str> = Vec::new();
@@ -155,15 +157,40 @@ pub(super) fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Res
         }
     }
     for j in jobs {
-        if let Some(scene) = &j.route {
+        if let Some(route) = &j.route {
+            let scene = road_scene(route, &j.agent, j.seed);
             let routes = dir.join("routes");
             std::fs::create_dir_all(&routes).map_err(|e| format!("{}: {e}", routes.display()))?;
             for ext in ["png", "svg"] {
                 let path = routes.join(format!("{}-seed{}.{ext}", j.agent, j.seed));
-                render::road::write_road(scene, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+                render::road::write_road(&scene, &path).map_err(|e| format!("{}: {e}", path.display()))?;
                 files.push(path);
             }
         }
     }
     Ok(files)
+}
+
+/// A test episode's route, drawn over the network: the lights and targets
+/// at its start, the route, the courier's order and a title.
+fn road_scene(route: &Route, agent: &str, seed: u64) -> RoadScene {
+    RoadScene {
+        positions: route.positions.clone(),
+        names: route.names.clone(),
+        edges: route.edges.clone(),
+        lights: route.lights.clone(),
+        targets: route.targets.clone(),
+        start: route.route.first().copied(),
+        agent: route.route.last().copied(),
+        route: route.route.clone(),
+        order: route.order.clone(),
+        labels: false,
+        title: Some(format!(
+            "{agent} seed {seed}, test at step {}: {} of {} targets, return {}",
+            route.step,
+            route.targets.len() - route.left,
+            route.targets.len(),
+            route.episode_return
+        )),
+    }
 }

@@ -1,0 +1,4 @@
+//! The application layer: what the command line and the REPL do, put
+//! together from the checker, the runtime, the results and the live view.
+
+pub mod select;

@@ -1,0 +1,121 @@
+//! Which experiments of a script (or of a run's `spec.ron`) `reach run`
+//! runs, and where each one's results go.
+
+use std::path::{Path, PathBuf};
+
+use crate::spec::Spec;
+
+/// Why no experiment could be chosen.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SelectError {
+    /// `name` is not an experiment of the file, which has `known`.
+    Unknown {
+        file: PathBuf,
+        name: String,
+        known: Vec<String>,
+    },
+    /// The file defines no experiment.
+    None { file: PathBuf },
+}
+
+impl std::fmt::Display for SelectError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SelectError::Unknown { file, name, known } => write!(
+                f,
+                "`{}` has no experiment `{name}`; it has: {}",
+                file.display(),
+                if known.is_empty() {
+                    "none".to_string()
+                } else {
+                    known.join(", ")
+                }
+            ),
+            SelectError::None { file } => write!(f, "`{}` defines no experiment to run", file.display()),
+        }
+    }
+}
+
+impl std::error::Error for SelectError {}
+
+/// The experiments of `spec` (read from `file`) to run: `only`, or every
+/// experiment of the root script (not those it imports), in id order.
+pub fn experiments(spec: &Spec, file: &Path, only: Option<&str>) -> Result<Vec<String>, SelectError> {
+    let root: Vec<&String> = spec.experiments.keys().filter(|id| !id.contains("::")).collect();
+    let chosen: Vec<String> = match only {
+        Some(name) => match root.iter().find(|id| id.as_str() == name) {
+            Some(id) => vec![(*id).clone()],
+            None => {
+                return Err(SelectError::Unknown {
+                    file: file.to_path_buf(),
+                    name: name.to_string(),
+                    known: root.iter().map(|s| s.to_string()).collect(),
+                })
+            }
+        },
+        None => root.iter().map(|s| s.to_string()).collect(),
+    };
+    if chosen.is_empty() {
+        return Err(SelectError::None {
+            file: file.to_path_buf(),
+        });
+    }
+    Ok(chosen)
+}
+
+/// Where experiment `id`'s results (or checkpoints) go when `dir` is given
+/// for all `count` experiments run: `dir` itself for one, `dir/id` for several.
+pub fn dir_for(dir: &Path, id: &str, count: usize) -> PathBuf {
+    if count > 1 {
+        dir.join(id)
+    } else {
+        dir.to_path_buf()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::check::{check_source, MemoryLoader};
+
+    fn spec(script: &str) -> Spec {
+        check_source("a.reach", script, &MemoryLoader::default())
+            .spec
+            .expect("the script checks")
+    }
+
+    const TWO: &str = "maze m {\n  map: \"\"\"\n  S.G\n  \"\"\"\n}\nenv e = grid_maze(m)\n\
+                       agent a {\n  policy: random()\n}\n\
+                       experiment one {\n  env: e\n  agents: [a]\n  budget: 10 steps\n}\n\
+                       experiment two {\n  env: e\n  agents: [a]\n  budget: 10 steps\n}\n";
+
+    #[test]
+    fn every_root_experiment_or_the_one_named() {
+        let s = spec(TWO);
+        let f = Path::new("x.reach");
+        assert_eq!(experiments(&s, f, None).unwrap(), ["one", "two"]);
+        assert_eq!(experiments(&s, f, Some("two")).unwrap(), ["two"]);
+        let e = experiments(&s, f, Some("three")).unwrap_err();
+        assert_eq!(e.to_string(), "`x.reach` has no experiment `three`; it has: one, two");
+    }
+
+    #[test]
+    fn a_script_without_experiments_has_none_to_run() {
+        let s = spec("maze m {\n  map: \"\"\"\n  S.G\n  \"\"\"\n}\n");
+        let f = Path::new("x.reach");
+        assert_eq!(
+            experiments(&s, f, None).unwrap_err().to_string(),
+            "`x.reach` defines no experiment to run"
+        );
+        assert_eq!(
+            experiments(&s, f, Some("a")).unwrap_err().to_string(),
+            "`x.reach` has no experiment `a`; it has: none"
+        );
+    }
+
+    #[test]
+    fn several_experiments_get_a_directory_each() {
+        assert_eq!(dir_for(Path::new("out"), "one", 1), Path::new("out"));
+        assert_eq!(dir_for(Path::new("out"), "one", 2), Path::new("out/one"));
+    }
+}

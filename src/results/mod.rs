@@ -1,0 +1,151 @@
+//! A run's results outside the runtime: the sinks that keep what the jobs
+//! report, on equal terms with the live publisher.
+//!
+//! [`csv::Tables`] rewrites `metrics.csv` and `episodes.csv` after every
+//! job, `spec.ron` is the exact spec run ([`csv::write_spec`]),
+//! [`plots::draw`] draws the plots, graph snapshots and routes from the
+//! report, [`checkpoints::Checkpoints`] saves the learners (`--save`), and
+//! [`progress`] shows bars or lines. [`run`] puts them around
+//! [`crate::run::run_plan`].
+
+pub mod checkpoints;
+pub mod csv;
+pub mod plots;
+pub mod progress;
+
+use std::path::PathBuf;
+
+use crate::learn::agent::Learner;
+use crate::run::{self, Fanout, JobOutput, Plan, RunError, RunOptions, Sink};
+use crate::spec::Spec;
+
+/// How to run an experiment and what to keep of it.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// How the runtime runs the jobs.
+    pub run: RunOptions,
+    /// Where results go; overrides the experiment's `output:`.
+    pub output: Option<PathBuf>,
+    /// Save each job's learner here as a checkpoint.
+    pub save: Option<PathBuf>,
+    /// Report progress on stderr: a bar per job on a terminal, log lines otherwise.
+    pub progress: bool,
+    /// Draw the plots (PNG and SVG) next to the CSV files.
+    pub plots: bool,
+}
+
+impl Options {
+    /// Defaults for a script in `base_dir`: no output override, no
+    /// checkpoints, progress off, plots on (see [`RunOptions::new`]).
+    pub fn new(base_dir: impl Into<PathBuf>) -> Options {
+        Options {
+            run: RunOptions::new(base_dir),
+            output: None,
+            save: None,
+            progress: false,
+            plots: true,
+        }
+    }
+}
+
+/// What a run produced and where it was written.
+#[derive(Debug, Default)]
+pub struct Report {
+    /// The directory written, if any (`output:` or `--out`).
+    pub output: Option<PathBuf>,
+    /// Every file written, in order.
+    pub files: Vec<PathBuf>,
+    /// Every job's output, in job order.
+    pub jobs: Vec<JobOutput>,
+    /// Faults of failed jobs, in job order, then faults in writing.
+    pub errors: Vec<String>,
+}
+
+/// Run experiment `id` of `spec` and keep its results.
+pub fn run(spec: &Spec, id: &str, opts: &Options) -> Result<Report, RunError> {
+    run_with(spec, id, opts, &run::Quiet)
+}
+
+/// Run experiment `id` of `spec`, keeping its results and telling
+/// `listener` (as well as the progress display) what the jobs do.
+pub fn run_with(spec: &Spec, id: &str, opts: &Options, listener: &dyn Sink) -> Result<Report, RunError> {
+    let plan = Plan::new(spec, id, &opts.run)?;
+    let exp = spec
+        .experiments
+        .get(id)
+        .ok_or_else(|| RunError(format!("the spec has no experiment `{id}`")))?;
+    let output = opts.output.clone().or_else(|| exp.output.as_ref().map(PathBuf::from));
+    if let Some(dir) = &output {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| RunError(format!("cannot create the output directory {}: {e}", dir.display())))?;
+        // Fail now, not after hours of training, if results cannot be written.
+        let probe = dir.join(".reach-write-test");
+        std::fs::write(&probe, b"")
+            .and_then(|()| std::fs::remove_file(&probe))
+            .map_err(|e| RunError(format!("cannot write to the output directory {}: {e}", dir.display())))?;
+    }
+    let mut files = Vec::new();
+    if let Some(dir) = &output {
+        // the exact spec run, so that `reach run DIR/spec.ron` repeats it
+        let ran = run::spec_of_run(spec, id, opts.run.seeds.as_deref());
+        files.push(csv::write_spec(dir, &ran)?);
+    }
+    let display = progress::Show::new(opts.progress);
+    let tables = output.as_ref().map(csv::Tables::new);
+    let checkpoints = opts.save.as_ref().map(checkpoints::Checkpoints::new);
+    let mut sinks: Vec<&dyn Sink> = vec![display.sink()];
+    if display.shown() {
+        sinks.push(&progress::Notes);
+    }
+    if let Some(t) = &tables {
+        sinks.push(t);
+    }
+    if let Some(c) = &checkpoints {
+        sinks.push(c);
+    }
+    sinks.push(listener);
+    let ran = run::run_plan(spec, &plan, &opts.run, &Fanout(sinks));
+    let mut report = Report {
+        output: output.clone(),
+        files,
+        jobs: ran.jobs,
+        errors: ran.errors,
+    };
+    if let Some(dir) = &output {
+        let outs: Vec<&JobOutput> = report.jobs.iter().collect();
+        report.files.extend(csv::write_all(dir, &outs)?);
+        if let Some(e) = tables.and_then(csv::Tables::fault) {
+            // the last write succeeded, so the files are complete; say what failed before
+            report.errors.push(format!("an intermediate write failed: {e}"));
+        }
+        if opts.plots {
+            match plots::draw(spec, id, dir, &report.jobs) {
+                Ok(mut drawn) => report.files.append(&mut drawn),
+                Err(e) => report.errors.push(format!("plots: {e}")),
+            }
+        }
+    }
+    Ok(report)
+}
+
+/// Train one (agent, seed) job of experiment `id` on the calling thread,
+/// saving its learner when `opts.save` is set, and hand it back with the
+/// results (tests, benches).
+pub fn train(
+    spec: &Spec,
+    id: &str,
+    agent: &str,
+    seed: u64,
+    opts: &Options,
+) -> Result<(JobOutput, Box<dyn Learner>), RunError> {
+    let checkpoints = opts.save.as_ref().map(checkpoints::Checkpoints::new);
+    // one job on this thread has no bars; notes are shown with progress
+    let mut sinks: Vec<&dyn Sink> = Vec::new();
+    if opts.progress {
+        sinks.push(&progress::Notes);
+    }
+    if let Some(c) = &checkpoints {
+        sinks.push(c);
+    }
+    run::train_with(spec, id, agent, seed, &opts.run, &Fanout(sinks)).map(|(out, trained)| (out, trained.learner))
+}

@@ -1,0 +1,142 @@
+//! Progress on stderr: a bar per job on a terminal ([`Progress`]), plain
+//! log lines otherwise ([`Lines`]); [`Notes`] prints what jobs want the
+//! person running them to know.
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+use std::time::Duration;
+
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use crate::run::{is_graph_metric, Event, JobId, Quiet, Sink};
+
+/// The progress display of a run: bars on a terminal, lines otherwise,
+/// nothing when `shown` is false. Notes are printed whenever it is shown.
+pub enum Show {
+    Quiet,
+    Bars(Progress),
+    Lines,
+}
+
+impl Show {
+    pub fn new(shown: bool) -> Show {
+        if !shown {
+            Show::Quiet
+        } else if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+            Show::Bars(Progress::new())
+        } else {
+            Show::Lines
+        }
+    }
+
+    /// The sink showing it.
+    pub fn sink(&self) -> &dyn Sink {
+        match self {
+            Show::Quiet => &Quiet,
+            Show::Bars(p) => p,
+            Show::Lines => &Lines,
+        }
+    }
+
+    /// Whether anything is shown.
+    pub fn shown(&self) -> bool {
+        !matches!(self, Show::Quiet)
+    }
+}
+
+/// Prints [`Event::Note`]s on stderr.
+pub struct Notes;
+
+impl Sink for Notes {
+    fn event(&self, _: &JobId<'_>, event: &Event<'_>) {
+        if let Event::Note(text) = event {
+            crate::errln!("note: {text}");
+        }
+    }
+}
+
+/// Plain lines on stderr: one per evaluation metric, phase and job end.
+pub struct Lines;
+
+impl Sink for Lines {
+    fn event(&self, job: &JobId<'_>, event: &Event<'_>) {
+        let who = format!("{} seed {}", job.agent, job.seed);
+        match event {
+            Event::Metric { step, metric, value } if !is_graph_metric(metric) => {
+                crate::errln!("{who} step {step:>8}: {metric} {value:.3}");
+            }
+            Event::Phase { phase, step } => crate::errln!("{who} step {step:>8}: {phase} begins"),
+            Event::End { steps, error: None } => crate::errln!("{who}: done after {steps} steps"),
+            Event::End { steps, error: Some(e) } => crate::errln!("{who}: failed after {steps} steps: {e}"),
+            _ => {}
+        }
+    }
+}
+
+/// A progress bar per job (steps, ETA, the latest accuracy and graph size).
+pub struct Progress {
+    multi: MultiProgress,
+    bars: Mutex<HashMap<(String, u64), ProgressBar>>,
+    style: ProgressStyle,
+}
+
+impl Progress {
+    pub fn new() -> Progress {
+        let style = ProgressStyle::with_template("{prefix:>24} [{bar:30}] {pos:>7}/{len:7} {eta:>4} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> ");
+        Progress {
+            multi: MultiProgress::with_draw_target(ProgressDrawTarget::stderr_with_hz(4)),
+            bars: Mutex::new(HashMap::new()),
+            style,
+        }
+    }
+
+    fn bar(&self, job: &JobId<'_>) -> Option<ProgressBar> {
+        let bars = self.bars.lock().ok()?;
+        bars.get(&(job.agent.to_string(), job.seed)).cloned()
+    }
+}
+
+impl Default for Progress {
+    fn default() -> Progress {
+        Progress::new()
+    }
+}
+
+impl Sink for Progress {
+    fn event(&self, job: &JobId<'_>, event: &Event<'_>) {
+        match event {
+            Event::Start { budget } => {
+                let bar = self.multi.add(ProgressBar::new(*budget));
+                bar.set_style(self.style.clone());
+                bar.set_prefix(format!("{} seed {}", job.agent, job.seed));
+                bar.enable_steady_tick(Duration::from_millis(500));
+                if let Ok(mut bars) = self.bars.lock() {
+                    bars.insert((job.agent.to_string(), job.seed), bar);
+                }
+            }
+            // a lock per step would serialise the jobs: update every 1024 steps
+            Event::Step { step } if step % 1024 == 0 => {
+                if let Some(bar) = self.bar(job) {
+                    bar.set_position(*step);
+                }
+            }
+            Event::Metric { metric, value, .. } if !is_graph_metric(metric) => {
+                if let Some(bar) = self.bar(job) {
+                    bar.set_message(format!("{metric} {value:.2}"));
+                }
+            }
+            Event::End { steps, error } => {
+                if let Some(bar) = self.bar(job) {
+                    bar.set_position(*steps);
+                    match error {
+                        None => bar.finish(),
+                        Some(e) => bar.abandon_with_message(format!("failed: {e}")),
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+}

@@ -1,0 +1,192 @@
+//! Building a job from the spec: its envs under the experiment's rewards,
+//! the learner (loaded from a checkpoint when the agent says so), the
+//! planner, the courier's orderers, the evaluation schedule and the random
+//! streams, all into a [`JobState`].
+
+use rand::SeedableRng;
+
+use super::courier::Courier;
+use super::events::{Event, JobId, Sink};
+use super::job::{Job, JobState};
+use super::output::JobOutput;
+use super::rewarded::{Envs, RewardedEnv};
+use super::{resolve, RunOptions};
+use crate::build;
+use crate::env::Rng;
+use crate::learn::agent::{ActionBuf, Spaces};
+use crate::learn::checkpoint;
+use crate::spec::{self, Component, Spec};
+
+/// RGL-style goal curriculum for pretraining (RGL appendix F): goals drawn
+/// uniformly in a disc around the agent whose radius grows by `step` after
+/// each reached goal and shrinks by `step` after each miss, up to `max`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Curriculum {
+    pub radius: f64,
+    pub step: f64,
+    pub max: f64,
+}
+
+/// Random streams of a job, all from its seed.
+pub(super) fn stream(seed: u64, k: u64) -> Rng {
+    let mut r = Rng::seed_from_u64(seed);
+    r.set_stream(k);
+    r
+}
+
+pub(super) fn curriculum_of(c: &Component) -> Result<Curriculum, String> {
+    let num = |k: &str| match c.params.get(k) {
+        Some(spec::Value::Float(x)) => Ok(*x),
+        Some(spec::Value::Int(n)) => Ok(*n as f64),
+        _ => Err(format!("curriculum `{}` lacks `{k}`", c.name)),
+    };
+    Ok(Curriculum {
+        radius: num("start")?,
+        step: num("step")?,
+        max: num("max")?,
+    })
+}
+
+/// A job ready to run.
+pub(super) struct Assembled<'a> {
+    pub state: JobState<'a>,
+    /// The experiment's env, for training and planning episodes.
+    pub main: RewardedEnv,
+    /// The shapes of its observations, goals and actions.
+    pub spaces: Spaces,
+    /// A hash of the learner's configuration, saved with its checkpoint.
+    pub spec_hash: String,
+}
+
+/// Build job `job` of `spec`; its results go into `out`.
+pub(super) fn assemble<'a>(
+    spec: &'a Spec,
+    job: &'a Job,
+    opts: &'a RunOptions,
+    sink: &'a dyn Sink,
+    out: &'a mut JobOutput,
+    envs: &mut Envs<'_>,
+) -> Result<Assembled<'a>, String> {
+    let exp = &spec.experiments[&job.experiment];
+    let agent = &spec.agents[&job.agent];
+    let id = JobId {
+        agent: &job.label,
+        seed: job.seed,
+    };
+    let main = envs.build(&exp.env)?;
+    let eval = envs.build(&exp.env)?;
+    let component = agent
+        .policy
+        .as_ref()
+        .or(agent.navigator.as_ref())
+        .ok_or_else(|| format!("agent `{}` has no learner", job.agent))?;
+    let spaces = build::spaces(main.env.as_ref());
+    let mut rng_learn = stream(job.seed, 1);
+    let mut learner = build::learner(
+        &job.agent,
+        component,
+        spaces.clone(),
+        main.env.reach_threshold(),
+        &mut rng_learn,
+    )
+    .map_err(|e| e.to_string())?;
+    let learner_ron = ron::to_string(component).unwrap_or_default();
+    let spec_hash = checkpoint::fnv1a(&learner_ron);
+    if let Some(path) = &agent.load {
+        let path = resolve(&opts.base_dir, path);
+        let header = checkpoint::load(&path, learner.as_mut()).map_err(|e| e.to_string())?;
+        if header.spec_hash != spec_hash {
+            let note = format!(
+                "{} was saved from a differently configured `{}` learner; its weights fit and are used",
+                path.display(),
+                header.algorithm
+            );
+            sink.event(&id, &Event::Note(&note));
+        }
+    }
+    let metrics = exp
+        .schedules
+        .iter()
+        .filter_map(|s| match &s.action {
+            spec::Action::Evaluate(c) if s.every_steps > 0 => Some((s.every_steps, c)),
+            _ => None,
+        })
+        .collect();
+    let snapshot_every = exp
+        .schedules
+        .iter()
+        .find(|s| matches!(s.action, spec::Action::SnapshotGraph) && s.every_steps > 0)
+        .map(|s| s.every_steps);
+    let planner = match &agent.planner {
+        Some(c) => {
+            let mut p = build::planner(
+                &job.agent,
+                c,
+                component,
+                spaces.goal_dim(),
+                main.env.reach_threshold(),
+                job.seed,
+            )
+            .map_err(|e| e.to_string())?;
+            // P̄(g): an observation of the env with its goal entries set to g
+            let mut scratch = envs.build(&exp.env)?;
+            scratch.env.reset(&mut stream(job.seed, 6));
+            let mut obs = vec![0.0; spaces.observation_dim()];
+            scratch.env.observe(&mut obs);
+            let template: Vec<f32> = obs.iter().map(|&x| x as f32).collect();
+            p.set_template(&template, &scratch.env.goal_dims());
+            Some(p)
+        }
+        None => None,
+    };
+    // streams 7 and 8: the orderers' draws (ant colonies) in training and evaluation
+    let courier = |k: u64| -> Result<Option<Courier>, String> {
+        match &agent.order {
+            Some(c) => {
+                let (orderer, distance) = build::orderer(&job.agent, c).map_err(|e| e.to_string())?;
+                Ok(Some(Courier::new(orderer, distance, stream(job.seed, k))))
+            }
+            None => Ok(None),
+        }
+    };
+    let (obs, goal) = (spaces.observation_dim(), spaces.goal_dim());
+    let space = spaces.action;
+    let state = JobState {
+        learner,
+        space,
+        eval,
+        metrics,
+        snapshot_every,
+        planner,
+        courier: courier(7)?,
+        eval_courier: courier(8)?,
+        plan: Vec::new(),
+        sink,
+        state_every: sink.state_every().unwrap_or(u64::MAX).max(1),
+        graphs: sink.wants_graphs(),
+        id,
+        opts,
+        budget: exp.budget_steps,
+        step: 0,
+        episode: 0,
+        rng_learn,
+        rng_env: stream(job.seed, 2),
+        rng_eval: stream(job.seed, 3),
+        out,
+        obs: vec![0.0; obs],
+        goal: vec![0.0; goal],
+        achieved: vec![0.0; goal],
+        obs32: vec![0.0; obs],
+        next32: vec![0.0; obs],
+        goal32: vec![0.0; goal],
+        achieved32: vec![0.0; goal],
+        stored: vec![0.0; spaces.action_width()],
+        action: ActionBuf::new(space),
+    };
+    Ok(Assembled {
+        state,
+        main,
+        spaces,
+        spec_hash,
+    })
+}

@@ -1,0 +1,194 @@
+//! Evaluations: the scheduled metrics, measured in greedy test episodes of
+//! the job's own evaluation env, a planner's graph statistics and
+//! snapshots, and a road env's test route.
+
+use super::courier::Courier;
+use super::events::Event;
+use super::job::{to_f32, JobState};
+use super::output::{EvalRow, GraphSnapshot, Route};
+use crate::learn::agent::ActionBuf;
+use crate::spec::{self, Component};
+
+impl JobState<'_> {
+    pub(super) fn evaluate_due(&mut self) -> Result<(), String> {
+        let mut evaluated = false;
+        for k in 0..self.metrics.len() {
+            let (every, metric) = self.metrics[k];
+            if self.step % every == 0 {
+                let value = self.evaluate(metric)?;
+                self.record(&metric.name, value);
+                evaluated = true;
+            }
+        }
+        if let Some(p) = &self.planner {
+            let g = p.graph();
+            let counts = [g.node_count(), g.edge_count(), g.finite_edge_count()];
+            if evaluated {
+                for (name, n) in super::GRAPH_METRICS.into_iter().zip(counts) {
+                    self.record(name, n as f64);
+                }
+                self.graph_state(true);
+            }
+        }
+        if let Some(p) = &self.planner {
+            // an empty graph (before planning) is not worth a picture
+            if self.snapshot_every.is_some_and(|every| self.step % every == 0) && p.graph().node_count() > 0 {
+                let snapshot = GraphSnapshot::of(self.step, p.graph(), &self.plan);
+                self.out.snapshots.push(snapshot);
+            }
+        }
+        Ok(())
+    }
+
+    fn record(&mut self, metric: &str, value: f64) {
+        self.sink.event(
+            &self.id,
+            &Event::Metric {
+                step: self.step,
+                metric,
+                value,
+            },
+        );
+        self.out.evals.push(EvalRow {
+            step: self.step,
+            metric: metric.to_string(),
+            value,
+        });
+    }
+
+    /// One greedy episode in the evaluation env: whether the goal was
+    /// reached; `rewards` receives the step rewards.
+    fn test_episode(&mut self, rewards: &mut Vec<f64>, record: bool) -> Result<bool, String> {
+        // Own buffers: an evaluation may fall in the middle of a training
+        // episode, whose observation and goal must survive it.
+        let (mut obs, mut goal) = (vec![0.0; self.obs.len()], vec![0.0; self.goal.len()]);
+        let (mut obs32, mut goal32) = (vec![0f32; obs.len()], vec![0f32; goal.len()]);
+        let mut chosen = ActionBuf::new(self.space);
+        let stage = &mut self.eval;
+        stage.env.reset(&mut self.rng_eval);
+        if let Some(c) = self.eval_courier.as_mut() {
+            c.reset();
+            c.steer(stage.env.as_mut(), self.learner.as_mut())?;
+        }
+        let mut route = match stage.env.as_road_mut() {
+            Some(road) if record => Some(route_start(road, self.eval_courier.as_ref().map(Courier::order))),
+            _ => None,
+        };
+        stage.read_signals();
+        stage.rewards.begin_episode(&stage.signals);
+        stage.env.goal(&mut goal);
+        to_f32(&goal, &mut goal32);
+        let mut reached = false;
+        rewards.clear();
+        // With a planner the policy pursues its subgoals; the env keeps the
+        // test goal, so its events say when that is reached, and only the
+        // planner gives up (its steps per subgoal), not the env's time limit.
+        let mut task = None;
+        let (mut achieved, mut achieved32) = (vec![0.0; goal.len()], vec![0f32; goal.len()]);
+        let mut target = goal32.clone();
+        if let Some(p) = self.planner.as_mut() {
+            stage.env.achieved(&mut achieved);
+            to_f32(&achieved, &mut achieved32);
+            task = Some(p.begin(&achieved32, Some(&goal32), false, self.learner.as_mut()));
+        }
+        loop {
+            stage.env.observe(&mut obs);
+            to_f32(&obs, &mut obs32);
+            if let (Some(p), Some(task)) = (self.planner.as_mut(), task.as_mut()) {
+                stage.env.achieved(&mut achieved);
+                to_f32(&achieved, &mut achieved32);
+                if p.next(task, &achieved32, &mut target, self.learner.as_mut()).is_none() {
+                    return Ok(reached);
+                }
+            }
+            self.learner
+                .act(&obs32, &target, false, &mut self.rng_eval, &mut chosen);
+            let (out, o) = stage.act(
+                &chosen,
+                self.space,
+                &mut self.rng_eval,
+                self.eval_courier.as_mut(),
+                self.learner.as_mut(),
+            )?;
+            if task.is_none() {
+                // the goal may move on (road envs: the next target)
+                stage.env.goal(&mut goal);
+                to_f32(&goal, &mut target);
+            }
+            rewards.push(o.reward);
+            reached |= stage.reached(&out);
+            if let (Some(route), Some(road)) = (route.as_mut(), stage.env.as_road_mut()) {
+                route.route.push(road.node());
+            }
+            let over = match task {
+                Some(_) => reached,
+                None => out.truncated,
+            };
+            if o.end || over {
+                if let Some(mut route) = route {
+                    route.left = stage.env.as_road_mut().map_or(0, |r| r.remaining_count());
+                    route.step = self.step;
+                    route.episode_return = rewards.iter().sum::<f64>();
+                    self.out.route = Some(route);
+                }
+                return Ok(reached);
+            }
+        }
+    }
+
+    fn evaluate(&mut self, metric: &Component) -> Result<f64, String> {
+        let count = |key: &str| match metric.params.get(key) {
+            Some(spec::Value::Int(n)) if *n > 0 => Ok(*n as u64),
+            _ => Err(format!("metric `{}` lacks a positive `{key}`", metric.name)),
+        };
+        let mut rewards = Vec::new();
+        match metric.name.as_str() {
+            "accuracy" | "goal_rate" => {
+                let n = count(if metric.name == "accuracy" { "goals" } else { "episodes" })?;
+                let mut hits = 0;
+                for k in 0..n {
+                    hits += u64::from(self.test_episode(&mut rewards, k == 0)?);
+                }
+                Ok(hits as f64 / n as f64)
+            }
+            "mean_reward" => {
+                let n = count("episodes")?;
+                let mut total = 0.0;
+                for k in 0..n {
+                    self.test_episode(&mut rewards, k == 0)?;
+                    total += rewards.iter().sum::<f64>();
+                }
+                Ok(total / n as f64)
+            }
+            "score" => {
+                let n = count("episodes")?;
+                let mut total = 0.0;
+                for k in 0..n {
+                    self.test_episode(&mut rewards, k == 0)?;
+                    let nz: Vec<f64> = rewards.iter().copied().filter(|r| *r != 0.0).collect();
+                    if !nz.is_empty() {
+                        total += nz.iter().sum::<f64>() / nz.len() as f64;
+                    }
+                }
+                Ok(total)
+            }
+            other => Err(format!("metric `{other}` cannot be measured by this version of reach")),
+        }
+    }
+}
+
+/// A road env at the start of a test episode, as a route to fill in.
+fn route_start(road: &mut crate::env::RoadEnv, order: Option<&[usize]>) -> Route {
+    let world = road.world().clone();
+    let n = world.node_count();
+    Route {
+        positions: (0..n).map(|v| (world.position(v).x, world.position(v).y)).collect(),
+        names: (0..n).map(|v| world.name(v).to_string()).collect(),
+        edges: world.edges().collect(),
+        lights: (0..n).map(|v| road.has_light(v).then(|| road.is_red(v))).collect(),
+        targets: road.remaining_targets().collect(),
+        route: vec![road.node()],
+        order: order.map(<[usize]>::to_vec).unwrap_or_default(),
+        ..Route::default()
+    }
+}

@@ -1,0 +1,114 @@
+//! What a job produces, as plain data: evaluation and episode rows, graph
+//! snapshots, a road env's test route. Sinks and the caller of
+//! [`super::run`] read these; nothing here knows how they are drawn or
+//! written.
+
+use crate::learn::agent::Learner;
+use crate::plan::graph::ReachGraph;
+use crate::plan::Planner;
+
+/// One evaluation result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalRow {
+    /// Environment steps taken when it was measured (pretraining included).
+    pub step: u64,
+    pub metric: String,
+    pub value: f64,
+}
+
+/// One training episode.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeRow {
+    pub phase: &'static str,
+    pub episode: u64,
+    /// Environment steps taken when the episode ended.
+    pub step: u64,
+    pub length: u32,
+    pub reward: f64,
+    pub reached: bool,
+}
+
+/// A planner's graph at one step, in the env's goal coordinates.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GraphSnapshot {
+    pub step: u64,
+    /// Node goals, by node index.
+    pub nodes: Vec<Vec<f32>>,
+    /// Per node: the times it was selected for exploration.
+    pub visits: Vec<u32>,
+    /// (from, to, cost) by edge index; cost +∞ for pruned edges.
+    pub edges: Vec<(usize, usize, f64)>,
+    /// Node indices of the training task's plan at that moment.
+    pub plan: Vec<usize>,
+}
+
+impl GraphSnapshot {
+    /// `graph` and `plan` at `step`, copied out.
+    pub fn of(step: u64, graph: &ReachGraph, plan: &[usize]) -> GraphSnapshot {
+        GraphSnapshot {
+            step,
+            nodes: graph.nodes().map(|(_, n)| n.goal.clone()).collect(),
+            visits: graph.nodes().map(|(_, n)| n.explored).collect(),
+            edges: graph.edges().map(|(a, b, c)| (a.index(), b.index(), c)).collect(),
+            plan: plan.to_vec(),
+        }
+    }
+
+    /// Edges that have not been pruned.
+    pub fn finite_edge_count(&self) -> usize {
+        self.edges.iter().filter(|e| e.2.is_finite()).count()
+    }
+}
+
+/// Road envs: one test episode over the network, in road coordinates.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Route {
+    /// Node positions (x right, y down), names and directed edges.
+    pub positions: Vec<(f64, f64)>,
+    pub names: Vec<String>,
+    pub edges: Vec<(usize, usize)>,
+    /// Per node at the start: `None` no light, `Some(true)` red, `Some(false)` green.
+    pub lights: Vec<Option<bool>>,
+    /// The targets to visit at the start.
+    pub targets: Vec<usize>,
+    /// The nodes visited, from the start.
+    pub route: Vec<usize>,
+    /// The courier's visiting order at the start (empty without one).
+    pub order: Vec<usize>,
+    /// The step of the evaluation it was taken at.
+    pub step: u64,
+    /// Targets still to visit when it ended.
+    pub left: usize,
+    /// The episode's return.
+    pub episode_return: f64,
+}
+
+/// Everything a job produced, also when it failed part-way.
+#[derive(Clone, Debug, Default)]
+pub struct JobOutput {
+    pub experiment: String,
+    pub env: String,
+    pub agent: String,
+    pub seed: u64,
+    pub evals: Vec<EvalRow>,
+    pub episodes: Vec<EpisodeRow>,
+    /// Steps at which a phase began (`pretrain`, `train`, `plan`).
+    pub phases: Vec<(&'static str, u64)>,
+    pub snapshots: Vec<GraphSnapshot>,
+    /// Road envs: the first test episode of the last evaluation.
+    pub route: Option<Route>,
+    pub steps: u64,
+    pub updates: u64,
+    /// Where a sink saved the learner ([`super::Sink::save`]).
+    pub checkpoint: Option<std::path::PathBuf>,
+    pub error: Option<String>,
+    /// The job was cancelled ([`super::RunOptions::cancel`]) after `steps` steps.
+    pub cancelled: bool,
+}
+
+/// What a job trained: its learner and, for an agent with a `planner:`,
+/// the planner with its graph.
+pub struct Trained {
+    pub learner: Box<dyn Learner>,
+    pub planner: Option<Planner>,
+}

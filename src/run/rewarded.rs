@@ -1,0 +1,146 @@
+//! An env with its compiled rewards: one step of the env scored by the
+//! experiment's reward rules.
+
+use super::courier::Courier;
+use crate::build::{self, Worlds};
+use crate::env::{Action, ActionSpace, GoalEnv, Rng, StepOut};
+use crate::learn::agent::{ActionBuf, Learner};
+use crate::reward::{Outcome, RewardProgram};
+use crate::spec::{self, Spec};
+
+/// An env with its compiled rewards and step buffers.
+pub(super) struct RewardedEnv {
+    pub env: Box<dyn GoalEnv + Send>,
+    pub env_id: String,
+    pub rewards: RewardProgram,
+    rewards_id: String,
+    reach_bit: Option<u32>,
+    pub signals: Vec<f64>,
+}
+
+impl RewardedEnv {
+    fn new(
+        spec: &Spec,
+        env_id: &str,
+        rewards: &spec::Rewards,
+        rewards_id: &str,
+        worlds: &mut Worlds,
+    ) -> Result<RewardedEnv, String> {
+        let env = build::env(spec, env_id, worlds).map_err(|e| e.to_string())?;
+        let program = RewardProgram::compile(rewards, env.event_names(), env.signal_names())
+            .map_err(|e| format!("rewards `{rewards_id}` in env `{env_id}`: {e}"))?;
+        let reach_bit = env
+            .event_names()
+            .iter()
+            .position(|n| n.starts_with("reach"))
+            .map(|b| b as u32);
+        let signals = vec![0.0; env.signal_names().len()];
+        Ok(RewardedEnv {
+            env,
+            env_id: env_id.to_string(),
+            rewards: program,
+            rewards_id: rewards_id.to_string(),
+            reach_bit,
+            signals,
+        })
+    }
+
+    pub fn read_signals(&mut self) {
+        for (i, s) in self.signals.iter_mut().enumerate() {
+            *s = self.env.signal(i);
+        }
+    }
+
+    /// Apply the learner's `chosen` action, let a courier pick the next
+    /// target (before the signals are read, so `target_distance` measures
+    /// to the courier's pick), and score the step with the rewards.
+    pub fn act(
+        &mut self,
+        chosen: &ActionBuf,
+        space: ActionSpace,
+        rng: &mut Rng,
+        courier: Option<&mut Courier>,
+        learner: &mut dyn Learner,
+    ) -> Result<(StepOut, Outcome), String> {
+        let action = match space {
+            ActionSpace::Discrete(_) => Action::Discrete(chosen.discrete),
+            ActionSpace::Continuous(_) => Action::Continuous(&chosen.continuous),
+        };
+        let out = self.env.step(action, rng);
+        if let Some(c) = courier {
+            c.steer(self.env.as_mut(), learner)?;
+        }
+        self.read_signals();
+        let mut o = self
+            .rewards
+            .step(out.events, &self.signals, rng)
+            .finite(&self.rewards_id)
+            .map_err(|e| e.to_string())?;
+        // the env's own end is terminal, as an `end` rule is
+        o.end |= out.done;
+        Ok((out, o))
+    }
+
+    /// Whether the step reached the env's goal.
+    pub fn reached(&self, out: &StepOut) -> bool {
+        self.reach_bit.is_some_and(|b| out.events.has(b))
+    }
+}
+
+/// The maze envs' own reward when an experiment names none: −1 per step,
+/// 0 and the end on reaching the goal (as `std::rewards::sparse`).
+pub fn default_rewards() -> spec::Rewards {
+    spec::Rewards {
+        doc: None,
+        each_step: vec![spec::Formula::Number(-1.0)],
+        rules: vec![spec::RewardRule {
+            event: spec::EventSpec {
+                name: "reach".into(),
+                object: Some("goal".into()),
+                arg: None,
+                at: None,
+            },
+            reward: spec::Formula::Number(0.0),
+            end: Some(1.0),
+        }],
+    }
+}
+
+/// Builds a job's rewarded envs: each env of the spec under the
+/// experiment's rewards, sharing the worlds built so far.
+pub(super) struct Envs<'a> {
+    spec: &'a Spec,
+    rewards: spec::Rewards,
+    rewards_id: String,
+    worlds: Worlds,
+}
+
+impl<'a> Envs<'a> {
+    /// The rewards of experiment `exp` (the env's default when it names none).
+    pub fn new(spec: &'a Spec, exp: &spec::Experiment) -> Result<Envs<'a>, String> {
+        let (rewards, rewards_id) = match &exp.rewards {
+            Some(id) => (
+                spec.rewards
+                    .get(id)
+                    .cloned()
+                    .ok_or_else(|| format!("the spec has no rewards `{id}`"))?,
+                id.clone(),
+            ),
+            None => (
+                default_rewards(),
+                "(the env's default: -1 per step, 0 and end on reach goal)".to_string(),
+            ),
+        };
+        Ok(Envs {
+            spec,
+            rewards,
+            rewards_id,
+            worlds: Worlds::default(),
+        })
+    }
+
+    /// Env `env_id` with the rewards.
+    pub fn build(&mut self, env_id: &str) -> Result<RewardedEnv, String> {
+        RewardedEnv::new(self.spec, env_id, &self.rewards, &self.rewards_id, &mut self.worlds)
+    }
+}

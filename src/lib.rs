@@ -51,6 +51,7 @@ pub mod plan;
 pub mod registry;
 pub mod render;
 pub mod repl;
+pub mod results;
 pub mod reward;
 pub mod rng;
 pub mod run;

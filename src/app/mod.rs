@@ -1,4 +1,5 @@
-//! The application layer: what the CLI and the REPL do with a checked
-//! script, above the checker, the runtime and the renderer.
+//! The application layer: what the command line and the REPL do, put
+//! together from the checker, the runtime, the results and the live view.
 
 pub mod named;
+pub mod select;

@@ -20,9 +20,4 @@ impl JobFault {
     pub(crate) fn load(e: LearnError) -> JobFault {
         JobFault(Diagnostic::error(codes::CHECKPOINT_LOAD, e.to_string()))
     }
-
-    /// A checkpoint that cannot be saved after the job.
-    pub(crate) fn save(e: LearnError) -> JobFault {
-        JobFault(Diagnostic::error(codes::CHECKPOINT_SAVE, e.to_string()))
-    }
 }

@@ -80,7 +80,7 @@ fn compile_prints_the_spec_and_exit_codes_follow_the_contract() {
         .output()
         .expect("runs");
     let value: serde_json::Value = serde_json::from_slice(&json.stdout).expect("stdout is JSON");
-    assert_eq!(value["version"], 1);
+    assert_eq!(value["version"], reach::spec::SPEC_VERSION);
 
     let dir = std::env::temp_dir().join(format!("reach-exit-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");

@@ -172,7 +172,10 @@ const ALLOWED: &[(&str, &[&str])] = &[
         ],
     ),
     ("render", &["spec", "world", "diag"]),
-    ("build", &["registry", "env", "learn", "plan", "world", "spec", "rng"]),
+    (
+        "build",
+        &["registry", "env", "learn", "plan", "world", "spec", "rng", "diag"],
+    ),
     (
         "run",
         &[
@@ -204,7 +207,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
         "app",
         &[
             "check", "run", "results", "render", "live", "spec", "diag", "registry", "build", "world", "span",
-            "syntax", "env",
+            "syntax", "env", "stdlib",
         ],
     ),
     (

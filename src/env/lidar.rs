@@ -593,7 +593,9 @@ fn build(spec: &Spec, p: Params<'_>, worlds: &mut crate::world::Worlds) -> Resul
     let arena_id = p.reference("world")?;
     let world = worlds.arena(spec, arena_id)?;
     let settings = settings(&p, spec, arena_id)?;
-    let env = LidarEnv::new(world, settings).map_err(|e| p.fault(e))?;
+    // the settings join the arena's robot, LiDAR and goals with the env's
+    // own parameters: a fault names both items
+    let env = LidarEnv::new(world, settings).map_err(|e| p.fault(format!("(in arena `{arena_id}`) {e}")))?;
     Ok(Box::new(env))
 }
 

@@ -241,12 +241,9 @@ const ROOT_MACROS: &[&str] = &["outln", "errln", "out"];
 
 /// Backward imports that remain, each by file and module. A new one fails
 /// the test; removing one fails it too until its line here is struck, so
-/// the list only shrinks. The runtime still draws its own plots and route
-/// pictures: moving them into a results sink removes these two.
-const KNOWN_BACKWARD: &[&str] = &[
-    "src/run/job.rs: `run` uses `crate::render`",
-    "src/run/plots.rs: `run` uses `crate::render`",
-];
+/// the list only shrinks. It is empty: the last two (`run` drawing its own
+/// plots through `render`) went with the results sinks.
+const KNOWN_BACKWARD: &[&str] = &[];
 
 /// The top-level module a file of `src/` belongs to (`None` for the crate
 /// roots).

@@ -6,8 +6,8 @@
 use rand::SeedableRng;
 
 use super::courier::Courier;
-use super::fault::JobFault;
 use super::events::{Event, JobId, Sink};
+use super::fault::JobFault;
 use super::job::{Job, JobState};
 use super::output::JobOutput;
 use super::rewarded::{Envs, RewardedEnv};

@@ -7,7 +7,7 @@ use super::events::Event;
 use super::job::{to_f32, JobState};
 use super::output::{EvalRow, GraphSnapshot, Route};
 use crate::learn::agent::ActionBuf;
-use crate::spec::{self, Component};
+use crate::spec::Component;
 
 impl JobState<'_> {
     pub(super) fn evaluate_due(&mut self) -> Result<(), String> {

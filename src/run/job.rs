@@ -6,8 +6,8 @@
 
 use super::assemble::{self, Assembled};
 use super::courier::Courier;
-use super::fault::JobFault;
 use super::events::{Event, JobId, Ready, Sink};
+use super::fault::JobFault;
 use super::output::{JobOutput, Trained};
 use super::rewarded::Envs;
 use super::RunOptions;

@@ -14,10 +14,10 @@ use candle_nn::{VarBuilder, VarMap};
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::{Rng as _, SeedableRng};
 use reach::env::{ActionSpace, Rng};
-use reach::learn::agent::{Experience, Learner, Spaces};
 use reach::learn::dqn::{Dqn, DqnConfig, TdLoss};
 use reach::learn::her::{Reward, Strategy};
 use reach::learn::input::{GoalInput, Layout};
+use reach::learn::learner::{Experience, Learner, Spaces};
 use reach::learn::net::{Activation, Init, Mlp};
 use reach::learn::optim::AdamConfig;
 use reach::learn::pg::{Pg, PgConfig, PgKind};
@@ -129,7 +129,7 @@ fn ppo() -> Pg {
     };
     let mut rng = Rng::seed_from_u64(0);
     let mut p = Pg::new(cfg, spaces(ActionSpace::Discrete(4)), &mut rng).unwrap();
-    let mut act = reach::learn::agent::ActionBuf::new(ActionSpace::Discrete(4));
+    let mut act = reach::learn::learner::ActionBuf::new(ActionSpace::Discrete(4));
     let mut r2 = Rng::seed_from_u64(3);
     transitions(2048, 1, Some(4), |e| {
         p.act(e.observation, e.goal, true, &mut r2, &mut act);

@@ -6,7 +6,7 @@
 //! hand, and is a [`BuildError`] naming the item.
 
 use crate::env::GoalEnv;
-use crate::learn::agent::{Learner, Spaces};
+use crate::learn::learner::{Learner, Spaces};
 use crate::registry::Registry;
 use crate::spec::{self, fault, Component, Params, Spec};
 use crate::world::Frame;

@@ -56,6 +56,7 @@ pub mod reward;
 pub mod rng;
 pub mod run;
 pub mod signature;
+pub mod space;
 pub mod span;
 pub mod spec;
 pub mod stdlib;

@@ -142,6 +142,7 @@ fn zenoh_and_the_dashboard_stay_in_the_live_layer() {
 /// gets a row, and `ARCHITECTURE.md` gets its line.
 const ALLOWED: &[(&str, &[&str])] = &[
     ("rng", &[]),
+    ("space", &[]),
     ("span", &[]),
     ("spec", &["span"]),
     ("stdlib", &[]),
@@ -149,11 +150,11 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("syntax", &["span", "diag"]),
     ("signature", &["spec", "diag"]),
     ("world", &["spec", "rng", "signature"]),
-    ("env", &["world", "spec", "rng", "signature"]),
-    ("reward", &["spec", "rng", "env"]),
-    ("learn", &["spec", "rng", "signature", "env"]),
+    ("env", &["world", "spec", "rng", "space", "signature"]),
+    ("reward", &["spec", "rng", "space"]),
+    ("learn", &["spec", "rng", "space", "signature"]),
     ("metric", &["spec", "signature"]),
-    ("plan", &["learn", "spec", "rng", "signature", "world", "env"]),
+    ("plan", &["learn", "spec", "rng", "space", "signature", "world"]),
     (
         "registry",
         &["signature", "env", "learn", "plan", "world", "metric", "spec"],
@@ -196,12 +197,14 @@ const ALLOWED: &[(&str, &[&str])] = &[
     (
         "results",
         &[
-            "run", "render", "spec", "diag", "learn", "world", "build", "env", "plan",
+            "run", "render", "spec", "diag", "learn", "world", "build", "env", "plan", "registry",
         ],
     ),
     (
         "live",
-        &["run", "spec", "world", "diag", "build", "env", "plan", "render"],
+        &[
+            "run", "spec", "world", "diag", "build", "env", "plan", "render", "registry",
+        ],
     ),
     (
         "app",

@@ -7,7 +7,7 @@ use rand::{Rng as _, SeedableRng};
 use reach::build::{self, Worlds};
 use reach::check::{check_source, MemoryLoader};
 use reach::env::{maze_event, Action, ActionSpace, GoalEnv, Rng};
-use reach::learn::agent::{ActionBuf, Learner};
+use reach::learn::learner::{ActionBuf, Learner};
 use reach::results;
 use reach::run::{self, RunOptions};
 use reach::spec::Spec;

@@ -642,7 +642,7 @@ fn steps_are_checked_against_the_env_and_a_road_needs_rewards() {
     let stay = ok(&mut s, ":step stay");
     assert!(stay.contains("[idle]") && stay.contains("(did not move)"), "{stay}");
     let text = fails(&mut s, ":step go");
-    assert!(text.contains("a compass slot from 0 to 3 or `stay` (= 4)"), "{text}");
+    assert!(text.contains("`stay` (= 4) or an index from 0 to 4"), "{text}");
     ok(&mut s, ":train coin in traffic for 10 steps rewards traffic_rules");
 
     // a lidar_nav steps by its action words

@@ -272,22 +272,21 @@ fn lookup(spec: &Spec, name: &str, id: &str) -> Result<NamedWorld, FindError> {
                 )),
             },
         },
-        _ => {
-            let size = |key: &str| match kind.params.get(key) {
-                Some(Value::Int(n)) => u32::try_from(*n).ok().filter(|n| *n > 0),
-                _ => None,
-            };
-            match (kind.name.as_str(), size("width"), size("height")) {
-                ("playground", Some(w), Some(h)) => Ok(NamedWorld {
-                    drawing: Drawing::Maze(crate::build::open_field(w, h)),
-                    what: format!("env `{name}` (an open {w} x {h} playground)"),
-                }),
-                _ => Err(not_a_maze(
-                    name,
-                    format!("env `{name}` ({}) has no maze or road world", kind.name),
-                )),
-            }
-        }
+        // an env with no world of its own may still move in a maze it
+        // makes (the playground's open field): its descriptor says
+        _ => match crate::registry::Registry::get()
+            .env(&kind.name)
+            .and_then(|d| (d.maze)(spec, crate::spec::Params::new(name, kind)))
+        {
+            Some((maze, _)) => Ok(NamedWorld {
+                what: format!("env `{name}` (an open {} x {} {})", maze.width, maze.height, kind.name),
+                drawing: Drawing::Maze(maze),
+            }),
+            None => Err(not_a_maze(
+                name,
+                format!("env `{name}` ({}) has no maze or road world", kind.name),
+            )),
+        },
     }
 }
 

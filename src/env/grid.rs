@@ -115,6 +115,10 @@ impl GoalEnv for GridMaze {
         ActionSpace::Discrete(4)
     }
 
+    fn action_names(&self) -> Vec<(usize, &'static str)> {
+        vec![(0, "up"), (1, "down"), (2, "left"), (3, "right")]
+    }
+
     fn observation_dim(&self) -> usize {
         2
     }

@@ -126,6 +126,16 @@ pub enum Move {
 }
 
 impl Move {
+    /// The word of the move in a script's `actions:`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Move::Stop => "stop",
+            Move::Clockwise => "cw",
+            Move::CounterClockwise => "ccw",
+            Move::Forward => "forward",
+        }
+    }
+
     /// `stop`, `cw`, `ccw`, `forward`.
     pub fn from_name(name: &str) -> Option<Move> {
         Some(match name {
@@ -373,6 +383,10 @@ fn first_free(world: &ArenaWorld, clearance: f64) -> Option<Point> {
 impl GoalEnv for LidarEnv {
     fn action_space(&self) -> ActionSpace {
         ActionSpace::Discrete(self.settings.actions.len())
+    }
+
+    fn action_names(&self) -> Vec<(usize, &'static str)> {
+        self.settings.actions.iter().map(|m| m.name()).enumerate().collect()
     }
 
     fn observation_dim(&self) -> usize {

@@ -67,24 +67,7 @@ pub enum Positions {
 }
 
 pub use crate::rng::Rng;
-
-/// A set of events, one bit per entry of [`GoalEnv::event_names`].
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Events(pub u32);
-
-impl Events {
-    pub const NONE: Events = Events(0);
-
-    #[inline]
-    pub fn with(self, bit: u32) -> Events {
-        Events(self.0 | (1 << bit))
-    }
-
-    #[inline]
-    pub fn has(self, bit: u32) -> bool {
-        self.0 & (1 << bit) != 0
-    }
-}
+pub use crate::space::{Action, ActionSpace, Events};
 
 /// Event bits of the maze environments, in the order of [`MAZE_EVENTS`].
 pub mod maze_event {
@@ -107,21 +90,6 @@ pub struct StepOut {
     /// The env ended the episode itself, whatever the reward rules say
     /// (`road_env`: every target collected). Terminal, not a truncation.
     pub done: bool,
-}
-
-/// The action space of an environment.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ActionSpace {
-    Discrete(usize),
-    /// A box `[-1, 1]^n`.
-    Continuous(usize),
-}
-
-/// An action for [`GoalEnv::step`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Action<'a> {
-    Discrete(usize),
-    Continuous(&'a [f64]),
 }
 
 /// The interface every goal-conditioned environment implements.
@@ -157,6 +125,11 @@ pub trait GoalEnv {
     fn signal(&self, index: usize) -> f64;
     /// Steps taken in this episode.
     fn steps(&self) -> u32;
+    /// The discrete actions that have a name (for `:step up`), each with its
+    /// index; the others are stepped by index.
+    fn action_names(&self) -> Vec<(usize, &'static str)> {
+        Vec::new()
+    }
     /// The env as a road network, for the `order:` stage of couriers
     /// (`None` for every other env).
     fn as_road_mut(&mut self) -> Option<&mut RoadEnv> {

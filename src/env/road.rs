@@ -720,6 +720,11 @@ impl GoalEnv for RoadEnv {
         Some(self)
     }
 
+    /// The compass slots are stepped by index; the last action stays put.
+    fn action_names(&self) -> Vec<(usize, &'static str)> {
+        vec![(self.slots, "stay")]
+    }
+
     /// The active target's position (the current node's when none remain).
     fn goal(&self, out: &mut [f64]) {
         let p = self.world.position(self.goal_node());

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use candle_core::Device;
 use serde::{Deserialize, Serialize};
 
-use super::agent::{LearnError, Learner};
+use super::learner::{LearnError, Learner};
 
 /// Bumped when the tensor naming or header changes incompatibly.
 pub const FORMAT_VERSION: u32 = 1;

@@ -15,17 +15,18 @@
 use candle_core::{Device, Tensor, D};
 use rand::Rng as _;
 
-use super::agent::{
+use super::her::{self, Strategy};
+use super::input::GoalInput;
+use super::learner::{
     assign, finite_loss, named, named_target, snapshot, target_from, ActionBuf, Experience, LearnResult, Learner,
     Named, Spaces,
 };
-use super::her::{self, Strategy};
-use super::input::GoalInput;
 use super::net::{Activation, FastMlp, Init, Mlp};
 use super::offpolicy::Minibatches;
 use super::optim::{Adam, AdamConfig};
 use super::schedule::Epsilon;
-use crate::env::{ActionSpace, Rng};
+use crate::rng::Rng;
+use crate::space::ActionSpace;
 
 /// The TD loss.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -102,7 +103,7 @@ pub struct Dqn {
 impl Dqn {
     pub fn new(cfg: DqnConfig, spaces: Spaces, rng: &mut Rng) -> LearnResult<Dqn> {
         let ActionSpace::Discrete(actions) = spaces.action else {
-            return Err(super::agent::LearnError::Checkpoint(
+            return Err(super::learner::LearnError::Checkpoint(
                 "DQN and C51 need a discrete action space".into(),
             ));
         };
@@ -512,10 +513,10 @@ fn c51_signature() -> crate::signature::Signature {
 
 fn build(
     p: crate::spec::Params<'_>,
-    spaces: super::agent::Spaces,
+    spaces: super::learner::Spaces,
     reach_threshold: f64,
     rng: &mut crate::rng::Rng,
-) -> Result<Box<dyn super::agent::Learner>, crate::spec::BuildError> {
+) -> Result<Box<dyn super::learner::Learner>, crate::spec::BuildError> {
     use super::optim::AdamConfig;
     use super::params::{her_strategy, read_activation, read_goal_input, relabel_reward};
     use super::schedule::Epsilon;

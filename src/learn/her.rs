@@ -7,7 +7,7 @@
 use rand::Rng as _;
 
 use super::replay::{Batch, Replay};
-use crate::env::Rng;
+use crate::rng::Rng;
 
 /// Which achieved goals replace the original one.
 #[derive(Clone, Copy, Debug, PartialEq)]

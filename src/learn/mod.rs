@@ -3,11 +3,11 @@
 //! (concatenation or TILO) and exploration schedules. The networks and
 //! update rules (candle) build on these.
 
-pub mod agent;
 pub mod checkpoint;
 pub mod dqn;
 pub mod her;
 pub mod input;
+pub mod learner;
 pub mod net;
 mod offpolicy;
 pub mod optim;
@@ -22,7 +22,7 @@ pub mod threads;
 
 use crate::signature::Signature;
 use crate::spec::{fault, BuildError, Component, Params, Value};
-use agent::{Learner, Spaces};
+use learner::{Learner, Spaces};
 
 /// How a learner is built from its checked parameters.
 pub type LearnerBuilder = fn(Params<'_>, Spaces, f64, &mut crate::rng::Rng) -> Result<Box<dyn Learner>, BuildError>;
@@ -50,7 +50,7 @@ pub fn build(
     reach_threshold: f64,
     rng: &mut crate::rng::Rng,
 ) -> Result<Box<dyn Learner>, BuildError> {
-    let discrete = matches!(spaces.action, crate::env::ActionSpace::Discrete(_));
+    let discrete = matches!(spaces.action, crate::space::ActionSpace::Discrete(_));
     if let Some(want_discrete) = descriptor.discrete {
         if want_discrete != discrete {
             return Err(fault(

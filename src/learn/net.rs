@@ -23,7 +23,7 @@ use candle_core::{bail, CpuStorage, CustomOp3, Device, Layout, Result, Shape, St
 use rand::Rng as _;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::env::Rng;
+use crate::rng::Rng;
 
 /// Hidden-layer activation. Output layers are always linear.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

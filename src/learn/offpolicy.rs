@@ -1,11 +1,11 @@
 //! What DQN, C51 and SAC share: a replay ring, hindsight relabelling and the
 //! network inputs of a sampled minibatch.
 
-use super::agent::{Experience, Spaces};
 use super::her::{self, Strategy};
 use super::input::{GoalInput, Layout};
+use super::learner::{Experience, Spaces};
 use super::replay::{Batch, Dims, Replay};
-use crate::env::Rng;
+use crate::rng::Rng;
 
 /// Replay plus the buffers of one minibatch, reused between updates.
 pub(crate) struct Minibatches {

@@ -14,11 +14,14 @@ use rand::seq::SliceRandom;
 use rand::Rng as _;
 use rand_distr::{Distribution, StandardNormal};
 
-use super::agent::{assign, finite_loss, named, snapshot, ActionBuf, Experience, LearnResult, Learner, Named, Spaces};
 use super::input::GoalInput;
+use super::learner::{
+    assign, finite_loss, named, snapshot, ActionBuf, Experience, LearnResult, Learner, Named, Spaces,
+};
 use super::net::{Activation, FastMlp, Init, Mlp};
 use super::optim::{Adam, AdamConfig, RmsProp};
-use crate::env::{ActionSpace, Rng};
+use crate::rng::Rng;
+use crate::space::ActionSpace;
 
 const HALF_LN_2PI: f32 = 0.918_938_5;
 
@@ -530,10 +533,10 @@ fn a2c_signature() -> crate::signature::Signature {
 
 fn build(
     p: crate::spec::Params<'_>,
-    spaces: super::agent::Spaces,
+    spaces: super::learner::Spaces,
     _: f64,
     rng: &mut crate::rng::Rng,
-) -> Result<Box<dyn super::agent::Learner>, crate::spec::BuildError> {
+) -> Result<Box<dyn super::learner::Learner>, crate::spec::BuildError> {
     use super::params::{read_activation, read_goal_input};
     let ppo = p.name() == "ppo";
     let cfg = PgConfig {

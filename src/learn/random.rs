@@ -2,8 +2,9 @@
 
 use rand::Rng as _;
 
-use super::agent::{ActionBuf, Experience, LearnError, LearnResult, Learner, Named, Spaces};
-use crate::env::{ActionSpace, Rng};
+use super::learner::{ActionBuf, Experience, LearnError, LearnResult, Learner, Named, Spaces};
+use crate::rng::Rng;
+use crate::space::ActionSpace;
 
 pub struct RandomLearner {
     spaces: Spaces,

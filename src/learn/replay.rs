@@ -7,7 +7,7 @@
 
 use rand::Rng as _;
 
-use crate::env::Rng;
+use crate::rng::Rng;
 
 /// Shapes of the stored rows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

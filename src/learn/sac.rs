@@ -15,16 +15,17 @@
 use candle_core::{Device, Tensor};
 use rand_distr::{Distribution, StandardNormal};
 
-use super::agent::{
+use super::her::{self, Strategy};
+use super::input::GoalInput;
+use super::learner::{
     assign, finite_loss, named, named_target, snapshot, target_from, ActionBuf, Experience, LearnError, LearnResult,
     Learner, Named, Spaces,
 };
-use super::her::{self, Strategy};
-use super::input::GoalInput;
 use super::net::{Activation, FastMlp, Init, Mlp};
 use super::offpolicy::Minibatches;
 use super::optim::{Adam, AdamConfig};
-use crate::env::{ActionSpace, Rng};
+use crate::rng::Rng;
+use crate::space::ActionSpace;
 
 const LOG_STD_MIN: f32 = -20.0;
 const LOG_STD_MAX: f32 = 2.0;
@@ -356,10 +357,10 @@ fn signature() -> crate::signature::Signature {
 
 fn build(
     p: crate::spec::Params<'_>,
-    spaces: super::agent::Spaces,
+    spaces: super::learner::Spaces,
     reach_threshold: f64,
     rng: &mut crate::rng::Rng,
-) -> Result<Box<dyn super::agent::Learner>, crate::spec::BuildError> {
+) -> Result<Box<dyn super::learner::Learner>, crate::spec::BuildError> {
     use super::params::{her_strategy, read_activation, read_goal_input, relabel_reward};
     let cfg = SacConfig {
         hidden: p.ints("hidden")?,

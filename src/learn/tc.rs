@@ -21,10 +21,10 @@
 use candle_core::{Device, Tensor};
 use rand::Rng as _;
 
-use super::agent::{LearnError, LearnResult};
+use super::learner::{LearnError, LearnResult};
 use super::net::{with_f32, Activation, FastMlp, Init, Mlp};
 use super::optim::{Adam, AdamConfig};
-use crate::env::Rng;
+use crate::rng::Rng;
 
 /// The name errors report the network under.
 const NAME: &str = "tc_rgl";

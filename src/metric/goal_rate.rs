@@ -5,6 +5,7 @@ use crate::signature::params::{component, p, positive_int};
 use crate::signature::{Default as D, Family};
 
 pub static GOAL_RATE: MetricDescriptor = MetricDescriptor {
+    bounds: Some((0.0, 1.0)),
     signature: || {
         component(
             "goal_rate",

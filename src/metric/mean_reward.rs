@@ -5,6 +5,7 @@ use crate::signature::params::{component, p, positive_int};
 use crate::signature::{Default as D, Family};
 
 pub static MEAN_REWARD: MetricDescriptor = MetricDescriptor {
+    bounds: None,
     signature: || {
         component(
             "mean_reward",

@@ -24,6 +24,9 @@ pub trait Tester {
 /// A metric as the registry lists it.
 pub struct MetricDescriptor {
     pub signature: fn() -> Signature,
+    /// The values the metric can take when they are bounded (a rate:
+    /// `0..1`), for the axes of plots and dashboards.
+    pub bounds: Option<(f64, f64)>,
     pub measure: fn(Params<'_>, &mut dyn Tester) -> Result<f64, String>,
 }
 

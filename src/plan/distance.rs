@@ -12,7 +12,7 @@
 //! - [`TcDistance`] is TC-RGL's temporal-correlation score.
 
 use super::graph::Distance;
-use crate::learn::agent::Learner;
+use crate::learn::learner::Learner;
 use crate::learn::tc::TcNet;
 
 /// How raw values become distances.

@@ -1,11 +1,12 @@
-//! The planners as the registry lists them: each one's signature and how its
-//! parameters become the [`Planner`]'s [`Settings`].
+//! What the planners' descriptors share: [`PlannerDescriptor`], the
+//! parameters common to several variants, and how a planner's parameters
+//! become the [`Planner`]'s [`Settings`]. Each variant's descriptor is in
+//! its own file (`rgl.rs`, `po_rgl.rs`, `tc_rgl.rs`, `sorb.rs`, `sgm.rs`).
 
 use super::planner::{planner_rng, Planner, PlannerKind, Settings};
 use super::tc_rgl::TcSettings;
-use crate::learn::params::hidden;
-use crate::signature::params::{choice, component, int, p, positive, positive_int, unit_interval, v};
-use crate::signature::{Default as D, Family, Param, Signature};
+use crate::signature::params::{choice, int, p, positive, positive_int, unit_interval, v};
+use crate::signature::{Default as D, Param, Signature};
 use crate::spec::{BuildError, Component, Params, Value};
 
 /// A planner as the registry lists it.
@@ -33,123 +34,8 @@ impl PlannerDescriptor {
     }
 }
 
-pub static RGL: PlannerDescriptor = PlannerDescriptor {
-    signature: || {
-        component(
-            "rgl",
-            Family::Planner,
-            "reachability graph learning (RGL, Algorithm 1)",
-            rgl_params(),
-        )
-    },
-    kind: PlannerKind::Rgl,
-};
-
-pub static PO_RGL: PlannerDescriptor = PlannerDescriptor {
-    signature: || {
-        let mut po = vec![p(
-            "nodes",
-            positive_int(),
-            D::Int(200),
-            "initial nodes drawn uniformly over free space (reach's choice; not in the code)",
-        )];
-        po.extend(rgl_params());
-        component(
-            "po_rgl",
-            Family::Planner,
-            "pruning-only RGL: N nodes drawn over free space, edges only pruned",
-            po,
-        )
-    },
-    kind: PlannerKind::PoRgl,
-};
-
-pub static TC_RGL: PlannerDescriptor = PlannerDescriptor {
-    signature: || {
-        let mut tc = vec![
-            hidden(&[125, 100]),
-            p(
-                "lr",
-                positive(),
-                D::Float(1e-3),
-                "learning rate of the temporal-correlation network",
-            ),
-            p("batch", positive_int(), D::Int(250), "minibatch size"),
-            p(
-                "edge_length",
-                positive_int(),
-                D::Int(20),
-                "targeted edge length: states at least this many steps apart in a trajectory are a `far` pair",
-            ),
-            p(
-                "updates",
-                positive_int(),
-                D::Int(2000),
-                "network updates on the pretraining trajectories before the graph is built (reach's choice; the paper does not give it)",
-            ),
-        ];
-        tc.extend(rgl_params());
-        component(
-            "tc_rgl",
-            Family::Planner,
-            "RGL with a temporal-correlation network in place of the value distance",
-            tc,
-        )
-    },
-    kind: PlannerKind::TcRgl,
-};
-
-pub static SORB: PlannerDescriptor = PlannerDescriptor {
-    signature: || {
-        component(
-            "sorb",
-            Family::Planner,
-            "search on the replay buffer: a graph over random buffer states",
-            vec![
-                p("nodes", positive_int(), D::Int(1000), "buffer states in the graph"),
-                p(
-                    "max_edge",
-                    positive(),
-                    D::Float(5.0),
-                    "longest edge, in predicted steps",
-                ),
-                p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
-                replans(),
-            ],
-        )
-    },
-    kind: PlannerKind::Sorb,
-};
-
-pub static SGM: PlannerDescriptor = PlannerDescriptor {
-    signature: || {
-        component(
-            "sgm",
-            Family::Planner,
-            "sparse graphical memory: SoRB with two-way-consistency pruning and edge cleanup",
-            vec![
-                p("nodes", positive_int(), D::Int(1000), "candidate buffer states"),
-                p(
-                    "prune",
-                    positive(),
-                    D::Float(2.0),
-                    "two-way consistency threshold for merging nodes",
-                ),
-                p(
-                    "max_edge",
-                    positive(),
-                    D::Float(9.0),
-                    "longest edge, in predicted steps",
-                ),
-                p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
-                replans(),
-            ],
-        )
-    },
-    kind: PlannerKind::Sgm,
-};
-
-fn replans() -> Param {
+/// `replans`, shared by every planner.
+pub(super) fn replans() -> Param {
     p(
         "replans",
         int(0, 1000),
@@ -158,7 +44,8 @@ fn replans() -> Param {
     )
 }
 
-fn rgl_params() -> Vec<Param> {
+/// The parameters of RGL, shared by its variants.
+pub(super) fn rgl_params() -> Vec<Param> {
     vec![
         p("eta_node", unit_interval(), D::Float(0.5), "normalised distance beyond which an explored state becomes a node (code default 0.5; paper table 6 grid: 0.1)"),
         p("eta_edge", unit_interval(), D::Float(0.7), "normalised distance below which two nodes are linked (code default 0.7; table 6 grid: 0.2)"),

@@ -12,11 +12,11 @@ pub mod kinds;
 pub mod order;
 pub mod orderers;
 pub mod planner;
-mod po_rgl;
-mod rgl;
-mod sgm;
-mod sorb;
-mod tc_rgl;
+pub mod po_rgl;
+pub mod rgl;
+pub mod sgm;
+pub mod sorb;
+pub mod tc_rgl;
 mod variant;
 
 pub use planner::{Change, Outcome, Planner, PlannerKind, Settings, Target, Task};

@@ -20,7 +20,7 @@ use std::fmt;
 
 use rand::Rng as _;
 
-use crate::env::Rng;
+use crate::rng::Rng;
 use crate::spec::MAX_EXACT;
 
 /// Segment lengths or-opt moves (1 to 3 consecutive targets).
@@ -731,7 +731,7 @@ fn roulette(options: impl Iterator<Item = (usize, f64)>, total: f64, rng: &mut R
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::env::Rng;
+    use crate::rng::Rng;
     use proptest::prelude::{any, prop, prop_assert_eq, prop_oneof, proptest, Just, ProptestConfig};
     use rand::SeedableRng;
 

@@ -35,8 +35,8 @@ use super::sgm::Sgm;
 use super::sorb::Sorb;
 use super::tc_rgl::{TcRgl, TcSettings};
 use super::variant::{Shared, Variant};
-use crate::env::Rng;
-use crate::learn::agent::{LearnError, Learner};
+use crate::learn::learner::{LearnError, Learner};
+use crate::rng::Rng;
 
 /// Which planner.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -470,9 +470,9 @@ pub fn planner_rng(seed: u64) -> Rng {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::env::ActionSpace;
-    use crate::learn::agent::{ActionBuf, Experience, LearnResult, Named, Spaces};
     use crate::learn::input::Layout;
+    use crate::learn::learner::{ActionBuf, Experience, LearnResult, Named, Spaces};
+    use crate::space::ActionSpace;
 
     /// A policy whose value is minus the straight-line distance: it sees no
     /// walls, as a TILO value function does not.

@@ -3,9 +3,13 @@
 //! `eta_edge`; a training task reaches the env's goal through the graph,
 //! and a failed traversal prunes its edge.
 
+use super::kinds::{rgl_params, PlannerDescriptor};
+use super::planner::PlannerKind;
 use super::planner::Settings;
 use super::variant::{Shared, Variant};
-use crate::learn::agent::{LearnError, Learner};
+use crate::learn::learner::{LearnError, Learner};
+use crate::signature::params::{component, p, positive_int};
+use crate::signature::{Default as D, Family};
 
 /// PO-RGL.
 pub(crate) struct PoRgl;
@@ -22,3 +26,23 @@ impl Variant for PoRgl {
         Ok(())
     }
 }
+
+/// The planner as the registry lists it.
+pub static PO_RGL: PlannerDescriptor = PlannerDescriptor {
+    signature: || {
+        let mut po = vec![p(
+            "nodes",
+            positive_int(),
+            D::Int(200),
+            "initial nodes drawn uniformly over free space (reach's choice; not in the code)",
+        )];
+        po.extend(rgl_params());
+        component(
+            "po_rgl",
+            Family::Planner,
+            "pruning-only RGL: N nodes drawn over free space, edges only pruned",
+            po,
+        )
+    },
+    kind: PlannerKind::PoRgl,
+};

@@ -7,9 +7,13 @@
 
 use rand::Rng as _;
 
+use super::kinds::{rgl_params, PlannerDescriptor};
+use super::planner::PlannerKind;
 use super::planner::{euclid, Settings, Target};
 use super::variant::Variant;
-use crate::env::Rng;
+use crate::rng::Rng;
+use crate::signature::params::component;
+use crate::signature::Family;
 
 /// RGL.
 pub(crate) struct Rgl;
@@ -96,3 +100,16 @@ fn explore_goal(center: &[f32], range: f32, rng: &mut Rng) -> Vec<f32> {
     }
     dir
 }
+
+/// The planner as the registry lists it.
+pub static RGL: PlannerDescriptor = PlannerDescriptor {
+    signature: || {
+        component(
+            "rgl",
+            Family::Planner,
+            "reachability graph learning (RGL, Algorithm 1)",
+            rgl_params(),
+        )
+    },
+    kind: PlannerKind::Rgl,
+};

@@ -6,10 +6,14 @@
 use petgraph::graph::NodeIndex;
 
 use super::distance::Scale;
+use super::kinds::{replans, PlannerDescriptor};
+use super::planner::PlannerKind;
 use super::planner::Settings;
 use super::sorb::{steps, Reservoir};
 use super::variant::{Shared, Variant};
-use crate::learn::agent::{LearnError, Learner};
+use crate::learn::learner::{LearnError, Learner};
+use crate::signature::params::{component, p, positive, positive_int};
+use crate::signature::{Default as D, Family};
 
 /// SGM.
 #[derive(Default)]
@@ -69,6 +73,35 @@ pub fn two_way_consistent(d: &[f32], n: usize, tau: f32) -> Vec<usize> {
     }
     kept
 }
+
+/// The planner as the registry lists it.
+pub static SGM: PlannerDescriptor = PlannerDescriptor {
+    signature: || {
+        component(
+            "sgm",
+            Family::Planner,
+            "sparse graphical memory: SoRB with two-way-consistency pruning and edge cleanup",
+            vec![
+                p("nodes", positive_int(), D::Int(1000), "candidate buffer states"),
+                p(
+                    "prune",
+                    positive(),
+                    D::Float(2.0),
+                    "two-way consistency threshold for merging nodes",
+                ),
+                p(
+                    "max_edge",
+                    positive(),
+                    D::Float(9.0),
+                    "longest edge, in predicted steps",
+                ),
+                p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
+                replans(),
+            ],
+        )
+    },
+    kind: PlannerKind::Sgm,
+};
 
 #[cfg(test)]
 mod tests {

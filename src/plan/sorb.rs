@@ -7,9 +7,13 @@
 use rand::Rng as _;
 
 use super::distance::Scale;
+use super::kinds::{replans, PlannerDescriptor};
+use super::planner::PlannerKind;
 use super::planner::Settings;
 use super::variant::{Shared, Variant};
-use crate::learn::agent::{LearnError, Learner};
+use crate::learn::learner::{LearnError, Learner};
+use crate::signature::params::{component, p, positive, positive_int};
+use crate::signature::{Default as D, Family};
 
 /// A uniform sample of `nodes` of the P(s) recorded, by reservoir
 /// sampling on the planner's stream (SoRB's and SGM's candidate nodes).
@@ -69,3 +73,26 @@ impl Variant for Sorb {
         Ok(())
     }
 }
+
+/// The planner as the registry lists it.
+pub static SORB: PlannerDescriptor = PlannerDescriptor {
+    signature: || {
+        component(
+            "sorb",
+            Family::Planner,
+            "search on the replay buffer: a graph over random buffer states",
+            vec![
+                p("nodes", positive_int(), D::Int(1000), "buffer states in the graph"),
+                p(
+                    "max_edge",
+                    positive(),
+                    D::Float(5.0),
+                    "longest edge, in predicted steps",
+                ),
+                p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
+                replans(),
+            ],
+        )
+    },
+    kind: PlannerKind::Sorb,
+};

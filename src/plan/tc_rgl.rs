@@ -5,10 +5,15 @@
 
 use super::distance::TcDistance;
 use super::graph::Distance;
+use super::kinds::{rgl_params, PlannerDescriptor};
+use super::planner::PlannerKind;
 use super::rgl::Rgl;
 use super::variant::{Shared, Variant};
-use crate::learn::agent::{LearnError, Learner};
+use crate::learn::learner::{LearnError, Learner};
+use crate::learn::params::hidden;
 use crate::learn::tc::TcNet;
+use crate::signature::params::{component, p, positive, positive_int};
+use crate::signature::{Default as D, Family};
 
 /// The temporal-correlation network of TC-RGL.
 #[derive(Clone, Debug, PartialEq)]
@@ -85,3 +90,39 @@ impl Variant for TcRgl {
         self.net.as_mut().map(|d| d as &mut dyn Distance)
     }
 }
+
+/// The planner as the registry lists it.
+pub static TC_RGL: PlannerDescriptor = PlannerDescriptor {
+    signature: || {
+        let mut tc = vec![
+            hidden(&[125, 100]),
+            p(
+                "lr",
+                positive(),
+                D::Float(1e-3),
+                "learning rate of the temporal-correlation network",
+            ),
+            p("batch", positive_int(), D::Int(250), "minibatch size"),
+            p(
+                "edge_length",
+                positive_int(),
+                D::Int(20),
+                "targeted edge length: states at least this many steps apart in a trajectory are a `far` pair",
+            ),
+            p(
+                "updates",
+                positive_int(),
+                D::Int(2000),
+                "network updates on the pretraining trajectories before the graph is built (reach's choice; the paper does not give it)",
+            ),
+        ];
+        tc.extend(rgl_params());
+        component(
+            "tc_rgl",
+            Family::Planner,
+            "RGL with a temporal-correlation network in place of the value distance",
+            tc,
+        )
+    },
+    kind: PlannerKind::TcRgl,
+};

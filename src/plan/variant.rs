@@ -15,8 +15,8 @@ use petgraph::graph::NodeIndex;
 use super::distance::{Scale, ValueDistance};
 use super::graph::{Distance, ReachGraph};
 use super::planner::Settings;
-use crate::env::Rng;
-use crate::learn::agent::{LearnError, Learner};
+use crate::learn::learner::{LearnError, Learner};
+use crate::rng::Rng;
 
 /// What differs between planners. Every method but `record`, `prepare` and
 /// `distance` answers from the settings alone. The defaults: training tasks

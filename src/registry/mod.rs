@@ -18,8 +18,9 @@ use crate::env::curriculum::{self, CurriculumDescriptor};
 use crate::env::{grid, lidar, playground, point, road, EnvDescriptor};
 use crate::learn::{dqn, pg, random, sac, LearnerDescriptor};
 use crate::metric::{accuracy, goal_rate, mean_reward, score, MetricDescriptor};
-use crate::plan::kinds::{self, PlannerDescriptor};
+use crate::plan::kinds::PlannerDescriptor;
 use crate::plan::orderers::{self, OrdererDescriptor};
+use crate::plan::{po_rgl, rgl, sgm, sorb, tc_rgl};
 use crate::world::generators::{self, RoadGeneratorDescriptor};
 
 /// Environment kinds: `env NAME = KIND(world) { … }`.
@@ -35,7 +36,7 @@ pub static ENVS: &[&EnvDescriptor] = &[
 pub static LEARNERS: &[&LearnerDescriptor] = &[&dqn::DQN, &dqn::C51, &sac::SAC, &pg::PPO, &pg::A2C, &random::RANDOM];
 
 /// Planners: `planner:`.
-pub static PLANNERS: &[&PlannerDescriptor] = &[&kinds::RGL, &kinds::PO_RGL, &kinds::TC_RGL, &kinds::SORB, &kinds::SGM];
+pub static PLANNERS: &[&PlannerDescriptor] = &[&rgl::RGL, &po_rgl::PO_RGL, &tc_rgl::TC_RGL, &sorb::SORB, &sgm::SGM];
 
 /// Target orderers: `order:`.
 pub static ORDERERS: &[&OrdererDescriptor] = &[
@@ -51,8 +52,8 @@ pub static ROAD_GENERATORS: &[&RoadGeneratorDescriptor] = &[&generators::GRID];
 /// Metrics: `every N steps: evaluate METRIC`.
 pub static METRICS: &[&MetricDescriptor] = &[
     &accuracy::ACCURACY,
-    &score::SCORE,
     &goal_rate::GOAL_RATE,
+    &score::SCORE,
     &mean_reward::MEAN_REWARD,
 ];
 

@@ -664,7 +664,7 @@ impl Session {
             Ok(e) => e,
             Err(e) => return Reply::fault(e.into()),
         };
-        let mut rng = crate::env::Rng::seed_from_u64(0);
+        let mut rng = crate::rng::Rng::seed_from_u64(0);
         rng.set_stream(1);
         let mut learner = match build::learner(
             &agent_id,

@@ -217,8 +217,6 @@ fn round(x: f64) -> String {
 }
 
 /// Grid moves in the env's action order (RGL's: top, bottom, left, right).
-const GRID_MOVES: [(&str, &str); 4] = [("up", "u"), ("down", "d"), ("left", "l"), ("right", "r")];
-
 impl Session {
     /// The default rewards (-1 a step, 0 and the end at `reach goal`) in an
     /// env kind with no goal: an error that says how to give rewards.
@@ -339,27 +337,9 @@ impl Session {
         if args.is_empty() {
             return super::commands::usage(":step");
         }
-        let grid = live.maze.is_some() && live.env.action_space() == ActionSpace::Discrete(4);
-        // a road env's last action is `stay` (after the compass slots)
-        let road = self
-            .spec
-            .envs
-            .get(&live.env_id)
-            .is_some_and(|e| e.kind.name == "road_env");
-        // a lidar_nav's actions are the words of its `actions:`, in order
-        let words: Vec<String> = match self.spec.envs.get(&live.env_id) {
-            Some(e) if e.kind.name == "lidar_nav" => match e.kind.params.get("actions") {
-                Some(spec::Value::List(items)) => items
-                    .iter()
-                    .filter_map(|v| match v {
-                        spec::Value::Word(w) => Some(w.clone()),
-                        _ => None,
-                    })
-                    .collect(),
-                _ => Vec::new(),
-            },
-            _ => Vec::new(),
-        };
+        // the env names some of its actions (`up`, `stay`, `forward`); a
+        // unique prefix of a name will do (`u` for `up`)
+        let names = live.env.action_names();
         // parse everything first: a typo steps nothing
         let mut actions: Vec<(String, Vec<f64>, usize)> = Vec::new();
         for word in args {
@@ -377,30 +357,37 @@ impl Session {
             };
             let parsed = match live.env.action_space() {
                 ActionSpace::Discrete(n) => {
-                    let index = GRID_MOVES
+                    let prefixed: Vec<usize> = names
                         .iter()
-                        .position(|(long, short)| grid && (what == *long || what == *short))
-                        .or_else(|| (road && what == "stay").then(|| n - 1))
-                        .or_else(|| words.iter().position(|w| w == what))
+                        .filter(|(_, name)| !what.is_empty() && name.starts_with(what))
+                        .map(|(k, _)| *k)
+                        .collect();
+                    let index = names
+                        .iter()
+                        .find(|(_, name)| *name == what)
+                        .map(|(k, _)| *k)
+                        .or_else(|| (prefixed.len() == 1).then(|| prefixed[0]))
                         .or_else(|| what.parse::<usize>().ok().filter(|&k| k < n));
                     match index {
                         Some(k) => vec![k as f64],
                         None => {
-                            let actions = if grid {
-                                format!("`up`, `down`, `left`, `right` or an index from 0 to {}", n - 1)
-                            } else if road {
-                                format!("a compass slot from 0 to {} or `stay` (= {})", n - 2, n - 1)
-                            } else if !words.is_empty() {
-                                let named: Vec<String> = words.iter().map(|w| format!("`{w}`")).collect();
-                                format!("{} or an index from 0 to {}", named.join(", "), n - 1)
-                            } else {
+                            let named: Vec<String> = names
+                                .iter()
+                                .enumerate()
+                                .map(|(i, (k, name))| {
+                                    if i == *k {
+                                        format!("`{name}`")
+                                    } else {
+                                        format!("`{name}` (= {k})")
+                                    }
+                                })
+                                .collect();
+                            let actions = if named.is_empty() {
                                 format!("an index from 0 to {}", n - 1)
-                            };
-                            let hint = if grid {
-                                crate::diag::did_you_mean(what, GRID_MOVES.iter().map(|(l, _)| *l))
                             } else {
-                                None
+                                format!("{} or an index from 0 to {}", named.join(", "), n - 1)
                             };
+                            let hint = crate::diag::did_you_mean(what, names.iter().map(|(_, name)| *name));
                             return Reply::fault(
                                 Diagnostic::error(
                                     codes::USAGE,

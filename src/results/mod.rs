@@ -16,7 +16,7 @@ pub mod progress;
 use std::path::PathBuf;
 
 use crate::diag::{codes, Diagnostic};
-use crate::learn::agent::Learner;
+use crate::learn::learner::Learner;
 use crate::run::{self, Fanout, JobOutput, Plan, RunError, RunOptions, Sink};
 use crate::spec::Spec;
 

@@ -83,7 +83,7 @@ pub fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec
             y_label: metric.replace('_', " "),
             series: series(jobs, metric, str::to_string),
             marks: marks.clone(),
-            y_range: matches!(metric, "accuracy" | "goal_rate").then_some((0.0, 1.0)),
+            y_range: crate::registry::Registry::get().metric(metric).and_then(|d| d.bounds),
             log_y: false,
         };
         for ext in ["png", "svg"] {

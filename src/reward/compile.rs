@@ -16,7 +16,7 @@ use crate::spec::{self, BinaryOp, Formula, Function};
 /// script nesting is far lower), so lowering recursion is bounded.
 pub use crate::spec::MAX_FORMULA_DEPTH;
 
-/// Events beyond this index cannot be represented in [`crate::env::Events`].
+/// Events beyond this index cannot be represented in [`crate::space::Events`].
 const EVENT_BITS: usize = 32;
 
 /// The part of a rewards block an error is in.

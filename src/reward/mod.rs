@@ -81,7 +81,8 @@ use rand::Rng as _;
 
 pub use compile::{CompileError, Part, Problem, Type, MAX_FORMULA_DEPTH};
 
-use crate::env::{Events, Rng};
+use crate::rng::Rng;
+use crate::space::Events;
 use crate::spec::{self, EventSpec};
 use eval::{Code, Op};
 

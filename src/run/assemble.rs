@@ -13,9 +13,9 @@ use super::output::JobOutput;
 use super::rewarded::{Envs, RewardedEnv};
 use super::{resolve, RunOptions};
 use crate::build;
-use crate::env::Rng;
-use crate::learn::agent::{ActionBuf, Spaces};
 use crate::learn::checkpoint;
+use crate::learn::learner::{ActionBuf, Spaces};
+use crate::rng::Rng;
 use crate::spec::{self, Component, Spec};
 
 pub use crate::env::curriculum::Curriculum;

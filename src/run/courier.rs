@@ -13,7 +13,7 @@
 //! lights as they are now (`distance: value`).
 
 use crate::env::{GoalEnv, Rng, RoadEnv};
-use crate::learn::agent::Learner;
+use crate::learn::learner::Learner;
 use crate::plan::order::{order, Costs, Orderer};
 
 pub use crate::plan::orderers::Distance;

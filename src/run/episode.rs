@@ -7,7 +7,7 @@ use super::events::{Event, State};
 use super::job::{to_f32, JobState};
 use super::output::{EpisodeRow, GraphSnapshot};
 use super::rewarded::RewardedEnv;
-use crate::learn::agent::Experience;
+use crate::learn::learner::Experience;
 use crate::plan::Target;
 
 impl JobState<'_> {

@@ -6,7 +6,7 @@ use super::courier::Courier;
 use super::events::Event;
 use super::job::{to_f32, JobState};
 use super::output::{EvalRow, GraphSnapshot, Route};
-use crate::learn::agent::ActionBuf;
+use crate::learn::learner::ActionBuf;
 use crate::spec::Component;
 
 impl JobState<'_> {

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 use super::output::{EpisodeRow, GraphSnapshot, JobOutput};
 use crate::diag::Diagnostic;
-use crate::learn::agent::Learner;
+use crate::learn::learner::Learner;
 
 /// Which job an event comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -2,7 +2,7 @@
 //! a NaN loss, a component that does not fit), the message names where.
 
 use crate::diag::{codes, Diagnostic};
-use crate::learn::agent::LearnError;
+use crate::learn::learner::LearnError;
 
 /// What stops one job. Plain text from the job's steps is a [`codes::JOB`]
 /// fault; checkpoints get their own codes.

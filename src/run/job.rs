@@ -12,7 +12,7 @@ use super::output::{JobOutput, Trained};
 use super::rewarded::Envs;
 use super::RunOptions;
 use crate::env::{ActionSpace, Rng};
-use crate::learn::agent::{ActionBuf, Learner};
+use crate::learn::learner::{ActionBuf, Learner};
 use crate::plan::Planner;
 use crate::spec::{Component, Spec};
 

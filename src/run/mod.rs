@@ -282,7 +282,7 @@ pub fn train(
     agent: &str,
     seed: u64,
     opts: &RunOptions,
-) -> Result<(JobOutput, Box<dyn crate::learn::agent::Learner>), RunError> {
+) -> Result<(JobOutput, Box<dyn crate::learn::learner::Learner>), RunError> {
     train_with(spec, id, agent, seed, opts, &Quiet).map(|(out, trained)| (out, trained.learner))
 }
 

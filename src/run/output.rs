@@ -3,7 +3,7 @@
 //! [`super::run`] read these; nothing here knows how they are drawn or
 //! written.
 
-use crate::learn::agent::Learner;
+use crate::learn::learner::Learner;
 use crate::plan::graph::ReachGraph;
 use crate::plan::Planner;
 

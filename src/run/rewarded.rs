@@ -4,7 +4,7 @@
 use super::courier::Courier;
 use crate::build::{self, Worlds};
 use crate::env::{Action, ActionSpace, GoalEnv, Rng, StepOut};
-use crate::learn::agent::{ActionBuf, Learner};
+use crate::learn::learner::{ActionBuf, Learner};
 use crate::reward::{Outcome, RewardProgram};
 use crate::spec::{self, Spec};
 

@@ -75,11 +75,13 @@ impl JobView {
         self.state = Some(s.clone());
     }
 
-    /// The evaluation metric shown first: accuracy, else goal rate, else any.
+    /// The evaluation metric shown first: the first of the registry's
+    /// metrics (accuracy, goal rate, score, mean reward) the job reports,
+    /// else any.
     pub fn headline(&self) -> Option<(&str, &[(u64, f64)])> {
-        ["accuracy", "goal_rate", "score", "mean_reward"]
-            .iter()
-            .find_map(|m| self.metrics.get_key_value(*m))
+        crate::registry::Registry::get()
+            .family(crate::registry::Family::Metric)
+            .find_map(|m| self.metrics.get_key_value(m.name))
             .or_else(|| self.metrics.iter().find(|(k, _)| !crate::run::is_graph_metric(k)))
             .map(|(k, v)| (k.as_str(), v.as_slice()))
     }

@@ -181,13 +181,16 @@ impl Dashboard {
                 Rect::new(inner.x, y + 2, 5.min(inner.width), 1),
             );
             let spark_area = |row: u16| Rect::new(inner.x + 6, y + row, inner.width.saturating_sub(6), 1);
-            // rates on 0..1; other metrics (score, mean reward) between their extremes
+            // bounded metrics (rates) on their bounds; others (score, mean
+            // reward) between their extremes
             let values: Vec<f64> = series.iter().map(|&(_, v)| v).collect();
             let shown = tail(&values, spark_area(1).width as usize);
-            let heights: Vec<u64> = if matches!(name, "accuracy" | "goal_rate") {
-                shown.iter().map(|v| (v.clamp(0.0, 1.0) * 100.0) as u64).collect()
-            } else {
-                scaled(shown)
+            let heights: Vec<u64> = match crate::registry::Registry::get().metric(name).and_then(|d| d.bounds) {
+                Some((lo, hi)) if hi > lo => shown
+                    .iter()
+                    .map(|v| ((v.clamp(lo, hi) - lo) / (hi - lo) * 100.0) as u64)
+                    .collect(),
+                _ => scaled(shown),
             };
             frame.render_widget(
                 Sparkline::default()

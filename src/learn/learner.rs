@@ -11,7 +11,8 @@ use std::fmt;
 use candle_core::Tensor;
 
 use super::input::Layout;
-use crate::env::{ActionSpace, Rng};
+use crate::rng::Rng;
+use crate::space::ActionSpace;
 
 /// Shapes a learner is built for.
 #[derive(Clone, Debug, PartialEq)]

@@ -14,7 +14,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use reach::app::select::dir_for;
 use reach::check::{self, Checked, DiskLoader};
 use reach::diag::{codes, render as show, ColorMode, Diagnostic, Format as Shown};
-use reach::registry::{describe_signature, Family, Registry};
+use reach::registry::Registry;
 use reach::render::{Format, RenderError};
 use reach::results::Options;
 use reach::run::RunOptions;
@@ -217,7 +217,13 @@ type Outcome = Result<ExitCode, Diagnostic>;
 
 /// Print span-less diagnostics to stderr in the chosen format.
 fn emit(cli: &Cli, diagnostics: &[Diagnostic]) {
-    let text = show(&SourceMap::default(), diagnostics, format(cli));
+    emit_in(cli, &SourceMap::default(), diagnostics);
+}
+
+/// Print diagnostics that may point into `sources` (a job's fault names
+/// its agent's line in the script).
+fn emit_in(cli: &Cli, sources: &SourceMap, diagnostics: &[Diagnostic]) {
+    let text = show(sources, diagnostics, format(cli));
     let _ = std::io::stderr().lock().write_all(text.as_bytes());
 }
 
@@ -408,6 +414,7 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
     reach::live::config(&zenoh).map_err(|e| Diagnostic::error(codes::LIVE, e.to_string()))?;
     let from_ron;
     let checked;
+    let mut sources = &SourceMap::default();
     let spec = if file.extension().is_some_and(|e| e == "ron") {
         // a run's spec.ron: the exact spec, already checked when it was written
         let text = std::fs::read_to_string(file)
@@ -428,6 +435,7 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
     } else {
         checked = check::check_path(file, &DiskLoader).map_err(unreadable)?;
         report(cli, &checked);
+        sources = &checked.sources;
         match &checked.spec {
             Some(spec) => spec,
             None => return Ok(ExitCode::from(1)),
@@ -485,7 +493,7 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             .iter()
             .map(|e| e.clone().context(format_args!("experiment `{id}`")))
             .collect();
-        emit(cli, &faults);
+        emit_in(cli, sources, &faults);
         failed |= !report.errors.is_empty();
         let steps: u64 = report.jobs.iter().map(|j| j.steps).sum();
         let secs = started.elapsed().as_secs_f64();
@@ -577,34 +585,21 @@ fn help(cli: &Cli, name: Option<&str>) -> Outcome {
     match name {
         None => {
             out.push_str("reach components (`reach help NAME` for parameters):\n");
-            for family in Family::all() {
-                let what = family.describe();
-                let plural = match what.strip_suffix("um") {
-                    Some(stem) => format!("{stem}a"),
-                    None => format!("{what}s"),
-                };
-                out.push_str(&format!("\n{plural}:\n"));
-                for sig in registry.family(family) {
-                    out.push_str(&format!("  {:<18} {}\n", sig.name, sig.doc));
-                }
-            }
+            out.push_str(&registry.listing());
             out.push_str("\nstdlib modules: ");
             out.push_str(&reach::stdlib::module_names().collect::<Vec<_>>().join(", "));
             out.push('\n');
         }
         Some(name) => {
-            let found: Vec<_> = registry.components.iter().filter(|c| c.name == name).collect();
-            if found.is_empty() {
+            let Some(described) = registry.describe(name) else {
                 let names = registry.components.iter().map(|c| c.name);
                 let unknown = Diagnostic::error(codes::UNKNOWN_COMPONENT, format!("no component named `{name}`"))
                     .maybe_help(reach::diag::did_you_mean(name, names))
                     .note("`reach help` lists them all");
                 emit(cli, &[unknown]);
                 return Ok(ExitCode::from(2));
-            }
-            for sig in found {
-                out.push_str(&describe_signature(sig));
-            }
+            };
+            out.push_str(&described);
         }
     }
     print(out.as_bytes())?;

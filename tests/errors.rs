@@ -19,16 +19,23 @@ fn scratch(test: &str) -> PathBuf {
     dir
 }
 
-/// The one JSON diagnostic of `text`, pretty-printed; fails on any other line.
+/// The one JSON diagnostic of `text`, which has no place in a script;
+/// fails on any other line.
 fn one_json_diagnostic(text: &str) -> serde_json::Value {
-    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
-    assert_eq!(lines.len(), 1, "one JSON line expected:\n{text}");
-    let value: serde_json::Value = serde_json::from_str(lines[0]).expect("a JSON object");
-    assert_eq!(value["severity"], "error", "{value}");
+    let value = one_json_line(text);
     assert!(
         value["labels"].as_array().is_some_and(Vec::is_empty),
         "no place in a script: {value}"
     );
+    value
+}
+
+/// The one JSON error of `text`; fails on any other line.
+fn one_json_line(text: &str) -> serde_json::Value {
+    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one JSON line expected:\n{text}");
+    let value: serde_json::Value = serde_json::from_str(lines[0]).expect("a JSON object");
+    assert_eq!(value["severity"], "error", "{value}");
     value
 }
 
@@ -70,8 +77,14 @@ fn a_bad_checkpoint_is_one_json_diagnostic() {
     };
     let out = run("json");
     assert_eq!(out.status.code(), Some(1), "a failed job exits 1: {}", stderr(&out));
-    let value = one_json_diagnostic(&stderr(&out));
+    let value = one_json_line(&stderr(&out));
     assert_eq!(value["code"], "E1101", "{value}");
+    // the job's fault points at its agent's line in the script
+    assert_eq!(
+        (&value["file"], &value["line"], &value["column"]),
+        (&"bad.reach".into(), &6.into(), &7.into()),
+        "{value}"
+    );
     insta::assert_snapshot!("bad_checkpoint_json", pretty(&value));
 
     let out = run("human");

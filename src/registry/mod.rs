@@ -192,14 +192,18 @@ impl Registry {
         self.family(Family::Env).flat_map(|e| e.events.iter())
     }
 
-    /// Every component by family, one line each, as `reach help` and the
-    /// REPL's `:help` list them.
+    /// Every component by family, a line each with its parameters' names
+    /// under it, as `reach help` and the REPL's `:help` list them.
     pub fn listing(&self) -> String {
         let mut out = String::new();
         for family in Family::all() {
             out.push_str(&format!("\n{}:\n", family.plural()));
             for sig in self.family(family) {
                 out.push_str(&format!("  {:<18} {}\n", sig.name, sig.doc));
+                let params: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
+                if !params.is_empty() {
+                    out.push_str(&format!("  {:<18}   parameters: {}\n", "", params.join(", ")));
+                }
             }
         }
         out

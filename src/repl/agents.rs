@@ -563,7 +563,17 @@ impl Session {
         if report.errors.is_empty() {
             Reply::ok(text)
         } else {
-            Reply::faults_after(text, report.errors)
+            // a job's fault points at its agent's line, but the session
+            // shows faults without its sources: the message names the agent
+            let faults = report
+                .errors
+                .into_iter()
+                .map(|mut fault| {
+                    fault.labels.clear();
+                    fault
+                })
+                .collect();
+            Reply::faults_after(text, faults)
         }
     }
 

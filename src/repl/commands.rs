@@ -6,7 +6,7 @@ use super::input::COMMANDS;
 use super::{Reply, Session};
 use crate::check::DiskLoader;
 use crate::diag::{codes, Diagnostic};
-use crate::registry::{describe_signature, Family, Registry};
+use crate::registry::Registry;
 use crate::render::{self, Format};
 
 /// The words of a command line; `( … )` groups stay one word.
@@ -256,16 +256,7 @@ fn help(topic: &str) -> Reply {
              (a new definition of a name replaces the old one); an expression is checked and shown with its type.\n\
              Input continues on the next line while a bracket or a `\"\"\"` block is open.\n",
         );
-        for family in Family::all() {
-            out.push_str(&format!("\n{}s:\n", family.describe()));
-            for sig in registry.family(family) {
-                let params: Vec<&str> = sig.params.iter().map(|p| p.name).collect();
-                out.push_str(&format!("  {:<18} {}\n", sig.name, sig.doc));
-                if !params.is_empty() {
-                    out.push_str(&format!("  {:<18}   parameters: {}\n", "", params.join(", ")));
-                }
-            }
-        }
+        out.push_str(&registry.listing());
         return Reply::ok(out);
     }
     let with_colon = if topic.starts_with(':') {
@@ -276,9 +267,8 @@ fn help(topic: &str) -> Reply {
     if let Some(c) = COMMANDS.iter().find(|c| c.name == with_colon) {
         return Reply::ok(format!("{}\n  {}", c.syntax, c.doc));
     }
-    let found: Vec<_> = registry.components.iter().filter(|c| c.name == topic).collect();
-    if !found.is_empty() {
-        return Reply::ok(found.into_iter().map(describe_signature).collect::<String>());
+    if let Some(described) = registry.describe(topic) {
+        return Reply::ok(described);
     }
     let candidates = COMMANDS
         .iter()

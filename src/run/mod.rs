@@ -231,12 +231,19 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
     let mut results = results.into_inner().unwrap_or_default();
     results.sort_by_key(|(k, _)| *k);
     let mut report = Report::default();
-    for (_, out) in results {
+    for (k, out) in results {
         if let Some(e) = &out.error {
-            report.errors.push(
-                e.clone()
-                    .context(format_args!("agent `{}` seed {}", out.agent, out.seed)),
-            );
+            let mut fault = e
+                .clone()
+                .context(format_args!("agent `{}` seed {}", out.agent, out.seed));
+            // a job's fault points at the agent in the script it came from
+            // (a spec read from RON has no origins)
+            if let Some(span) = jobs.get(k).and_then(|j| spec.origins.0.get(&j.agent)) {
+                if fault.primary_span().is_none() {
+                    fault = fault.at(*span, format!("the job of this agent, seed {}", out.seed));
+                }
+            }
+            report.errors.push(fault);
         } else if out.cancelled {
             report.errors.push(Diagnostic::error(
                 codes::CANCELLED,

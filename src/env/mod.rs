@@ -12,6 +12,7 @@
 //! [`crate::world`]) and expose their `frame`; `lidar_nav` works in arena
 //! metres.
 
+pub mod corridor;
 pub mod curriculum;
 pub mod grid;
 pub mod lidar;

@@ -30,6 +30,7 @@ pub static ENVS: &[&EnvDescriptor] = &[
     &playground::PLAYGROUND,
     &road::ROAD_ENV,
     &lidar::LIDAR_NAV,
+    &crate::env::corridor::CORRIDOR,
 ];
 
 /// Learners: `policy:` and `navigator:`.

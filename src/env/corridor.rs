@@ -7,7 +7,8 @@ use rand::Rng as _;
 
 use super::params::{max_steps, maze_events};
 use super::{
-    maze_event, Action, ActionSpace, EnvDescriptor, Events, GoalEnv, Positions, Rng, StepOut, MAZE_EVENTS, MAZE_SIGNALS,
+    maze_event, maze_step_end, Action, ActionSpace, EnvDescriptor, Events, GoalEnv, Positions, Rng, StepOut,
+    MAZE_EVENTS, MAZE_SIGNALS,
 };
 use crate::signature::params::{component, int, required};
 use crate::signature::{Family, Signature};
@@ -98,18 +99,7 @@ impl GoalEnv for Corridor {
             _ => events = events.with(maze_event::HIT_WALL),
         }
         self.steps += 1;
-        if self.cell == self.goal {
-            events = events.with(maze_event::REACH_GOAL);
-        }
-        let truncated = self.steps >= self.max_steps;
-        if truncated {
-            events = events.with(maze_event::TIMEOUT);
-        }
-        StepOut {
-            events,
-            truncated,
-            done: false,
-        }
+        maze_step_end(events, self.cell == self.goal, self.steps, self.max_steps)
     }
 
     fn observe(&self, out: &mut [f64]) {

@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use rand::Rng as _;
 
-use super::{maze_event, Action, ActionSpace, Events, GoalEnv, Rng, StepOut, MAZE_EVENTS, MAZE_SIGNALS};
+use super::{maze_event, maze_step_end, Action, ActionSpace, Events, GoalEnv, Rng, StepOut, MAZE_EVENTS, MAZE_SIGNALS};
 use crate::world::{Frame, MazeWorld, Point};
 
 /// Where episodes start or goals lie, as tiles.
@@ -95,18 +95,7 @@ impl GridMaze {
             events = events.with(maze_event::HIT_WALL);
         }
         self.steps += 1;
-        if self.pos == self.goal {
-            events = events.with(maze_event::REACH_GOAL);
-        }
-        let truncated = self.steps >= self.max_steps;
-        if truncated {
-            events = events.with(maze_event::TIMEOUT);
-        }
-        StepOut {
-            events,
-            truncated,
-            done: false,
-        }
+        maze_step_end(events, self.pos == self.goal, self.steps, self.max_steps)
     }
 }
 

@@ -77,6 +77,25 @@ pub mod maze_event {
     pub const TIMEOUT: u32 = 2;
 }
 
+/// The end of a maze-like step that took the episode to `steps`: `reach
+/// goal` when `reached`, `timeout` (and truncation) at `max_steps`.
+#[inline]
+pub fn maze_step_end(events: Events, reached: bool, steps: u32, max_steps: u32) -> StepOut {
+    let mut events = events;
+    if reached {
+        events = events.with(maze_event::REACH_GOAL);
+    }
+    let truncated = steps >= max_steps;
+    if truncated {
+        events = events.with(maze_event::TIMEOUT);
+    }
+    StepOut {
+        events,
+        truncated,
+        done: false,
+    }
+}
+
 /// The events maze environments emit, as reward rules name them.
 pub const MAZE_EVENTS: [&str; 3] = ["reach goal", "hit wall", "timeout"];
 /// The signals maze environments provide, in signal-index order.

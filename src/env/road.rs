@@ -61,7 +61,7 @@ use std::sync::Arc;
 use rand::Rng as _;
 
 use super::{Action, ActionSpace, Events, GoalEnv, Rng, StepOut};
-use crate::spec::{fault, BuildError, Params, Spec, Value};
+use crate::spec::{fault, BuildError, Params, RoadLights, RoadStart, RoadTargets, Spec};
 use crate::world::{Point, RoadWorld, Turn};
 
 /// Event bits of `road_env`, in the order of [`ROAD_EVENTS`].
@@ -879,64 +879,22 @@ fn settings(p: &Params<'_>, spec: &Spec, road_id: &str, world: &RoadWorld) -> Re
         })
     };
     let targets = match &road.targets {
-        None => TargetRule::Pick(1),
-        Some(Value::List(names)) => TargetRule::Fixed(
-            names
-                .iter()
-                .map(|v| match v {
-                    Value::Word(n) | Value::Str(n) => node(n, "targets"),
-                    other => Err(fault(
-                        road_id,
-                        format!("`targets` should list node names, found {other:?}"),
-                    )),
-                })
-                .collect::<Result<_, _>>()?,
-        ),
-        Some(Value::Call(c)) => {
-            let q = Params::new(road_id, c);
-            match c.name.as_str() {
-                "random" => TargetRule::Random {
-                    p: q.float("p")?,
-                    at_least: q.uint("at_least")? as usize,
-                },
-                "pick" => TargetRule::Pick(q.uint("n")? as usize),
-                other => return Err(fault(road_id, format!("unknown `targets` rule `{other}`"))),
-            }
+        RoadTargets::Nodes(names) => {
+            TargetRule::Fixed(names.iter().map(|n| node(n, "targets")).collect::<Result<_, _>>()?)
         }
-        Some(other) => {
-            return Err(fault(
-                road_id,
-                format!("`targets` should be a list or a rule, found {other:?}"),
-            ))
-        }
+        RoadTargets::Random { p, at_least } => TargetRule::Random {
+            p: *p,
+            at_least: *at_least as usize,
+        },
+        RoadTargets::Pick(n) => TargetRule::Pick(*n as usize),
     };
-    let lights = match &road.lights {
-        None => LightRule::None,
-        Some(Value::Word(w)) if w == "none" => LightRule::None,
-        Some(Value::Call(c)) if c.name == "none" => LightRule::None,
-        Some(Value::Call(c)) if c.name == "random" => {
-            let q = Params::new(road_id, c);
-            LightRule::Random {
-                p: q.float("p")?,
-                green: q.uint("green")?,
-                red: q.uint("red")?,
-            }
-        }
-        Some(other) => return Err(fault(road_id, format!("unknown `lights` rule {other:?}"))),
+    let lights = match road.lights {
+        RoadLights::None => LightRule::None,
+        RoadLights::Random { p, green, red } => LightRule::Random { p, green, red },
     };
     let start = match &road.start {
-        None => StartRule::RandomFree,
-        Some(Value::Word(w)) | Some(Value::Str(w)) if world.index_of(w).is_some() => {
-            StartRule::Fixed(node(w, "start")?)
-        }
-        Some(Value::Word(w)) if w == "random_free" => StartRule::RandomFree,
-        Some(Value::Call(c)) if c.name == "random_free" => StartRule::RandomFree,
-        Some(other) => {
-            return Err(fault(
-                road_id,
-                format!("`start` should be a node name or `random_free`, found {other:?}"),
-            ))
-        }
+        RoadStart::RandomFree => StartRule::RandomFree,
+        RoadStart::Node(name) => StartRule::Fixed(node(name, "start")?),
     };
     let observation = match p.word("observation")? {
         "one_hot" => RoadObservation::OneHot,

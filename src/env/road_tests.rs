@@ -748,9 +748,9 @@ fn every_road_env_of_the_scripts_builds_and_is_deterministic() {
                     panic!("{id} names its road");
                 };
                 let road = &spec.roads[road];
-                let fixed = matches!(road.targets, Some(crate::spec::Value::List(_)))
-                    && matches!(road.start, Some(crate::spec::Value::Word(_)))
-                    && !matches!(&road.lights, Some(crate::spec::Value::Call(c)) if c.name == "random");
+                let fixed = matches!(road.targets, crate::spec::RoadTargets::Nodes(_))
+                    && matches!(road.start, crate::spec::RoadStart::Node(_))
+                    && !matches!(road.lights, crate::spec::RoadLights::Random { .. });
                 assert!(fixed || run(1) != run(2), "{id} depends on the seed");
                 build::env(&spec, id, &mut worlds).expect("builds from the shared worlds");
                 built += 1;
@@ -764,7 +764,7 @@ fn every_road_env_of_the_scripts_builds_and_is_deterministic() {
 fn a_hand_edited_road_spec_is_a_build_error() {
     let mut spec = spec_of(SQUARE);
     let road = spec.roads.get_mut("sq").expect("road");
-    road.targets = Some(crate::spec::Value::List(vec![crate::spec::Value::Word("zz".into())]));
+    road.targets = crate::spec::RoadTargets::Nodes(vec!["zz".into()]);
     let err = build::env(&spec, "tuple", &mut Worlds::default())
         .err()
         .expect("unknown node");
@@ -779,7 +779,7 @@ fn a_hand_edited_road_spec_is_a_build_error() {
         "{err}"
     );
     let mut spec = spec_of(SQUARE);
-    spec.roads.get_mut("sq").expect("road").start = Some(crate::spec::Value::Int(3));
+    spec.roads.get_mut("sq").expect("road").start = crate::spec::RoadStart::Node("nowhere".into());
     let err = build::env(&spec, "tuple", &mut Worlds::default())
         .err()
         .expect("bad start");

@@ -35,7 +35,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use serde::{Deserialize, Serialize};
 
 use super::{picture_rgb, picture_svg, write_picture, Format, Picture, RenderError, Shape};
-use crate::spec::{self, Value};
+use crate::spec;
 
 /// What to draw: a road network and its state.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -79,12 +79,9 @@ impl RoadScene {
             .enumerate()
             .map(|(i, n)| (n.name.as_str(), i))
             .collect();
-        let node = |v: &Value| match v {
-            Value::Word(name) | Value::Str(name) | Value::Ref(name) => index.get(name.as_str()).copied(),
-            _ => None,
-        };
+        let node = |name: &String| index.get(name.as_str()).copied();
         let targets = match &road.targets {
-            Some(Value::List(items)) => items.iter().filter_map(node).collect(),
+            spec::RoadTargets::Nodes(names) => names.iter().filter_map(node).collect(),
             _ => Vec::new(),
         };
         RoadScene {
@@ -93,7 +90,10 @@ impl RoadScene {
             edges: road.edges.clone(),
             lights: road.nodes.iter().map(|n| n.light.as_ref().map(red_at_start)).collect(),
             targets,
-            start: road.start.as_ref().and_then(node),
+            start: match &road.start {
+                spec::RoadStart::Node(name) => node(name),
+                spec::RoadStart::RandomFree => None,
+            },
             agent: None,
             route: Vec::new(),
             order: Vec::new(),

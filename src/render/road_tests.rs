@@ -292,9 +292,9 @@ fn a_checked_road_is_drawn_at_t_0() {
         ],
         edges: vec![(0, 1), (1, 0), (2, 3)],
         generator: None,
-        targets: Some(Value::List(vec![Value::Word("d".into()), Value::Word("b".into())])),
-        lights: None,
-        start: Some(Value::Word("c".into())),
+        targets: spec::RoadTargets::Nodes(vec!["d".into(), "b".into()]),
+        lights: spec::RoadLights::None,
+        start: spec::RoadStart::Node("c".into()),
     };
     let scene = RoadScene::from_spec(&road);
     assert_eq!(scene.positions[2], (100.0, 80.0));
@@ -308,14 +308,8 @@ fn a_checked_road_is_drawn_at_t_0() {
 
     // Random targets and a random start are not drawn.
     let mut random = road;
-    random.targets = Some(Value::Call(spec::Component {
-        name: "random".into(),
-        params: Default::default(),
-    }));
-    random.start = Some(Value::Call(spec::Component {
-        name: "random_free".into(),
-        params: Default::default(),
-    }));
+    random.targets = spec::RoadTargets::Random { p: 0.5, at_least: 1 };
+    random.start = spec::RoadStart::RandomFree;
     let scene = RoadScene::from_spec(&random);
     assert!(scene.targets.is_empty() && scene.start.is_none());
     assert!(road_rgb(&scene).is_ok());

@@ -27,7 +27,7 @@ pub const DEFAULT_REWARDS: &str = "std::rewards::sparse";
 pub const MAX_EXACT: usize = 15;
 
 /// Bumped whenever a field changes meaning.
-pub const SPEC_VERSION: u32 = 2;
+pub const SPEC_VERSION: u32 = 3;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Spec {
@@ -160,10 +160,47 @@ pub struct Road {
     pub edges: Vec<(usize, usize)>,
     /// The generator the nodes came from, if any.
     pub generator: Option<Component>,
-    /// `random(...)` or a list of node names.
-    pub targets: Option<Value>,
-    pub lights: Option<Value>,
-    pub start: Option<Value>,
+    /// Which nodes are an episode's targets (`pick(1)` when the script
+    /// says nothing).
+    pub targets: RoadTargets,
+    /// Lights drawn per episode besides those on nodes (none by default).
+    pub lights: RoadLights,
+    /// Where an episode starts (a random node by default).
+    pub start: RoadStart,
+}
+
+/// A road's `targets:`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum RoadTargets {
+    /// These nodes, by name, every episode.
+    Nodes(Vec<String>),
+    /// Each node with probability `p`, at least `at_least` of them.
+    Random { p: f64, at_least: u32 },
+    /// Exactly `n` distinct nodes drawn uniformly.
+    Pick(u32),
+}
+
+impl RoadTargets {
+    /// One target drawn per episode: the single-target task.
+    pub const DEFAULT: RoadTargets = RoadTargets::Pick(1);
+}
+
+/// A road's `lights:` drawn per episode.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum RoadLights {
+    /// Only the lights written on nodes.
+    None,
+    /// Each node gets a light with probability `p`, `green` and `red` steps.
+    Random { p: f64, green: u32, red: u32 },
+}
+
+/// A road's `start:`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum RoadStart {
+    /// A uniformly drawn node that is not a target.
+    RandomFree,
+    /// This node, by name.
+    Node(String),
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

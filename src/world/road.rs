@@ -472,9 +472,9 @@ mod tests {
                 .collect(),
             edges: edges.to_vec(),
             generator: None,
-            targets: None,
-            lights: None,
-            start: None,
+            targets: crate::spec::RoadTargets::DEFAULT,
+            lights: crate::spec::RoadLights::None,
+            start: crate::spec::RoadStart::RandomFree,
         }
     }
 

@@ -82,12 +82,9 @@ impl Checker<'_> {
             return true;
         };
         let count = match &road.targets {
-            Some(Value::List(names)) => names.len(),
-            Some(Value::Call(c)) if c.name == "pick" => match c.params.get("n") {
-                Some(Value::Int(n)) => *n as usize,
-                _ => 0,
-            },
-            _ => 0,
+            spec::RoadTargets::Nodes(names) => names.len(),
+            spec::RoadTargets::Pick(n) => *n as usize,
+            spec::RoadTargets::Random { .. } => 0,
         };
         let max = spec::MAX_EXACT;
         let agent_name = self.item(agent).name().map(|n| n.name.clone()).unwrap_or_default();
@@ -97,27 +94,25 @@ impl Checker<'_> {
             .map(|n| n.name.clone())
             .unwrap_or_default();
         // random(p:): the count is binomial; warn when more than `max` is within 4σ of the mean
-        if let Some(Value::Call(c)) = &road.targets {
-            if let (true, Some(Value::Float(p))) = (c.name == "random", c.params.get("p")) {
-                let n = road.nodes.len() as f64;
-                let (mean, sd) = (n * p, (n * p * (1.0 - p)).sqrt());
-                if mean + 4.0 * sd > max as f64 {
-                    self.report(
-                        Diagnostic::warning(
-                            "W0601",
-                            format!(
-                                "agent `{agent_name}` orders targets with `exact`, which takes at most {max}; \
-                                 road `{road_name}` draws each of its {} nodes as a target with p {p}",
-                                road.nodes.len()
-                            ),
-                        )
-                        .at(span, format!("about {mean:.0} ± {sd:.0} targets an episode"))
-                        .help(
-                            "an episode with more stops the job with an error; \
-                             use `aco(...)` or `nearest_neighbour(two_opt: true)`",
+        if let spec::RoadTargets::Random { p, .. } = &road.targets {
+            let n = road.nodes.len() as f64;
+            let (mean, sd) = (n * p, (n * p * (1.0 - p)).sqrt());
+            if mean + 4.0 * sd > max as f64 {
+                self.report(
+                    Diagnostic::warning(
+                        "W0601",
+                        format!(
+                            "agent `{agent_name}` orders targets with `exact`, which takes at most {max}; \
+                             road `{road_name}` draws each of its {} nodes as a target with p {p}",
+                            road.nodes.len()
                         ),
-                    );
-                }
+                    )
+                    .at(span, format!("about {mean:.0} ± {sd:.0} targets an episode"))
+                    .help(
+                        "an episode with more stops the job with an error; \
+                         use `aco(...)` or `nearest_neighbour(two_opt: true)`",
+                    ),
+                );
             }
         }
         if count <= max {

@@ -38,6 +38,57 @@ fn light_params() -> Vec<Param> {
     ]
 }
 
+/// A checked `targets:` value in its typed form (`None`: not of
+/// [`road_targets_ty`], which the checker has reported).
+fn road_targets(v: &Value) -> Option<spec::RoadTargets> {
+    let count = |c: &spec::Component, key: &str| match c.params.get(key) {
+        Some(Value::Int(n)) => u32::try_from(*n).ok(),
+        _ => None,
+    };
+    match v {
+        Value::List(words) => words
+            .iter()
+            .map(|w| match w {
+                Value::Word(n) | Value::Str(n) => Some(n.clone()),
+                _ => None,
+            })
+            .collect::<Option<Vec<_>>>()
+            .map(spec::RoadTargets::Nodes),
+        Value::Call(c) if c.name == "random" => Some(spec::RoadTargets::Random {
+            p: number(c.params.get("p"))?,
+            at_least: count(c, "at_least")?,
+        }),
+        Value::Call(c) if c.name == "pick" => Some(spec::RoadTargets::Pick(count(c, "n")?)),
+        _ => None,
+    }
+}
+
+/// A checked `lights:` value in its typed form.
+fn road_lights(v: &Value) -> Option<spec::RoadLights> {
+    let steps = |c: &spec::Component, key: &str| match c.params.get(key) {
+        Some(Value::Int(n)) => u32::try_from(*n).ok(),
+        _ => None,
+    };
+    match v {
+        Value::Call(c) if c.name == "random" => Some(spec::RoadLights::Random {
+            p: number(c.params.get("p"))?,
+            green: steps(c, "green")?,
+            red: steps(c, "red")?,
+        }),
+        Value::Call(c) if c.name == "none" => Some(spec::RoadLights::None),
+        Value::Word(w) if w == "none" => Some(spec::RoadLights::None),
+        _ => None,
+    }
+}
+
+fn number(v: Option<&Value>) -> Option<f64> {
+    match v {
+        Some(Value::Float(x)) => Some(*x),
+        Some(Value::Int(n)) => Some(*n as f64),
+        _ => None,
+    }
+}
+
 /// Road `targets:` — node names, `random(p:, at_least:)` or `pick(n)`.
 fn road_targets_ty() -> Ty {
     Ty::Either(
@@ -100,21 +151,15 @@ impl Checker<'_> {
         nodes: &[spec::RoadNode],
         edges: &[(usize, usize)],
         node_span: &[Span],
-        targets: &Option<Value>,
-        start: &Option<Value>,
+        targets: &spec::RoadTargets,
+        start: &spec::RoadStart,
         fields: &Fields,
     ) {
-        let Some(Value::List(words)) = targets else {
+        let spec::RoadTargets::Nodes(words) = targets else {
             return;
         };
         let by_name: HashMap<&str, usize> = nodes.iter().enumerate().map(|(i, n)| (n.name.as_str(), i)).collect();
-        let wanted: Vec<usize> = words
-            .iter()
-            .filter_map(|w| match w {
-                Value::Word(n) => by_name.get(n.as_str()).copied(),
-                _ => None,
-            })
-            .collect();
+        let wanted: Vec<usize> = words.iter().filter_map(|n| by_name.get(n.as_str()).copied()).collect();
         let mut into: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
         for &(a, b) in edges {
             into[b].push(a);
@@ -142,12 +187,12 @@ impl Checker<'_> {
             return;
         };
         let starts: Vec<usize> = match start {
-            Some(Value::Word(n)) => by_name.get(n.as_str()).copied().into_iter().collect(),
+            spec::RoadStart::Node(n) => by_name.get(n.as_str()).copied().into_iter().collect(),
             // random_free: any node that is not a target (checked for the first few thousand)
             _ if nodes.len() <= 4096 => (0..nodes.len()).filter(|i| !wanted.contains(i)).collect(),
             _ => Vec::new(),
         };
-        let fixed = matches!(start, Some(Value::Word(_)));
+        let fixed = matches!(start, spec::RoadStart::Node(_));
         for &t in &wanted {
             let from_here = enters(t);
             let blocked: Vec<usize> = starts.iter().copied().filter(|&s| !from_here[s]).collect();
@@ -374,11 +419,10 @@ impl Checker<'_> {
             },
             None => None,
         };
+        // lowered to its typed form; `None` when the value was refused
+        let targets = targets.map(|v| road_targets(&v));
         let needed = match &targets {
-            Some(Value::Call(c)) => match (c.name.as_str(), c.params.get("n"), c.params.get("at_least")) {
-                ("pick", Some(Value::Int(n)), _) | ("random", _, Some(Value::Int(n))) => Some(*n as usize),
-                _ => None,
-            },
+            Some(Some(spec::RoadTargets::Pick(n) | spec::RoadTargets::Random { at_least: n, .. })) => Some(*n as usize),
             _ => None,
         };
         if let (Some(n), Some(e)) = (needed, fields.get("targets")) {
@@ -395,15 +439,15 @@ impl Checker<'_> {
         }
         let lights = match fields.get("lights").cloned() {
             Some(e) => {
-                let v = self.value(m, &e, &road_lights_ty());
+                let v = self.value(m, &e, &road_lights_ty()).and_then(|v| road_lights(&v));
                 ok &= v.is_some();
                 v
             }
-            None => None,
+            None => Some(spec::RoadLights::None),
         };
         let start = match fields.get("start").cloned() {
             Some(e) => match &e.kind {
-                ExprKind::Name(n) if index.contains_key(n) => Some(Value::Word(n.clone())),
+                ExprKind::Name(n) if index.contains_key(n) => Some(spec::RoadStart::Node(n.clone())),
                 ExprKind::Name(n) if n != "random_free" => {
                     let hint = did_you_mean(n, names.iter().map(String::as_str).chain(["random_free"]));
                     self.report(
@@ -420,12 +464,28 @@ impl Checker<'_> {
                         doc: "a uniformly drawn node",
                         params: vec![],
                     }]);
-                    let v = self.value(m, &e, &ty);
+                    let v = self.value(m, &e, &ty).map(|_| spec::RoadStart::RandomFree);
                     ok &= v.is_some();
                     v
                 }
             },
-            None => None,
+            None => Some(spec::RoadStart::RandomFree),
+        };
+        let targets = match targets {
+            Some(t) => t,
+            None => Some(spec::RoadTargets::DEFAULT),
+        };
+        let (Some(targets), Some(lights), Some(start)) = (targets, lights, start) else {
+            if ok {
+                // every refused value was reported; a checked value that does
+                // not lower is reach's own fault, and is said
+                self.report(
+                    Diagnostic::error("E0204", format!("road `{name}`: a field reach cannot lower"))
+                        .at(def.name.span, "in this road")
+                        .note("please report it: the value passed the checker"),
+                );
+            }
+            return None;
         };
         if ok {
             self.unreachable_targets(&name, &nodes, &edges, &node_span, &targets, &start, &fields);

@@ -195,22 +195,12 @@ fn advance(world: &MazeWorld, s: &PointSettings, pos: &mut Point, action: [f64; 
 
 #[inline]
 fn outcome(s: &PointSettings, pos: Point, goal: Point, steps: u32, hit: bool) -> StepOut {
-    let mut events = Events::NONE;
-    if hit {
-        events = events.with(maze_event::HIT_WALL);
-    }
-    if (pos - goal).norm() < s.goal_threshold {
-        events = events.with(maze_event::REACH_GOAL);
-    }
-    let truncated = steps >= s.max_steps;
-    if truncated {
-        events = events.with(maze_event::TIMEOUT);
-    }
-    StepOut {
-        events,
-        truncated,
-        done: false,
-    }
+    let events = if hit {
+        Events::NONE.with(maze_event::HIT_WALL)
+    } else {
+        Events::NONE
+    };
+    super::maze_step_end(events, (pos - goal).norm() < s.goal_threshold, steps, s.max_steps)
 }
 
 /// N point mazes over one world and one set of settings, stepped together,

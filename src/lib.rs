@@ -43,6 +43,7 @@ pub mod app;
 pub mod build;
 pub mod check;
 pub mod diag;
+pub mod durable;
 pub mod env;
 pub mod learn;
 pub mod live;

@@ -1,6 +1,8 @@
 //! The `reach` command line.
 //!
-//! Exit codes: 0 success, 1 the script has errors, 2 usage or I/O errors.
+//! Exit codes: 0 success, 1 the script has errors, 2 usage or I/O errors,
+//! 130 a `reach run` stopped by SIGINT (Ctrl-C) or SIGTERM after writing
+//! what its jobs had.
 //! Every error is a [`Diagnostic`], printed through `reach::diag` in the
 //! `--message-format` asked for.
 #![deny(clippy::unwrap_used, clippy::expect_used)]
@@ -8,6 +10,8 @@
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -73,7 +77,7 @@ enum Command {
         /// (agent, seed) jobs run at once; each uses one core (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
-        /// No progress bars or lines.
+        /// Print nothing on success: no progress, summary or list of files (errors still go to stderr).
         #[arg(long, short)]
         quiet: bool,
         /// Write CSV only, no plots.
@@ -406,6 +410,32 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         publish,
         zenoh,
     } = args;
+    // SIGINT (Ctrl-C) and SIGTERM ask every job to stop at its next step;
+    // what they have is written, flagged as cancelled, and the run exits
+    // 130. A second signal exits at once.
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        let warning = Diagnostic::warning(
+            codes::INTERRUPTED,
+            "interrupted: every job stops at its next step and what they have is written",
+        )
+        .note("a second Ctrl-C (or SIGTERM) exits at once");
+        let text = show(&SourceMap::default(), &[warning], format(cli));
+        let installed = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            let _ = std::io::stderr().lock().write_all(text.as_bytes());
+        });
+        if let Err(e) = installed {
+            let warning = Diagnostic::warning(
+                codes::INTERRUPTED,
+                format!("cannot handle Ctrl-C and SIGTERM: {e}; they will stop the run without writing"),
+            );
+            emit(cli, &[warning]);
+        }
+    }
     if let Some(key) = &publish {
         reach::live::check_prefix(key)
             .map_err(|e| Diagnostic::error(codes::BAD_ARGUMENT, format!("--publish: {e}")))?;
@@ -443,20 +473,30 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
     };
     let chosen = reach::app::select::experiments(spec, file, only).map_err(Diagnostic::from)?;
     let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+    let options = |id: &str| Options {
+        run: RunOptions {
+            jobs: jobs.unwrap_or_else(reach::learn::threads::cores),
+            seeds: seeds.clone(),
+            cancel: Some(interrupted.clone()),
+            ..RunOptions::new(base_dir.clone())
+        },
+        // several experiments with one --out each get a subdirectory
+        output: out.as_ref().map(|o| dir_for(o, id, chosen.len())),
+        save: save.as_ref().map(|d| dir_for(d, id, chosen.len())),
+        progress: !quiet,
+        plots,
+    };
+    // Every output and --save directory is checked (and no other run may
+    // hold an output directory) before the first experiment trains.
+    for id in &chosen {
+        reach::results::preflight(spec, id, &options(id)).map_err(|e| e.context(format_args!("experiment `{id}`")))?;
+    }
     let mut failed = false;
     for id in &chosen {
-        let opts = Options {
-            run: RunOptions {
-                jobs: jobs.unwrap_or_else(reach::learn::threads::cores),
-                seeds: seeds.clone(),
-                ..RunOptions::new(base_dir.clone())
-            },
-            // several experiments with one --out each get a subdirectory
-            output: out.as_ref().map(|o| dir_for(o, id, chosen.len())),
-            save: save.as_ref().map(|d| dir_for(d, id, chosen.len())),
-            progress: !quiet,
-            plots,
-        };
+        if interrupted.load(Ordering::SeqCst) {
+            break;
+        }
+        let opts = options(id);
         let started = std::time::Instant::now();
         let live = reach::live::publish::PublishOptions::of(&spec.experiments[id], publish.as_deref(), zenoh.clone());
         let publisher = match &live {
@@ -487,7 +527,7 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         if let Some(p) = publisher {
             p.finish();
         }
-        let report = report.map_err(|e| Diagnostic::from(e).context(format_args!("experiment `{id}`")))?;
+        let report = report.map_err(|e| e.context(format_args!("experiment `{id}`")))?;
         let faults: Vec<Diagnostic> = report
             .errors
             .iter()
@@ -495,6 +535,10 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             .collect();
         emit_in(cli, sources, &faults);
         failed |= !report.errors.is_empty();
+        if quiet {
+            // -q: nothing on success; faults went to stderr above
+            continue;
+        }
         let steps: u64 = report.jobs.iter().map(|j| j.steps).sum();
         let secs = started.elapsed().as_secs_f64();
         reach::outln!(
@@ -530,7 +574,13 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             reach::outln!("  (no `output:` and no --out: results were not written)");
         }
     }
-    Ok(if failed { ExitCode::from(1) } else { ExitCode::SUCCESS })
+    Ok(if interrupted.load(Ordering::SeqCst) {
+        ExitCode::from(130)
+    } else if failed {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool) -> Outcome {

@@ -90,8 +90,14 @@ fn every_diagnostic_code_is_documented() {
 fn the_terminal_is_used_only_in_the_repl_frontend() {
     for (path, text) in files_outside("src/repl/terminal.rs") {
         assert!(
-            !text.contains("rustyline::") && !text.contains("use rustyline") && !text.contains("ctrlc::"),
-            "{} uses the line editor or the signal handler",
+            !text.contains("rustyline::") && !text.contains("use rustyline"),
+            "{} uses the line editor",
+            path.display()
+        );
+        // the signal handlers: the REPL's Ctrl-C, and `reach run`'s SIGINT/SIGTERM in the binary
+        assert!(
+            !text.contains("ctrlc::") || path == Path::new("src/main.rs"),
+            "{} installs a signal handler",
             path.display()
         );
     }
@@ -143,6 +149,7 @@ fn zenoh_and_the_dashboard_stay_in_the_live_layer() {
 const ALLOWED: &[(&str, &[&str])] = &[
     ("rng", &[]),
     ("space", &[]),
+    ("durable", &[]),
     ("span", &[]),
     ("spec", &["span"]),
     ("stdlib", &[]),
@@ -152,7 +159,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("world", &["spec", "rng", "signature"]),
     ("env", &["world", "spec", "rng", "space", "signature"]),
     ("reward", &["spec", "rng", "space"]),
-    ("learn", &["spec", "rng", "space", "signature"]),
+    ("learn", &["spec", "rng", "space", "signature", "durable"]),
     ("metric", &["spec", "signature"]),
     ("plan", &["learn", "spec", "rng", "space", "signature", "world"]),
     (
@@ -172,7 +179,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "world",
         ],
     ),
-    ("render", &["spec", "world", "diag"]),
+    ("render", &["spec", "world", "diag", "durable"]),
     (
         "build",
         &["registry", "env", "learn", "plan", "world", "spec", "rng", "diag"],
@@ -197,7 +204,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
     (
         "results",
         &[
-            "run", "render", "spec", "diag", "learn", "world", "build", "env", "plan", "registry",
+            "run", "render", "spec", "diag", "learn", "world", "build", "env", "plan", "registry", "durable",
         ],
     ),
     (

@@ -50,7 +50,7 @@ fn run_trains_every_agent_and_seed_and_writes_tidy_csv() {
     write_script(&dir, SCRIPT);
     let out = reach()
         .current_dir(&dir)
-        .args(["run", "small.reach", "--save", "ckpt", "-q"])
+        .args(["run", "small.reach", "--save", "ckpt"])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -370,15 +370,21 @@ fn a_cancelled_run_stops_every_job_and_keeps_its_rows() {
         assert!(job.cancelled && job.error.is_none(), "{job:?}");
         assert!(job.steps < 600, "{job:?}");
     }
-    assert_eq!(report.errors.len(), 4, "{:?}", report.errors);
+    // cancelled before any began: none is started, one fault names them all
+    assert_eq!(report.errors.len(), 1, "{:?}", report.errors);
     assert!(
-        report.errors[0].code == "E1004" && report.errors[0].message.contains("cancelled after 0 steps"),
+        report.errors[0].code == "E1004"
+            && report.errors[0].message
+                == "4 jobs cancelled before they started: `quick` seed 0, `quick` seed 1, `coin` seed 0, `coin` seed 1",
         "{:?}",
         report.errors
     );
-    // the step-0 evaluation rows are still written
+    assert!(report.jobs.iter().all(|j| j.steps == 0 && j.evals.is_empty()));
+    // nothing to keep: both tables are their headers alone, alike
     let metrics = std::fs::read_to_string(dir.join("metrics.csv")).expect("metrics.csv");
-    assert!(metrics.lines().count() > 1, "{metrics}");
+    let episodes = std::fs::read_to_string(dir.join("episodes.csv")).expect("episodes.csv");
+    assert_eq!(metrics.lines().count(), 1, "{metrics}");
+    assert_eq!(episodes.lines().count(), 1, "{episodes}");
     // without the flag, the same options run to the budget
     let mut full = opts;
     full.run.cancel = None;

@@ -51,6 +51,10 @@ pub const CANCELLED: &str = "E1004";
 pub const PLOTS: &str = "E1005";
 /// A write of the results during the run failed (the last one succeeded).
 pub const INTERMEDIATE_WRITE: &str = "E1006";
+/// The output directory is held by another run (its lock names the holder).
+pub const OUTPUT_LOCKED: &str = "E1007";
+/// Warning: `reach run` got SIGINT or SIGTERM; its jobs stop at their next step.
+pub const INTERRUPTED: &str = "W1001";
 
 // ------------------------------------------------ checkpoints (E11xx)
 

@@ -1,7 +1,6 @@
 //! Checkpoints: a learner's weights as safetensors, with a RON header beside
 //! them (`NAME.safetensors` + `NAME.ron`) saying what they are.
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use candle_core::Device;
@@ -58,8 +57,22 @@ pub fn weights_path(path: &Path) -> PathBuf {
     paths(path).0
 }
 
-/// Write `learner`'s weights to `path` (`.safetensors` and `.ron`).
+/// Write `learner`'s weights to `path` (`.safetensors` and `.ron`). Both
+/// files are written whole or not at all, and neither replaces an old
+/// version unless both could be written ([`crate::durable`]). A `path`
+/// that exists and is not a regular file (a directory, a device such as
+/// `/dev/full`) is refused: the checkpoint is the two files beside it.
 pub fn save(path: &Path, learner: &dyn Learner, spec_hash: &str, step: u64) -> Result<(), LearnError> {
+    if let Ok(m) = std::fs::metadata(path) {
+        if !m.is_file() {
+            return Err(LearnError::Checkpoint(format!(
+                "cannot save a checkpoint as {}: it is {}, not a file name (a checkpoint is the two files \
+                 NAME.safetensors and NAME.ron)",
+                path.display(),
+                crate::durable::kind_of(&m)
+            )));
+        }
+    }
     let (weights_path, header_path) = paths(path);
     let weights = learner.weights();
     let header = Header {
@@ -76,13 +89,14 @@ pub fn save(path: &Path, learner: &dyn Learner, spec_hash: &str, step: u64) -> R
         std::fs::create_dir_all(dir)
             .map_err(|e| LearnError::Checkpoint(format!("cannot create {}: {e}", dir.display())))?;
     }
-    let map: HashMap<String, candle_core::Tensor> = weights.into_iter().collect();
-    candle_core::safetensors::save(&map, &weights_path)
-        .map_err(|e| LearnError::Checkpoint(format!("cannot write {}: {e}", weights_path.display())))?;
+    // the bytes candle's own `safetensors::save` writes, built in memory
+    let bytes = safetensors::serialize(weights.iter().map(|(n, t)| (n.as_str(), t)), None)
+        .map_err(|e| LearnError::Checkpoint(format!("cannot encode {}: {e}", weights_path.display())))?;
     let text = ron::ser::to_string_pretty(&header, ron::ser::PrettyConfig::new())
-        .map_err(|e| LearnError::Checkpoint(format!("cannot encode the checkpoint header: {e}")))?;
-    std::fs::write(&header_path, text + "\n")
-        .map_err(|e| LearnError::Checkpoint(format!("cannot write {}: {e}", header_path.display())))?;
+        .map_err(|e| LearnError::Checkpoint(format!("cannot encode the checkpoint header: {e}")))?
+        + "\n";
+    crate::durable::write_all_atomic(&[(&weights_path, &bytes), (&header_path, text.as_bytes())])
+        .map_err(|e| LearnError::Checkpoint(e.to_string()))?;
     Ok(())
 }
 

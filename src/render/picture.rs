@@ -160,26 +160,38 @@ pub(crate) fn picture_rgb(picture: &Picture) -> Result<(Vec<u8>, u32, u32), Rend
     Ok((pixels, w, h))
 }
 
-/// Write a laid-out picture to `path` as PNG or SVG, by its extension.
+/// RGB pixels as PNG bytes, with the encoder (and settings) plotters
+/// saves files with.
+pub(crate) fn encode_png(pixels: &[u8], width: u32, height: u32) -> Result<Vec<u8>, String> {
+    use image::ImageEncoder as _;
+    let mut bytes = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut bytes)
+        .write_image(pixels, width, height, image::ColorType::Rgb8)
+        .map_err(|e| e.to_string())?;
+    Ok(bytes)
+}
+
+/// Write a picture's bytes to `path` whole or not at all.
+pub(crate) fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
+    crate::durable::write_atomic(path, bytes).map_err(|e| RenderError::Write {
+        path: path.to_path_buf(),
+        reason: e.error.to_string(),
+    })
+}
+
+/// Write a laid-out picture to `path` as PNG or SVG, by its extension,
+/// drawn in memory and written atomically.
 pub(crate) fn write_picture(picture: &Picture, path: &Path) -> Result<(), RenderError> {
     let format = Format::from_path(path).ok_or_else(|| RenderError::UnknownFormat(path.to_path_buf()))?;
-    let write_error = |reason: String| RenderError::Write {
-        path: path.to_path_buf(),
-        reason,
-    };
-    match format {
-        Format::Svg => {
-            let text = picture_svg(picture)?;
-            std::fs::write(path, text).map_err(|e| write_error(e.to_string()))
-        }
+    let bytes = match format {
+        Format::Svg => picture_svg(picture)?.into_bytes(),
         Format::Png => {
-            fonts_for(picture)?;
-            // Open the file first, so an unwritable path is reported as such
-            // rather than as an image-encoder failure.
-            std::fs::File::create(path).map_err(|e| write_error(e.to_string()))?;
-            let area = BitMapBackend::new(path, (picture.width, picture.height)).into_drawing_area();
-            paint(&area, picture)?;
-            area.present().map_err(|e| write_error(e.to_string()))
+            let (pixels, w, h) = picture_rgb(picture)?;
+            encode_png(&pixels, w, h).map_err(|reason| RenderError::Write {
+                path: path.to_path_buf(),
+                reason,
+            })?
         }
-    }
+    };
+    write_bytes(path, &bytes)
 }

@@ -212,7 +212,7 @@ fn figure(plots: &[CurvePlot], columns: usize, cell: (u32, u32), path: &Path) ->
             reason,
         })
     };
-    match format {
+    let bytes = match format {
         Format::Svg => {
             let mut text = String::new();
             {
@@ -220,17 +220,20 @@ fn figure(plots: &[CurvePlot], columns: usize, cell: (u32, u32), path: &Path) ->
                 paint(&root, &prepared, columns, rows)?;
                 root.present().map_err(draw_error)?;
             }
-            std::fs::write(path, text).map_err(|e| write_error(e.to_string()))
+            text.into_bytes()
         }
         Format::Png => {
-            // Open the file first, so an unwritable path is reported as such
-            // rather than as an image-encoder failure.
-            std::fs::File::create(path).map_err(|e| write_error(e.to_string()))?;
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            paint(&root, &prepared, columns, rows)?;
-            root.present().map_err(|e| write_error(e.to_string()))
+            // drawn in memory, so the file is written whole or not at all
+            let mut pixels = vec![0u8; 3 * size.0 as usize * size.1 as usize];
+            {
+                let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
+                paint(&root, &prepared, columns, rows)?;
+                root.present().map_err(|e| write_error(e.to_string()))?;
+            }
+            super::picture::encode_png(&pixels, size.0, size.1).map_err(write_error)?
         }
-    }
+    };
+    super::picture::write_bytes(path, &bytes).map_err(PlotError::Render)
 }
 
 /// `(columns, rows)` for `n` plots.

@@ -541,7 +541,7 @@ impl Session {
         self.interrupt.store(false, Ordering::Relaxed);
         let report = match result {
             Ok(r) => r,
-            Err(e) => return Reply::fault(Diagnostic::from(e).context(format_args!("experiment `{name}`"))),
+            Err(e) => return Reply::fault(e.context(format_args!("experiment `{name}`"))),
         };
         let steps: u64 = report.jobs.iter().map(|j| j.steps).sum();
         let mut text = format!(

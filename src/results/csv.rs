@@ -1,7 +1,8 @@
 //! Tidy CSV output: one row per observation, in job order, byte-for-byte
 //! reproducible, and `spec.ron`. Every file is written atomically (a
-//! temporary file in the same directory, then a rename), so a reader or a
-//! killed run never sees half a file. [`Tables`] is the sink that rewrites
+//! flushed temporary file in the same directory, then a rename, see
+//! [`crate::durable`]), so a reader or a killed run never sees half a file,
+//! and the two tables are renamed only once both are staged. [`Tables`] is the sink that rewrites
 //! the tables after every job, so a killed run keeps complete files with
 //! every finished job.
 
@@ -21,16 +22,15 @@ fn field(s: &str) -> String {
     }
 }
 
-/// Write `bytes` to `path` through a temporary file and a rename.
+/// Write `bytes` to `path` whole or not at all ([`crate::durable`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, bytes)
-        .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            RunError(format!("cannot write {}: {e}", path.display()))
-        })
+    crate::durable::write_atomic(path, bytes).map_err(|e| RunError(e.to_string()))
+}
+
+/// Whether a job has rows to keep: one cancelled before its first env step
+/// (or before it started) has none, and is left out of both tables alike.
+pub fn kept(job: &JobOutput) -> bool {
+    !(job.cancelled && job.steps == 0)
 }
 
 /// `metrics.csv` (experiment, env, agent, seed, step, metric, value) and
@@ -38,11 +38,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
 /// reached). Metrics are the scheduled evaluations, a planner's graph
 /// statistics (`nodes`, `edges`, `finite_edges`) at each evaluation, and
 /// the step each phase began (`phase_pretrain`, `phase_train`,
-/// `phase_plan`, value = that step).
+/// `phase_plan`, value = that step). A job cancelled part-way (Ctrl-C,
+/// SIGTERM) ends with a `cancelled` row at the step it stopped (value = that
+/// step); its last episode row is the episode it was in, cut short there.
+/// Both files are staged before either replaces its old version, so they
+/// always hold the same jobs.
 pub fn write_all(dir: &Path, jobs: &[&JobOutput]) -> Result<Vec<PathBuf>, RunError> {
     let mut metrics = String::from("experiment,env,agent,seed,step,metric,value\n");
     let mut episodes = String::from("agent,seed,phase,episode,step,length,reward,reached\n");
-    for j in jobs {
+    for j in jobs.iter().filter(|j| kept(j)) {
         let agent = field(&j.agent);
         let head = format!("{},{},{agent},{}", field(&j.experiment), field(&j.env), j.seed);
         for (phase, step) in &j.phases {
@@ -50,6 +54,9 @@ pub fn write_all(dir: &Path, jobs: &[&JobOutput]) -> Result<Vec<PathBuf>, RunErr
         }
         for e in &j.evals {
             let _ = writeln!(metrics, "{head},{},{},{}", e.step, field(&e.metric), e.value);
+        }
+        if j.cancelled {
+            let _ = writeln!(metrics, "{head},{},cancelled,{}", j.steps, j.steps);
         }
         for e in &j.episodes {
             let _ = writeln!(
@@ -61,8 +68,8 @@ pub fn write_all(dir: &Path, jobs: &[&JobOutput]) -> Result<Vec<PathBuf>, RunErr
     }
     let a = dir.join("metrics.csv");
     let b = dir.join("episodes.csv");
-    write_atomic(&a, metrics.as_bytes())?;
-    write_atomic(&b, episodes.as_bytes())?;
+    crate::durable::write_all_atomic(&[(&a, metrics.as_bytes()), (&b, episodes.as_bytes())])
+        .map_err(|e| RunError(e.to_string()))?;
     Ok(vec![a, b])
 }
 

@@ -6,14 +6,17 @@
 //! [`plots::draw`] draws the plots, graph snapshots and routes from the
 //! report, [`checkpoints::Checkpoints`] saves the learners (`--save`), and
 //! [`progress`] shows bars or lines. [`run`] puts them around
-//! [`crate::run::run_plan`].
+//! [`crate::run::run_plan`], holding the output directory's
+//! [`lock::DirLock`] throughout, after [`preflight`] has checked that every
+//! directory it writes can be written.
 
 pub mod checkpoints;
 pub mod csv;
+pub mod lock;
 pub mod plots;
 pub mod progress;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::diag::{codes, Diagnostic};
 use crate::learn::learner::Learner;
@@ -63,27 +66,86 @@ pub struct Report {
 }
 
 /// Run experiment `id` of `spec` and keep its results.
-pub fn run(spec: &Spec, id: &str, opts: &Options) -> Result<Report, RunError> {
+pub fn run(spec: &Spec, id: &str, opts: &Options) -> Result<Report, Diagnostic> {
     run_with(spec, id, opts, &run::Quiet)
 }
 
+/// Where experiment `id`'s results go: `opts.output`, else its `output:`.
+pub fn output_dir(spec: &Spec, id: &str, opts: &Options) -> Option<PathBuf> {
+    let exp = spec.experiments.get(id)?;
+    opts.output.clone().or_else(|| exp.output.as_ref().map(PathBuf::from))
+}
+
+/// Why a directory cannot take a run's files.
+enum Unwritable {
+    Create(std::io::Error),
+    Write(std::io::Error),
+}
+
+/// Create `dir` and write (and remove) a file in it, under a name no other
+/// writer uses: an unwritable directory fails now, not after the training.
+fn writable(dir: &Path) -> Result<(), Unwritable> {
+    std::fs::create_dir_all(dir).map_err(Unwritable::Create)?;
+    let probe = crate::durable::temp_path(&dir.join(".reach-write-test"));
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+        .and_then(|_| std::fs::remove_file(&probe))
+        .map_err(Unwritable::Write)
+}
+
+fn output_unwritable(dir: &Path, e: Unwritable) -> Diagnostic {
+    let message = match e {
+        Unwritable::Create(e) => format!("cannot create the output directory {}: {e}", dir.display()),
+        Unwritable::Write(e) => format!("cannot write to the output directory {}: {e}", dir.display()),
+    };
+    Diagnostic::error(codes::RUN, message)
+}
+
+fn save_unwritable(dir: &Path, e: Unwritable) -> Diagnostic {
+    let (Unwritable::Create(e) | Unwritable::Write(e)) = e;
+    Diagnostic::error(
+        codes::CHECKPOINT_SAVE,
+        format!("cannot write checkpoints to {}: {e}", dir.display()),
+    )
+    .help("--save needs a directory this run can create and write")
+}
+
+/// Everything [`run`] would refuse before training, checked without
+/// running: the experiment and its jobs, the output directory (created,
+/// writable, and held by no other run) and the `--save` directory (created
+/// and writable). The command line checks every experiment it will run
+/// before the first one trains.
+pub fn preflight(spec: &Spec, id: &str, opts: &Options) -> Result<(), Diagnostic> {
+    Plan::new(spec, id, &opts.run)?;
+    if let Some(dir) = output_dir(spec, id, opts) {
+        writable(&dir).map_err(|e| output_unwritable(&dir, e))?;
+        lock::DirLock::check(&dir)?;
+    }
+    if let Some(dir) = &opts.save {
+        writable(dir).map_err(|e| save_unwritable(dir, e))?;
+    }
+    Ok(())
+}
+
 /// Run experiment `id` of `spec`, keeping its results and telling
-/// `listener` (as well as the progress display) what the jobs do.
-pub fn run_with(spec: &Spec, id: &str, opts: &Options, listener: &dyn Sink) -> Result<Report, RunError> {
+/// `listener` (as well as the progress display) what the jobs do. The
+/// output directory is locked before `spec.ron` is written and until the
+/// last file is: a second run into it is refused ([`codes::OUTPUT_LOCKED`]).
+pub fn run_with(spec: &Spec, id: &str, opts: &Options, listener: &dyn Sink) -> Result<Report, Diagnostic> {
     let plan = Plan::new(spec, id, &opts.run)?;
-    let exp = spec
-        .experiments
-        .get(id)
-        .ok_or_else(|| RunError(format!("the spec has no experiment `{id}`")))?;
-    let output = opts.output.clone().or_else(|| exp.output.as_ref().map(PathBuf::from));
-    if let Some(dir) = &output {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| RunError(format!("cannot create the output directory {}: {e}", dir.display())))?;
-        // Fail now, not after hours of training, if results cannot be written.
-        let probe = dir.join(".reach-write-test");
-        std::fs::write(&probe, b"")
-            .and_then(|()| std::fs::remove_file(&probe))
-            .map_err(|e| RunError(format!("cannot write to the output directory {}: {e}", dir.display())))?;
+    let output = output_dir(spec, id, opts);
+    // Fail now, not after hours of training, if results cannot be written.
+    let held = match &output {
+        Some(dir) => {
+            writable(dir).map_err(|e| output_unwritable(dir, e))?;
+            Some(lock::DirLock::acquire(dir)?)
+        }
+        None => None,
+    };
+    if let Some(dir) = &opts.save {
+        writable(dir).map_err(|e| save_unwritable(dir, e))?;
     }
     let mut files = Vec::new();
     if let Some(dir) = &output {
@@ -123,7 +185,15 @@ pub fn run_with(spec: &Spec, id: &str, opts: &Options, listener: &dyn Sink) -> R
             ));
         }
         if opts.plots {
-            match plots::draw(spec, id, dir, &report.jobs) {
+            // the jobs the tables keep, and no others
+            let kept: Vec<JobOutput>;
+            let drawn_jobs = if report.jobs.iter().all(csv::kept) {
+                &report.jobs[..]
+            } else {
+                kept = report.jobs.iter().filter(|j| csv::kept(j)).cloned().collect();
+                &kept[..]
+            };
+            match plots::draw(spec, id, dir, drawn_jobs) {
                 Ok(mut drawn) => report.files.append(&mut drawn),
                 Err(e) => report
                     .errors
@@ -131,6 +201,7 @@ pub fn run_with(spec: &Spec, id: &str, opts: &Options, listener: &dyn Sink) -> R
             }
         }
     }
+    drop(held);
     Ok(report)
 }
 

@@ -170,18 +170,39 @@ pub fn run_with(spec: &Spec, id: &str, opts: &RunOptions, sink: &dyn Sink) -> Re
 
 /// Run the jobs of `plan` on `opts.jobs` threads, telling `sink` what they
 /// do; after each job, `sink` gets [`Event::Finished`] with every job
-/// finished so far.
+/// finished so far. Once [`RunOptions::cancel`] is set, jobs not yet begun
+/// are not started: they come back cancelled after 0 steps, with one
+/// [`codes::CANCELLED`] fault naming them all.
 pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) -> Report {
     crate::learn::threads::tune_allocator();
     let jobs = &plan.jobs;
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, JobOutput)>> = Mutex::new(Vec::new());
+    let unstarted: Mutex<Vec<usize>> = Mutex::new(Vec::new());
     let workers = opts.jobs.max(1).min(jobs.len().max(1));
     std::thread::scope(|s| {
         for _ in 0..workers {
             s.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(j) = jobs.get(k) else { break };
+                if opts.cancelled() {
+                    // cancelled before it started: nothing to run or keep
+                    let out = JobOutput {
+                        experiment: j.experiment.clone(),
+                        env: j.env.clone(),
+                        agent: j.label.clone(),
+                        seed: j.seed,
+                        cancelled: true,
+                        ..JobOutput::default()
+                    };
+                    if let Ok(mut r) = results.lock() {
+                        r.push((k, out));
+                    }
+                    if let Ok(mut u) = unstarted.lock() {
+                        u.push(k);
+                    }
+                    continue;
+                }
                 // a panic (a bug) fails its job, not the run and its results
                 let out =
                     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job::run_job(spec, j, opts, sink).0))
@@ -230,8 +251,15 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
     });
     let mut results = results.into_inner().unwrap_or_default();
     results.sort_by_key(|(k, _)| *k);
+    let unstarted = unstarted.into_inner().unwrap_or_default();
     let mut report = Report::default();
+    let mut not_started = Vec::new();
     for (k, out) in results {
+        if unstarted.contains(&k) {
+            not_started.push(format!("`{}` seed {}", out.agent, out.seed));
+            report.jobs.push(out);
+            continue;
+        }
         if let Some(e) = &out.error {
             let mut fault = e
                 .clone()
@@ -254,6 +282,18 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
             ));
         }
         report.jobs.push(out);
+    }
+    if !not_started.is_empty() {
+        let n = not_started.len();
+        report.errors.push(Diagnostic::error(
+            codes::CANCELLED,
+            format!(
+                "{n} job{} cancelled before {} started: {}",
+                if n == 1 { "" } else { "s" },
+                if n == 1 { "it" } else { "they" },
+                not_started.join(", ")
+            ),
+        ));
     }
     report
 }

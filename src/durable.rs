@@ -211,7 +211,7 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<(), WriteError> {
     for (k, (tmp, target)) in staged.iter().zip(&targets).enumerate() {
         if let Err(e) = std::fs::rename(tmp, target) {
             cleanup(&staged[k..]);
-            return Err(fail(&files[k].0, e));
+            return Err(fail(files[k].0, e));
         }
     }
     let mut dirs: Vec<&Path> = targets.iter().map(|t| parent_of(t)).collect();

@@ -16,7 +16,11 @@ pub use crate::world::{open_field, validate_maze, Worlds};
 
 impl From<BuildError> for crate::diag::Diagnostic {
     fn from(e: BuildError) -> Self {
-        crate::diag::Diagnostic::error(crate::diag::codes::BUILD, e.0)
+        let code = match e.1 {
+            spec::Cause::Spec => crate::diag::codes::BUILD,
+            spec::Cause::Memory => crate::diag::codes::OUT_OF_MEMORY,
+        };
+        crate::diag::Diagnostic::error(code, e.0)
     }
 }
 

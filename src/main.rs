@@ -34,13 +34,16 @@ struct Cli {
     /// Colour in diagnostics: on a terminal by default.
     #[arg(long, value_enum, default_value_t = Color::Auto, global = true)]
     color: Color,
+    /// Warn when one (agent, seed) job may need more memory than this (`check`, `compile`, `run`): `8G`, `512M`, bytes.
+    #[arg(long, value_name = "SIZE", value_parser = check::parse_size, global = true, default_value = "8G")]
+    memory_limit: u64,
     #[command(subcommand)]
     command: Command,
 }
 
 #[derive(Subcommand)]
 enum Command {
-    /// Check scripts and report every error, without running anything.
+    /// Check scripts (or runs' `spec.ron` files) and report every error, without running anything.
     Check {
         #[arg(required = true)]
         files: Vec<PathBuf>,
@@ -257,13 +260,30 @@ fn unreadable(e: check::ReadError) -> Diagnostic {
     Diagnostic::error(codes::CANNOT_READ, e.to_string())
 }
 
+/// Check a script, or a spec (`.ron`: a run's `spec.ron`, validated as a
+/// script is), and add the cost model's warnings about what its jobs need.
+fn check_file(cli: &Cli, file: &Path) -> Result<Checked, check::ReadError> {
+    let mut checked = if file.extension().is_some_and(|e| e == "ron") {
+        check::check_spec_path(file, &DiskLoader)?
+    } else {
+        check::check_path(file, &DiskLoader)?
+    };
+    if let Some(spec) = &checked.spec {
+        let limits = check::Limits {
+            memory: cli.memory_limit,
+        };
+        checked.diagnostics.extend(check::resources(spec, &limits));
+    }
+    Ok(checked)
+}
+
 fn run(cli: &Cli) -> Outcome {
     match &cli.command {
         Command::Check { files } => {
             // Every file is checked; the exit code is the worst outcome.
             let (mut failed, mut unreadable_file) = (false, false);
             for file in files {
-                match check::check_path(file, &DiskLoader) {
+                match check_file(cli, file) {
                     Ok(checked) => {
                         report(cli, &checked);
                         failed |= checked.spec.is_none();
@@ -283,7 +303,7 @@ fn run(cli: &Cli) -> Outcome {
             })
         }
         Command::Compile { file, emit } => {
-            let checked = check::check_path(file, &DiskLoader).map_err(unreadable)?;
+            let checked = check_file(cli, file).map_err(unreadable)?;
             report(cli, &checked);
             let Some(spec) = &checked.spec else {
                 return Ok(ExitCode::from(1));
@@ -412,34 +432,12 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
     }
     // a bad zenoh configuration is an error now, not after the first experiment
     reach::live::config(&zenoh).map_err(|e| Diagnostic::error(codes::LIVE, e.to_string()))?;
-    let from_ron;
-    let checked;
-    let mut sources = &SourceMap::default();
-    let spec = if file.extension().is_some_and(|e| e == "ron") {
-        // a run's spec.ron: the exact spec, already checked when it was written
-        let text = std::fs::read_to_string(file)
-            .map_err(|e| Diagnostic::error(codes::CANNOT_READ, format!("cannot read {}: {e}", file.display())))?;
-        from_ron = reach::spec::Spec::from_ron(&text).map_err(|e| {
-            Diagnostic::error(
-                codes::NOT_A_SPEC,
-                format!(
-                    "{}:{}:{}: not a reach spec: {}",
-                    file.display(),
-                    e.position.line,
-                    e.position.col,
-                    e.code
-                ),
-            )
-        })?;
-        &from_ron
-    } else {
-        checked = check::check_path(file, &DiskLoader).map_err(unreadable)?;
-        report(cli, &checked);
-        sources = &checked.sources;
-        match &checked.spec {
-            Some(spec) => spec,
-            None => return Ok(ExitCode::from(1)),
-        }
+    // a script, or a run's spec.ron validated as a script is
+    let checked = check_file(cli, file).map_err(unreadable)?;
+    report(cli, &checked);
+    let sources = &checked.sources;
+    let Some(spec) = &checked.spec else {
+        return Ok(ExitCode::from(1));
     };
     let chosen = reach::app::select::experiments(spec, file, only).map_err(Diagnostic::from)?;
     let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();

@@ -417,10 +417,25 @@ fn evaluations_do_not_disturb_training() {
 
 #[test]
 fn a_buffer_smaller_than_the_batch_is_refused() {
-    let spec = spec_of(&GRID.replace(
+    // the checker refuses it in a script …
+    let script = GRID.replace(
         "buffer: 100_000, batch: 64,\n              her",
         "buffer: 10, batch: 64,\n              her",
-    ));
+    );
+    let checked = check_source("learn.reach", &script, &MemoryLoader::default());
+    assert!(checked.spec.is_none());
+    assert!(
+        checked
+            .diagnostics
+            .iter()
+            .any(|d| d.code == "E0204" && d.message.contains("`batch` at most `buffer`")),
+        "{:#?}",
+        checked.diagnostics
+    );
+    // … and the runtime in a spec edited by hand
+    let mut spec = spec_of(GRID);
+    let policy = spec.agents.get_mut("dqn_tilo").unwrap().policy.as_mut().unwrap();
+    policy.params.insert("buffer".into(), reach::spec::Value::Int(10));
     let e = run::train(&spec, "grid", "dqn_tilo", 0, &opts())
         .err()
         .expect("refused")

@@ -20,7 +20,9 @@ mod inspect;
 mod items;
 mod load;
 mod maps;
+mod resources;
 mod rewards;
+mod spec_file;
 mod value;
 mod worlds;
 
@@ -28,6 +30,8 @@ use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 pub use inspect::Shown;
+pub use resources::{parse_size, resources, Limits, DEFAULT_MEMORY_LIMIT};
+pub use spec_file::{check_spec_path, check_spec_text};
 
 use crate::diag::Diagnostic;
 use crate::registry::Registry;
@@ -46,8 +50,41 @@ pub struct DiskLoader;
 
 impl Loader for DiskLoader {
     fn read(&self, path: &Path) -> std::io::Result<Vec<u8>> {
-        std::fs::read(path)
+        read_source(path)
     }
+}
+
+/// The largest script or spec reach reads (64 MiB): a source is text a
+/// person wrote or a run compiled, never gigabytes.
+pub const MAX_SOURCE_BYTES: u64 = 64 * 1024 * 1024;
+
+/// Read a script or spec from disk: a regular file (not a device, a FIFO or
+/// a directory, which could be read forever) of at most
+/// [`MAX_SOURCE_BYTES`], refused before reading when larger.
+pub fn read_source(path: &Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let refuse = |why: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, why);
+    let file = std::fs::File::open(path)?;
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        return Err(refuse("not a regular file".into()));
+    }
+    if meta.len() > MAX_SOURCE_BYTES {
+        return Err(refuse(format!(
+            "{} bytes is larger than the {} MiB a script or spec may have",
+            meta.len(),
+            MAX_SOURCE_BYTES >> 20
+        )));
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_SOURCE_BYTES + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_SOURCE_BYTES {
+        return Err(refuse(format!(
+            "it grew past the {} MiB a script or spec may have while being read",
+            MAX_SOURCE_BYTES >> 20
+        )));
+    }
+    Ok(bytes)
 }
 
 /// Files held in memory, keyed by path.

@@ -17,6 +17,8 @@ pub const UNKNOWN_EXPERIMENT: &str = "E0804";
 pub const NO_EXPERIMENT: &str = "E0805";
 /// A `.ron` file that is not a reach spec.
 pub const NOT_A_SPEC: &str = "E0806";
+/// A `spec.ron` of another spec version than this reach reads.
+pub const OTHER_SPEC_VERSION: &str = "E0820";
 /// `reach help NAME` of no component.
 pub const UNKNOWN_COMPONENT: &str = "E0807";
 /// zenoh: a bad configuration, or the session cannot start.
@@ -51,6 +53,12 @@ pub const CANCELLED: &str = "E1004";
 pub const PLOTS: &str = "E1005";
 /// A write of the results during the run failed (the last one succeeded).
 pub const INTERMEDIATE_WRITE: &str = "E1006";
+/// A job's buffers (replay, minibatch) could not be allocated: only that job fails.
+pub const OUT_OF_MEMORY: &str = "E1007";
+/// Warning: a job's estimated memory is above `--memory-limit`.
+pub const MEMORY_ESTIMATE: &str = "W1001";
+/// Warning: a job's estimated work is very large (hours of compute, a huge evaluation).
+pub const TIME_ESTIMATE: &str = "W1002";
 
 // ------------------------------------------------ checkpoints (E11xx)
 
@@ -58,6 +66,10 @@ pub const INTERMEDIATE_WRITE: &str = "E1006";
 pub const CHECKPOINT_LOAD: &str = "E1101";
 /// A checkpoint cannot be saved.
 pub const CHECKPOINT_SAVE: &str = "E1102";
+/// A checkpoint holds a NaN or infinite weight (the tensor is named).
+pub const CHECKPOINT_NON_FINITE: &str = "E1103";
+/// A checkpoint's tensor data does not match the checksum in its header.
+pub const CHECKPOINT_CHECKSUM: &str = "E1104";
 
 // ------------------------------------------------ REPL commands (E12xx)
 

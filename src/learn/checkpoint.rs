@@ -9,10 +9,16 @@ use serde::{Deserialize, Serialize};
 
 use super::learner::{LearnError, Learner};
 
-/// Bumped when the tensor naming or header changes incompatibly.
-pub const FORMAT_VERSION: u32 = 1;
+/// Bumped when the tensor naming or header changes incompatibly. Version 2
+/// added `checksum`; version 1 headers (which predate it) still load,
+/// without the integrity check.
+pub const FORMAT_VERSION: u32 = 2;
+
+/// The last version without a checksum.
+const UNCHECKED_VERSION: u32 = 1;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Header {
     pub format: String,
     pub version: u32,
@@ -25,16 +31,66 @@ pub struct Header {
     pub updates: u64,
     /// Every tensor with its shape.
     pub tensors: Vec<(String, Vec<usize>)>,
+    /// [`checksum`] of the tensors (required from version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checksum: Option<String>,
+}
+
+/// 64-bit FNV-1a over the tensors in name order: each name, its shape and
+/// its values as little-endian f32 bytes. Flipped data bytes change it.
+pub fn checksum(weights: &[(String, candle_core::Tensor)]) -> Result<String, LearnError> {
+    let mut sorted: Vec<&(String, candle_core::Tensor)> = weights.iter().collect();
+    sorted.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut h = Fnv::new();
+    for (name, t) in sorted {
+        h.bytes(name.as_bytes());
+        h.bytes(&[0]);
+        for d in t.dims() {
+            h.bytes(&(*d as u64).to_le_bytes());
+        }
+        for x in values(t)? {
+            h.bytes(&x.to_le_bytes());
+        }
+    }
+    Ok(format!("fnv1a64:{:016x}", h.0))
+}
+
+/// A tensor's values as f32, in order.
+fn values(t: &candle_core::Tensor) -> Result<Vec<f32>, LearnError> {
+    Ok(t.to_dtype(candle_core::DType::F32)?.flatten_all()?.to_vec1::<f32>()?)
+}
+
+/// The first tensor (in name order) holding a NaN or infinite value: its
+/// name, the index and the value.
+fn non_finite(weights: &[(String, candle_core::Tensor)]) -> Result<Option<(String, usize, f32)>, LearnError> {
+    for (name, t) in weights {
+        if let Some((k, x)) = values(t)?.into_iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Ok(Some((name.clone(), k, x)));
+        }
+    }
+    Ok(None)
+}
+
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+
+    fn bytes(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 ^= u64::from(*b);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
 }
 
 /// 64-bit FNV-1a, stable across platforms and releases (unlike `DefaultHasher`).
 pub fn fnv1a(text: &str) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{h:016x}")
+    let mut h = Fnv::new();
+    h.bytes(text.as_bytes());
+    format!("{:016x}", h.0)
 }
 
 /// `NAME.safetensors` and `NAME.ron` for `NAME`, `NAME.safetensors` or
@@ -62,6 +118,12 @@ pub fn weights_path(path: &Path) -> PathBuf {
 pub fn save(path: &Path, learner: &dyn Learner, spec_hash: &str, step: u64) -> Result<(), LearnError> {
     let (weights_path, header_path) = paths(path);
     let weights = learner.weights();
+    if let Some((name, k, x)) = non_finite(&weights)? {
+        return Err(LearnError::Checkpoint(format!(
+            "cannot save a checkpoint: tensor `{name}` holds {x} at index {k}"
+        )));
+    }
+    let checksum = checksum(&weights)?;
     let header = Header {
         format: "reach-checkpoint".into(),
         version: FORMAT_VERSION,
@@ -71,6 +133,7 @@ pub fn save(path: &Path, learner: &dyn Learner, spec_hash: &str, step: u64) -> R
         step,
         updates: learner.updates(),
         tensors: weights.iter().map(|(n, t)| (n.clone(), t.dims().to_vec())).collect(),
+        checksum: Some(checksum),
     };
     if let Some(dir) = weights_path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
@@ -96,13 +159,29 @@ pub fn load(path: &Path, learner: &mut dyn Learner) -> Result<Header, LearnError
     let header: Header = ron::from_str(&text).map_err(|e| {
         LearnError::Checkpoint(format!("{}: not a reach checkpoint header: {e}", header_path.display()))
     })?;
-    if header.format != "reach-checkpoint" || header.version != FORMAT_VERSION {
+    if header.format != "reach-checkpoint" || !(UNCHECKED_VERSION..=FORMAT_VERSION).contains(&header.version) {
         return Err(LearnError::Checkpoint(format!(
-            "{}: checkpoint format `{}` version {} is not the version {FORMAT_VERSION} this reach reads",
+            "{}: checkpoint format `{}` version {} is not a version this reach reads ({UNCHECKED_VERSION} to {FORMAT_VERSION})",
             header_path.display(),
             header.format,
             header.version
         )));
+    }
+    match (&header.checksum, header.version) {
+        (None, v) if v > UNCHECKED_VERSION => {
+            return Err(LearnError::Checksum(format!(
+                "{}: a version {v} checkpoint header must hold the tensors' `checksum`, and this one does not",
+                header_path.display()
+            )));
+        }
+        (Some(_), UNCHECKED_VERSION) => {
+            return Err(LearnError::Checkpoint(format!(
+                "{}: a version {UNCHECKED_VERSION} checkpoint header holds no `checksum`; this one has one \
+                 (set `version: {FORMAT_VERSION}`)",
+                header_path.display()
+            )));
+        }
+        _ => {}
     }
     if header.algorithm != learner.algorithm() {
         return Err(LearnError::Checkpoint(format!(
@@ -116,6 +195,32 @@ pub fn load(path: &Path, learner: &mut dyn Learner) -> Result<Header, LearnError
         .map_err(|e| LearnError::Checkpoint(format!("cannot read {}: {e}", weights_path.display())))?;
     let mut weights: Vec<_> = map.into_iter().collect();
     weights.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut listed = header.tensors.clone();
+    listed.sort();
+    let stored: Vec<(String, Vec<usize>)> = weights.iter().map(|(n, t)| (n.clone(), t.dims().to_vec())).collect();
+    if listed != stored {
+        return Err(LearnError::Checkpoint(format!(
+            "{}: the header lists other tensors or shapes than {} holds",
+            header_path.display(),
+            weights_path.display()
+        )));
+    }
+    if let Some(expected) = &header.checksum {
+        let found = checksum(&weights)?;
+        if &found != expected {
+            return Err(LearnError::Checksum(format!(
+                "{}: the tensor data does not match the header's checksum ({found}, expected {expected}): \
+                 the file is damaged or belongs to another header",
+                weights_path.display()
+            )));
+        }
+    }
+    if let Some((name, k, x)) = non_finite(&weights)? {
+        return Err(LearnError::NonFiniteWeights(format!(
+            "{}: tensor `{name}` holds {x} at index {k}; a checkpoint's weights must be finite",
+            weights_path.display()
+        )));
+    }
     learner
         .load_weights(&weights)
         .map_err(|e| LearnError::Checkpoint(format!("{}: {e}", weights_path.display())))?;

@@ -18,12 +18,13 @@ use rand::Rng as _;
 use super::her::{self, Strategy};
 use super::input::GoalInput;
 use super::learner::{
-    assign, finite_loss, named, named_target, snapshot, target_from, ActionBuf, Experience, LearnResult, Learner,
-    Named, Spaces,
+    assign, finite_loss, named, named_target, snapshot, target_from, ActionBuf, Experience, LearnError, LearnResult,
+    Learner, Named, Spaces,
 };
 use super::net::{Activation, FastMlp, Init, Mlp};
 use super::offpolicy::Minibatches;
 use super::optim::{Adam, AdamConfig};
+use super::replay::zeros;
 use super::schedule::Epsilon;
 use crate::rng::Rng;
 use crate::space::ActionSpace;
@@ -103,7 +104,7 @@ pub struct Dqn {
 impl Dqn {
     pub fn new(cfg: DqnConfig, spaces: Spaces, rng: &mut Rng) -> LearnResult<Dqn> {
         let ActionSpace::Discrete(actions) = spaces.action else {
-            return Err(super::learner::LearnError::Checkpoint(
+            return Err(LearnError::Checkpoint(
                 "DQN and C51 need a discrete action space".into(),
             ));
         };
@@ -122,9 +123,9 @@ impl Dqn {
         }
         let n = cfg.batch;
         Ok(Dqn {
-            data: Minibatches::new(&spaces, cfg.buffer, n, cfg.input, cfg.her, cfg.relabel),
-            out: vec![0.0; n * actions * atoms],
-            out2: vec![0.0; n * actions * atoms],
+            data: Minibatches::new(&spaces, cfg.buffer, n, cfg.input, cfg.her, cfg.relabel)?,
+            out: zeros(n, actions * atoms, "Q outputs").map_err(LearnError::OutOfMemory)?,
+            out2: zeros(n, actions * atoms, "Q outputs").map_err(LearnError::OutOfMemory)?,
             input_row: vec![0.0; input],
             q_row: vec![0.0; actions * atoms],
             q_one: vec![0.0; actions],
@@ -405,7 +406,7 @@ fn dqn_signature() -> crate::signature::Signature {
     use super::params::{activation, gamma, goal_input, her, hidden, relabel, updates_per_step, weight_decay};
     use crate::signature::params::{choice, component, int, p, positive, positive_int, unit_interval, v};
     use crate::signature::{Default as D, Family, Ty};
-    component(
+    let mut dqn = component(
         "dqn",
         Family::Learner,
         "DQN / Double DQN with a linear value head (discrete actions)",
@@ -457,7 +458,9 @@ fn dqn_signature() -> crate::signature::Signature {
             relabel(),
             goal_input("tilo"),
         ],
-    )
+    );
+    dqn.at_most = vec![("batch", "buffer")];
+    dqn
 }
 
 fn c51_signature() -> crate::signature::Signature {
@@ -508,6 +511,7 @@ fn c51_signature() -> crate::signature::Signature {
         ],
     );
     c51.less_than = vec![("v_min", "v_max")];
+    c51.at_most = vec![("batch", "buffer")];
     c51
 }
 
@@ -568,5 +572,7 @@ fn build(
         ensemble: if c51 { p.size("ensemble")? } else { 1 },
         updates_per_step: p.size("updates_per_step")?,
     };
-    Ok(Box::new(Dqn::new(cfg, spaces, rng).map_err(|e| p.fault(e))?))
+    Ok(Box::new(
+        Dqn::new(cfg, spaces, rng).map_err(|e| super::build_fault(&p, e))?,
+    ))
 }

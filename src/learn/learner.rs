@@ -116,6 +116,12 @@ pub enum LearnError {
     Checkpoint(String),
     /// candle failed (a bug, reported rather than panicking).
     Candle(candle_core::Error),
+    /// A buffer could not be allocated.
+    OutOfMemory(String),
+    /// A checkpoint holds a NaN or infinite weight.
+    NonFiniteWeights(String),
+    /// A checkpoint's tensors do not match its header's checksum (or it lacks one).
+    Checksum(String),
 }
 
 impl fmt::Display for LearnError {
@@ -133,6 +139,7 @@ impl fmt::Display for LearnError {
             ),
             LearnError::Checkpoint(m) => f.write_str(m),
             LearnError::Candle(e) => write!(f, "network computation failed: {e}"),
+            LearnError::OutOfMemory(m) | LearnError::NonFiniteWeights(m) | LearnError::Checksum(m) => f.write_str(m),
         }
     }
 }

@@ -39,6 +39,15 @@ pub struct LearnerDescriptor {
     pub build: LearnerBuilder,
 }
 
+/// A learner's construction fault as a build fault: a buffer that cannot
+/// be allocated keeps its cause.
+pub(crate) fn build_fault(p: &Params<'_>, e: learner::LearnError) -> BuildError {
+    match e {
+        learner::LearnError::OutOfMemory(m) => BuildError::out_of_memory(p.item, m),
+        e => p.fault(e),
+    }
+}
+
 /// Build learner `component` (of agent `item`) with the checks every
 /// learner shares: the env's actions are of the kind it takes, and its
 /// buffer holds at least a batch.

@@ -3,8 +3,8 @@
 
 use super::her::{self, Strategy};
 use super::input::{GoalInput, Layout};
-use super::learner::{Experience, Spaces};
-use super::replay::{Batch, Dims, Replay};
+use super::learner::{Experience, LearnError, Spaces};
+use super::replay::{zeros, Batch, Dims, Replay};
 use crate::rng::Rng;
 
 /// Replay plus the buffers of one minibatch, reused between updates.
@@ -29,23 +29,23 @@ impl Minibatches {
         input: GoalInput,
         her: Strategy,
         relabel: her::Reward,
-    ) -> Minibatches {
+    ) -> Result<Minibatches, LearnError> {
         let dims = Dims {
             observation: spaces.observation_dim(),
             goal: spaces.goal_dim(),
             action: spaces.action_width(),
         };
         let width = spaces.layout.input_dim(input);
-        Minibatches {
-            replay: Replay::new(dims, buffer),
-            batch: Batch::new(dims, batch),
-            x: vec![0.0; batch * width],
-            x2: vec![0.0; batch * width],
+        Ok(Minibatches {
+            replay: Replay::try_new(dims, buffer).map_err(LearnError::OutOfMemory)?,
+            batch: Batch::try_new(dims, batch).map_err(LearnError::OutOfMemory)?,
+            x: zeros(batch, width, "minibatch inputs").map_err(LearnError::OutOfMemory)?,
+            x2: zeros(batch, width, "minibatch inputs").map_err(LearnError::OutOfMemory)?,
             layout: spaces.layout.clone(),
             input,
             her,
             relabel,
-        }
+        })
     }
 
     /// Store a step.

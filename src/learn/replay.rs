@@ -56,26 +56,55 @@ pub struct Replay {
     current_start: u64,
 }
 
+/// `rows × width` zeros, or the reason they cannot be had: the size
+/// overflows, or the allocator refuses (reserved fallibly, so a buffer too
+/// large for the machine fails its job instead of aborting the process).
+pub(crate) fn zeros<T: Clone + Default>(rows: usize, width: usize, what: &str) -> Result<Vec<T>, String> {
+    let too_big = || {
+        let bytes = (rows as f64) * (width as f64) * std::mem::size_of::<T>() as f64;
+        format!("cannot allocate the {what}: {rows} rows x {width} values ({bytes:.3e} bytes)")
+    };
+    let n = rows.checked_mul(width).ok_or_else(too_big)?;
+    // Reserve fallibly first: an allocator that cannot give this much says
+    // so here instead of aborting. The buffer itself is then allocated
+    // zeroed (calloc), so the pages of a ring that never fills are never
+    // touched.
+    let mut probe: Vec<T> = Vec::new();
+    probe.try_reserve_exact(n).map_err(|_| too_big())?;
+    drop(probe);
+    Ok(vec![T::default(); n])
+}
+
 impl Replay {
+    #[cfg(test)]
     pub fn new(dims: Dims, capacity: usize) -> Replay {
+        match Replay::try_new(dims, capacity) {
+            Ok(r) => r,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    /// A ring of `capacity` transitions, every buffer reserved fallibly.
+    pub fn try_new(dims: Dims, capacity: usize) -> Result<Replay, String> {
         let capacity = capacity.max(1);
-        Replay {
+        let what = "replay buffer";
+        Ok(Replay {
             dims,
             capacity,
             len: 0,
             head: 0,
-            observation: vec![0.0; capacity * dims.observation],
-            next_observation: vec![0.0; capacity * dims.observation],
-            achieved_next: vec![0.0; capacity * dims.goal],
-            goal: vec![0.0; capacity * dims.goal],
-            action: vec![0.0; capacity * dims.action],
-            reward: vec![0.0; capacity],
-            terminal: vec![false; capacity],
-            episode_start: vec![0; capacity],
-            episode_end: vec![0; capacity],
+            observation: zeros(capacity, dims.observation, what)?,
+            next_observation: zeros(capacity, dims.observation, what)?,
+            achieved_next: zeros(capacity, dims.goal, what)?,
+            goal: zeros(capacity, dims.goal, what)?,
+            action: zeros(capacity, dims.action, what)?,
+            reward: zeros(capacity, 1, what)?,
+            terminal: zeros(capacity, 1, what)?,
+            episode_start: zeros(capacity, 1, what)?,
+            episode_end: zeros(capacity, 1, what)?,
             next_index: 0,
             current_start: 0,
-        }
+        })
     }
 
     pub fn dims(&self) -> Dims {
@@ -207,22 +236,32 @@ pub struct Batch {
 }
 
 impl Batch {
+    #[cfg(test)]
     pub fn new(dims: Dims, size: usize) -> Batch {
-        Batch {
+        match Batch::try_new(dims, size) {
+            Ok(b) => b,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    /// Room for a minibatch of `size` rows, reserved fallibly.
+    pub fn try_new(dims: Dims, size: usize) -> Result<Batch, String> {
+        let what = "minibatch";
+        Ok(Batch {
             dims,
             capacity: size,
             rows: 0,
-            observation: vec![0.0; size * dims.observation],
-            next_observation: vec![0.0; size * dims.observation],
-            achieved_next: vec![0.0; size * dims.goal],
-            goal: vec![0.0; size * dims.goal],
-            action: vec![0.0; size * dims.action],
-            reward: vec![0.0; size],
-            terminal: vec![false; size],
-            index: vec![0; size],
-            episode_start: vec![0; size],
-            episode_end: vec![0; size],
-        }
+            observation: zeros(size, dims.observation, what)?,
+            next_observation: zeros(size, dims.observation, what)?,
+            achieved_next: zeros(size, dims.goal, what)?,
+            goal: zeros(size, dims.goal, what)?,
+            action: zeros(size, dims.action, what)?,
+            reward: zeros(size, 1, what)?,
+            terminal: zeros(size, 1, what)?,
+            index: zeros(size, 1, what)?,
+            episode_start: zeros(size, 1, what)?,
+            episode_end: zeros(size, 1, what)?,
+        })
     }
 
     pub fn size(&self) -> usize {

@@ -108,7 +108,7 @@ impl Sac {
             critic_opt: Adam::new(critic_vars, AdamConfig::adam(cfg.critic_lr)),
             actor,
             critics: [c1, c2],
-            data: Minibatches::new(&spaces, cfg.buffer, cfg.batch, cfg.input, cfg.her, cfg.relabel),
+            data: Minibatches::new(&spaces, cfg.buffer, cfg.batch, cfg.input, cfg.her, cfg.relabel)?,
             input_row: vec![0.0; input],
             out_row: vec![0.0; 2 * act_dim],
             act_dim,
@@ -317,7 +317,7 @@ fn signature() -> crate::signature::Signature {
     use super::params::{activation, gamma, goal_input, her, hidden, relabel};
     use crate::signature::params::{component, non_negative, p, positive, positive_int, unit_interval};
     use crate::signature::{Default as D, Family};
-    component(
+    let mut sac = component(
         "sac",
         Family::Learner,
         "soft actor-critic (continuous actions), RGL table 3",
@@ -352,7 +352,9 @@ fn signature() -> crate::signature::Signature {
             relabel(),
             goal_input("tilo"),
         ],
-    )
+    );
+    sac.at_most = vec![("batch", "buffer")];
+    sac
 }
 
 fn build(
@@ -378,5 +380,7 @@ fn build(
         relabel: relabel_reward(&p, reach_threshold)?,
         input: read_goal_input(&p)?,
     };
-    Ok(Box::new(Sac::new(cfg, spaces, rng).map_err(|e| p.fault(e))?))
+    Ok(Box::new(
+        Sac::new(cfg, spaces, rng).map_err(|e| super::build_fault(&p, e))?,
+    ))
 }

@@ -433,7 +433,11 @@ impl Publisher {
 impl Sink for Publisher {
     fn event(&self, job: &JobId<'_>, event: &Event<'_>) {
         match event {
-            Event::Step { .. } | Event::Graph { .. } | Event::Note(_) | Event::Finished(_) => {}
+            Event::Step { .. }
+            | Event::Graph { .. }
+            | Event::Note(_)
+            | Event::Finished(_)
+            | Event::Evaluating { .. } => {}
             Event::Episode(row) => {
                 self.with_job(job, |j| j.last_return = Some(finite(row.reward)));
             }

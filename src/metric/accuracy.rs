@@ -5,6 +5,8 @@ use crate::signature::params::{component, p, positive_int};
 use crate::signature::{Default as D, Family};
 
 pub static ACCURACY: MetricDescriptor = MetricDescriptor {
+    episodes: |p| super::episodes_of(&p, "goals"),
+    unit: "goals",
     bounds: Some((0.0, 1.0)),
     signature: || {
         component(

@@ -5,6 +5,8 @@ use crate::signature::params::{component, p, positive_int};
 use crate::signature::{Default as D, Family};
 
 pub static MEAN_REWARD: MetricDescriptor = MetricDescriptor {
+    episodes: |p| super::episodes_of(&p, "episodes"),
+    unit: "episodes",
     bounds: None,
     signature: || {
         component(

@@ -28,6 +28,15 @@ pub struct MetricDescriptor {
     /// `0..1`), for the axes of plots and dashboards.
     pub bounds: Option<(f64, f64)>,
     pub measure: fn(Params<'_>, &mut dyn Tester) -> Result<f64, String>,
+    /// The test episodes one measurement runs, and what they are called
+    /// (`goals`, `episodes`): the progress display and the cost model.
+    pub episodes: fn(Params<'_>) -> u64,
+    pub unit: &'static str,
+}
+
+/// Parameter `key` of a metric as a count of episodes (0 if absent).
+fn episodes_of(p: &Params<'_>, key: &str) -> u64 {
+    p.int(key).ok().and_then(|n| u64::try_from(n).ok()).unwrap_or(0)
 }
 
 /// A positive count parameter of a metric.

@@ -9,6 +9,8 @@
 //! runtime builds through the descriptors; the docs' tables come from the
 //! same list. Adding a component is its own file plus one line here.
 
+pub mod cost;
+
 use std::sync::LazyLock;
 
 pub use crate::env::Positions;

@@ -637,7 +637,7 @@ impl Session {
                         "loaded `{}` into `{agent}` ({}, saved after {} steps)",
                         file, h.algorithm, h.step
                     )),
-                    Err(e) => Reply::fault(Diagnostic::error(codes::CHECKPOINT_LOAD, e.to_string())),
+                    Err(e) => Reply::fault(crate::run::checkpoint_fault(&e)),
                 };
             }
         }
@@ -688,7 +688,7 @@ impl Session {
         };
         let header = match checkpoint::load(&path, learner.as_mut()) {
             Ok(h) => h,
-            Err(e) => return Reply::fault(Diagnostic::error(codes::CHECKPOINT_LOAD, e.to_string())),
+            Err(e) => return Reply::fault(crate::run::checkpoint_fault(&e)),
         };
         let footprint = agent_footprint(&self.spec, &agent_id, &env_id, None);
         let mut text = format!(

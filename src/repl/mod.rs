@@ -263,7 +263,7 @@ impl Session {
 
     fn load_file(&mut self, path: &Path) -> Reply {
         let full = self.resolve(path);
-        let text = match std::fs::read(&full) {
+        let text = match crate::check::read_source(&full) {
             Ok(bytes) => match String::from_utf8(bytes) {
                 Ok(text) => text,
                 Err(_) => {
@@ -604,7 +604,9 @@ impl Session {
         let mut new = Vec::new();
         let mut changed = Vec::new();
         for path in self.files.clone() {
-            let text = match std::fs::read_to_string(&path) {
+            let text = match crate::check::read_source(&path).and_then(|b| {
+                String::from_utf8(b).map_err(|_| std::io::Error::new(std::io::ErrorKind::InvalidData, "not UTF-8 text"))
+            }) {
                 Ok(t) => t,
                 Err(e) => return cannot_read(&path, e),
             };

@@ -87,7 +87,13 @@ impl Style {
 }
 
 /// `reach repl [FILE]`: the interactive loop. Returns the exit code.
+/// Input piped in (not a terminal) runs as a transcript: every input is
+/// evaluated, an unfinished last one (an open bracket at the end) is an
+/// error like any other, and the exit code is 1 if any input failed.
 pub fn interactive(file: Option<&Path>, style: Style) -> i32 {
+    if !std::io::stdin().is_terminal() {
+        return piped(file, style);
+    }
     let color = style.color.unwrap_or_else(|| std::io::stdout().is_terminal());
     let mut session = Session::new(Config {
         color,
@@ -164,6 +170,57 @@ pub fn interactive(file: Option<&Path>, style: Style) -> i32 {
     0
 }
 
+/// `reach repl [FILE] < INPUT`: stdin read to its end and run as
+/// [`script`] runs a transcript, the replies on stdout.
+fn piped(file: Option<&Path>, style: Style) -> i32 {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    let limit = crate::check::MAX_SOURCE_BYTES;
+    if let Err(e) = std::io::stdin().lock().take(limit + 1).read_to_end(&mut bytes) {
+        style.fail(Diagnostic::error(codes::CANNOT_READ, format!("cannot read stdin: {e}")));
+        return 2;
+    }
+    if bytes.len() as u64 > limit {
+        style.fail(Diagnostic::error(
+            codes::CANNOT_READ,
+            format!("stdin holds more than the {} MiB a REPL input may have", limit >> 20),
+        ));
+        return 2;
+    }
+    let Ok(text) = String::from_utf8(bytes) else {
+        style.fail(Diagnostic::error("E0103", "stdin is not UTF-8 text"));
+        return 2;
+    };
+    let mut session = Session::new(Config {
+        color: style.color.unwrap_or(false),
+        json: style.json,
+        ..Config::default()
+    });
+    run_transcript(&mut session, file, &text)
+}
+
+/// Load `file`, run `text` as a transcript and print it; 0, or 1 if an input failed.
+fn run_transcript(session: &mut Session, file: Option<&Path>, text: &str) -> i32 {
+    let mut out = String::new();
+    let mut ok = true;
+    if let Some(file) = file {
+        let reply = session.load(file);
+        ok &= !reply.failed;
+        out.push_str(&reply.text);
+    }
+    let (text, all_ok) = transcript(session, text);
+    out.push_str(&text);
+    let mut stdout = std::io::stdout().lock();
+    if stdout.write_all(out.as_bytes()).is_err() {
+        return 2;
+    }
+    if ok && all_ok {
+        0
+    } else {
+        1
+    }
+}
+
 /// `reach repl [FILE] --script SCRIPT`: the transcript on stdout; exit 1 if
 /// an input failed, 2 if the script cannot be read.
 pub fn script(file: Option<&Path>, script: &Path, style: Style) -> i32 {
@@ -182,22 +239,5 @@ pub fn script(file: Option<&Path>, script: &Path, style: Style) -> i32 {
         json: style.json,
         ..Config::default()
     });
-    let mut out = String::new();
-    let mut ok = true;
-    if let Some(file) = file {
-        let reply = session.load(file);
-        ok &= !reply.failed;
-        out.push_str(&reply.text);
-    }
-    let (text, all_ok) = transcript(&mut session, &text);
-    out.push_str(&text);
-    let mut stdout = std::io::stdout().lock();
-    if stdout.write_all(out.as_bytes()).is_err() {
-        return 2;
-    }
-    if ok && all_ok {
-        0
-    } else {
-        1
-    }
+    run_transcript(&mut session, file, &text)
 }

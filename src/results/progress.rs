@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 use std::sync::Mutex;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -15,7 +15,7 @@ use crate::run::{is_graph_metric, Event, JobId, Quiet, Sink};
 pub enum Show {
     Quiet,
     Bars(Progress),
-    Lines,
+    Lines(Lines),
 }
 
 impl Show {
@@ -25,7 +25,7 @@ impl Show {
         } else if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
             Show::Bars(Progress::new())
         } else {
-            Show::Lines
+            Show::Lines(Lines::default())
         }
     }
 
@@ -34,7 +34,7 @@ impl Show {
         match self {
             Show::Quiet => &Quiet,
             Show::Bars(p) => p,
-            Show::Lines => &Lines,
+            Show::Lines(l) => l,
         }
     }
 
@@ -55,13 +55,52 @@ impl Sink for Notes {
     }
 }
 
-/// Plain lines on stderr: one per evaluation metric, phase and job end.
-pub struct Lines;
+/// Plain lines on stderr: one per evaluation metric, phase and job end,
+/// and a line every [`Lines::EVERY`] of a long evaluation.
+#[derive(Default)]
+pub struct Lines {
+    /// Per job, when its evaluation was last shown (or began).
+    shown: Mutex<HashMap<(String, u64), Instant>>,
+}
+
+impl Lines {
+    /// How often a long evaluation says how far it is.
+    pub const EVERY: Duration = Duration::from_secs(10);
+
+    /// Whether job `job`'s evaluation should be shown now.
+    fn due(&self, job: &JobId<'_>, first: bool) -> bool {
+        let Ok(mut shown) = self.shown.lock() else {
+            return false;
+        };
+        let now = Instant::now();
+        let last = shown.entry((job.agent.to_string(), job.seed)).or_insert(now);
+        if first {
+            *last = now;
+            return false;
+        }
+        if now.duration_since(*last) >= Lines::EVERY {
+            *last = now;
+            return true;
+        }
+        false
+    }
+}
 
 impl Sink for Lines {
     fn event(&self, job: &JobId<'_>, event: &Event<'_>) {
         let who = format!("{} seed {}", job.agent, job.seed);
         match event {
+            Event::Evaluating {
+                step,
+                metric,
+                done,
+                total,
+                unit,
+            } => {
+                if self.due(job, *done == 1) && done < total {
+                    crate::errln!("{who} step {step:>8}: evaluating {metric}: {done}/{total} {unit}");
+                }
+            }
             Event::Metric { step, metric, value } if !is_graph_metric(metric) => {
                 crate::errln!("{who} step {step:>8}: {metric} {value:.3}");
             }
@@ -120,6 +159,17 @@ impl Sink for Progress {
             Event::Step { step } if step % 1024 == 0 => {
                 if let Some(bar) = self.bar(job) {
                     bar.set_position(*step);
+                }
+            }
+            Event::Evaluating {
+                metric,
+                done,
+                total,
+                unit,
+                ..
+            } => {
+                if let Some(bar) = self.bar(job) {
+                    bar.set_message(format!("evaluating {metric}: {done}/{total} {unit}"));
                 }
             }
             Event::Metric { metric, value, .. } if !is_graph_metric(metric) => {

@@ -76,7 +76,7 @@ pub(super) fn assemble<'a>(
         main.env.reach_threshold(),
         &mut rng_learn,
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(JobFault::learner)?;
     let learner_ron = ron::to_string(component).unwrap_or_default();
     let spec_hash = checkpoint::fnv1a(&learner_ron);
     if let Some(path) = &agent.load {
@@ -148,6 +148,7 @@ pub(super) fn assemble<'a>(
         courier: courier(7)?,
         eval_courier: courier(8)?,
         plan: Vec::new(),
+        evaluating: None,
         sink,
         state_every: sink.state_every().unwrap_or(u64::MAX).max(1),
         graphs: sink.wants_graphs(),

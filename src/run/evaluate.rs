@@ -140,13 +140,30 @@ impl JobState<'_> {
         let descriptor = crate::registry::Registry::get()
             .metric(&metric.name)
             .ok_or_else(|| format!("metric `{}` cannot be measured by this version of reach", metric.name))?;
-        (descriptor.measure)(crate::spec::Params::new(&metric.name, metric), self)
+        let params = crate::spec::Params::new(&metric.name, metric);
+        let total = (descriptor.episodes)(params);
+        self.evaluating = Some((metric.name.clone(), 0, total, descriptor.unit));
+        let value = (descriptor.measure)(params, self);
+        self.evaluating = None;
+        value
     }
 }
 
 impl crate::metric::Tester for JobState<'_> {
     fn episode(&mut self, rewards: &mut Vec<f64>, first: bool) -> Result<bool, String> {
-        self.test_episode(rewards, first)
+        let reached = self.test_episode(rewards, first)?;
+        if let Some((metric, done, total, unit)) = &mut self.evaluating {
+            *done += 1;
+            let event = Event::Evaluating {
+                step: self.step,
+                metric,
+                done: *done,
+                total: *total,
+                unit,
+            };
+            self.sink.event(&self.id, &event);
+        }
+        Ok(reached)
     }
 }
 

@@ -44,6 +44,15 @@ pub enum Event<'a> {
         edges: usize,
         finite_edges: usize,
     },
+    /// A test episode of a scheduled evaluation ended: `done` of `total`
+    /// (`unit`: `goals` or `episodes`), so a long evaluation shows it moves.
+    Evaluating {
+        step: u64,
+        metric: &'a str,
+        done: u64,
+        total: u64,
+        unit: &'a str,
+    },
     /// A phase (`pretrain`, `train`, `plan`) begins.
     Phase {
         phase: &'a str,

@@ -16,8 +16,29 @@ impl From<String> for JobFault {
 }
 
 impl JobFault {
+    /// A learner that cannot be built: it does not fit its env (a job
+    /// fault), or its buffers cannot be allocated.
+    pub(crate) fn learner(e: crate::spec::BuildError) -> JobFault {
+        let code = match e.1 {
+            crate::spec::Cause::Memory => codes::OUT_OF_MEMORY,
+            crate::spec::Cause::Spec => codes::JOB,
+        };
+        JobFault(Diagnostic::error(code, e.0))
+    }
+
     /// A checkpoint that cannot be loaded into the job's learner.
     pub(crate) fn load(e: LearnError) -> JobFault {
-        JobFault(Diagnostic::error(codes::CHECKPOINT_LOAD, e.to_string()))
+        JobFault(checkpoint_fault(&e))
     }
+}
+
+/// A checkpoint that cannot be loaded, as a diagnostic: non-finite weights
+/// and a checksum mismatch have codes of their own.
+pub fn checkpoint_fault(e: &LearnError) -> Diagnostic {
+    let code = match e {
+        LearnError::NonFiniteWeights(_) => codes::CHECKPOINT_NON_FINITE,
+        LearnError::Checksum(_) => codes::CHECKPOINT_CHECKSUM,
+        _ => codes::CHECKPOINT_LOAD,
+    };
+    Diagnostic::error(code, e.to_string())
 }

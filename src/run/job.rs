@@ -41,6 +41,9 @@ pub(super) struct JobState<'a> {
     pub eval_courier: Option<Courier>,
     /// The plan of the running training task (for snapshots).
     pub plan: Vec<usize>,
+    /// The evaluation under way: its metric, test episodes done, of how
+    /// many, and what they are called.
+    pub evaluating: Option<(String, u64, u64, &'static str)>,
     pub sink: &'a dyn Sink,
     /// Every how many steps the sink wants the live state (`u64::MAX`: never).
     pub state_every: u64,

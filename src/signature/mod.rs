@@ -238,6 +238,9 @@ pub struct Signature {
     pub signals: Vec<&'static str>,
     /// Pairs `(a, b)` of parameters where `a` must be less than `b`.
     pub less_than: Vec<(&'static str, &'static str)>,
+    /// Pairs `(a, b)` of parameters where `a` must not exceed `b` (a
+    /// minibatch drawn from a replay buffer).
+    pub at_most: Vec<(&'static str, &'static str)>,
     /// For environments without a goal: the `std::rewards` block written
     /// for the kind, and what it is.
     pub rewards: Option<(&'static str, &'static str)>,

@@ -68,6 +68,7 @@ pub fn component(name: &'static str, family: Family, doc: &'static str, params: 
         events: Vec::new(),
         signals: Vec::new(),
         less_than: Vec::new(),
+        at_most: Vec::new(),
         rewards: None,
     }
 }

@@ -13,7 +13,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-pub use read::{fault, BuildError, Params};
+pub use read::{fault, BuildError, Cause, Params};
 
 /// The most tiles a maze may have: the world model keeps per-tile tables.
 pub const MAX_MAZE_TILES: u64 = 4_000_000;
@@ -30,6 +30,7 @@ pub const MAX_EXACT: usize = 15;
 pub const SPEC_VERSION: u32 = 3;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Spec {
     pub version: u32,
     /// The script this spec was compiled from, as given on the command line.
@@ -69,6 +70,7 @@ impl Origins {
 
 /// A resolved parameter value.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Value {
     Int(i64),
     Float(f64),
@@ -87,6 +89,7 @@ pub enum Value {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Unit {
     Steps,
     Episodes,
@@ -104,12 +107,14 @@ impl Unit {
 
 /// A registered component or variant with every parameter filled in.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Component {
     pub name: String,
     pub params: BTreeMap<String, Value>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Point {
     pub x: f64,
     pub y: f64,
@@ -117,6 +122,7 @@ pub struct Point {
 
 /// A tile of a maze: column from the left, row from the top, from 0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Tile {
     pub col: u32,
     pub row: u32,
@@ -124,6 +130,7 @@ pub struct Tile {
 
 /// A wall segment between two points.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Segment {
     pub from: Point,
     pub to: Point,
@@ -133,6 +140,7 @@ pub struct Segment {
 /// the top-left corner, one unit per tile. The environment converts to its
 /// own frame (`frame: centered | row_col`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Maze {
     pub doc: Option<String>,
     pub width: u32,
@@ -145,6 +153,7 @@ pub struct Maze {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Layout {
     /// Walls fill tiles: one string per row, `#` wall and `.` free.
     Blocks { rows: Vec<String> },
@@ -153,6 +162,7 @@ pub enum Layout {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Road {
     pub doc: Option<String>,
     pub nodes: Vec<RoadNode>,
@@ -171,6 +181,7 @@ pub struct Road {
 
 /// A road's `targets:`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum RoadTargets {
     /// These nodes, by name, every episode.
     Nodes(Vec<String>),
@@ -187,6 +198,7 @@ impl RoadTargets {
 
 /// A road's `lights:` drawn per episode.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum RoadLights {
     /// Only the lights written on nodes.
     None,
@@ -196,6 +208,7 @@ pub enum RoadLights {
 
 /// A road's `start:`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum RoadStart {
     /// A uniformly drawn node that is not a target.
     RandomFree,
@@ -204,6 +217,7 @@ pub enum RoadStart {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RoadNode {
     pub name: String,
     pub position: Point,
@@ -211,6 +225,7 @@ pub struct RoadNode {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Light {
     pub green: u32,
     pub red: u32,
@@ -218,6 +233,7 @@ pub struct Light {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Arena {
     pub doc: Option<String>,
     pub width: f64,
@@ -232,6 +248,7 @@ pub struct Arena {
 
 /// An arena's robot: `robot: diff_drive(…)`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Robot {
     /// Maximum wheel speed (m/s).
     pub wheel_speed: f64,
@@ -252,6 +269,7 @@ impl Robot {
 
 /// An arena's LiDAR: `lidar: beams(count, range: lo..hi)`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Lidar {
     pub beams: u32,
     /// Readings are clipped to `range_min..=range_max` (m).
@@ -270,6 +288,7 @@ impl Lidar {
 
 /// Where an arena's goals lie: `goals:`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum ArenaGoals {
     /// Uniform over free space, at least `clearance` (m) from obstacles.
     UniformFree { clearance: f64 },
@@ -287,6 +306,7 @@ impl ArenaGoals {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Obstacle {
     Box { centre: Point, size: Point },
     Wall(Segment),
@@ -294,6 +314,7 @@ pub enum Obstacle {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Env {
     pub doc: Option<String>,
     /// The environment kind with all its parameters (the world is `Ref`).
@@ -301,6 +322,7 @@ pub struct Env {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Rewards {
     pub doc: Option<String>,
     /// Summed on every step where no event rule fires.
@@ -333,6 +355,7 @@ impl Rewards {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RewardRule {
     pub event: EventSpec,
     pub reward: Formula,
@@ -341,6 +364,7 @@ pub struct RewardRule {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct EventSpec {
     pub name: String,
     pub object: Option<String>,
@@ -354,6 +378,7 @@ pub const MAX_FORMULA_DEPTH: usize = 256;
 
 /// A reward formula over the environment's signals.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Formula {
     Number(f64),
     Bool(bool),
@@ -392,6 +417,7 @@ impl Formula {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum BinaryOp {
     Or,
     And,
@@ -409,6 +435,7 @@ pub enum BinaryOp {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Function {
     Abs,
     Min,
@@ -440,6 +467,7 @@ impl Function {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Agent {
     pub doc: Option<String>,
     pub policy: Option<Component>,
@@ -454,6 +482,7 @@ pub struct Agent {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Pretrain {
     pub episodes: u64,
     pub env: String,
@@ -462,6 +491,7 @@ pub struct Pretrain {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Experiment {
     pub doc: Option<String>,
     pub env: String,
@@ -477,18 +507,21 @@ pub struct Experiment {
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Schedule {
     pub every_steps: u64,
     pub action: Action,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Action {
     Evaluate(Component),
     SnapshotGraph,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Publish {
     pub key: String,
     pub every_steps: Option<u64>,

@@ -8,9 +8,26 @@
 
 use super::{Component, Value};
 
-/// A fault in a spec: an item that cannot be built as written.
+/// A fault in a spec: an item that cannot be built as written, or whose
+/// buffers cannot be allocated.
 #[derive(Debug, Clone, PartialEq)]
-pub struct BuildError(pub String);
+pub struct BuildError(pub String, pub Cause);
+
+/// Why an item cannot be built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cause {
+    /// The spec says something the component cannot be built from.
+    Spec,
+    /// The memory its buffers need cannot be allocated.
+    Memory,
+}
+
+impl BuildError {
+    /// Item `item` needs more memory than it can get.
+    pub fn out_of_memory(item: &str, what: impl std::fmt::Display) -> BuildError {
+        BuildError(format!("spec item `{item}`: {what}"), Cause::Memory)
+    }
+}
 
 impl std::fmt::Display for BuildError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -22,7 +39,7 @@ impl std::error::Error for BuildError {}
 
 /// The fault `what` of spec item `item`.
 pub fn fault(item: &str, what: impl std::fmt::Display) -> BuildError {
-    BuildError(format!("spec item `{item}`: {what}"))
+    BuildError(format!("spec item `{item}`: {what}"), Cause::Spec)
 }
 
 /// The parameters of component `c` of spec item `item`.

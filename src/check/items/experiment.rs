@@ -252,7 +252,7 @@ impl Checker<'_> {
 
 /// Why `key` cannot prefix zenoh keys (its chunks are joined by `/`, none
 /// empty, none holding zenoh's wildcard or reserved characters).
-fn publish_key_fault(key: &str) -> Option<&'static str> {
+pub(in crate::check) fn publish_key_fault(key: &str) -> Option<&'static str> {
     if key.is_empty() {
         return Some("it is empty");
     }

@@ -11,6 +11,7 @@ mod fields;
 mod fit;
 mod lets;
 
+pub(super) use experiment::publish_key_fault;
 pub(super) use fields::{Fields, Form};
 
 use super::{Binding, Checker};

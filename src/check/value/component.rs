@@ -82,6 +82,31 @@ impl Checker<'_> {
                 }
             }
         }
+        for (small, big) in &signature.at_most {
+            if let (Some(a), Some(b)) = (as_f64(params.get(*small)), as_f64(params.get(*big))) {
+                if a > b {
+                    let at = args
+                        .iter()
+                        .find(|x| x.name.as_ref().is_some_and(|n| n.name == *small || n.name == *big))
+                        .map(|x| x.span())
+                        .unwrap_or(span);
+                    self.report(
+                        Diagnostic::error(
+                            "E0204",
+                            format!(
+                                "`{}` needs `{small}` at most `{big}`, found {a} and {b}",
+                                signature.name
+                            ),
+                        )
+                        .at(at, format!("`{small}` must not exceed `{big}`"))
+                        .help(format!(
+                            "a `{small}` larger than the `{big}` never fills: the learner would never learn"
+                        )),
+                    );
+                    return None;
+                }
+            }
+        }
         Some(Component {
             name: signature.name.to_string(),
             params,

@@ -8,18 +8,19 @@ subscriber. It needs the `eclipse-zenoh` package from PyPI:
     .venv/bin/python examples/watch.py 'reach/**'
     .venv/bin/python examples/watch.py 'reach/**' --connect tcp/127.0.0.1:7447 --until-end
 
-The messages follow schema reach/v1 (docs/zenoh-schema.md). Without
+The messages follow schema reach/v2 (docs/zenoh-schema.md). Without
 --connect, zenoh's defaults apply (peer mode, multicast scouting).
 """
 
 import argparse
 import json
+import queue
 import sys
-import threading
+import time
 
 import zenoh
 
-SCHEMA = "reach/v1"
+SCHEMA = "reach/v2"
 
 
 def show(value):
@@ -55,40 +56,87 @@ def main() -> int:
     if args.no_scouting:
         conf.insert_json5("scouting/multicast/enabled", "false")
 
-    ended = threading.Event()
+    samples: "queue.Queue[tuple[str, bytes]]" = queue.Queue()
+    expected: dict = {}  # (prefix, agent, seed) -> the seq expected next
+    ended = False
 
-    def on_sample(sample: "zenoh.Sample") -> None:
-        try:
-            msg = json.loads(sample.payload.to_string())
-        except ValueError:
-            return
-        if msg.get("schema") != SCHEMA:
-            return
-        kind = msg.get("kind")
-        if kind == "metric" and msg["metric"] in ("accuracy", "goal_rate", "score", "mean_reward"):
-            print(f"{msg['experiment']} {msg['agent']} seed {msg['seed']} step {msg['step']:>8}: "
-                  f"{msg['metric']} {show(msg['value'])}", flush=True)
-        elif kind == "event" and msg["event"] == "run_end":
-            print(f"{msg['experiment']}: run ended", flush=True)
-            ended.set()
+    def metric(m: dict, note: str = "") -> None:
+        if m["metric"] in ("accuracy", "goal_rate", "score", "mean_reward"):
+            print(f"{m['experiment']} {m['agent']} seed {m['seed']} step {m['step']:>8}: "
+                  f"{m['metric']} {show(m['value'])}{note}", flush=True)
+
+    def from_snapshot(snap: dict, prefix: str) -> None:
+        """Print the metrics a snapshot holds that this reader has not had."""
+        nonlocal ended
+        job = (prefix, snap["agent"], snap["seed"])
+        have = expected.get(job, 0)
+        for m in snap.get("metrics", []):
+            if m["seq"] >= have:
+                metric(m, " (from the snapshot)")
+        expected[job] = max(have, snap["seq"])
+        if snap.get("run_ended") and not ended:
+            print(f"{snap['experiment']}: run ended", flush=True)
+            ended = True
+
+    def ask(session: "zenoh.Session", selector: str) -> None:
+        for reply in session.get(selector):
+            if reply.ok is not None:
+                key = str(reply.ok.key_expr)
+                snap = json.loads(reply.ok.payload.to_string())
+                from_snapshot(snap, key.rsplit("/", 3)[0])
 
     with zenoh.open(conf) as session:
-        subscriber = session.declare_subscriber(args.keyexpr, on_sample)
+        subscriber = session.declare_subscriber(
+            args.keyexpr, lambda s: samples.put((str(s.key_expr), s.payload.to_bytes())))
         # a late joiner: what the run measured so far
-        for reply in session.get(snapshot_selector(args.keyexpr)):
-            if reply.ok is not None:
-                snap = json.loads(reply.ok.payload.to_string())
-                for m in snap.get("metrics", []):
-                    if m["metric"] == "accuracy":
-                        print(f"{m['experiment']} {m['agent']} seed {m['seed']} step {m['step']:>8}: "
-                              f"accuracy {show(m['value'])} (from the snapshot)", flush=True)
-        if args.until_end:
-            if not ended.wait(args.timeout):
-                print("no run ended in time", file=sys.stderr)
-                return 1
-        else:
-            ended.wait(args.timeout)
+        ask(session, snapshot_selector(args.keyexpr))
+        deadline = None if args.timeout is None else time.monotonic() + args.timeout
+        while not (args.until_end and ended):
+            left = None if deadline is None else deadline - time.monotonic()
+            if left is not None and left <= 0:
+                break
+            try:
+                key, payload = samples.get(timeout=2.0 if left is None else min(left, 2.0))
+            except queue.Empty:
+                # quiet: a run_end may have been lost while this reader was away
+                if expected and not ended:
+                    ask(session, snapshot_selector(args.keyexpr))
+                continue
+            try:
+                msg = json.loads(payload)
+            except ValueError:
+                continue
+            if msg.get("schema") != SCHEMA:
+                continue
+            kind = msg.get("kind")
+            if kind == "event" and msg["event"] == "run_end":
+                print(f"{msg['experiment']}: run ended", flush=True)
+                ended = True
+                continue
+            if kind not in ("metric", "event", "graph", "state"):
+                continue
+            if msg.get("agent") is None:
+                continue
+            prefix = key.rsplit("/", 3)[0]
+            job = (prefix, msg["agent"], msg["seed"])
+            have = expected.get(job, 0)
+            if kind == "state":
+                missed = msg["seq"] > have
+            else:
+                if msg["seq"] < have:
+                    continue  # already had it, from a snapshot
+                missed = msg["seq"] > have
+                expected[job] = msg["seq"] + 1
+                if kind == "metric":
+                    metric(msg)
+            if missed:
+                print(f"{msg['experiment']} {msg['agent']} seed {msg['seed']}: "
+                      f"missed messages, asking the snapshot", flush=True)
+                ask(session, key.rsplit("/", 1)[0] + "/snapshot")
         subscriber.undeclare()
+    if args.until_end and not ended:
+        print("no run ended in time", file=sys.stderr)
+        return 1
     return 0
 
 

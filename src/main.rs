@@ -82,6 +82,10 @@ enum Command {
         /// Publish live state on zenoh under this key prefix (overrides the script's `publish:`).
         #[arg(long, value_name = "KEY")]
         publish: Option<String>,
+        /// When publishing: keep answering snapshot queries this many seconds after the run
+        /// ends, so a reader that was away still learns how it ended.
+        #[arg(long, value_name = "SECS", default_value_t = 0.0)]
+        linger: f64,
         #[command(flatten)]
         zenoh: ZenohArgs,
     },
@@ -99,6 +103,9 @@ enum Command {
         /// Stop after this many seconds.
         #[arg(long, value_name = "SECS")]
         timeout: Option<f64>,
+        /// Stop once every run seen has ended.
+        #[arg(long)]
+        until_end: bool,
         #[command(flatten)]
         zenoh: ZenohArgs,
     },
@@ -307,6 +314,7 @@ fn run(cli: &Cli) -> Outcome {
             jobs,
             quiet,
             publish,
+            linger,
             zenoh,
         } => run_experiments(
             cli,
@@ -320,6 +328,7 @@ fn run(cli: &Cli) -> Outcome {
                 jobs: *jobs,
                 quiet: *quiet,
                 publish: publish.clone(),
+                linger: *linger,
                 zenoh: zenoh.options(),
             },
         ),
@@ -328,6 +337,7 @@ fn run(cli: &Cli) -> Outcome {
             format,
             count,
             timeout,
+            until_end,
             zenoh,
         } => {
             let timeout = match timeout {
@@ -344,6 +354,7 @@ fn run(cli: &Cli) -> Outcome {
                 zenoh: zenoh.options(),
                 count: *count,
                 timeout,
+                until_end: *until_end,
             };
             let watched = match format {
                 WatchFormat::Jsonl => reach::live::watch::jsonl(&options, &mut std::io::stdout().lock()),
@@ -392,6 +403,7 @@ struct RunArgs {
     jobs: Option<usize>,
     quiet: bool,
     publish: Option<String>,
+    linger: f64,
     zenoh: reach::live::ZenohOptions,
 }
 
@@ -404,8 +416,15 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         jobs,
         quiet,
         publish,
+        linger,
         zenoh,
     } = args;
+    if !(linger.is_finite() && (0.0..=86_400.0).contains(&linger)) {
+        return Err(Diagnostic::error(
+            codes::BAD_ARGUMENT,
+            "--linger must be a number of seconds from 0 to 86400",
+        ));
+    }
     if let Some(key) = &publish {
         reach::live::check_prefix(key)
             .map_err(|e| Diagnostic::error(codes::BAD_ARGUMENT, format!("--publish: {e}")))?;
@@ -458,7 +477,11 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             plots,
         };
         let started = std::time::Instant::now();
-        let live = reach::live::publish::PublishOptions::of(&spec.experiments[id], publish.as_deref(), zenoh.clone());
+        let live = reach::live::publish::PublishOptions::of(&spec.experiments[id], publish.as_deref(), zenoh.clone())
+            .map(|o| reach::live::publish::PublishOptions {
+                linger: std::time::Duration::from_secs_f64(linger),
+                ..o
+            });
         let publisher = match &live {
             Some(live) => {
                 let run_seeds = seeds.clone().unwrap_or_else(|| spec.experiments[id].seeds.clone());
@@ -485,6 +508,9 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             None => reach::results::run(spec, id, &opts),
         };
         if let Some(p) = publisher {
+            if linger > 0.0 && !quiet {
+                reach::errln!("answering snapshot queries for {linger} s more (--linger)");
+            }
             p.finish();
         }
         let report = report.map_err(|e| Diagnostic::from(e).context(format_args!("experiment `{id}`")))?;

@@ -195,7 +195,7 @@ fn check_object(doc: &Doc, name: &str, v: &Value, at: &str) {
 
 fn check_message(doc: &Doc, line: &str) -> Value {
     let v: Value = serde_json::from_str(line).unwrap_or_else(|e| panic!("not JSON ({e}): {line}"));
-    assert_eq!(v["schema"], "reach/v1", "{line}");
+    assert_eq!(v["schema"], "reach/v2", "{line}");
     let kind = v["kind"]
         .as_str()
         .unwrap_or_else(|| panic!("no kind: {line}"))
@@ -341,16 +341,21 @@ fn a_published_run_matches_the_schema_and_late_joiners_get_snapshots() {
             .collect();
         assert!(!graphs.is_empty());
         assert_eq!(graphs[0]["full"], true, "the first graph message is whole");
-        assert_eq!(graphs[0]["seq"], 0);
+        assert!(graphs[0]["base"].is_null());
         assert!(graphs.len() >= 3, "the graph changes as it grows");
         assert!(graphs[1..].iter().all(|g| g["full"] == false), "then changes only");
+        for pair in graphs.windows(2) {
+            assert_eq!(pair[1]["base"], pair[0]["seq"], "each change names the graph it changes");
+        }
+        // the job's stream (graphs, metrics, job events) is numbered 0, 1, 2, … without a gap
+        let stream: Vec<u64> = seen
+            .iter()
+            .filter(|m| m["seed"] == seed && m["kind"] != "state" && m["kind"] != "snapshot")
+            .map(|m| m["seq"].as_u64().unwrap())
+            .collect();
+        assert_eq!(stream, (0..stream.len() as u64).collect::<Vec<_>>(), "seed {seed}");
         let mut nodes = BTreeSet::new();
-        for (expected_seq, g) in (0u64..).zip(&graphs) {
-            assert_eq!(
-                g["seq"].as_u64().unwrap(),
-                expected_seq,
-                "graph messages are reliable and in order"
-            );
+        for g in &graphs {
             for n in g["nodes"].as_array().unwrap() {
                 nodes.insert(n["id"].as_u64().unwrap());
             }
@@ -387,6 +392,127 @@ fn a_published_run_matches_the_schema_and_late_joiners_get_snapshots() {
             .unwrap_or_else(|| panic!("no {row}"));
         let v: f64 = line.rsplit(',').next().unwrap().parse().unwrap();
         assert!((v - m["value"].as_f64().unwrap()).abs() < 1e-9, "{line} vs {m}");
+    }
+}
+
+/// The issue-16 repro: a subscriber stopped (SIGSTOP) while the run goes
+/// on and ends. Zenoh disconnects it after 5 s of blocked sends and what
+/// was sent meanwhile is lost to it; on SIGCONT it must still end up with
+/// every metric of `metrics.csv` and the run's end, from the snapshots the
+/// run keeps answering for `--linger` seconds.
+#[test]
+fn a_stalled_subscriber_recovers_every_metric_and_the_end() {
+    let dir = temp_dir("stall");
+    let script = r#"
+use std::mazes::{four_rooms}
+env grid = grid_maze(four_rooms) { start: from_map  goals: uniform_free  max_steps: 100 }
+agent dqn { policy: dqn(hidden: [16], buffer: 2_000, batch: 16) }
+experiment stall {
+  env: grid
+  agents: [dqn]
+  seeds: [0, 1]
+  budget: 20_000 steps
+  every 500 steps: evaluate accuracy(goals: 5)
+  output: "out"
+  publish: "reach/stall" every 1 steps
+}
+"#;
+    std::fs::write(dir.join("stall.reach"), script).unwrap();
+    std::fs::write(dir.join("z.json5"), NO_SCOUTING).unwrap();
+    let port = free_ports(1)[0];
+    let mut run = Kill(
+        reach()
+            .current_dir(&dir)
+            .args(["run", "stall.reach", "--no-plots", "--jobs", "2", "--linger", "40"])
+            .args(["--zenoh-config", "z.json5", "--listen", &format!("tcp/127.0.0.1:{port}")])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let stderr = run.0.stderr.take().unwrap();
+    let (tx, run_says) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines() {
+            let Ok(line) = line else { break };
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    wait_listening(port);
+    let mut watcher = Kill(
+        reach()
+            .current_dir(&dir)
+            .args(["watch", "reach/stall/**", "--format", "jsonl", "--zenoh-config", "z.json5"])
+            .args(["--connect", &format!("tcp/127.0.0.1:{port}"), "--until-end", "--timeout", "300"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap(),
+    );
+    let lines = lines_of(&mut watcher.0);
+    let mut got: Vec<String> = Vec::new();
+    let until = Instant::now() + Duration::from_secs(120);
+    while got.is_empty() {
+        assert!(Instant::now() < until, "the watcher received nothing");
+        if let Ok(line) = lines.recv_timeout(Duration::from_millis(100)) {
+            got.push(line);
+        }
+    }
+    // stop the subscriber until the run has finished and lingers, and 6 s more
+    let pid = watcher.0.id() as libc::pid_t;
+    // SAFETY: signalling a child process this test started
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGSTOP) }, 0);
+    let until = Instant::now() + Duration::from_secs(600);
+    loop {
+        assert!(Instant::now() < until, "the run did not finish in 10 minutes");
+        match run_says.recv_timeout(Duration::from_millis(200)) {
+            Ok(line) if line.contains("--linger") => break,
+            Ok(_) | Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Disconnected) => panic!("the run ended without lingering"),
+        }
+    }
+    std::thread::sleep(Duration::from_secs(6));
+    // SAFETY: as above
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGCONT) }, 0);
+    let until = Instant::now() + Duration::from_secs(120);
+    let status = loop {
+        while let Ok(line) = lines.try_recv() {
+            got.push(line);
+        }
+        if let Some(status) = watcher.0.try_wait().unwrap() {
+            break status;
+        }
+        assert!(Instant::now() < until, "the watcher never learnt that the run ended");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    while let Ok(line) = lines.recv_timeout(Duration::from_millis(500)) {
+        got.push(line);
+    }
+    assert!(status.success());
+    let mut board = reach::live::watch::Dashboard::new("reach/stall/**");
+    for line in &got {
+        board.receive("reach/stall/dqn/0/x", line.as_bytes());
+    }
+    assert_eq!(board.rejected, 0);
+    assert!(board.all_ended(), "the run's end reached the watcher");
+    let asked = got.iter().skip(1).filter(|l| l.contains(r#""kind":"snapshot""#)).count();
+    eprintln!("the watcher took {} messages, {asked} snapshots asked after a gap or a quiet stream", got.len());
+    let metrics = std::fs::read_to_string(dir.join("out/metrics.csv")).unwrap();
+    for seed in [0u64, 1] {
+        let want: Vec<(u64, f64)> = metrics
+            .lines()
+            .filter(|l| l.starts_with(&format!("stall,grid,dqn,{seed},")) && l.contains(",accuracy,"))
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                (f[4].parse().unwrap(), f[6].parse().unwrap())
+            })
+            .collect();
+        assert_eq!(want.len(), 41, "{metrics}");
+        let job = &board.jobs[&("reach/stall".to_string(), "dqn".to_string(), seed)];
+        assert_eq!(job.metrics["accuracy"], want, "seed {seed}: every metric of metrics.csv");
+        assert!(job.done);
     }
 }
 

@@ -3,13 +3,20 @@
 //! Jobs never wait for the network. A job thread turns an event into a JSON
 //! payload and hands it to one publishing thread through a channel; state
 //! messages are dropped while [`MAX_PENDING_STATE`] of them wait (the
-//! network or a subscriber is slow), metrics and events always queue and go
-//! out reliably (`CongestionControl::Block`, on the publishing thread only).
-//! Each job's latest state, whole graph (as last published) and metric
-//! history are kept for the snapshot queryable, which answers late joiners.
+//! network or a subscriber is slow), metrics, graphs and events always queue
+//! and go out with `CongestionControl::Block`, on the publishing thread only.
+//! That is as reliable as zenoh makes it: a subscriber that reads nothing for
+//! zenoh's `wait_before_close` (5 s by default) is disconnected and loses
+//! what was sent meanwhile. So every message carries a `seq` — its place in
+//! its job's stream of reliable messages (a state message: how many came
+//! before it) — and each job's latest state, whole graph (as last
+//! published), metric history and `seq` are kept for the snapshot queryable:
+//! a reader that sees a gap asks it and goes on from the snapshot's `seq`.
+//! After `run_end` the queryable stays up for `--linger` seconds, so a reader
+//! that was away still learns how the run ended.
 
 use std::collections::{HashMap, VecDeque};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -40,6 +47,8 @@ pub struct PublishOptions {
     pub state_every: u64,
     /// Steps between graph messages at least (a graph also goes out at every evaluation).
     pub graph_every: u64,
+    /// How long the snapshot queryable stays up after the run's end.
+    pub linger: Duration,
     pub zenoh: ZenohOptions,
 }
 
@@ -58,6 +67,7 @@ impl PublishOptions {
             prefix: key.trim_end_matches('/').to_string(),
             state_every: every,
             graph_every: every.saturating_mul(10).max(1),
+            linger: Duration::ZERO,
             zenoh,
         })
     }
@@ -83,6 +93,8 @@ struct JobLive {
     graph: Option<Arc<GraphTrack>>,
     metrics: VecDeque<Metric>,
     last_return: Option<f64>,
+    /// Reliable messages of the job published so far (the next one's `seq`).
+    seq: u64,
 }
 
 /// The graph as subscribers have it after message `seq` (nodes and edges
@@ -108,6 +120,10 @@ struct Shared {
     graph_every: u64,
     jobs: Mutex<HashMap<(String, u64), JobLive>>,
     pending_state: AtomicUsize,
+    /// Run events published so far (`run_start` is 0, `run_end` 1).
+    run_seq: AtomicU64,
+    /// `run_end` was published.
+    ended: AtomicBool,
 }
 
 /// Publishes one experiment's run; give it to `results::run_with` (or `run::run_with`) as the sink.
@@ -115,6 +131,7 @@ pub struct Publisher {
     shared: Arc<Shared>,
     tx: Mutex<Option<Sender<Out>>>,
     finished: Mutex<Receiver<()>>,
+    linger: Duration,
 }
 
 impl Publisher {
@@ -153,6 +170,8 @@ impl Publisher {
             graph_every: options.graph_every.max(1),
             jobs: Mutex::new(HashMap::new()),
             pending_state: AtomicUsize::new(0),
+            run_seq: AtomicU64::new(0),
+            ended: AtomicBool::new(false),
         });
         let queryable = {
             let shared = shared.clone();
@@ -170,6 +189,7 @@ impl Publisher {
         let (tx, rx) = mpsc::channel::<Out>();
         let (done_tx, finished) = mpsc::channel();
         let worker = shared.clone();
+        let linger = options.linger;
         std::thread::Builder::new()
             .name("reach-publish".into())
             .spawn(move || {
@@ -193,6 +213,8 @@ impl Publisher {
                     // a put only fails on a closed session or a bad key; neither stops the run
                     drop(put);
                 }
+                // the channel closed after `run_end`: late readers may still ask
+                std::thread::sleep(linger);
                 drop(queryable);
                 let _ = session.close().wait();
                 let _ = done_tx.send(());
@@ -202,20 +224,23 @@ impl Publisher {
             shared,
             tx: Mutex::new(Some(tx)),
             finished: Mutex::new(finished),
+            linger,
         };
         publisher.run_event("run_start");
         Ok(publisher)
     }
 
-    /// Announce the end of the run and let queued messages leave (waiting
-    /// at most a few seconds: a vanished network must not hold the run).
+    /// Announce the end of the run, let queued messages leave (waiting at
+    /// most a few seconds: a vanished network must not hold the run), and
+    /// keep answering snapshot queries for the linger time.
     pub fn finish(self) {
+        self.shared.ended.store(true, Ordering::SeqCst);
         self.run_event("run_end");
         if let Ok(mut tx) = self.tx.lock() {
             tx.take();
         }
         if let Ok(finished) = self.finished.lock() {
-            let _ = finished.recv_timeout(DRAIN);
+            let _ = finished.recv_timeout(DRAIN + self.linger);
         }
     }
 
@@ -258,13 +283,23 @@ impl Publisher {
             budget: None,
             error: None,
             run: (event == "run_start").then(|| self.shared.run.clone()),
+            seq: self.shared.run_seq.fetch_add(1, Ordering::SeqCst),
         };
         if let Ok(payload) = serde_json::to_vec(&e) {
             self.send(format!("{}/run/events", self.shared.prefix), payload, true);
         }
     }
 
-    fn job_event(&self, job: &JobId<'_>, event: &str, step: u64, f: impl FnOnce(&mut RunEvent)) {
+    /// Publish a job event, after `live` updated what the snapshot holds
+    /// (both under the job's lock, so a snapshot and the stream agree on `seq`).
+    fn job_event(
+        &self,
+        job: &JobId<'_>,
+        event: &str,
+        step: u64,
+        f: impl FnOnce(&mut RunEvent),
+        live: impl FnOnce(&mut JobLive),
+    ) {
         let mut e = RunEvent {
             schema: schema::SCHEMA.into(),
             kind: "event".into(),
@@ -277,9 +312,17 @@ impl Publisher {
             budget: None,
             error: None,
             run: None,
+            seq: 0,
         };
         f(&mut e);
-        if let Ok(payload) = serde_json::to_vec(&e) {
+        let payload = self.with_job(job, |j| {
+            live(j);
+            e.seq = j.seq;
+            let payload = serde_json::to_vec(&e).ok()?;
+            j.seq += 1;
+            Some(payload)
+        });
+        if let Some(Some(payload)) = payload {
             self.send(self.key(job, "events"), payload, true);
         }
     }
@@ -320,10 +363,12 @@ impl Publisher {
             reward: finite(s.reward),
             episode_return: finite(s.episode_return),
             last_return: None,
+            seq: 0,
         };
         let payload = self.with_job(job, |j| {
             let msg = State {
                 last_return: j.last_return,
+                seq: j.seq,
                 ..msg
             };
             let payload = serde_json::to_vec(&msg).ok();
@@ -397,15 +442,15 @@ impl Publisher {
                 None => seen_edges.push(e.clone()),
             }
         }
-        let seq = prev.as_ref().map_or(0, |t| t.seq + 1);
-        let msg = Graph {
+        let mut msg = Graph {
             schema: schema::SCHEMA.into(),
             kind: "graph".into(),
             experiment: self.shared.experiment.clone(),
             agent: job.agent.to_string(),
             seed: job.seed,
             step,
-            seq,
+            seq: 0,
+            base: prev.as_ref().map(|t| t.seq),
             full: prev.is_none(),
             node_count: graph.nodes.len(),
             edge_count: graph.edges.len(),
@@ -414,17 +459,23 @@ impl Publisher {
             plan: plan.to_vec(),
             truncated,
         };
-        let track = Arc::new(GraphTrack {
-            seq,
-            step,
-            node_count: graph.nodes.len(),
-            edge_count: graph.edges.len(),
-            nodes: seen_nodes,
-            edges: seen_edges,
-            plan: plan.to_vec(),
+        let (node_count, edge_count) = (graph.nodes.len(), graph.edges.len());
+        let payload = self.with_job(job, |j| {
+            msg.seq = j.seq;
+            let payload = serde_json::to_vec(&msg).ok()?;
+            j.seq += 1;
+            j.graph = Some(Arc::new(GraphTrack {
+                seq: msg.seq,
+                step,
+                node_count,
+                edge_count,
+                nodes: seen_nodes,
+                edges: seen_edges,
+                plan: plan.to_vec(),
+            }));
+            Some(payload)
         });
-        self.with_job(job, |j| j.graph = Some(track));
-        if let Ok(payload) = serde_json::to_vec(&msg) {
+        if let Some(Some(payload)) = payload {
             self.send(self.key(job, "graph"), payload, true);
         }
     }
@@ -440,21 +491,31 @@ impl Sink for Publisher {
             Event::State(s) => self.state(job, s),
             Event::GraphState { graph, evaluation } => self.graph(job, graph, *evaluation),
             Event::Start { budget } => {
-                self.with_job(job, |j| j.budget = *budget);
-                self.job_event(job, "job_start", 0, |e| {
-                    e.budget = Some(*budget);
-                    e.run = Some(self.shared.run.clone());
-                });
+                self.job_event(
+                    job,
+                    "job_start",
+                    0,
+                    |e| {
+                        e.budget = Some(*budget);
+                        e.run = Some(self.shared.run.clone());
+                    },
+                    |j| j.budget = *budget,
+                );
             }
             Event::Phase { phase, step } => {
-                self.with_job(job, |j| {
-                    j.phase = Some(phase.to_string());
-                    j.step = *step;
-                });
-                self.job_event(job, "phase", *step, |e| e.phase = Some(phase.to_string()));
+                self.job_event(
+                    job,
+                    "phase",
+                    *step,
+                    |e| e.phase = Some(phase.to_string()),
+                    |j| {
+                        j.phase = Some(phase.to_string());
+                        j.step = *step;
+                    },
+                );
             }
             Event::Metric { step, metric, value } => {
-                let m = Metric {
+                let mut m = Metric {
                     schema: schema::SCHEMA.into(),
                     kind: "metric".into(),
                     experiment: self.shared.experiment.clone(),
@@ -464,23 +525,34 @@ impl Sink for Publisher {
                     metric: metric.to_string(),
                     // NaN as null; infinities as the largest finite numbers
                     value: (!value.is_nan()).then(|| finite(*value)),
+                    seq: 0,
                 };
-                let Ok(payload) = serde_json::to_vec(&m) else { return };
-                self.with_job(job, |j| {
+                let payload = self.with_job(job, |j| {
+                    m.seq = j.seq;
+                    let payload = serde_json::to_vec(&m).ok()?;
+                    j.seq += 1;
                     if j.metrics.len() == schema::METRIC_HISTORY {
                         j.metrics.pop_front();
                     }
                     j.metrics.push_back(m);
+                    Some(payload)
                 });
-                self.send(self.key(job, "metrics"), payload, true);
+                if let Some(Some(payload)) = payload {
+                    self.send(self.key(job, "metrics"), payload, true);
+                }
             }
             Event::End { steps, error } => {
-                self.with_job(job, |j| {
-                    j.step = *steps;
-                    j.done = true;
-                    j.error = error.map(str::to_string);
-                });
-                self.job_event(job, "job_end", *steps, |e| e.error = error.map(str::to_string));
+                self.job_event(
+                    job,
+                    "job_end",
+                    *steps,
+                    |e| e.error = error.map(str::to_string),
+                    |j| {
+                        j.step = *steps;
+                        j.done = true;
+                        j.error = error.map(str::to_string);
+                    },
+                );
             }
         }
     }
@@ -544,6 +616,7 @@ fn snapshots(shared: &Shared, query: &zenoh::query::Query) -> Vec<(zenoh::key_ex
                 seed,
                 step: g.step,
                 seq: g.seq,
+                base: None,
                 full: true,
                 node_count: g.node_count,
                 edge_count: g.edge_count,
@@ -567,6 +640,8 @@ fn snapshots(shared: &Shared, query: &zenoh::query::Query) -> Vec<(zenoh::key_ex
                 state: job.state,
                 graph,
                 metrics: job.metrics.into(),
+                seq: job.seq,
+                run_ended: shared.ended.load(Ordering::SeqCst),
             };
             Some((key, serde_json::to_vec(&snap).ok()?))
         })

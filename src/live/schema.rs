@@ -1,6 +1,6 @@
-//! The messages reach publishes, schema `reach/v1`.
+//! The messages reach publishes, schema `reach/v2`.
 //!
-//! Every payload is one JSON object with `"schema": "reach/v1"` and a
+//! Every payload is one JSON object with `"schema": "reach/v2"` and a
 //! `"kind"`; `docs/zenoh-schema.md` documents each field, and a test checks
 //! that the document and these types agree. The types are both written by
 //! the publisher and read by `reach watch`, so the two cannot drift apart.
@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 /// The schema every message names.
-pub const SCHEMA: &str = "reach/v1";
+pub const SCHEMA: &str = "reach/v2";
 
 /// Where the agent is: published every `publish: … every N steps`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -33,10 +33,13 @@ pub struct State {
     pub episode_return: f64,
     /// The return of the job's last finished episode, if any.
     pub last_return: Option<f64>,
+    /// How many of this job's reliable messages (graph, metric, event) were
+    /// published before this one: a reader that has fewer missed some.
+    pub seq: u64,
 }
 
 /// A planner's graph, whole (`full`) or as the change since the previous
-/// graph message of the job (`seq` counts them from 0).
+/// graph message of the job (`base` names it).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Graph {
@@ -46,7 +49,10 @@ pub struct Graph {
     pub agent: String,
     pub seed: u64,
     pub step: u64,
+    /// The message's place in its job's reliable stream.
     pub seq: u64,
+    /// A change: the `seq` of the graph message it changes. Whole: `None`.
+    pub base: Option<u64>,
     pub full: bool,
     /// Total nodes and edges of the graph after this message.
     pub node_count: usize,
@@ -95,6 +101,8 @@ pub struct Metric {
     pub metric: String,
     /// `null` when the value is not a number.
     pub value: Option<f64>,
+    /// The message's place in its job's reliable stream.
+    pub seq: u64,
 }
 
 /// A run or job begins or ends, or a job's phase changes.
@@ -118,6 +126,9 @@ pub struct RunEvent {
     pub error: Option<String>,
     /// `run_start` and `job_start`: what runs.
     pub run: Option<RunSummary>,
+    /// The message's place in its stream: its job's reliable stream, or
+    /// for `run_start` / `run_end` the run's (0 and 1).
+    pub seq: u64,
 }
 
 /// What a run is: the answer's first part for late joiners.
@@ -192,6 +203,11 @@ pub struct Snapshot {
     pub graph: Option<Graph>,
     /// Every metric so far, oldest first (at most [`METRIC_HISTORY`]).
     pub metrics: Vec<Metric>,
+    /// How many of the job's reliable messages the snapshot reflects: a
+    /// reader goes on from message `seq`, ignoring older ones.
+    pub seq: u64,
+    /// The run has ended (its `run_end` was published).
+    pub run_ended: bool,
 }
 
 /// Metrics a snapshot keeps per job.
@@ -210,7 +226,7 @@ pub enum Message {
     Snapshot(Box<Snapshot>),
 }
 
-/// Why a payload is not a `reach/v1` message.
+/// Why a payload is not a `reach/v2` message.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SchemaError(pub String);
 
@@ -223,7 +239,7 @@ impl std::fmt::Display for SchemaError {
 impl std::error::Error for SchemaError {}
 
 impl Message {
-    /// Read one payload: its schema must be `reach/v1`, its kind known and
+    /// Read one payload: its schema must be `reach/v2`, its kind known and
     /// its fields exactly the documented ones.
     pub fn parse(payload: &[u8]) -> Result<Message, SchemaError> {
         let value: serde_json::Value =

@@ -1,4 +1,4 @@
-//! The dashboard's model: `reach/v1` messages folded into one view per job.
+//! The dashboard's model: `reach/v2` messages folded into one view per job.
 
 use std::collections::BTreeMap;
 
@@ -17,9 +17,16 @@ pub struct JobView {
     pub nodes: BTreeMap<usize, GraphNode>,
     pub edges: BTreeMap<usize, GraphEdge>,
     pub plan: Vec<usize>,
-    /// The `seq` the graph is at; a gap means a change message was missed.
+    /// The `seq` of the graph message the drawn graph is at.
     pub graph_seq: Option<u64>,
-    pub graph_gap: bool,
+    /// The job's reliable messages folded in so far: the `seq` expected next.
+    pub seq: u64,
+    /// A message was missed (a `seq` skipped, or a graph change whose base
+    /// is not the graph drawn): the job's snapshot is wanted.
+    pub gap: bool,
+    /// Every missed message is below this `seq`: a snapshot at least this
+    /// far along mends the view.
+    pub missed_below: u64,
     /// metric → (step, value), in step order (values that are not numbers left out).
     pub metrics: BTreeMap<String, Vec<(u64, f64)>>,
     /// Returns of finished episodes, as the state messages report them.
@@ -36,19 +43,36 @@ impl JobView {
         }
     }
 
+    /// Take the next reliable message of the job's stream, numbered `seq`:
+    /// false if it is older than what the view holds (a snapshot overtook
+    /// it); a skipped number marks a gap.
+    fn next_in_stream(&mut self, seq: u64) -> bool {
+        if seq < self.seq {
+            return false;
+        }
+        if seq > self.seq {
+            self.missed(seq);
+        }
+        self.seq = seq + 1;
+        true
+    }
+
+    fn missed(&mut self, below: u64) {
+        self.gap = true;
+        self.missed_below = self.missed_below.max(below);
+    }
+
     /// A graph message, or a snapshot's graph (whole, as of its `seq`).
     fn graph(&mut self, g: &Graph) {
-        match self.graph_seq {
-            // older than what is drawn (a snapshot may overtake the stream)
-            Some(s) if g.seq < s || (g.seq == s && !g.full) => return,
-            Some(s) if !g.full && g.seq > s + 1 => self.graph_gap = true,
-            None if !g.full => self.graph_gap = true,
-            _ => {}
+        if self.graph_seq.is_some_and(|s| g.seq <= s) {
+            return; // older than what is drawn
+        }
+        if !g.full && g.base != self.graph_seq {
+            self.missed(g.seq + 1); // a change to a graph this view never had
         }
         if g.full {
             self.nodes.clear();
             self.edges.clear();
-            self.graph_gap = false;
         }
         for n in &g.nodes {
             self.nodes.insert(n.id, n.clone());
@@ -62,6 +86,9 @@ impl JobView {
     }
 
     fn state(&mut self, s: &State) {
+        if s.seq > self.seq {
+            self.missed(s.seq); // reliable messages went out before it that never came
+        }
         if self.state.as_ref().is_some_and(|old| old.step >= s.step) {
             return; // a queued older state after a snapshot
         }
@@ -114,7 +141,7 @@ pub struct Dashboard {
     pub received: u64,
     pub rejected: u64,
     pub last_rejection: Option<String>,
-    /// Prefixes whose run has ended.
+    /// Prefixes whose run has ended (a `run_end`, or a snapshot that says so).
     pub ended: Vec<String>,
 }
 
@@ -133,7 +160,7 @@ impl Dashboard {
         }
     }
 
-    /// Take one payload that came on `key`; one that is not `reach/v1` is counted and shown, not fatal.
+    /// Take one payload that came on `key`; one that is not `reach/v2` is counted and shown, not fatal.
     pub fn receive(&mut self, key: &str, payload: &[u8]) {
         match Message::parse(payload) {
             Ok(m) => self.apply(prefix_of(key), m),
@@ -160,8 +187,18 @@ impl Dashboard {
         self.received += 1;
         match message {
             Message::State(s) => self.job(prefix, &s.experiment, &s.agent, s.seed).state(&s),
-            Message::Graph(g) => self.job(prefix, &g.experiment, &g.agent, g.seed).graph(&g),
-            Message::Metric(m) => self.job(prefix, &m.experiment, &m.agent, m.seed).metric(&m),
+            Message::Graph(g) => {
+                let j = self.job(prefix, &g.experiment, &g.agent, g.seed);
+                if j.next_in_stream(g.seq) {
+                    j.graph(&g);
+                }
+            }
+            Message::Metric(m) => {
+                let j = self.job(prefix, &m.experiment, &m.agent, m.seed);
+                if j.next_in_stream(m.seq) {
+                    j.metric(&m);
+                }
+            }
             Message::Event(e) => {
                 if let Some(run) = e.run {
                     self.runs.insert(prefix.to_string(), run);
@@ -169,6 +206,9 @@ impl Dashboard {
                 match (e.agent.as_deref(), e.seed) {
                     (Some(agent), Some(seed)) => {
                         let j = self.job(prefix, &e.experiment, agent, seed);
+                        if !j.next_in_stream(e.seq) {
+                            return;
+                        }
                         if let Some(b) = e.budget {
                             j.budget = b;
                         }
@@ -183,7 +223,7 @@ impl Dashboard {
                             j.error = e.error;
                         }
                     }
-                    _ if e.event == "run_end" => self.ended.push(prefix.to_string()),
+                    _ if e.event == "run_end" => self.end(prefix),
                     _ => {}
                 }
             }
@@ -191,9 +231,34 @@ impl Dashboard {
         }
     }
 
+    fn end(&mut self, prefix: &str) {
+        if !self.ended.iter().any(|p| p == prefix) {
+            self.ended.push(prefix.to_string());
+        }
+    }
+
+    /// Some run was seen, and every run seen has ended.
+    pub fn all_ended(&self) -> bool {
+        !self.runs.is_empty() && self.runs.keys().all(|p| self.has_ended(p))
+    }
+
+    /// Has the run under `prefix` ended, as far as this view knows?
+    pub fn has_ended(&self, prefix: &str) -> bool {
+        self.ended.iter().any(|p| p == prefix)
+    }
+
     fn snapshot(&mut self, prefix: &str, s: Snapshot) {
         self.runs.insert(prefix.to_string(), s.run.clone());
+        if s.run_ended {
+            self.end(prefix);
+        }
         let j = self.job(prefix, &s.experiment, &s.agent, s.seed);
+        // everything before the snapshot's `seq` is in it
+        if j.gap && s.seq >= j.missed_below {
+            j.graph_seq = None; // redraw the graph from the snapshot's, whatever its seq
+            j.gap = false;
+        }
+        j.seq = j.seq.max(s.seq);
         j.budget = s.budget;
         j.step = j.step.max(s.step);
         j.phase = s.phase.or(j.phase.take());
@@ -211,11 +276,11 @@ impl Dashboard {
     }
 
     /// Snapshot queries worth making: jobs whose run's start was not seen,
-    /// and graphs that missed a change message.
+    /// and jobs that missed a message.
     pub fn wanted(&self) -> Vec<String> {
         self.jobs
             .iter()
-            .filter(|((prefix, _, _), j)| !self.runs.contains_key(prefix) || j.graph_gap)
+            .filter(|((prefix, _, _), j)| !self.runs.contains_key(prefix) || j.gap)
             .map(|((prefix, agent, seed), _)| {
                 format!("{prefix}/{}/{seed}/snapshot", crate::live::schema::key_chunk(agent))
             })

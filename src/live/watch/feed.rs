@@ -1,6 +1,7 @@
 //! The zenoh side of `reach watch`: the subscription, with the snapshot
 //! answers ahead of the stream, and `--format jsonl`.
 
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -122,32 +123,59 @@ pub(super) fn subscribe(options: &WatchOptions) -> Result<Feed, LiveError> {
     })
 }
 
-/// Print every message as one JSON line, snapshots first.
+/// Print every message as one JSON line, snapshots first. A job whose
+/// stream skips a `seq` is asked for its snapshot, which is printed too
+/// (at most every 2 s a job); when nothing has come for 2 s and a run seen
+/// has not ended, the subscription's snapshots are asked again, so a reader
+/// that was away learns what it missed, `run_end` included.
 pub fn jsonl(options: &WatchOptions, out: &mut dyn Write) -> Result<(), LiveError> {
     let feed = subscribe(options)?;
+    let mut board = super::Dashboard::new(&options.keyexpr);
+    let mut asked: BTreeMap<String, Instant> = BTreeMap::new();
     let start = Instant::now();
     let mut printed = 0usize;
     loop {
-        if options.count.is_some_and(|n| printed >= n) {
+        if options.count.is_some_and(|n| printed >= n) || (options.until_end && board.all_ended()) {
             return Ok(());
         }
         let wait = match options.timeout {
             Some(t) => match t.checked_sub(start.elapsed()) {
-                Some(left) => left,
+                Some(left) => left.min(IDLE),
                 None => return Ok(()),
             },
-            None => Duration::from_secs(3600),
+            None => IDLE,
         };
         match feed.rx.recv_timeout(wait) {
-            Ok((_, p)) => {
+            Ok((key, p)) => {
+                board.receive(&key, &p);
                 let text = String::from_utf8_lossy(&p);
                 if writeln!(out, "{text}").and_then(|()| out.flush()).is_err() {
                     return Ok(()); // the reader went away
                 }
                 printed += 1;
+                for selector in board.wanted() {
+                    feed.requery_every(&mut asked, selector);
+                }
             }
-            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                if !board.runs.is_empty() && !board.all_ended() {
+                    feed.requery_every(&mut asked, snapshot_selector(&options.keyexpr));
+                }
+            }
             Err(mpsc::RecvTimeoutError::Disconnected) => return Ok(()),
+        }
+    }
+}
+
+/// How long a quiet stream waits before asking the snapshots again.
+const IDLE: Duration = Duration::from_secs(2);
+
+impl Feed {
+    /// [`Feed::requery`], at most once every [`IDLE`] for one selector.
+    pub(super) fn requery_every(&self, asked: &mut BTreeMap<String, Instant>, selector: String) {
+        if asked.get(&selector).is_none_or(|t| t.elapsed() >= IDLE) {
+            asked.insert(selector.clone(), Instant::now());
+            self.requery(selector);
         }
     }
 }

@@ -1,6 +1,6 @@
 //! `reach watch`: subscribe to a run's live state and show it.
 //!
-//! [`Dashboard`] is the model: it folds `reach/v1` messages into one view
+//! [`Dashboard`] is the model: it folds `reach/v2` messages into one view
 //! per job (agent × seed) and draws the selected one with ratatui — the
 //! maze or road network, the agent, its goal and waypoint, the planner's
 //! graph (pruned edges in red) and plan — beside accuracy and return
@@ -38,6 +38,8 @@ pub struct WatchOptions {
     pub count: Option<usize>,
     /// Stop after this long.
     pub timeout: Option<Duration>,
+    /// Stop once every run seen has ended.
+    pub until_end: bool,
 }
 
 /// Run the dashboard on the terminal until `q`, Esc or Ctrl-C.
@@ -60,18 +62,15 @@ pub fn tui(options: &WatchOptions) -> Result<(), LiveError> {
                     break;
                 }
             }
-            // snapshots for runs whose start was missed and graphs with a gap, at most every 2 s each
+            // snapshots for runs whose start was missed and jobs that missed a message, at most every 2 s each
             for selector in board.wanted() {
-                let due = asked
-                    .get(&selector)
-                    .is_none_or(|t| t.elapsed() > Duration::from_secs(2));
-                if due {
-                    asked.insert(selector.clone(), Instant::now());
-                    feed.requery(selector);
-                }
+                feed.requery_every(&mut asked, selector);
             }
             terminal.draw(|f| board.draw(f))?;
-            if options.count.is_some_and(|n| seen >= n) || options.timeout.is_some_and(|t| start.elapsed() >= t) {
+            if options.count.is_some_and(|n| seen >= n)
+                || options.timeout.is_some_and(|t| start.elapsed() >= t)
+                || (options.until_end && board.all_ended())
+            {
                 return Ok(());
             }
             if event::poll(Duration::from_millis(100))? {

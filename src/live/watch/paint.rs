@@ -106,8 +106,8 @@ impl Dashboard {
                     Some(env) => format!("  (in `{env}`)"),
                     None => String::new(),
                 },
-                if job.is_some_and(|j| j.graph_gap) {
-                    "  graph incomplete"
+                if job.is_some_and(|j| j.gap) {
+                    "  messages missed: asking the snapshot"
                 } else {
                     ""
                 }

@@ -32,6 +32,7 @@ fn run_start() -> RunEvent {
                 rows: vec!["######".into(), "#....#".into(), "#....#".into(), "######".into()],
             }),
         }),
+        seq: 0,
     }
 }
 
@@ -53,6 +54,7 @@ fn state(seed: u64, step: u64, episode: u64, last: Option<f64>) -> State {
         reward: -1.0,
         episode_return: -3.0,
         last_return: last,
+        seq: 0,
     }
 }
 
@@ -84,6 +86,7 @@ fn graph(seq: u64, full: bool, nodes: Vec<GraphNode>, edges: Vec<GraphEdge>) -> 
         seed: 0,
         step: 100 * (seq + 1),
         seq,
+        base: (!full).then(|| seq.saturating_sub(1)),
         full,
         node_count: 0,
         edge_count: 0,
@@ -133,16 +136,86 @@ fn diffs_fold_into_the_full_graph_and_gaps_are_seen() {
     assert_eq!(j.nodes.len(), 3);
     assert_eq!(j.nodes[&1].visits, 2);
     assert!(j.edges[&0].pruned, "the diff pruned edge 0");
-    assert!(!j.graph_gap);
+    assert!(!j.gap);
     b.apply("reach/t", Message::Graph(graph(3, false, vec![], vec![])));
     let key = ("reach/t".to_string(), "rgl".to_string(), 0);
-    assert!(b.jobs[&key].graph_gap, "seq 2 was missed");
-    // the run's start was seen nowhere, and the graph has a gap: its snapshot is wanted
+    assert!(b.jobs[&key].gap, "seq 2 was missed");
+    // the run's start was seen nowhere, and the stream has a gap: its snapshot is wanted
     assert_eq!(b.wanted(), vec!["reach/t/rgl/0/snapshot".to_string()]);
-    // the snapshot's whole graph (after message 3) mends it
-    b.apply("reach/t", Message::Graph(graph(3, true, vec![node(0, 1.5, 0)], vec![])));
-    assert!(!b.jobs[&key].graph_gap);
-    assert_eq!(b.jobs[&key].nodes.len(), 1);
+    // the snapshot (after message 3, with the whole graph of message 3) mends it
+    b.apply("reach/t", Message::Snapshot(Box::new(snapshot(4, Some(graph(3, true, vec![node(0, 1.5, 0)], vec![]))))));
+    assert!(!b.jobs[&key].gap);
+    assert_eq!(b.jobs[&key].nodes.len(), 1, "the snapshot's graph replaced the broken one");
+}
+
+fn metric(seq: u64, step: u64, value: f64) -> Metric {
+    Metric {
+        schema: SCHEMA.into(),
+        kind: "metric".into(),
+        experiment: "t".into(),
+        agent: "rgl".into(),
+        seed: 0,
+        step,
+        metric: "accuracy".into(),
+        value: Some(value),
+        seq,
+    }
+}
+
+fn snapshot(seq: u64, graph: Option<Graph>) -> crate::live::schema::Snapshot {
+    crate::live::schema::Snapshot {
+        schema: SCHEMA.into(),
+        kind: "snapshot".into(),
+        experiment: "t".into(),
+        agent: "rgl".into(),
+        seed: 0,
+        run: run_start().run.expect("a summary"),
+        budget: 1000,
+        step: 400,
+        phase: Some("plan".into()),
+        done: false,
+        error: None,
+        state: None,
+        graph,
+        metrics: (0..seq).map(|k| metric(k, 100 * (k + 1), k as f64 / 10.0)).collect(),
+        seq,
+        run_ended: false,
+    }
+}
+
+#[test]
+fn a_skipped_seq_asks_the_snapshot_which_fills_what_was_missed() {
+    let key = ("reach/t".to_string(), "rgl".to_string(), 0);
+    let mut b = Dashboard::new("reach/**");
+    b.apply("reach/t", Message::Event(run_start()));
+    b.apply("reach/t", Message::Metric(metric(0, 100, 0.0)));
+    b.apply("reach/t", Message::Metric(metric(1, 200, 0.1)));
+    assert!(b.wanted().is_empty(), "nothing missed yet");
+    // a state that says three reliable messages went out before it: one was lost
+    b.apply("reach/t", Message::State(State { seq: 3, ..state(0, 350, 2, None) }));
+    assert!(b.jobs[&key].gap);
+    assert_eq!(b.wanted(), vec!["reach/t/rgl/0/snapshot".to_string()]);
+    // so was the next metric: seq 4 comes after 1
+    b.apply("reach/t", Message::Metric(metric(4, 500, 0.4)));
+    assert_eq!(b.jobs[&key].metrics["accuracy"].len(), 3);
+    // the snapshot holds messages 0..4: metric 2 and 3 appear, the gap closes
+    b.apply("reach/t", Message::Snapshot(Box::new(snapshot(4, None))));
+    let j = &b.jobs[&key];
+    assert!(!j.gap);
+    let steps: Vec<u64> = j.metrics["accuracy"].iter().map(|&(s, _)| s).collect();
+    assert_eq!(steps, [100, 200, 300, 400, 500]);
+    // a queued stream message older than the snapshot is not applied again
+    b.apply("reach/t", Message::Metric(metric(3, 400, 0.9)));
+    assert_eq!(b.jobs[&key].metrics["accuracy"][3], (400, 0.3));
+    assert!(!b.jobs[&key].gap);
+    assert!(!b.all_ended());
+    // a snapshot after the run's end says so, though its run_end never came
+    let ended = crate::live::schema::Snapshot {
+        run_ended: true,
+        ..snapshot(5, None)
+    };
+    b.apply("reach/t", Message::Snapshot(Box::new(ended)));
+    assert!(b.all_ended());
 }
 
 #[test]
@@ -151,20 +224,8 @@ fn the_screen_shows_the_world_agent_goal_and_every_job() {
     b.apply("reach/t", Message::Event(run_start()));
     b.apply("reach/t", Message::State(state(0, 200, 2, Some(-9.0))));
     b.apply("reach/t", Message::State(state(1, 300, 3, Some(-4.0))));
-    for (step, v) in [(0, 0.1), (100, 0.5), (200, 0.9)] {
-        b.apply(
-            "reach/t",
-            Message::Metric(Metric {
-                schema: SCHEMA.into(),
-                kind: "metric".into(),
-                experiment: "t".into(),
-                agent: "rgl".into(),
-                seed: 0,
-                step,
-                metric: "accuracy".into(),
-                value: Some(v),
-            }),
-        );
+    for (k, (step, v)) in [(0, 0.1), (100, 0.5), (200, 0.9)].into_iter().enumerate() {
+        b.apply("reach/t", Message::Metric(metric(k as u64, step, v)));
     }
     let s = screen(&b);
     assert!(s.contains("t · rgl seed 0"), "{s}");

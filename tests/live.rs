@@ -345,7 +345,10 @@ fn a_published_run_matches_the_schema_and_late_joiners_get_snapshots() {
         assert!(graphs.len() >= 3, "the graph changes as it grows");
         assert!(graphs[1..].iter().all(|g| g["full"] == false), "then changes only");
         for pair in graphs.windows(2) {
-            assert_eq!(pair[1]["base"], pair[0]["seq"], "each change names the graph it changes");
+            assert_eq!(
+                pair[1]["base"], pair[0]["seq"],
+                "each change names the graph it changes"
+            );
         }
         // the job's stream (graphs, metrics, job events) is numbered 0, 1, 2, … without a gap
         let stream: Vec<u64> = seen
@@ -424,7 +427,12 @@ experiment stall {
         reach()
             .current_dir(&dir)
             .args(["run", "stall.reach", "--no-plots", "--jobs", "2", "--linger", "40"])
-            .args(["--zenoh-config", "z.json5", "--listen", &format!("tcp/127.0.0.1:{port}")])
+            .args([
+                "--zenoh-config",
+                "z.json5",
+                "--listen",
+                &format!("tcp/127.0.0.1:{port}"),
+            ])
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
@@ -444,8 +452,21 @@ experiment stall {
     let mut watcher = Kill(
         reach()
             .current_dir(&dir)
-            .args(["watch", "reach/stall/**", "--format", "jsonl", "--zenoh-config", "z.json5"])
-            .args(["--connect", &format!("tcp/127.0.0.1:{port}"), "--until-end", "--timeout", "300"])
+            .args([
+                "watch",
+                "reach/stall/**",
+                "--format",
+                "jsonl",
+                "--zenoh-config",
+                "z.json5",
+            ])
+            .args([
+                "--connect",
+                &format!("tcp/127.0.0.1:{port}"),
+                "--until-end",
+                "--timeout",
+                "300",
+            ])
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()
@@ -497,8 +518,15 @@ experiment stall {
     }
     assert_eq!(board.rejected, 0);
     assert!(board.all_ended(), "the run's end reached the watcher");
-    let asked = got.iter().skip(1).filter(|l| l.contains(r#""kind":"snapshot""#)).count();
-    eprintln!("the watcher took {} messages, {asked} snapshots asked after a gap or a quiet stream", got.len());
+    let asked = got
+        .iter()
+        .skip(1)
+        .filter(|l| l.contains(r#""kind":"snapshot""#))
+        .count();
+    eprintln!(
+        "the watcher took {} messages, {asked} snapshots asked after a gap or a quiet stream",
+        got.len()
+    );
     let metrics = std::fs::read_to_string(dir.join("out/metrics.csv")).unwrap();
     for seed in [0u64, 1] {
         let want: Vec<(u64, f64)> = metrics
@@ -511,7 +539,10 @@ experiment stall {
             .collect();
         assert_eq!(want.len(), 41, "{metrics}");
         let job = &board.jobs[&("reach/stall".to_string(), "dqn".to_string(), seed)];
-        assert_eq!(job.metrics["accuracy"], want, "seed {seed}: every metric of metrics.csv");
+        assert_eq!(
+            job.metrics["accuracy"], want,
+            "seed {seed}: every metric of metrics.csv"
+        );
         assert!(job.done);
     }
 }

@@ -231,7 +231,7 @@ impl Needles {
     /// The `k`-th (from 0) `name:` from here.
     fn nth(&self, name: &str, k: usize) -> Needles {
         let mut p = self.clone();
-        p.0.extend(std::iter::repeat(format!("{name}:")).take(k + 1));
+        p.0.extend(std::iter::repeat_n(format!("{name}:"), k + 1));
         p
     }
 }

@@ -96,10 +96,8 @@ impl Sink for Lines {
                 done,
                 total,
                 unit,
-            } => {
-                if self.due(job, *done == 1) && done < total {
-                    crate::errln!("{who} step {step:>8}: evaluating {metric}: {done}/{total} {unit}");
-                }
+            } if self.due(job, *done == 1) && done < total => {
+                crate::errln!("{who} step {step:>8}: evaluating {metric}: {done}/{total} {unit}");
             }
             Event::Metric { step, metric, value } if !is_graph_metric(metric) => {
                 crate::errln!("{who} step {step:>8}: {metric} {value:.3}");

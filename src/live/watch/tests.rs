@@ -143,9 +143,19 @@ fn diffs_fold_into_the_full_graph_and_gaps_are_seen() {
     // the run's start was seen nowhere, and the stream has a gap: its snapshot is wanted
     assert_eq!(b.wanted(), vec!["reach/t/rgl/0/snapshot".to_string()]);
     // the snapshot (after message 3, with the whole graph of message 3) mends it
-    b.apply("reach/t", Message::Snapshot(Box::new(snapshot(4, Some(graph(3, true, vec![node(0, 1.5, 0)], vec![]))))));
+    b.apply(
+        "reach/t",
+        Message::Snapshot(Box::new(snapshot(
+            4,
+            Some(graph(3, true, vec![node(0, 1.5, 0)], vec![])),
+        ))),
+    );
     assert!(!b.jobs[&key].gap);
-    assert_eq!(b.jobs[&key].nodes.len(), 1, "the snapshot's graph replaced the broken one");
+    assert_eq!(
+        b.jobs[&key].nodes.len(),
+        1,
+        "the snapshot's graph replaced the broken one"
+    );
 }
 
 fn metric(seq: u64, step: u64, value: f64) -> Metric {
@@ -192,7 +202,13 @@ fn a_skipped_seq_asks_the_snapshot_which_fills_what_was_missed() {
     b.apply("reach/t", Message::Metric(metric(1, 200, 0.1)));
     assert!(b.wanted().is_empty(), "nothing missed yet");
     // a state that says three reliable messages went out before it: one was lost
-    b.apply("reach/t", Message::State(State { seq: 3, ..state(0, 350, 2, None) }));
+    b.apply(
+        "reach/t",
+        Message::State(State {
+            seq: 3,
+            ..state(0, 350, 2, None)
+        }),
+    );
     assert!(b.jobs[&key].gap);
     assert_eq!(b.wanted(), vec!["reach/t/rgl/0/snapshot".to_string()]);
     // so was the next metric: seq 4 comes after 1

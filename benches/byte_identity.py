@@ -11,7 +11,13 @@ steps at most), and run one by one. The SHA-256 of each `metrics.csv` and
 
 `--record` writes the table; `--check` runs again and compares it line by
 line, exiting 1 on any difference. A refactoring that claims to change no
-behaviour records the table before and checks it after.
+behaviour records the table before and checks it after, on one machine:
+the learners' matrix products go through gemm, which picks its kernels by
+the CPU's SIMD features, so another CPU can round differently (the recorded
+table's `rgl_point` and `turtle` lines came from a machine with other
+features; on an AVX2-only EPYC both the recorded "before" commit and the
+"after" give 8f8f…/d1ce…, 6d96…/b13d…, 3132…/1c7d… there). `--only SUBSTR`
+checks the scripts whose name contains SUBSTR.
 """
 
 import argparse
@@ -49,11 +55,13 @@ def experiments(ron: str) -> list[str]:
     return re.findall(r'^    "([^"]+)": Experiment\(', block, flags=re.M)
 
 
-def table(binary: str) -> list[str]:
+def table(binary: str, only: str | None = None) -> list[str]:
     lines = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
         for script in sorted((ROOT / "experiments").glob("*.reach")):
+            if only and only not in script.name:
+                continue
             ron = subprocess.run(
                 [binary, "compile", str(script)], check=True, capture_output=True, text=True
             ).stdout
@@ -84,13 +92,18 @@ def main() -> int:
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--record", type=pathlib.Path)
     mode.add_argument("--check", type=pathlib.Path)
+    parser.add_argument("--only", help="only the scripts whose file name contains this (not with --record)")
     args = parser.parse_args()
-    lines = table(args.bin)
+    if args.only and args.record:
+        parser.error("--record writes the whole table: drop --only")
+    lines = table(args.bin, args.only)
     if args.record:
         args.record.write_text("\n".join(lines) + "\n")
         return 0
     if args.check:
         want = args.check.read_text().splitlines()
+        if args.only:
+            want = [line for line in want if args.only in line.split(" ", 1)[0]]
         if want == lines:
             print(f"{len(lines)} of {len(want)} hashes identical")
             return 0

@@ -414,3 +414,72 @@ fn closed_stdout_and_stderr_do_not_stop_a_run() {
     let evaluations = metrics.lines().filter(|l| l.contains(",accuracy,")).count();
     assert_eq!(evaluations, 16, "every job evaluated at 0, 200, 400, 600:\n{metrics}");
 }
+
+/// Issue 17's comb: a thin-wall maze of 40 cells, RGL pretrained in a small
+/// playground. Its exploration revisits the same cells, which d^π (never
+/// trained on V(g, g)) did not call redundant: the graph grew to thousands of
+/// copies of the cells, near-completely linked, and every grow was slower
+/// than the last, so the run never ended. A node per cell at most, and the
+/// run ends.
+#[test]
+fn rgl_on_a_small_thin_wall_comb_ends_with_at_most_a_node_per_cell() {
+    let dir = temp_dir("comb");
+    let script = r#"
+use std::rewards::{sparse}
+maze comb { thin: """
+  +--+--+--+--+--+--+--+--+
+  |S |     |              |
+  +  +  +  +  +--+--+--+  +
+  |  |  |  |  |        |  |
+  +  +  +  +  +  +--+  +  +
+  |     |     |  |G |     |
+  +--+--+--+  +  +  +--+  +
+  |           |  |        |
+  +  +--+--+--+  +--+--+  +
+  |                       |
+  +--+--+--+--+--+--+--+--+
+""" }
+env comb_grid = grid_maze(comb) { start: from_map  goals: uniform_free  max_steps: 60 }
+env field = playground(10, 10) { motion: grid  max_steps: 40 }
+agent rgl { policy: dqn(hidden: [64, 64], buffer: 50_000, updates_per_step: 2, her: future(4), relabel: rgl_ratio)
+  pretrain: 100 episodes in field  freeze: true
+  planner: rgl(eta_node: 0.1, eta_edge: 0.2, eta_reach: 1.0, explore_range: 2, explore_patience: 8, explore_around: last_goal) }
+experiment comb_run {
+  env: comb_grid
+  rewards: sparse
+  agents: [rgl]
+  seeds: [0]
+  budget: 20_000 steps
+  every 1_000 steps: evaluate accuracy(goals: 30)
+  output: "out"
+}
+"#;
+    write_script(&dir, script);
+    let mut child = reach()
+        .current_dir(&dir)
+        .args(["run", "small.reach", "--no-plots", "-q"])
+        .spawn()
+        .unwrap();
+    // the release build takes under a second, this debug one a few
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(300);
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if std::time::Instant::now() > until {
+            let _ = child.kill();
+            panic!("RGL on the comb did not end in 300 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    assert!(status.success());
+    let metrics = std::fs::read_to_string(dir.join("out/metrics.csv")).unwrap();
+    let sizes: Vec<u64> = metrics
+        .lines()
+        .filter(|l| l.contains(",nodes,"))
+        .map(|l| l.rsplit(',').next().unwrap().parse::<f64>().unwrap() as u64)
+        .collect();
+    assert_eq!(sizes.len(), 21, "a graph size at every evaluation: {metrics}");
+    assert!(sizes.iter().all(|&n| n <= 40), "a node per cell at most: {sizes:?}");
+    assert!(sizes.last().is_some_and(|&n| n >= 2), "the graph grew: {sizes:?}");
+}

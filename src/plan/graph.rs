@@ -242,6 +242,14 @@ impl ReachGraph {
                 added.push(self.add_node(c.to_vec()));
                 continue;
             }
+            // A node's own state is redundant whatever d^π says of it: V(g, g)
+            // is never trained, so d^π(g, g) can exceed η_node, and without
+            // this a grid maze's few cells became thousands of copies, linked
+            // near-completely (2,071 nodes and 4.1 M edges on a 40-cell maze),
+            // every grow slower than the last: a run that seemed to hang.
+            if self.within(c, 0.0, &[]).is_some() {
+                continue;
+            }
             // one call: rows 0..n are node → c, rows n..2n are c → node
             let (into_from, into_to) = self.pairs(c, true);
             let (out_from, out_to) = self.pairs(c, false);
@@ -370,6 +378,23 @@ mod tests {
         assert!(g.cost(NodeIndex::new(0), NodeIndex::new(1)).is_some());
         assert!(g.cost(NodeIndex::new(1), NodeIndex::new(0)).is_some());
         assert!(g.cost(NodeIndex::new(0), NodeIndex::new(2)).is_none());
+    }
+
+    #[test]
+    fn a_candidate_on_a_node_is_redundant_whatever_the_distance_says() {
+        let mut g = ReachGraph::new();
+        // d^π(g, g) is never trained: here every pair, equal or not, looks 0.15 apart
+        let mut untrained = |_: &[f32], _: &[f32]| 0.15;
+        let rule = GrowRule {
+            eta_node: 0.1,
+            eta_edge: 0.2,
+        };
+        // an exploration that walks back and forth over three cells, 100 times
+        let walk: Vec<f32> = (0..300).map(|k| (k % 3) as f32).collect();
+        let added = g.grow(&walk, 1, rule, &mut untrained);
+        assert_eq!(added.len(), 3, "one node per distinct state");
+        assert_eq!(g.node_count(), 3);
+        assert_eq!(g.edge_count(), 6, "each pair linked both ways, once");
     }
 
     #[test]

@@ -35,6 +35,24 @@ impl Checker<'_> {
         ok &= agents.is_some();
         let agents = agents.unwrap_or_default();
         let seeds = match fields.get("seeds").cloned() {
+            // `seeds: 3` reads as "three seeds" but would run seed 3 alone
+            Some(Expr {
+                kind: ExprKind::Int(n),
+                span,
+            }) => {
+                self.report(
+                    Diagnostic::error(
+                        "E0203",
+                        format!("`seeds: {n}` is ambiguous: {n} seeds, or seed {n} alone?"),
+                    )
+                    .at(span, "a range or a list of seeds")
+                    .help(format!(
+                        "for {n} seeds write `seeds: 0..{n}`; for seed {n} alone, `seeds: [{n}]`"
+                    )),
+                );
+                ok = false;
+                Vec::new()
+            }
             Some(e) => match self.int_set(m, &e) {
                 Some(s) => s.into_iter().map(|n| n as u64).collect(),
                 None => {

@@ -310,3 +310,33 @@ fn exact_ordering_on_many_random_targets_is_a_warning_and_on_few_is_fine() {
     let checked = check_source("a.reach", &script(5), &MemoryLoader::new());
     assert!(checked.diagnostics.is_empty(), "{:?}", checked.diagnostics);
 }
+
+#[test]
+fn a_planner_on_a_policy_never_trained_is_a_warning() {
+    let script = |stages: &str| {
+        format!(
+            "use std::mazes::{{four_rooms}}\n\
+             env grid = grid_maze(four_rooms) {{ start: from_map  goals: uniform_free }}\n\
+             env field = playground(10, 10) {{ motion: grid }}\n\
+             agent a {{\n  policy: {stages}\n  planner: rgl\n}}\n\
+             experiment x {{ env: grid  agents: [a]  budget: 1000 steps }}\n"
+        )
+    };
+    let warnings = |text: &str| -> Vec<(&'static str, String)> {
+        let checked = check_source("a.reach", text, &MemoryLoader::new());
+        assert!(checked.spec.is_some(), "{:?}", checked.diagnostics);
+        checked
+            .diagnostics
+            .iter()
+            .map(|d| (d.code, d.message.clone()))
+            .collect()
+    };
+    let w = warnings(&script("dqn"));
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert_eq!(w[0].0, "W0505");
+    assert!(w[0].1.contains("agent `a`"), "{}", w[0].1);
+    // pretrained, loaded, or a policy with nothing to learn: no warning
+    assert!(warnings(&script("dqn\n  pretrain: 10 episodes in field")).is_empty());
+    assert!(warnings(&script("dqn\n  load: \"ckpt/a\"")).is_empty());
+    assert!(warnings(&script("random")).is_empty());
+}

@@ -392,6 +392,7 @@ impl Learner for Dqn {
 pub static DQN: super::LearnerDescriptor = super::LearnerDescriptor {
     signature: dqn_signature,
     discrete: Some(true),
+    learns: true,
     build,
 };
 
@@ -399,6 +400,7 @@ pub static DQN: super::LearnerDescriptor = super::LearnerDescriptor {
 pub static C51: super::LearnerDescriptor = super::LearnerDescriptor {
     signature: c51_signature,
     discrete: Some(true),
+    learns: true,
     build,
 };
 

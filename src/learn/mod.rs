@@ -34,6 +34,9 @@ pub struct LearnerDescriptor {
     /// `Some(true)`: discrete actions only; `Some(false)`: continuous only;
     /// `None`: either.
     pub discrete: Option<bool>,
+    /// Whether it has anything to train (`random` has not): a planner on a
+    /// policy that learns but is never trained is warned about.
+    pub learns: bool,
     /// Build for an env with these spaces and goal threshold, drawing the
     /// initial weights from the rng.
     pub build: LearnerBuilder,

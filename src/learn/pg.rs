@@ -457,6 +457,7 @@ impl Learner for Pg {
 pub static PPO: super::LearnerDescriptor = super::LearnerDescriptor {
     signature: ppo_signature,
     discrete: None,
+    learns: true,
     build,
 };
 
@@ -464,6 +465,7 @@ pub static PPO: super::LearnerDescriptor = super::LearnerDescriptor {
 pub static A2C: super::LearnerDescriptor = super::LearnerDescriptor {
     signature: a2c_signature,
     discrete: None,
+    learns: true,
     build,
 };
 

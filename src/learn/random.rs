@@ -75,6 +75,7 @@ impl Learner for RandomLearner {
 pub static RANDOM: super::LearnerDescriptor = super::LearnerDescriptor {
     signature,
     discrete: None,
+    learns: false,
     build: |_, spaces, _, _| Ok(Box::new(RandomLearner::new(spaces))),
 };
 

@@ -310,6 +310,7 @@ impl Learner for Sac {
 pub static SAC: super::LearnerDescriptor = super::LearnerDescriptor {
     signature,
     discrete: Some(false),
+    learns: true,
     build,
 };
 

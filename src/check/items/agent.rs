@@ -132,6 +132,22 @@ impl Checker<'_> {
         if let (Some(learner), Some((_, env, span))) = (learner, &pretrain) {
             ok &= self.actions_fit(learner, *env, *span, "pretrains in");
         }
+        // A planner uses its policy as it is: one that learns but is neither
+        // pretrained nor loaded plans with its initial weights.
+        let untrained = policy
+            .as_ref()
+            .and_then(|c| crate::registry::Registry::get().learner(&c.name))
+            .is_some_and(|d| d.learns);
+        if planner.is_some() && pretrain.is_none() && load.is_none() && untrained {
+            self.report(
+                Diagnostic::warning(
+                    "W0505",
+                    format!("agent `{name}` plans with a policy that is never trained"),
+                )
+                .at(key("planner"), "the planner fixes the policy as it is: untrained")
+                .help("pretrain it (`pretrain: 100 episodes in field`) or `load:` a trained checkpoint"),
+            );
+        }
         ok.then(|| spec::Agent {
             doc,
             policy,

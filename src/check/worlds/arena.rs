@@ -184,6 +184,8 @@ impl Checker<'_> {
             }
         };
         let mut obstacles = Vec::new();
+        // each solid obstacle with the line that made it, for E0308
+        let mut solids: Vec<(spec::Obstacle, crate::span::Span)> = Vec::new();
         for entry in &def.body {
             match &entry.kind {
                 EntryKind::Box { at, size } => {
@@ -191,10 +193,12 @@ impl Checker<'_> {
                     let s = self.value(m, size, &Ty::Size);
                     if let (Some(c), Some(Value::Point(sw, sh))) = (c, s) {
                         ok &= inside(self, c, at);
-                        obstacles.push(spec::Obstacle::Box {
+                        let b = spec::Obstacle::Box {
                             centre: Point { x: c.0, y: c.1 },
                             size: Point { x: sw, y: sh },
-                        });
+                        };
+                        solids.push((b.clone(), entry.span));
+                        obstacles.push(b);
                     } else {
                         ok = false;
                     }
@@ -224,10 +228,12 @@ impl Checker<'_> {
                     let r = self.float_in(m, radius, f64::MIN_POSITIVE, f64::MAX);
                     if let (Some(c), Some(r)) = (c, r) {
                         ok &= inside(self, c, at);
-                        obstacles.push(spec::Obstacle::Cylinder {
+                        let cyl = spec::Obstacle::Cylinder {
                             centre: Point { x: c.0, y: c.1 },
                             radius: r,
-                        });
+                        };
+                        solids.push((cyl.clone(), entry.span));
+                        obstacles.push(cyl);
                     } else {
                         ok = false;
                     }
@@ -241,6 +247,38 @@ impl Checker<'_> {
             ok &= v.is_some();
             v
         };
+        // A fixed start or goal inside a box or cylinder: the robot would
+        // begin in collision, or its goal could never be reached.
+        let free = |checker: &mut Self, what: &str, p: (f64, f64), e: &Expr| {
+            let hit = solids.iter().find(|(o, _)| match o {
+                spec::Obstacle::Box { centre, size } => {
+                    (p.0 - centre.x).abs() <= size.x / 2.0 && (p.1 - centre.y).abs() <= size.y / 2.0
+                }
+                spec::Obstacle::Cylinder { centre, radius } => (p.0 - centre.x).hypot(p.1 - centre.y) <= *radius,
+                spec::Obstacle::Wall(_) => false,
+            });
+            match hit {
+                Some((o, span)) => {
+                    let kind = if matches!(o, spec::Obstacle::Box { .. }) {
+                        "box"
+                    } else {
+                        "cylinder"
+                    };
+                    checker.report(
+                        Diagnostic::error("E0308", format!("the {what} ({}, {}) lies inside a {kind}", p.0, p.1))
+                            .at(e.span, format!("inside the {kind}"))
+                            .also(*span, format!("this {kind}"))
+                            .help(if kind == "box" {
+                                "a box's position is its centre and its size the whole width and height; move the point into free space"
+                            } else {
+                                "a cylinder's position is its centre; move the point into free space"
+                            }),
+                    );
+                    false
+                }
+                None => true,
+            }
+        };
         let robot = opt(self, "robot", arena_robot_ty());
         let lidar = opt(self, "lidar", arena_lidar_ty());
         let goals = opt(self, "goals", arena_goals_ty());
@@ -251,13 +289,14 @@ impl Checker<'_> {
                     Some(Value::Int(n)) => *n as f64,
                     _ => 0.0,
                 };
-                ok &= inside(self, (get("x"), get("y")), e);
+                let at = (get("x"), get("y"));
+                ok &= inside(self, at, e) && free(self, "fixed goal", at, e);
             }
         }
         let start = match fields.get("start").cloned() {
             Some(e) => match self.point(m, &e) {
                 Some(p) => {
-                    ok &= inside(self, p, &e);
+                    ok &= inside(self, p, &e) && free(self, "start", p, &e);
                     Some(Point { x: p.0, y: p.1 })
                 }
                 None => {

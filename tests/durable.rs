@@ -383,7 +383,12 @@ fn a_second_run_into_a_held_directory_is_refused_naming_the_holder() {
         .unwrap();
     let lock = dir.join("shared/.reach.lock");
     let start = Instant::now();
-    while !std::fs::read_to_string(&lock).is_ok_and(|t| t.contains("command: ")) {
+    // the run's own lock, with spec.ron written under it (the check before
+    // training takes the lock for a moment too, and a signal then stops the
+    // run before it writes anything)
+    while !(std::fs::read_to_string(&lock).is_ok_and(|t| t.contains("command: "))
+        && dir.join("shared/spec.ron").exists())
+    {
         assert!(
             start.elapsed() < Duration::from_secs(30),
             "the first run takes the lock"

@@ -509,8 +509,18 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         reach::results::preflight(spec, id, &options(id)).map_err(|e| e.context(format_args!("experiment `{id}`")))?;
     }
     let mut failed = false;
-    for id in &chosen {
+    for (k, id) in chosen.iter().enumerate() {
         if interrupted.load(Ordering::SeqCst) {
+            // say so: a signal before an experiment begins leaves nothing of it
+            let left: Vec<String> = chosen[k..].iter().map(|e| format!("`{e}`")).collect();
+            let note = Diagnostic::error(
+                codes::CANCELLED,
+                format!(
+                    "not begun, so cancelled before it began: {} (nothing of it was run or written)",
+                    left.join(", ")
+                ),
+            );
+            emit(cli, &[note]);
             break;
         }
         let opts = options(id);

@@ -516,7 +516,7 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             let note = Diagnostic::error(
                 codes::CANCELLED,
                 format!(
-                    "not begun, so cancelled before it began: {} (nothing of it was run or written)",
+                    "cancelled before it began: {} (nothing of it was run or written)",
                     left.join(", ")
                 ),
             );

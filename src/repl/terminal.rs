@@ -191,16 +191,17 @@ fn piped(file: Option<&Path>, style: Style) -> i32 {
         style.fail(Diagnostic::error("E0103", "stdin is not UTF-8 text"));
         return 2;
     };
-    let mut session = Session::new(Config {
+    run_transcript(style, file, &text)
+}
+
+/// Load `file`, run `text` as a transcript in a new session and print it;
+/// 0, or 1 if an input failed.
+fn run_transcript(style: Style, file: Option<&Path>, text: &str) -> i32 {
+    let session = &mut Session::new(Config {
         color: style.color.unwrap_or(false),
         json: style.json,
         ..Config::default()
     });
-    run_transcript(&mut session, file, &text)
-}
-
-/// Load `file`, run `text` as a transcript and print it; 0, or 1 if an input failed.
-fn run_transcript(session: &mut Session, file: Option<&Path>, text: &str) -> i32 {
     let mut out = String::new();
     let mut ok = true;
     if let Some(file) = file {
@@ -234,10 +235,5 @@ pub fn script(file: Option<&Path>, script: &Path, style: Style) -> i32 {
             return 2;
         }
     };
-    let mut session = Session::new(Config {
-        color: style.color.unwrap_or(false),
-        json: style.json,
-        ..Config::default()
-    });
-    run_transcript(&mut session, file, &text)
+    run_transcript(style, file, &text)
 }

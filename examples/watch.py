@@ -58,7 +58,12 @@ def main() -> int:
 
     samples: "queue.Queue[tuple[str, bytes]]" = queue.Queue()
     expected: dict = {}  # (prefix, agent, seed) -> the seq expected next
-    ended = False
+    done: set = set()  # jobs whose end this reader knows of
+    ended = False  # the run said it ended (its jobs' ends may still be on the way)
+
+    def finished() -> bool:
+        """The run ended and every job seen is known to be done."""
+        return ended and all(job in done for job in expected)
 
     def metric(m: dict, note: str = "") -> None:
         if m["metric"] in ("accuracy", "goal_rate", "score", "mean_reward"):
@@ -74,6 +79,8 @@ def main() -> int:
             if m["seq"] >= have:
                 metric(m, " (from the snapshot)")
         expected[job] = max(have, snap["seq"])
+        if snap.get("done"):
+            done.add(job)
         if snap.get("run_ended") and not ended:
             print(f"{snap['experiment']}: run ended", flush=True)
             ended = True
@@ -91,15 +98,15 @@ def main() -> int:
         # a late joiner: what the run measured so far
         ask(session, snapshot_selector(args.keyexpr))
         deadline = None if args.timeout is None else time.monotonic() + args.timeout
-        while not (args.until_end and ended):
+        while not (args.until_end and finished()):
             left = None if deadline is None else deadline - time.monotonic()
             if left is not None and left <= 0:
                 break
             try:
                 key, payload = samples.get(timeout=2.0 if left is None else min(left, 2.0))
             except queue.Empty:
-                # quiet: a run_end may have been lost while this reader was away
-                if expected and not ended:
+                # quiet: a run_end or a job's end may have been lost while this reader was away
+                if expected and not finished():
                     ask(session, snapshot_selector(args.keyexpr))
                 continue
             try:
@@ -110,8 +117,12 @@ def main() -> int:
                 continue
             kind = msg.get("kind")
             if kind == "event" and msg["event"] == "run_end":
-                print(f"{msg['experiment']}: run ended", flush=True)
+                if not ended:
+                    print(f"{msg['experiment']}: run ended", flush=True)
                 ended = True
+                if not finished():
+                    # a job's end was lost: the snapshots hold it
+                    ask(session, snapshot_selector(args.keyexpr))
                 continue
             if kind not in ("metric", "event", "graph", "state"):
                 continue
@@ -129,12 +140,14 @@ def main() -> int:
                 expected[job] = msg["seq"] + 1
                 if kind == "metric":
                     metric(msg)
+                if kind == "event" and msg["event"] == "job_end":
+                    done.add(job)
             if missed:
                 print(f"{msg['experiment']} {msg['agent']} seed {msg['seed']}: "
                       f"missed messages, asking the snapshot", flush=True)
                 ask(session, key.rsplit("/", 1)[0] + "/snapshot")
         subscriber.undeclare()
-    if args.until_end and not ended:
+    if args.until_end and not finished():
         print("no run ended in time", file=sys.stderr)
         return 1
     return 0

@@ -503,13 +503,20 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         progress: !quiet,
         plots,
     };
-    // Every output and --save directory is checked (and no other run may
-    // hold an output directory) before the first experiment trains.
+    // Every output and --save directory is checked, and every output
+    // directory held from now until its experiment has written its last
+    // file, before the first experiment trains: no other run can take one
+    // in between.
+    let mut claims = Vec::new();
     for id in &chosen {
-        reach::results::preflight(spec, id, &options(id)).map_err(|e| e.context(format_args!("experiment `{id}`")))?;
+        let claim = reach::results::claim(spec, id, &options(id), &claims)
+            .map_err(|e| e.context(format_args!("experiment `{id}`")))?;
+        claims.push(claim);
     }
+    let mut claims = claims.into_iter();
     let mut failed = false;
     for (k, id) in chosen.iter().enumerate() {
+        let claim = claims.next();
         if interrupted.load(Ordering::SeqCst) {
             // say so: a signal before an experiment begins leaves nothing of it
             let left: Vec<String> = chosen[k..].iter().map(|e| format!("`{e}`")).collect();
@@ -551,9 +558,13 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             }
             None => None,
         };
-        let report = match &publisher {
-            Some(p) => reach::results::run_with(spec, id, &opts, p),
-            None => reach::results::run(spec, id, &opts),
+        let listener: &dyn reach::run::Sink = match &publisher {
+            Some(p) => p,
+            None => &reach::run::Quiet,
+        };
+        let report = match claim {
+            Some(claim) => reach::results::run_claimed(spec, id, &opts, claim, listener),
+            None => reach::results::run_with(spec, id, &opts, listener),
         };
         if let Some(p) = publisher {
             if linger > 0.0 && !quiet {

@@ -557,3 +557,50 @@ fn saving_onto_a_device_fails_and_appends_nothing() {
     assert!(!r.failed, "{}", r.text);
     assert!(dir.join("kept.safetensors").exists() && dir.join("kept.ron").exists());
 }
+
+#[test]
+fn two_experiments_of_one_script_into_one_output_are_refused_before_training() {
+    let dir = scratch("shared_output");
+    let one = script(60, 2, "0..1");
+    let two = one.replacen("experiment k {", "experiment k2 {", 1);
+    let body = &two[two.find("experiment k2").unwrap()..];
+    write(&dir, &format!("{one}\n{body}"));
+    let out = reach()
+        .current_dir(&dir)
+        .args(["run", "k.reach", "-q"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("E1007"), "{stderr}");
+    assert!(
+        stderr.contains("experiments `k` and `k2` would both write their results to"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("its own `output:`"), "{stderr}");
+    assert!(!dir.join("out/metrics.csv").exists(), "nothing trained");
+    assert!(!dir.join("out/.reach.lock").exists(), "the first claim let go");
+}
+
+#[test]
+fn a_claimed_directory_is_held_until_its_run_has_written() {
+    let dir = scratch("claim");
+    let path = write(&dir, &script(60, 2, "0..1"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let spec = reach::check::check_source("k.reach", &text, &reach::check::MemoryLoader::new())
+        .spec
+        .expect("the script checks");
+    let opts = reach::results::Options {
+        output: Some(dir.join("out")),
+        plots: false,
+        ..reach::results::Options::new(&dir)
+    };
+    let claim = reach::results::preflight(&spec, "k", &opts).expect("free");
+    // between the check and the run, no other run can take the directory
+    let e = reach::results::lock::DirLock::acquire(&dir.join("out")).expect_err("held by the claim");
+    assert!(e.message.contains("is in use by another reach run"), "{}", e.message);
+    let report = reach::results::run_claimed(&spec, "k", &opts, claim, &reach::run::Quiet).expect("runs");
+    assert!(report.errors.is_empty());
+    assert!(dir.join("out/metrics.csv").exists());
+    reach::results::lock::DirLock::acquire(&dir.join("out")).expect("let go after the run");
+}

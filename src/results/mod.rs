@@ -115,18 +115,64 @@ fn save_unwritable(dir: &Path, e: Unwritable) -> Diagnostic {
 /// Everything [`run`] would refuse before training, checked without
 /// running: the experiment and its jobs, the output directory (created,
 /// writable, and held by no other run) and the `--save` directory (created
-/// and writable). The command line checks every experiment it will run
-/// before the first one trains.
-pub fn preflight(spec: &Spec, id: &str, opts: &Options) -> Result<(), Diagnostic> {
+/// and writable). The output directory stays held while the [`Claim`]
+/// lives: give it to [`run_claimed`]. The command line claims every
+/// experiment it will run before the first one trains.
+pub fn preflight(spec: &Spec, id: &str, opts: &Options) -> Result<Claim, Diagnostic> {
+    claim(spec, id, opts, &[])
+}
+
+/// The output directory of one experiment, checked and held from
+/// [`claim`] until its run has written its last file: no other run can
+/// take it in between.
+#[derive(Debug)]
+pub struct Claim {
+    /// The experiment claimed for.
+    experiment: String,
+    /// The directory as given, and as the file system names it.
+    dir: Option<(PathBuf, PathBuf)>,
+    lock: Option<lock::DirLock>,
+}
+
+impl Claim {
+    /// The output directory held, if the experiment writes one.
+    pub fn dir(&self) -> Option<&Path> {
+        self.dir.as_ref().map(|(d, _)| d.as_path())
+    }
+}
+
+/// Check that experiment `id` can run and keep its results, and hold its
+/// output directory: every directory it writes must be writable, no other
+/// run may hold the output directory, and no experiment claimed before
+/// (`held`, in this run) may write to the same one.
+pub fn claim(spec: &Spec, id: &str, opts: &Options, held: &[Claim]) -> Result<Claim, Diagnostic> {
     Plan::new(spec, id, &opts.run)?;
+    let mut claimed = Claim {
+        experiment: id.to_string(),
+        dir: None,
+        lock: None,
+    };
     if let Some(dir) = output_dir(spec, id, opts) {
         writable(&dir).map_err(|e| output_unwritable(&dir, e))?;
-        lock::DirLock::check(&dir)?;
+        let real = std::fs::canonicalize(&dir).unwrap_or_else(|_| dir.clone());
+        if let Some(other) = held.iter().find(|c| c.dir.as_ref().is_some_and(|(_, r)| *r == real)) {
+            return Err(Diagnostic::error(
+                codes::OUTPUT_LOCKED,
+                format!(
+                    "experiments `{}` and `{id}` would both write their results to {}: the second would replace the first's",
+                    other.experiment,
+                    dir.display()
+                ),
+            )
+            .help("give each experiment its own `output:`, or run one at a time (`reach run FILE EXPERIMENT`)"));
+        }
+        claimed.lock = Some(lock::DirLock::acquire(&dir)?);
+        claimed.dir = Some((dir, real));
     }
     if let Some(dir) = &opts.save {
         writable(dir).map_err(|e| save_unwritable(dir, e))?;
     }
-    Ok(())
+    Ok(claimed)
 }
 
 /// Run experiment `id` of `spec`, keeping its results and telling
@@ -134,19 +180,28 @@ pub fn preflight(spec: &Spec, id: &str, opts: &Options) -> Result<(), Diagnostic
 /// output directory is locked before `spec.ron` is written and until the
 /// last file is: a second run into it is refused ([`codes::OUTPUT_LOCKED`]).
 pub fn run_with(spec: &Spec, id: &str, opts: &Options, listener: &dyn Sink) -> Result<Report, Diagnostic> {
+    let claimed = preflight(spec, id, opts)?;
+    run_claimed(spec, id, opts, claimed, listener)
+}
+
+/// [`run_with`] on a directory already claimed (see [`claim`]), held until
+/// the last file is written.
+pub fn run_claimed(
+    spec: &Spec,
+    id: &str,
+    opts: &Options,
+    claimed: Claim,
+    listener: &dyn Sink,
+) -> Result<Report, Diagnostic> {
     let plan = Plan::new(spec, id, &opts.run)?;
     let output = output_dir(spec, id, opts);
-    // Fail now, not after hours of training, if results cannot be written.
-    let held = match &output {
-        Some(dir) => {
-            writable(dir).map_err(|e| output_unwritable(dir, e))?;
-            Some(lock::DirLock::acquire(dir)?)
-        }
-        None => None,
+    let held = if claimed.experiment == id && output.as_deref() == claimed.dir() {
+        claimed
+    } else {
+        // claimed for another experiment or directory: claim this one
+        drop(claimed);
+        preflight(spec, id, opts)?
     };
-    if let Some(dir) = &opts.save {
-        writable(dir).map_err(|e| save_unwritable(dir, e))?;
-    }
     let mut files = Vec::new();
     if let Some(dir) = &output {
         // the exact spec run, so that `reach run DIR/spec.ron` repeats it

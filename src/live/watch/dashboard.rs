@@ -237,9 +237,13 @@ impl Dashboard {
         }
     }
 
-    /// Some run was seen, and every run seen has ended.
+    /// Some run was seen, every run seen has ended, and every job seen is
+    /// known to be done with nothing missed: a `run_end` (or a snapshot that
+    /// says the run ended) overtaking a job's gap is not the end of the view.
     pub fn all_ended(&self) -> bool {
-        !self.runs.is_empty() && self.runs.keys().all(|p| self.has_ended(p))
+        !self.runs.is_empty()
+            && self.runs.keys().all(|p| self.has_ended(p))
+            && self.jobs.values().all(|j| j.done && !j.gap)
     }
 
     /// Has the run under `prefix` ended, as far as this view knows?
@@ -276,11 +280,14 @@ impl Dashboard {
     }
 
     /// Snapshot queries worth making: jobs whose run's start was not seen,
-    /// and jobs that missed a message.
+    /// jobs that missed a message, and jobs of an ended run whose own end
+    /// was not seen.
     pub fn wanted(&self) -> Vec<String> {
         self.jobs
             .iter()
-            .filter(|((prefix, _, _), j)| !self.runs.contains_key(prefix) || j.gap)
+            .filter(|((prefix, _, _), j)| {
+                !self.runs.contains_key(prefix) || j.gap || (!j.done && self.has_ended(prefix))
+            })
             .map(|((prefix, agent, seed), _)| {
                 format!("{prefix}/{}/{seed}/snapshot", crate::live::schema::key_chunk(agent))
             })

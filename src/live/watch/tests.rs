@@ -228,10 +228,58 @@ fn a_skipped_seq_asks_the_snapshot_which_fills_what_was_missed() {
     // a snapshot after the run's end says so, though its run_end never came
     let ended = crate::live::schema::Snapshot {
         run_ended: true,
+        done: true,
         ..snapshot(5, None)
     };
     b.apply("reach/t", Message::Snapshot(Box::new(ended)));
     assert!(b.all_ended());
+}
+
+#[test]
+fn one_jobs_end_is_not_the_end_while_another_job_has_a_gap() {
+    let mut b = Dashboard::new("reach/**");
+    b.apply("reach/t", Message::Event(run_start()));
+    b.apply("reach/t", Message::Metric(metric(0, 100, 0.0)));
+    let seed1 = |seq, step| Metric {
+        seed: 1,
+        ..metric(seq, step, 0.5)
+    };
+    b.apply("reach/t", Message::Metric(seed1(0, 100)));
+    // seed 1 skips a message: its snapshot is wanted
+    b.apply("reach/t", Message::Metric(seed1(3, 400)));
+    // seed 0's snapshot, asked after the run ended, says the run ended
+    let seed0_end = crate::live::schema::Snapshot {
+        run_ended: true,
+        done: true,
+        ..snapshot(5, None)
+    };
+    b.apply("reach/t", Message::Snapshot(Box::new(seed0_end)));
+    assert!(b.has_ended("reach/t"));
+    assert!(!b.all_ended(), "seed 1 still misses messages 1 and 2");
+    assert_eq!(b.wanted(), vec!["reach/t/rgl/1/snapshot".to_string()]);
+    let seed1_end = crate::live::schema::Snapshot {
+        seed: 1,
+        run_ended: true,
+        done: false,
+        ..snapshot(4, None)
+    };
+    b.apply("reach/t", Message::Snapshot(Box::new(seed1_end)));
+    assert!(!b.jobs[&("reach/t".to_string(), "rgl".to_string(), 1)].gap);
+    assert!(!b.all_ended(), "seed 1's own end is not known yet");
+    assert_eq!(
+        b.wanted(),
+        vec!["reach/t/rgl/1/snapshot".to_string()],
+        "a job of an ended run that is not done is asked again"
+    );
+    let seed1_done = crate::live::schema::Snapshot {
+        seed: 1,
+        run_ended: true,
+        done: true,
+        ..snapshot(4, None)
+    };
+    b.apply("reach/t", Message::Snapshot(Box::new(seed1_done)));
+    assert!(b.all_ended());
+    assert!(b.wanted().is_empty());
 }
 
 #[test]

@@ -555,6 +555,7 @@ pub static LIDAR_NAV: super::EnvDescriptor = super::EnvDescriptor {
     positions: super::Positions::None,
     build,
     maze: super::params::no_maze,
+    targets: false,
 };
 
 fn signature() -> crate::signature::Signature {

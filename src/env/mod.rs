@@ -54,6 +54,10 @@ pub struct EnvDescriptor {
     /// The maze the env moves in and the frame of its coordinates, for
     /// drawing (`None` for kinds that move in no maze).
     pub maze: fn(&Spec, Params<'_>) -> Option<(spec::Maze, Frame)>,
+    /// Whether an episode holds targets that an agent's `order:` stage
+    /// orders (a road network's deliveries); the checker refuses an
+    /// `order:` on other kinds.
+    pub targets: bool,
 }
 
 /// How an env kind's `fixed(x, y)` positions are written.

@@ -19,6 +19,7 @@ pub static PLAYGROUND: EnvDescriptor = EnvDescriptor {
     positions: Positions::None,
     build,
     maze,
+    targets: false,
 };
 
 fn signature() -> Signature {

@@ -1,5 +1,6 @@
-//! Cross-item checks: a learner's actions against its env's, an `exact`
-//! order against the targets of its road.
+//! Cross-item checks: a learner's actions against its env's, an `order:`
+//! against an env with targets, an `exact` order against the targets of its
+//! road.
 
 use crate::check::{Binding, Checker};
 use crate::diag::Diagnostic;
@@ -63,12 +64,31 @@ impl Checker<'_> {
         else {
             return true;
         };
-        if order.name != "exact" {
-            return true;
-        }
         let Some(Some(e)) = self.lowered.envs.get(&env).cloned() else {
             return true;
         };
+        let has_targets = crate::registry::Registry::get()
+            .env(&e.kind.name)
+            .is_none_or(|d| d.targets);
+        if !has_targets {
+            let agent_name = self.item(agent).name().map(|n| n.name.clone()).unwrap_or_default();
+            let env_name = self.item(env).name().map(|n| n.name.clone()).unwrap_or_default();
+            self.report(
+                Diagnostic::error(
+                    "E0607",
+                    format!(
+                        "agent `{agent_name}` has an `order:` stage, but env `{env_name}` ({}) has no targets to order",
+                        e.kind.name
+                    ),
+                )
+                .at(span, format!("runs in `{env_name}`"))
+                .help("an `order:` stage picks which of a road_env's targets to visit next: run this agent in a road_env, or drop its `order:`"),
+            );
+            return false;
+        }
+        if order.name != "exact" {
+            return true;
+        }
         let Some(Value::Ref(world)) = e.kind.params.get("world") else {
             return true;
         };

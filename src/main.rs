@@ -93,6 +93,11 @@ enum Command {
         /// ends, so a reader that was away still learns how it ended.
         #[arg(long, value_name = "SECS", default_value_t = 0.0)]
         linger: f64,
+        /// Stop a job that takes no env step for this many seconds (a planner whose graph
+        /// grows without bound, an evaluation too large): it fails with E1009 saying where it
+        /// was, and its results so far are kept. 0 turns the guard off.
+        #[arg(long, value_name = "SECS", default_value_t = reach::run::STALL_LIMIT.as_secs_f64())]
+        stall_limit: f64,
         #[command(flatten)]
         zenoh: ZenohArgs,
     },
@@ -339,6 +344,7 @@ fn run(cli: &Cli) -> Outcome {
             quiet,
             publish,
             linger,
+            stall_limit,
             zenoh,
         } => run_experiments(
             cli,
@@ -353,6 +359,7 @@ fn run(cli: &Cli) -> Outcome {
                 quiet: *quiet,
                 publish: publish.clone(),
                 linger: *linger,
+                stall_limit: *stall_limit,
                 zenoh: zenoh.options(),
             },
         ),
@@ -428,6 +435,7 @@ struct RunArgs {
     quiet: bool,
     publish: Option<String>,
     linger: f64,
+    stall_limit: f64,
     zenoh: reach::live::ZenohOptions,
 }
 
@@ -441,6 +449,7 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         quiet,
         publish,
         linger,
+        stall_limit,
         zenoh,
     } = args;
     if !(linger.is_finite() && (0.0..=86_400.0).contains(&linger)) {
@@ -449,6 +458,13 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             "--linger must be a number of seconds from 0 to 86400",
         ));
     }
+    if !(stall_limit.is_finite() && (0.0..=1e9).contains(&stall_limit)) {
+        return Err(Diagnostic::error(
+            codes::BAD_ARGUMENT,
+            "--stall-limit must be a number of seconds, from 0 (no guard) up",
+        ));
+    }
+    let stall_limit = (stall_limit > 0.0).then(|| std::time::Duration::from_secs_f64(stall_limit));
     // SIGINT (Ctrl-C) and SIGTERM ask every job to stop at its next step;
     // what they have is written, flagged as cancelled, and the run exits
     // 130. A second signal exits at once.
@@ -495,6 +511,7 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             jobs: jobs.unwrap_or_else(reach::learn::threads::cores),
             seeds: seeds.clone(),
             cancel: Some(interrupted.clone()),
+            stall_limit,
             ..RunOptions::new(base_dir.clone())
         },
         // several experiments with one --out each get a subdirectory

@@ -483,3 +483,56 @@ experiment comb_run {
     assert!(sizes.iter().all(|&n| n <= 40), "a node per cell at most: {sizes:?}");
     assert!(sizes.last().is_some_and(|&n| n >= 2), "the graph grew: {sizes:?}");
 }
+
+#[test]
+fn a_job_that_stops_stepping_is_stopped_by_the_stall_guard_and_keeps_its_rows() {
+    let dir = temp_dir("stall_guard");
+    // PO-RGL's first graph on 3,000 goals: 9 M distances without an env step
+    let script = r#"
+use std::mazes::{four_rooms}
+env g = grid_maze(four_rooms) { start: from_map  goals: uniform_free  max_steps: 50 }
+agent po {
+  policy: dqn(hidden: [16], buffer: 1000, batch: 16)
+  planner: po_rgl(nodes: 3000)
+}
+agent flat { policy: dqn(hidden: [16], buffer: 1000, batch: 16) }
+experiment s {
+  env: g
+  agents: [po, flat]
+  seeds: [0]
+  budget: 400 steps
+  every 200 steps: evaluate accuracy(goals: 2)
+  output: "out"
+}
+"#;
+    let path = write_script(&dir, script);
+    let started = std::time::Instant::now();
+    let out = reach()
+        .current_dir(&dir)
+        .arg("run")
+        .arg(&path)
+        .args(["--no-plots", "-q", "--jobs", "2", "--stall-limit", "1"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(60),
+        "stopped soon after the limit"
+    );
+    assert!(stderr.contains("error[E1009]"), "{stderr}");
+    assert!(
+        stderr.contains("agent `po` seed 0: no env step for 1 s: stopped"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("planner po_rgl with"), "where it was: {stderr}");
+    assert!(!stderr.contains("agent `flat` seed 0: no env step"), "{stderr}");
+    // the stalled job's rows so far, and the other job's whole run, are kept
+    let metrics = std::fs::read_to_string(dir.join("out/metrics.csv")).unwrap();
+    assert!(metrics.contains("s,g,po,0,0,accuracy,"), "{metrics}");
+    for step in [0, 200, 400] {
+        assert!(metrics.contains(&format!("s,g,flat,0,{step},accuracy,")), "{metrics}");
+    }
+    let episodes = std::fs::read_to_string(dir.join("out/episodes.csv")).unwrap();
+    assert!(episodes.lines().any(|l| l.starts_with("flat,0,train,")), "{episodes}");
+}

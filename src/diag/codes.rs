@@ -59,6 +59,8 @@ pub const OUTPUT_LOCKED: &str = "E1007";
 pub const INTERRUPTED: &str = "W1001";
 /// A job's buffers (replay, minibatch) could not be allocated: only that job fails.
 pub const OUT_OF_MEMORY: &str = "E1008";
+/// A job took no env step for the stall limit: stopped, saying where, its results kept.
+pub const STALLED: &str = "E1009";
 /// Warning: a job's estimated memory is above `--memory-limit`.
 pub const MEMORY_ESTIMATE: &str = "W1002";
 /// Warning: a job's estimated work is very large (hours of compute, a huge evaluation).

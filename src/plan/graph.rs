@@ -10,6 +10,8 @@
 //!   nothing can reach would be useless for planning);
 //! - everything is deterministic: ties go to the lowest node index.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use petgraph::graph::{DiGraph, EdgeIndex, NodeIndex};
 use petgraph::visit::{Bfs, EdgeFiltered, EdgeRef};
 use petgraph::Direction;
@@ -228,15 +230,20 @@ impl ReachGraph {
     /// Grow the graph from the goals `candidates` visited while exploring
     /// (row-major, in visit order). Each candidate costs one batched call of
     /// 2·|V| distances (to and from every node). Returns the nodes added.
+    /// Once `halt` is set (the stall guard), the candidates left are skipped.
     pub fn grow(
         &mut self,
         candidates: &[f32],
         goal_dim: usize,
         rule: GrowRule,
         distance: &mut dyn Distance,
+        halt: &AtomicBool,
     ) -> Vec<NodeIndex> {
         let mut added = Vec::new();
         for c in candidates.chunks_exact(goal_dim) {
+            if halt.load(Ordering::Relaxed) {
+                break;
+            }
             let n = self.g.node_count();
             if n == 0 {
                 added.push(self.add_node(c.to_vec()));
@@ -338,6 +345,7 @@ mod tests {
                 eta_edge: 10.0,
             },
             &mut dist,
+            &AtomicBool::new(false),
         );
         assert_eq!(g.cost(a, b), Some(f64::INFINITY));
     }
@@ -352,11 +360,11 @@ mod tests {
             eta_node: 0.1,
             eta_edge: 0.5,
         };
-        let added = g.grow(&[1.0, 0.0], 2, rule, &mut one_way);
+        let added = g.grow(&[1.0, 0.0], 2, rule, &mut one_way, &AtomicBool::new(false));
         assert!(added.is_empty() && g.node_count() == 1, "no in-edge, no node");
         // the reverse world reaches it: added, with an in-edge
         let mut reachable = |from: &[f32], to: &[f32]| 0.2 * euclid(from, to);
-        let added = g.grow(&[1.0, 0.0], 2, rule, &mut reachable);
+        let added = g.grow(&[1.0, 0.0], 2, rule, &mut reachable, &AtomicBool::new(false));
         assert_eq!(added.len(), 1);
         assert_eq!(g.predecessors(added[0]), vec![NodeIndex::new(0)]);
     }
@@ -371,7 +379,7 @@ mod tests {
         };
         // a trajectory along a line, every 0.5
         let path: Vec<f32> = (0..=10).map(|k| k as f32 * 0.5).collect();
-        let added = g.grow(&path, 1, rule, &mut dist);
+        let added = g.grow(&path, 1, rule, &mut dist, &AtomicBool::new(false));
         let goals: Vec<f32> = added.iter().map(|&v| g.node(v).goal[0]).collect();
         assert_eq!(goals, vec![0.0, 1.5, 3.0, 4.5]);
         // consecutive nodes are linked both ways, far ones not at all
@@ -391,7 +399,7 @@ mod tests {
         };
         // an exploration that walks back and forth over three cells, 100 times
         let walk: Vec<f32> = (0..300).map(|k| (k % 3) as f32).collect();
-        let added = g.grow(&walk, 1, rule, &mut untrained);
+        let added = g.grow(&walk, 1, rule, &mut untrained, &AtomicBool::new(false));
         assert_eq!(added.len(), 3, "one node per distinct state");
         assert_eq!(g.node_count(), 3);
         assert_eq!(g.edge_count(), 6, "each pair linked both ways, once");
@@ -428,5 +436,19 @@ mod tests {
         // from the nodes to the goal: 0.0 reaches it in 2
         assert_eq!(g.nearest(&[2.0], true, &mut one_way), Some((NodeIndex::new(0), 2.0)));
         assert!(ReachGraph::new().nearest(&[0.0], true, &mut one_way).is_none());
+    }
+
+    #[test]
+    fn a_halted_grow_adds_nothing() {
+        let mut g = ReachGraph::new();
+        g.add_node(vec![0.0]);
+        let rule = GrowRule {
+            eta_node: 0.5,
+            eta_edge: 2.0,
+        };
+        let mut dist = |x: &[f32], y: &[f32]| euclid(x, y);
+        let added = g.grow(&[1.0, 2.0], 1, rule, &mut dist, &AtomicBool::new(true));
+        assert!(added.is_empty());
+        assert_eq!(g.node_count(), 1);
     }
 }

@@ -24,6 +24,9 @@
 //! | SoRB (`sorb.rs`) | `nodes` states drawn from everything the agent visited in pretraining, edges up to `max_edge` steps | reach the env's goal; the graph is fixed | V in steps |
 //! | SGM (`sgm.rs`) | as SoRB, then nodes merged by two-way consistency (`prune`) | reach the env's goal; failed edges removed (cleanup) | V in steps |
 
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
 use petgraph::graph::NodeIndex;
 use rand::SeedableRng;
 
@@ -195,9 +198,16 @@ impl Planner {
                 rng,
                 success_obs: Vec::new(),
                 success_goals: Vec::new(),
+                halt: Arc::default(),
             },
             variant,
         }
+    }
+
+    /// A flag that, once set (by the run's stall guard), stops long work
+    /// such as growing the graph at its next unit.
+    pub fn set_halt(&mut self, halt: Arc<AtomicBool>) {
+        self.shared.halt = halt;
     }
 
     pub fn kind(&self) -> PlannerKind {
@@ -454,7 +464,8 @@ impl Planner {
                 eta_edge: self.shared.s.eta_edge,
             };
             let gd = self.shared.goal_dim;
-            change.nodes_added = self.with_distance(learner, |g, d, _| g.grow(&task.visited, gd, rule, d).len());
+            let halt = self.shared.halt.clone();
+            change.nodes_added = self.with_distance(learner, |g, d, _| g.grow(&task.visited, gd, rule, d, &halt).len());
         }
         change
     }

@@ -10,6 +10,9 @@
 //! own. Each variant is one file: `rgl.rs`, `po_rgl.rs`, `tc_rgl.rs`,
 //! `sorb.rs`, `sgm.rs`.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
 use petgraph::graph::NodeIndex;
 
 use super::distance::{Scale, ValueDistance};
@@ -89,6 +92,9 @@ pub(crate) struct Shared {
     /// Pretraining episodes the policy completed: start observations and goals.
     pub success_obs: Vec<f32>,
     pub success_goals: Vec<f32>,
+    /// Set by the run's stall guard: long work (building or growing the
+    /// graph) stops at its next unit.
+    pub halt: Arc<AtomicBool>,
 }
 
 impl Shared {
@@ -133,6 +139,9 @@ impl Shared {
         let mut from = Vec::with_capacity(n * gd);
         let mut to = Vec::with_capacity(n * gd);
         for i in 0..n {
+            if self.halt.load(Ordering::Relaxed) {
+                break; // the job is being stopped: the rest is never used
+            }
             from.clear();
             to.clear();
             for j in 0..n {
@@ -149,6 +158,9 @@ impl Shared {
         let gd = self.goal_dim;
         let n = goals.len() / gd;
         let d = self.matrix(learner, goals);
+        if self.halt.load(Ordering::Relaxed) {
+            return;
+        }
         let ids: Vec<NodeIndex> = (0..n)
             .map(|i| self.graph.add_node(goals[i * gd..(i + 1) * gd].to_vec()))
             .collect();

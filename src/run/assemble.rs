@@ -115,6 +115,7 @@ pub(super) fn assemble<'a>(
                 job.seed,
             )
             .map_err(|e| e.to_string())?;
+            p.set_halt(envs.beat.halt());
             // P̄(g): an observation of the env with its goal entries set to g
             let mut scratch = envs.build(&exp.env)?;
             scratch.env.reset(&mut stream(job.seed, 6));
@@ -140,6 +141,7 @@ pub(super) fn assemble<'a>(
     let space = spaces.action;
     let state = JobState {
         learner,
+        beat: envs.beat.clone(),
         space,
         eval,
         metrics,

@@ -10,11 +10,13 @@ use super::events::{Event, JobId, Ready, Sink};
 use super::fault::JobFault;
 use super::output::{JobOutput, Trained};
 use super::rewarded::Envs;
+use super::stall::Beat;
 use super::RunOptions;
 use crate::env::{ActionSpace, Rng};
 use crate::learn::learner::{ActionBuf, Learner};
 use crate::plan::Planner;
 use crate::spec::{Component, Spec};
+use std::sync::Arc;
 
 pub(crate) struct Job {
     pub experiment: String,
@@ -28,6 +30,8 @@ pub(crate) struct Job {
 /// The state of one running job.
 pub(super) struct JobState<'a> {
     pub learner: Box<dyn Learner>,
+    /// The stall guard's pulse of this job.
+    pub beat: Arc<Beat>,
     pub space: ActionSpace,
     /// The env of test episodes (its own, so training episodes survive an evaluation).
     pub eval: super::rewarded::RewardedEnv,
@@ -77,9 +81,41 @@ pub(super) fn to_f32(from: &[f64], to: &mut [f32]) {
 }
 
 impl JobState<'_> {
-    /// Whether the job was asked to stop ([`RunOptions::cancel`]).
+    /// Whether the job was asked to stop ([`RunOptions::cancel`]), or the
+    /// stall guard stopped it.
     pub fn cancelled(&self) -> bool {
-        self.opts.cancelled()
+        self.opts.cancelled() || self.beat.stalled()
+    }
+
+    /// The stall guard's fault: where the job was when it stopped.
+    fn stalled(&self, limit: std::time::Duration, doing: Option<&str>) -> JobFault {
+        let phase = self.out.phases.last().map_or("setup", |(p, _)| *p);
+        let mut at = match doing {
+            Some(what) => format!("{what}, at step {} of {}", self.step, self.budget),
+            None => format!("in phase `{phase}` at step {} of {}", self.step, self.budget),
+        };
+        if let Some((metric, done, of, what)) = &self.evaluating {
+            at.push_str(&format!(", evaluating {metric} ({done} of {of} {what} done)"));
+        }
+        if let Some(p) = &self.planner {
+            let g = p.graph();
+            at.push_str(&format!(
+                ", planner {} with {} nodes and {} finite edges",
+                p.kind().name(),
+                g.node_count(),
+                g.finite_edge_count()
+            ));
+        }
+        JobFault(
+            crate::diag::Diagnostic::error(
+                crate::diag::codes::STALLED,
+                format!(
+                    "no env step for {}: stopped {at}",
+                    super::stall::describe(limit)
+                ),
+            )
+            .help("its results so far are kept; a planner whose graph grows without bound, or an evaluation or update too large for its budget, stalls a job (`--stall-limit SECS` sets the limit, 0 turns the guard off)"),
+        )
     }
 
     pub fn phase(&mut self, phase: &'static str) {
@@ -89,7 +125,13 @@ impl JobState<'_> {
 }
 
 /// Run one job; the learner comes back too when it could be built.
-pub(crate) fn run_job(spec: &Spec, job: &Job, opts: &RunOptions, sink: &dyn Sink) -> (JobOutput, Option<Trained>) {
+pub(crate) fn run_job(
+    spec: &Spec,
+    job: &Job,
+    opts: &RunOptions,
+    sink: &dyn Sink,
+    beat: &Arc<Beat>,
+) -> (JobOutput, Option<Trained>) {
     let mut out = JobOutput {
         experiment: job.experiment.clone(),
         env: job.env.clone(),
@@ -104,9 +146,11 @@ pub(crate) fn run_job(spec: &Spec, job: &Job, opts: &RunOptions, sink: &dyn Sink
     let budget = spec.experiments.get(&job.experiment).map_or(0, |e| e.budget_steps);
     sink.event(&id, &Event::Start { budget });
     let mut learner = None;
-    if let Err(e) = run_inner(spec, job, opts, sink, &mut out, &mut learner) {
+    beat.set_running(true);
+    if let Err(e) = run_inner(spec, job, opts, sink, &mut out, &mut learner, beat) {
         out.error = Some(e.0);
     }
+    beat.set_running(false);
     sink.event(
         &id,
         &Event::End {
@@ -124,10 +168,11 @@ fn run_inner(
     sink: &dyn Sink,
     out: &mut JobOutput,
     keep: &mut Option<Trained>,
+    beat: &Arc<Beat>,
 ) -> Result<(), JobFault> {
     let exp = &spec.experiments[&job.experiment];
     let agent = &spec.agents[&job.agent];
-    let mut envs = Envs::new(spec, exp)?;
+    let mut envs = Envs::new(spec, exp, beat)?;
     let Assembled {
         state: mut t,
         mut main,
@@ -170,6 +215,9 @@ fn run_inner(
         if t.planner.is_some() {
             let mut scratch = envs.build(&exp.env)?;
             t.prepare_planner(&mut scratch, job.seed)?;
+            if let (true, Some(limit)) = (t.beat.stalled(), opts.stall_limit) {
+                return Err(t.stalled(limit, Some("while the planner built its first graph")));
+            }
             t.phase("plan");
             while t.step < t.budget && !t.cancelled() {
                 t.plan_episode(&mut main)?;
@@ -182,9 +230,14 @@ fn run_inner(
         }
         Ok(())
     })();
+    // stopped by the stall guard: a fault that says where (the results so far are kept)
+    let result = result.and_then(|()| match (t.beat.stalled(), opts.stall_limit) {
+        (true, Some(limit)) => Err(t.stalled(limit, None)),
+        _ => Ok(()),
+    });
     t.out.steps = t.step;
     t.out.updates = t.learner.updates();
-    t.out.cancelled = t.cancelled() && t.step < t.budget;
+    t.out.cancelled = t.opts.cancelled() && t.step < t.budget;
     // A failed job saves nothing: its weights may be NaN.
     let saved = match &result {
         Ok(()) => sink

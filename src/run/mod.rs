@@ -20,6 +20,7 @@ mod fault;
 mod job;
 mod output;
 mod rewarded;
+pub mod stall;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -54,7 +55,14 @@ pub struct RunOptions {
     /// step (or before its next episode), keeps what it has, and reports
     /// [`JobOutput::cancelled`]. `None`: jobs run to their budget.
     pub cancel: Option<Arc<AtomicBool>>,
+    /// The stall guard: a job that takes no env step for this long is
+    /// stopped with [`codes::STALLED`], keeping its results so far
+    /// ([`stall`]). `None`: no guard.
+    pub stall_limit: Option<std::time::Duration>,
 }
+
+/// The stall guard's default limit: 5 minutes without an env step.
+pub const STALL_LIMIT: std::time::Duration = std::time::Duration::from_secs(300);
 
 impl RunOptions {
     /// Defaults for a script in `base_dir`: one job per core, the
@@ -65,6 +73,7 @@ impl RunOptions {
             jobs: crate::learn::threads::cores(),
             seeds: None,
             cancel: None,
+            stall_limit: Some(STALL_LIMIT),
         }
     }
 
@@ -181,74 +190,78 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
     let results: Mutex<Vec<(usize, JobOutput)>> = Mutex::new(Vec::new());
     let unstarted: Mutex<Vec<usize>> = Mutex::new(Vec::new());
     let workers = opts.jobs.max(1).min(jobs.len().max(1));
-    std::thread::scope(|s| {
-        for _ in 0..workers {
-            s.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::Relaxed);
-                let Some(j) = jobs.get(k) else { break };
-                if opts.cancelled() {
-                    // cancelled before it started: nothing to run or keep
-                    let out = JobOutput {
-                        experiment: j.experiment.clone(),
-                        env: j.env.clone(),
-                        agent: j.label.clone(),
-                        seed: j.seed,
-                        cancelled: true,
-                        ..JobOutput::default()
-                    };
+    let beats: Vec<Arc<stall::Beat>> = jobs.iter().map(|_| Arc::default()).collect();
+    stall::guarded(&beats, opts.stall_limit, || {
+        std::thread::scope(|s| {
+            for _ in 0..workers {
+                s.spawn(|| loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(j) = jobs.get(k) else { break };
+                    if opts.cancelled() {
+                        // cancelled before it started: nothing to run or keep
+                        let out = JobOutput {
+                            experiment: j.experiment.clone(),
+                            env: j.env.clone(),
+                            agent: j.label.clone(),
+                            seed: j.seed,
+                            cancelled: true,
+                            ..JobOutput::default()
+                        };
+                        if let Ok(mut r) = results.lock() {
+                            r.push((k, out));
+                        }
+                        if let Ok(mut u) = unstarted.lock() {
+                            u.push(k);
+                        }
+                        continue;
+                    }
+                    // a panic (a bug) fails its job, not the run and its results
+                    let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        job::run_job(spec, j, opts, sink, &beats[k]).0
+                    }))
+                    .unwrap_or_else(|p| {
+                        let what = p
+                            .downcast_ref::<&str>()
+                            .map(|s| s.to_string())
+                            .or_else(|| p.downcast_ref::<String>().cloned())
+                            .unwrap_or_default();
+                        let error = format!("internal error (please report it): {what}");
+                        // the job's own end was never told
+                        let id = JobId {
+                            agent: &j.label,
+                            seed: j.seed,
+                        };
+                        sink.event(
+                            &id,
+                            &Event::End {
+                                steps: 0,
+                                error: Some(&error),
+                            },
+                        );
+                        JobOutput {
+                            experiment: j.experiment.clone(),
+                            env: j.env.clone(),
+                            agent: j.label.clone(),
+                            seed: j.seed,
+                            error: Some(Diagnostic::error(codes::INTERNAL, error)),
+                            ..JobOutput::default()
+                        }
+                    });
                     if let Ok(mut r) = results.lock() {
                         r.push((k, out));
+                        // under the lock: sinks see the finished jobs one at a time
+                        let mut done: Vec<&(usize, JobOutput)> = r.iter().collect();
+                        done.sort_by_key(|(k, _)| *k);
+                        let outs: Vec<&JobOutput> = done.iter().map(|(_, o)| o).collect();
+                        let id = JobId {
+                            agent: &j.label,
+                            seed: j.seed,
+                        };
+                        sink.event(&id, &Event::Finished(&outs));
                     }
-                    if let Ok(mut u) = unstarted.lock() {
-                        u.push(k);
-                    }
-                    continue;
-                }
-                // a panic (a bug) fails its job, not the run and its results
-                let out =
-                    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job::run_job(spec, j, opts, sink).0))
-                        .unwrap_or_else(|p| {
-                            let what = p
-                                .downcast_ref::<&str>()
-                                .map(|s| s.to_string())
-                                .or_else(|| p.downcast_ref::<String>().cloned())
-                                .unwrap_or_default();
-                            let error = format!("internal error (please report it): {what}");
-                            // the job's own end was never told
-                            let id = JobId {
-                                agent: &j.label,
-                                seed: j.seed,
-                            };
-                            sink.event(
-                                &id,
-                                &Event::End {
-                                    steps: 0,
-                                    error: Some(&error),
-                                },
-                            );
-                            JobOutput {
-                                experiment: j.experiment.clone(),
-                                env: j.env.clone(),
-                                agent: j.label.clone(),
-                                seed: j.seed,
-                                error: Some(Diagnostic::error(codes::INTERNAL, error)),
-                                ..JobOutput::default()
-                            }
-                        });
-                if let Ok(mut r) = results.lock() {
-                    r.push((k, out));
-                    // under the lock: sinks see the finished jobs one at a time
-                    let mut done: Vec<&(usize, JobOutput)> = r.iter().collect();
-                    done.sort_by_key(|(k, _)| *k);
-                    let outs: Vec<&JobOutput> = done.iter().map(|(_, o)| o).collect();
-                    let id = JobId {
-                        agent: &j.label,
-                        seed: j.seed,
-                    };
-                    sink.event(&id, &Event::Finished(&outs));
-                }
-            });
-        }
+                });
+            }
+        })
     });
     let mut results = results.into_inner().unwrap_or_default();
     results.sort_by_key(|(k, _)| *k);
@@ -360,7 +373,11 @@ pub fn train_with(
         label: label(&exp.agents, agent),
         seed,
     };
-    match job::run_job(spec, &j, opts, sink) {
+    let beat = Arc::new(stall::Beat::default());
+    let ran = stall::guarded(std::slice::from_ref(&beat), opts.stall_limit, || {
+        job::run_job(spec, &j, opts, sink, &beat)
+    });
+    match ran {
         (out, Some(trained)) if out.error.is_none() => Ok((out, trained)),
         (out, _) => Err(RunError(
             out.error

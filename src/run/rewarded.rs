@@ -1,7 +1,10 @@
 //! An env with its compiled rewards: one step of the env scored by the
 //! experiment's reward rules.
 
+use std::sync::Arc;
+
 use super::courier::Courier;
+use super::stall::Beat;
 use crate::build::{self, Worlds};
 use crate::env::{Action, ActionSpace, GoalEnv, Rng, StepOut};
 use crate::learn::learner::{ActionBuf, Learner};
@@ -16,6 +19,8 @@ pub(super) struct RewardedEnv {
     rewards_id: String,
     reach_bit: Option<u32>,
     pub signals: Vec<f64>,
+    /// The job's pulse for the stall guard: every step beats it.
+    beat: Arc<Beat>,
 }
 
 impl RewardedEnv {
@@ -25,6 +30,7 @@ impl RewardedEnv {
         rewards: &spec::Rewards,
         rewards_id: &str,
         worlds: &mut Worlds,
+        beat: Arc<Beat>,
     ) -> Result<RewardedEnv, String> {
         let env = build::env(spec, env_id, worlds).map_err(|e| e.to_string())?;
         let program = RewardProgram::compile(rewards, env.event_names(), env.signal_names())
@@ -42,6 +48,7 @@ impl RewardedEnv {
             rewards_id: rewards_id.to_string(),
             reach_bit,
             signals,
+            beat,
         })
     }
 
@@ -67,6 +74,7 @@ impl RewardedEnv {
             ActionSpace::Continuous(_) => Action::Continuous(&chosen.continuous),
         };
         let out = self.env.step(action, rng);
+        self.beat.tick();
         if let Some(c) = courier {
             c.steer(self.env.as_mut(), learner)?;
         }
@@ -94,12 +102,13 @@ pub(super) struct Envs<'a> {
     rewards: spec::Rewards,
     rewards_id: String,
     worlds: Worlds,
+    pub beat: Arc<Beat>,
 }
 
 impl<'a> Envs<'a> {
     /// The rewards of experiment `exp` (the checker puts `std::rewards::sparse`
     /// there when the script names none).
-    pub fn new(spec: &'a Spec, exp: &spec::Experiment) -> Result<Envs<'a>, String> {
+    pub fn new(spec: &'a Spec, exp: &spec::Experiment, beat: &Arc<Beat>) -> Result<Envs<'a>, String> {
         let rewards_id = exp.rewards.clone();
         let rewards = spec
             .rewards
@@ -111,11 +120,19 @@ impl<'a> Envs<'a> {
             rewards,
             rewards_id,
             worlds: Worlds::default(),
+            beat: beat.clone(),
         })
     }
 
     /// Env `env_id` with the rewards.
     pub fn build(&mut self, env_id: &str) -> Result<RewardedEnv, String> {
-        RewardedEnv::new(self.spec, env_id, &self.rewards, &self.rewards_id, &mut self.worlds)
+        RewardedEnv::new(
+            self.spec,
+            env_id,
+            &self.rewards,
+            &self.rewards_id,
+            &mut self.worlds,
+            self.beat.clone(),
+        )
     }
 }

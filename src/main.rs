@@ -590,6 +590,12 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             p.finish();
         }
         let report = report.map_err(|e| e.context(format_args!("experiment `{id}`")))?;
+        let warnings: Vec<Diagnostic> = report
+            .warnings
+            .iter()
+            .map(|w| w.clone().context(format_args!("experiment `{id}`")))
+            .collect();
+        emit_in(cli, sources, &warnings);
         let faults: Vec<Diagnostic> = report
             .errors
             .iter()
@@ -613,7 +619,11 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             if let Some(last) = j.evals.iter().rev().find(|e| !reach::run::is_graph_metric(&e.metric)) {
                 let size = |m: &str| j.evals.iter().rev().find(|e| e.metric == m).map(|e| e.value);
                 let graph = match (size("nodes"), size("finite_edges")) {
-                    (Some(n), Some(e)) => format!(", graph of {n} nodes and {e} finite edges"),
+                    (Some(n), Some(e)) => format!(
+                        ", graph of {n} node{} and {e} finite edge{}",
+                        if n == 1.0 { "" } else { "s" },
+                        if e == 1.0 { "" } else { "s" }
+                    ),
                     _ => String::new(),
                 };
                 reach::outln!(

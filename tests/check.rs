@@ -339,4 +339,12 @@ fn a_planner_on_a_policy_never_trained_is_a_warning() {
     assert!(warnings(&script("dqn\n  pretrain: 10 episodes in field")).is_empty());
     assert!(warnings(&script("dqn\n  load: \"ckpt/a\"")).is_empty());
     assert!(warnings(&script("random")).is_empty());
+    // a flat agent that freezes a policy it never trains
+    let frozen = script("dqn\n  freeze: true").replace("  planner: rgl\n", "");
+    let w = warnings(&frozen);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert_eq!(w[0].0, "W0505");
+    assert!(w[0].1.contains("freezes a policy that is never trained"), "{}", w[0].1);
+    let trained = script("dqn\n  pretrain: 10 episodes in field\n  freeze: true").replace("  planner: rgl\n", "");
+    assert!(warnings(&trained).is_empty());
 }

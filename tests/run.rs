@@ -536,3 +536,53 @@ experiment s {
     let episodes = std::fs::read_to_string(dir.join("out/episodes.csv")).unwrap();
     assert!(episodes.lines().any(|l| l.starts_with("flat,0,train,")), "{episodes}");
 }
+
+#[test]
+fn a_policy_frozen_untrained_and_a_graph_that_never_grows_are_warned_at_run_time() {
+    let dir = temp_dir("run_warnings");
+    // two pretraining episodes of 10 steps never fill a batch of 100: no update
+    let script = r#"
+use std::mazes::{four_rooms}
+env g = grid_maze(four_rooms) { start: from_map  goals: uniform_free  max_steps: 50 }
+env field = playground(10, 10) { motion: grid  max_steps: 10 }
+agent rgl {
+  policy: dqn(hidden: [16], buffer: 1000, batch: 100)
+  pretrain: 2 episodes in field
+  freeze: true
+  planner: rgl(eta_node: 0.1, eta_edge: 0.2)
+}
+experiment w {
+  env: g
+  agents: [rgl]
+  seeds: [0]
+  budget: 2000 steps
+  every 1000 steps: evaluate accuracy(goals: 2)
+  output: "out"
+}
+"#;
+    let path = write_script(&dir, script);
+    let out = reach()
+        .current_dir(&dir)
+        .arg("run")
+        .arg(&path)
+        .args(["--no-plots", "-q"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "warnings do not fail the run: {stderr}");
+    assert!(
+        stderr.contains("warning[W1004]: experiment `w`: agent `rgl` seed 0: its policy is frozen after pretraining that made no update (20 steps)"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains(
+            "warning[W1005]: experiment `w`: agent `rgl` seed 0: after a quarter of its planning steps (step 5"
+        ),
+        "{stderr}"
+    );
+    assert!(stderr.contains("graph has 1 node and no finite edge"), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{}:5:7", path.display())),
+        "located at the agent: {stderr}"
+    );
+}

@@ -65,6 +65,12 @@ pub const STALLED: &str = "E1009";
 pub const MEMORY_ESTIMATE: &str = "W1002";
 /// Warning: a job's estimated work is very large (hours of compute, a huge evaluation).
 pub const TIME_ESTIMATE: &str = "W1003";
+/// Warning: a job froze its policy (`freeze:`, or for its planner) after
+/// pretraining that made no update: it acts as initialised.
+pub const FROZEN_UNTRAINED: &str = "W1004";
+/// Warning: a planner's graph holds no finite edge after a quarter of its
+/// planning steps: it cannot plan, and the agent acts as its bare policy.
+pub const GRAPH_NOT_GROWING: &str = "W1005";
 
 // ------------------------------------------------ checkpoints (E11xx)
 

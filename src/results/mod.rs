@@ -63,6 +63,8 @@ pub struct Report {
     pub jobs: Vec<JobOutput>,
     /// Faults of failed jobs, in job order, then faults in writing.
     pub errors: Vec<Diagnostic>,
+    /// What jobs that ran noticed about their results, in job order.
+    pub warnings: Vec<Diagnostic>,
 }
 
 /// Run experiment `id` of `spec` and keep its results.
@@ -228,6 +230,7 @@ pub fn run_claimed(
         files,
         jobs: ran.jobs,
         errors: ran.errors,
+        warnings: ran.warnings,
     };
     if let Some(dir) = &output {
         let outs: Vec<&JobOutput> = report.jobs.iter().collect();

@@ -142,6 +142,7 @@ pub(super) fn assemble<'a>(
     let state = JobState {
         learner,
         beat: envs.beat.clone(),
+        growth_checked: false,
         space,
         eval,
         metrics,

@@ -182,6 +182,7 @@ impl JobState<'_> {
             }
         }
         self.end_episode("plan", length, total, reached);
+        self.check_growth();
         Ok(())
     }
 

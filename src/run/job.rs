@@ -32,6 +32,8 @@ pub(super) struct JobState<'a> {
     pub learner: Box<dyn Learner>,
     /// The stall guard's pulse of this job.
     pub beat: Arc<Beat>,
+    /// Whether the graph's growth was checked (after a quarter of the budget).
+    pub growth_checked: bool,
     pub space: ActionSpace,
     /// The env of test episodes (its own, so training episodes survive an evaluation).
     pub eval: super::rewarded::RewardedEnv,
@@ -85,6 +87,52 @@ impl JobState<'_> {
     /// stall guard stopped it.
     pub fn cancelled(&self) -> bool {
         self.opts.cancelled() || self.beat.stalled()
+    }
+
+    /// Keep a warning about the job's results, and tell the sinks now.
+    pub fn warn(&mut self, warning: crate::diag::Diagnostic) {
+        let text = format!("agent `{}` seed {}: {}", self.id.agent, self.id.seed, warning.message);
+        self.sink.event(&self.id, &Event::Note(&text));
+        self.out.warnings.push(warning);
+    }
+
+    /// A planner whose graph has no finite edge after a quarter of its
+    /// planning steps cannot plan: say so, once.
+    pub fn check_growth(&mut self) {
+        let began = self
+            .out
+            .phases
+            .iter()
+            .find(|(p, _)| *p == "plan")
+            .map_or(0, |&(_, s)| s);
+        if self.growth_checked || self.step < began + self.budget.saturating_sub(began) / 4 {
+            return;
+        }
+        self.growth_checked = true;
+        let Some(p) = &self.planner else { return };
+        let g = p.graph();
+        if g.finite_edge_count() > 0 {
+            return;
+        }
+        let (name, nodes) = (p.kind().name(), g.node_count());
+        let hint = if p.grows() {
+            "its policy cannot link the states it explores within `eta_edge`: train it better \
+             (more pretraining, `updates_per_step: 2`), or raise `eta_edge`; graph_size.png shows the graph over time"
+        } else {
+            "its policy links none of the graph's nodes within `eta_edge`: train it better, or raise `eta_edge`"
+        };
+        self.warn(
+            crate::diag::Diagnostic::warning(
+                crate::diag::codes::GRAPH_NOT_GROWING,
+                format!(
+                    "after a quarter of its planning steps (step {}), planner {name}'s graph has {nodes} node{} \
+                     and no finite edge: the agent acts as its bare policy",
+                    self.step,
+                    if nodes == 1 { "" } else { "s" }
+                ),
+            )
+            .help(hint),
+        );
     }
 
     /// The stall guard's fault: where the job was when it stopped.
@@ -210,6 +258,18 @@ fn run_inner(
         // frozen after pretraining, or from the start for a loaded policy;
         // planners use the policy as it is after pretraining
         if agent.freeze || t.planner.is_some() {
+            if agent.pretrain.is_some() && agent.load.is_none() && t.learner.updates() == 0 {
+                t.warn(
+                    crate::diag::Diagnostic::warning(
+                        crate::diag::codes::FROZEN_UNTRAINED,
+                        format!(
+                            "its policy is frozen after pretraining that made no update ({} steps): it acts as initialised",
+                            t.step
+                        ),
+                    )
+                    .help("pretrain for more episodes than it takes to fill one batch, or lower the learner's `batch`"),
+                );
+            }
             t.learner.set_frozen(true);
         }
         if t.planner.is_some() {

@@ -90,6 +90,8 @@ pub struct Report {
     pub jobs: Vec<JobOutput>,
     /// Faults of failed jobs, in job order, and of the results' files.
     pub errors: Vec<Diagnostic>,
+    /// What jobs that ran noticed about their results, in job order.
+    pub warnings: Vec<Diagnostic>,
 }
 
 /// A fault that stops the whole run before or after the jobs.
@@ -274,18 +276,22 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
             report.jobs.push(out);
             continue;
         }
-        if let Some(e) = &out.error {
-            let mut fault = e
+        // a job's faults and warnings point at the agent in the script it
+        // came from (a spec read from RON has no origins)
+        let located = |d: &Diagnostic| {
+            let mut d = d
                 .clone()
                 .context(format_args!("agent `{}` seed {}", out.agent, out.seed));
-            // a job's fault points at the agent in the script it came from
-            // (a spec read from RON has no origins)
             if let Some(span) = jobs.get(k).and_then(|j| spec.origins.0.get(&j.agent)) {
-                if fault.primary_span().is_none() {
-                    fault = fault.at(*span, format!("the job of this agent, seed {}", out.seed));
+                if d.primary_span().is_none() {
+                    d = d.at(*span, format!("the job of this agent, seed {}", out.seed));
                 }
             }
-            report.errors.push(fault);
+            d
+        };
+        report.warnings.extend(out.warnings.iter().map(located));
+        if let Some(e) = &out.error {
+            report.errors.push(located(e));
         } else if out.cancelled {
             report.errors.push(Diagnostic::error(
                 codes::CANCELLED,

@@ -104,6 +104,9 @@ pub struct JobOutput {
     pub error: Option<crate::diag::Diagnostic>,
     /// The job was cancelled ([`super::RunOptions::cancel`]) after `steps` steps.
     pub cancelled: bool,
+    /// What the job noticed that makes its results suspect, though it ran
+    /// (a policy frozen untrained, a graph that does not grow).
+    pub warnings: Vec<crate::diag::Diagnostic>,
 }
 
 /// What a job trained: its learner and, for an agent with a `planner:`,

@@ -147,6 +147,17 @@ impl Checker<'_> {
                 .at(key("planner"), "the planner fixes the policy as it is: untrained")
                 .help("pretrain it (`pretrain: 100 episodes in field`) or `load:` a trained checkpoint"),
             );
+        } else if freeze && pretrain.is_none() && load.is_none() && untrained {
+            self.report(
+                Diagnostic::warning(
+                    "W0505",
+                    format!("agent `{name}` freezes a policy that is never trained"),
+                )
+                .at(key("freeze"), "the policy acts as initialised, and never learns")
+                .help(
+                    "pretrain it (`pretrain: 100 episodes in field`), `load:` a trained checkpoint, or drop `freeze:`",
+                ),
+            );
         }
         ok.then(|| spec::Agent {
             doc,

@@ -212,6 +212,10 @@ fn the_readme_tour_checks() {
     let readme = std::fs::read_to_string("README.md").expect("README.md");
     let mut loader = MemoryLoader::new();
     loader.insert("my_mazes.reach", "maze mine { size: (3, 3) }\n");
+    loader.insert(
+        "lib.reach",
+        "maze zigzag { size: (3, 3) }\nmaze comb { size: (4, 4) }\nmaze unused { size: (2, 2) }\n",
+    );
     let blocks: Vec<&str> = readme
         .split("```reach")
         .skip(1)

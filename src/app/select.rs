@@ -15,8 +15,8 @@ pub enum SelectError {
         name: String,
         known: Vec<String>,
     },
-    /// The file defines no experiment.
-    None { file: PathBuf },
+    /// The file defines no experiment (`imported`: those its imports do).
+    None { file: PathBuf, imported: Vec<String> },
 }
 
 impl std::fmt::Display for SelectError {
@@ -32,7 +32,15 @@ impl std::fmt::Display for SelectError {
                     known.join(", ")
                 }
             ),
-            SelectError::None { file } => write!(f, "`{}` defines no experiment to run", file.display()),
+            SelectError::None { file, imported } if imported.is_empty() => {
+                write!(f, "`{}` defines no experiment to run", file.display())
+            }
+            SelectError::None { file, imported } => write!(
+                f,
+                "`{}` defines no experiment of its own; imported experiments run only when named: {}",
+                file.display(),
+                imported.join(", ")
+            ),
         }
     }
 }
@@ -50,25 +58,36 @@ impl From<SelectError> for Diagnostic {
 }
 
 /// The experiments of `spec` (read from `file`) to run: `only`, or every
-/// experiment of the root script (not those it imports), in id order.
+/// experiment of the root script, in id order. An imported experiment runs
+/// only when named: by its id (`lib.reach::sweep`), or by its own name
+/// when no experiment of the root and no other import has that name.
 pub fn experiments(spec: &Spec, file: &Path, only: Option<&str>) -> Result<Vec<String>, SelectError> {
     let root: Vec<&String> = spec.experiments.keys().filter(|id| !id.contains("::")).collect();
+    let imported: Vec<&String> = spec.experiments.keys().filter(|id| id.contains("::")).collect();
+    let short = |id: &str| id.rsplit("::").next().unwrap_or(id).to_string();
     let chosen: Vec<String> = match only {
-        Some(name) => match root.iter().find(|id| id.as_str() == name) {
-            Some(id) => vec![(*id).clone()],
-            None => {
-                return Err(SelectError::Unknown {
-                    file: file.to_path_buf(),
-                    name: name.to_string(),
-                    known: root.iter().map(|s| s.to_string()).collect(),
-                })
+        Some(name) => {
+            let by_short: Vec<&&String> = imported.iter().filter(|id| short(id) == name).collect();
+            match root.iter().chain(&imported).find(|id| id.as_str() == name) {
+                Some(id) => vec![(*id).clone()],
+                None if by_short.len() == 1 => vec![(*by_short[0]).clone()],
+                None => {
+                    // the root's own, then the imported ones by id
+                    let known = root.iter().chain(&imported).map(|s| s.to_string()).collect();
+                    return Err(SelectError::Unknown {
+                        file: file.to_path_buf(),
+                        name: name.to_string(),
+                        known,
+                    });
+                }
             }
-        },
+        }
         None => root.iter().map(|s| s.to_string()).collect(),
     };
     if chosen.is_empty() {
         return Err(SelectError::None {
             file: file.to_path_buf(),
+            imported: imported.iter().map(|s| s.to_string()).collect(),
         });
     }
     Ok(chosen)
@@ -122,6 +141,44 @@ mod tests {
             experiments(&s, f, Some("a")).unwrap_err().to_string(),
             "`x.reach` has no experiment `a`; it has: none"
         );
+    }
+
+    #[test]
+    fn imported_experiments_run_only_when_named() {
+        let mut files = MemoryLoader::new();
+        files.insert("lib.reach", TWO.replace("experiment two", "experiment three"));
+        files.insert(
+            "other.reach",
+            "use \"./lib.reach\"::{e, a}\nexperiment three {\n  env: e\n  agents: [a]\n  budget: 10 steps\n}\n",
+        );
+        let root = "use \"./lib.reach\"\nexperiment mine {\n  env: e\n  agents: [a]\n  budget: 10 steps\n}\n";
+        let s = check_source("a.reach", root, &files).spec.expect("checks");
+        let f = Path::new("a.reach");
+        assert_eq!(experiments(&s, f, None).unwrap(), ["mine"], "the import's are not run");
+        assert_eq!(
+            experiments(&s, f, Some("one")).unwrap(),
+            ["lib.reach::one"],
+            "by its own name"
+        );
+        assert_eq!(
+            experiments(&s, f, Some("lib.reach::three")).unwrap(),
+            ["lib.reach::three"]
+        );
+        // only the imports have experiments: say how to run one
+        let s = check_source("a.reach", "use \"./lib.reach\"\n", &files)
+            .spec
+            .expect("checks");
+        assert_eq!(
+            experiments(&s, f, None).unwrap_err().to_string(),
+            "`a.reach` defines no experiment of its own; imported experiments run only when named: \
+             lib.reach::one, lib.reach::three"
+        );
+        // a selective import brings the experiments it names, and no others
+        let c = check_source("a.reach", "use \"./other.reach\"::{three}\n", &files);
+        let s = c.spec.unwrap_or_else(|| panic!("{:?}", c.diagnostics));
+        assert_eq!(experiments(&s, f, Some("three")).unwrap(), ["other.reach::three"]);
+        let e = experiments(&s, f, Some("one")).unwrap_err().to_string();
+        assert_eq!(e, "`a.reach` has no experiment `one`; it has: other.reach::three");
     }
 
     #[test]

@@ -162,7 +162,11 @@ impl Checker<'_> {
     fn resolve_use(&mut self, state: &mut LoadState, from: usize, u: &ast::Use, span: Span) -> Option<Import> {
         let root_dir = state.root_dir.clone();
         match u {
-            ast::Use::File { path, span: path_span } => {
+            ast::Use::File {
+                path,
+                span: path_span,
+                group,
+            } => {
                 let Some(dir) = self.modules[from].dir.clone() else {
                     self.report(Diagnostic::error("E0106", "the stdlib cannot import files").at(*path_span, "here"));
                     return None;
@@ -180,7 +184,7 @@ impl Checker<'_> {
                 })?;
                 Some(Import {
                     module,
-                    names: None,
+                    names: group.clone(),
                     span,
                 })
             }
@@ -352,10 +356,15 @@ impl Checker<'_> {
                         if let Some(other) = other {
                             d = d.also(other, "the other definition");
                         }
-                        let help = if target.dir.is_some() {
-                            "rename one of the two items; a file import brings in every item of the file"
-                        } else {
-                            "rename your item, or import only the names you need: `use std::mazes::{a, b}`"
+                        let help = match (&import.names, target.dir.is_some()) {
+                            (None, true) => {
+                                "rename one of the two items, or import only the names you need: \
+                                 `use \"./file.reach\"::{a, b}`"
+                            }
+                            (Some(_), true) => "rename one of the two items, or leave this name out of the import",
+                            (_, false) => {
+                                "rename your item, or import only the names you need: `use std::mazes::{a, b}`"
+                            }
                         };
                         diags.push(d.help(help));
                     }

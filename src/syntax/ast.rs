@@ -44,8 +44,13 @@ impl Item {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Use {
-    /// `use "./file.reach"`: every item of that file.
-    File { path: String, span: Span },
+    /// `use "./file.reach"`: every item of that file;
+    /// `use "./file.reach"::{a, b}`: those items alone.
+    File {
+        path: String,
+        span: Span,
+        group: Option<Vec<Ident>>,
+    },
     /// `use std::mazes::{a, b}`, `use std::agents::dqn_her`, `use std::mazes`.
     Path {
         segments: Vec<Ident>,

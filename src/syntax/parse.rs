@@ -231,9 +231,13 @@ impl Builder {
                 let mut c = self.cursor(target);
                 let string = c.next(self, Rule::string)?;
                 let span = self.span(&string);
+                let group = c
+                    .opt(Rule::use_group)
+                    .map(|g| meaningful(g).map(|p| self.ident(p)).collect());
                 Ok(Use::File {
                     path: self.string(string)?,
                     span,
+                    group,
                 })
             }
             Rule::use_path => {

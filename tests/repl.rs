@@ -531,7 +531,15 @@ fn the_real_binary_in_tmux_edits_completes_renders_cancels_and_quits() {
     for line in TINY.lines() {
         tmux.type_line(line);
     }
-    tmux.wait_for("maze `tiny`: 6 x 5 tiles", 1);
+    let screen = tmux.wait_for("maze `tiny`: 6 x 5 tiles", 1);
+    // every continued line has the continuation prompt, as docs/repl.md shows
+    let typed: Vec<&str> = TINY.lines().collect();
+    let mut shown = vec![format!("reach> {}", typed[0])];
+    shown.extend(typed[1..].iter().map(|l| format!("  ...> {l}")));
+    assert!(
+        screen.contains(&format!("{}\nmaze `tiny`", shown.join("\n"))),
+        "continued lines without `  ...> `:\n{screen}"
+    );
     // Tab completes the command and the name
     tmux.send(&["-l", ":ren"]);
     tmux.send(&["Tab"]);
@@ -548,6 +556,12 @@ fn the_real_binary_in_tmux_edits_completes_renders_cancels_and_quits() {
     tmux.type_line(":type tiny");
     let screen = tmux.wait_for("tiny : maze (6 x 5 tiles)", 1);
     assert!(!screen.contains("maze `half`") && !screen.contains("error"), "{screen}");
+    // Ctrl-D inside an input evaluates it as it stands, and the session goes on
+    tmux.type_line("let k = (1,");
+    // (the prompt of the line Ctrl-C dropped stays on the screen too)
+    tmux.wait_for("  ...>", typed.len() + 1);
+    tmux.send(&["C-d"]);
+    tmux.wait_for("unclosed `(`", 1);
     // a long training, cancelled with Ctrl-C
     tmux.type_line(ENV);
     tmux.type_line(FLAT);
@@ -557,6 +571,19 @@ fn the_real_binary_in_tmux_edits_completes_renders_cancels_and_quits() {
     tmux.send(&["C-c"]);
     let screen = tmux.wait_for("cancelled after ", 1);
     assert!(screen.contains("`flat` keeps what it learnt so far"), "{screen}");
+    // the progress bar stops where the job stopped, and says so
+    let bar = screen
+        .lines()
+        .rev()
+        .find(|l| l.contains("flat seed 0") && l.contains("/1000000000"))
+        .unwrap_or_else(|| panic!("no progress bar:\n{screen}"));
+    // (a bar as wide as the pane wraps, and `-J` joins the next line to it)
+    let bar = bar.split("cancelled after").next().unwrap_or(bar);
+    assert!(bar.trim_end().ends_with("cancelled"), "{bar}");
+    assert!(
+        !bar.contains("1000000000/1000000000"),
+        "the bar jumped to its end: {bar}"
+    );
     // the session goes on, then quits
     tmux.type_line(":save flat flat.ckpt");
     tmux.wait_for("saved `flat`", 1);

@@ -545,7 +545,7 @@ impl Sink for Publisher {
                     self.send(self.key(job, "metrics"), payload, true);
                 }
             }
-            Event::End { steps, error } => {
+            Event::End { steps, error, .. } => {
                 self.job_event(
                     job,
                     "job_end",

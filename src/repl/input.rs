@@ -207,28 +207,77 @@ pub fn complete(line: &str, pos: usize, names: &[String]) -> (usize, Vec<String>
     (start, out)
 }
 
+/// The prompt of a new input.
+pub const PROMPT: &str = "reach> ";
+/// The prompt of each further line of an input while a bracket or a text
+/// block is open.
+pub const CONTINUED: &str = "  ...> ";
+
+/// The lines of one input, gathered until it is complete ([`needs_more`]):
+/// what both the terminal and transcripts read lines into, so they prompt
+/// alike.
+#[derive(Clone, Debug, Default)]
+pub struct Pending {
+    lines: Vec<String>,
+}
+
+impl Pending {
+    /// The prompt for the next line: [`PROMPT`] for a new input,
+    /// [`CONTINUED`] inside one.
+    pub fn prompt(&self) -> &'static str {
+        if self.lines.is_empty() {
+            PROMPT
+        } else {
+            CONTINUED
+        }
+    }
+
+    /// Whether no line of an input is waiting.
+    pub fn is_empty(&self) -> bool {
+        self.lines.is_empty()
+    }
+
+    /// Add a line; the whole input once it is complete (the lines joined
+    /// by newlines), `None` while it goes on.
+    pub fn push(&mut self, line: &str) -> Option<String> {
+        self.lines.push(line.to_string());
+        let input = self.lines.join("\n");
+        if needs_more(&input) {
+            return None;
+        }
+        self.lines.clear();
+        Some(input)
+    }
+
+    /// The unfinished input, taken (at the end of the input, where it is
+    /// evaluated as it stands and reports what is still open).
+    pub fn take(&mut self) -> Option<String> {
+        (!self.lines.is_empty()).then(|| std::mem::take(&mut self.lines).join("\n"))
+    }
+
+    /// Drop the lines gathered so far (Ctrl-C).
+    pub fn clear(&mut self) {
+        self.lines.clear();
+    }
+}
+
 /// Run a transcript: each complete input is shown after a prompt
-/// (`reach> `, then `  ...> ` for continued lines) followed by its reply.
+/// ([`PROMPT`], then [`CONTINUED`] for continued lines) followed by its reply.
 /// Returns the transcript and whether every input succeeded. Stops at `:quit`.
 pub fn transcript(session: &mut Session, script: &str) -> (String, bool) {
     let mut out = String::new();
     let mut all_ok = true;
-    let mut pending: Vec<&str> = Vec::new();
+    let mut pending = Pending::default();
     for line in script.lines() {
         if pending.is_empty() && line.trim().is_empty() {
             continue;
         }
-        pending.push(line);
-        let input = pending.join("\n");
-        if needs_more(&input) {
+        out.push_str(pending.prompt());
+        out.push_str(line);
+        out.push('\n');
+        let Some(input) = pending.push(line) else {
             continue;
-        }
-        for (k, l) in pending.iter().enumerate() {
-            out.push_str(if k == 0 { "reach> " } else { "  ...> " });
-            out.push_str(l);
-            out.push('\n');
-        }
-        pending.clear();
+        };
         let reply = session.eval(&input);
         out.push_str(&reply.text);
         all_ok &= !reply.failed;
@@ -236,13 +285,8 @@ pub fn transcript(session: &mut Session, script: &str) -> (String, bool) {
             return (out, all_ok);
         }
     }
-    if !pending.is_empty() {
-        for (k, l) in pending.iter().enumerate() {
-            out.push_str(if k == 0 { "reach> " } else { "  ...> " });
-            out.push_str(l);
-            out.push('\n');
-        }
-        let reply = session.eval(&pending.join("\n"));
+    if let Some(input) = pending.take() {
+        let reply = session.eval(&input);
         out.push_str(&reply.text);
         all_ok &= !reply.failed;
     }
@@ -262,6 +306,32 @@ mod tests {
         assert!(needs_more("agent a { /* } */"));
         assert!(!needs_more(":render {"));
         assert!(!needs_more("let x = (1, 2)"));
+    }
+
+    #[test]
+    fn continued_lines_get_the_continuation_prompt_until_the_input_is_complete() {
+        let mut p = Pending::default();
+        assert_eq!(p.prompt(), "reach> ");
+        assert_eq!(p.push("maze m {"), None);
+        assert_eq!(p.prompt(), "  ...> ");
+        assert_eq!(p.push("  map: \"\"\""), None);
+        assert_eq!(p.push("  S.G"), None);
+        assert_eq!(p.prompt(), "  ...> ", "inside the text block");
+        assert_eq!(p.push("  \"\"\""), None);
+        assert_eq!(
+            p.push("}").as_deref(),
+            Some("maze m {\n  map: \"\"\"\n  S.G\n  \"\"\"\n}")
+        );
+        assert_eq!(p.prompt(), "reach> ", "a new input");
+        // one complete line is an input at once
+        assert_eq!(p.push(":state").as_deref(), Some(":state"));
+        // Ctrl-C drops what was gathered; the end of input takes it as it is
+        assert_eq!(p.push("agent a {"), None);
+        p.clear();
+        assert!(p.is_empty() && p.prompt() == "reach> " && p.take().is_none());
+        assert_eq!(p.push("agent a {"), None);
+        assert_eq!(p.take().as_deref(), Some("agent a {"));
+        assert_eq!(p.prompt(), "reach> ");
     }
 
     #[test]

@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-pub use input::{complete, needs_more, transcript, COMMANDS};
+pub use input::{complete, needs_more, transcript, Pending, COMMANDS, CONTINUED, PROMPT};
 
 use crate::check::{self, Checked, DiskLoader, Shown};
 use crate::diag::{codes, render, render_human, render_json, ColorMode, Diagnostic, Format};

@@ -12,14 +12,14 @@ use rustyline::error::ReadlineError;
 use rustyline::highlight::Highlighter;
 use rustyline::hint::Hinter;
 use rustyline::history::DefaultHistory;
-use rustyline::validate::{ValidationContext, ValidationResult, Validator};
+use rustyline::validate::Validator;
 use rustyline::{Context, Editor, Helper};
 
-use super::{complete, needs_more, transcript, Config, Session};
+use super::{complete, transcript, Config, Pending, Session};
 use crate::diag::{codes, render, ColorMode, Diagnostic, Format};
 use crate::span::SourceMap;
 
-/// Completion from the session's names, continuation while input is open.
+/// Completion from the session's names.
 struct ReplHelper {
     names: Vec<String>,
 }
@@ -38,15 +38,13 @@ impl Hinter for ReplHelper {
 
 impl Highlighter for ReplHelper {}
 
-impl Validator for ReplHelper {
-    fn validate(&self, ctx: &mut ValidationContext<'_>) -> rustyline::Result<ValidationResult> {
-        Ok(if needs_more(ctx.input()) {
-            ValidationResult::Incomplete
-        } else {
-            ValidationResult::Valid(None)
-        })
-    }
-}
+/// Every line is accepted as typed: an open input continues through
+/// [`Pending`], one `readline` per line, so each continued line gets the
+/// `  ...> ` prompt. (rustyline's `ValidationResult::Incomplete` would go on
+/// in the same buffer with no prompt at all, and a highlighter that drew one
+/// would put the cursor where rustyline's layout, computed from the plain
+/// text, does not expect it.)
+impl Validator for ReplHelper {}
 
 impl Helper for ReplHelper {}
 
@@ -131,32 +129,44 @@ pub fn interactive(file: Option<&Path>, style: Style) -> i32 {
     if let Some(file) = file {
         crate::out!("{}", session.load(file).text);
     }
+    let mut pending = Pending::default();
     loop {
         if let Some(h) = editor.helper_mut() {
             h.names = session.names();
         }
-        match editor.readline("reach> ") {
+        let input = match editor.readline(pending.prompt()) {
             Ok(line) => {
-                if line.trim().is_empty() {
+                if pending.is_empty() && line.trim().is_empty() {
                     continue;
                 }
-                let _ = editor.add_history_entry(line.as_str());
-                let reply = session.eval(&line);
-                crate::out!("{}", reply.text);
-                let _ = std::io::stdout().flush();
-                if reply.quit {
-                    break;
+                match pending.push(&line) {
+                    Some(input) => input,
+                    None => continue,
                 }
             }
             Err(ReadlineError::Interrupted) => {
-                // Ctrl-C at the prompt: drop the input
+                // Ctrl-C at a prompt: drop the input, continued lines and all
+                pending.clear();
                 continue;
             }
-            Err(ReadlineError::Eof) => break,
+            Err(ReadlineError::Eof) => match pending.take() {
+                // Ctrl-D inside an input: evaluate it as it stands (it says
+                // what is still open), then a new prompt
+                Some(input) => input,
+                None => break,
+            },
             Err(e) => {
                 style.fail(Diagnostic::error(codes::TERMINAL, format!("cannot read the line: {e}")));
                 break;
             }
+        };
+        // the whole input is one history entry
+        let _ = editor.add_history_entry(input.as_str());
+        let reply = session.eval(&input);
+        crate::out!("{}", reply.text);
+        let _ = std::io::stdout().flush();
+        if reply.quit {
+            break;
         }
     }
     if let Some(path) = &history {

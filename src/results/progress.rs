@@ -103,8 +103,13 @@ impl Sink for Lines {
                 crate::errln!("{who} step {step:>8}: {metric} {value:.3}");
             }
             Event::Phase { phase, step } => crate::errln!("{who} step {step:>8}: {phase} begins"),
-            Event::End { steps, error: None } => crate::errln!("{who}: done after {steps} steps"),
-            Event::End { steps, error: Some(e) } => crate::errln!("{who}: failed after {steps} steps: {e}"),
+            Event::End {
+                steps, error: Some(e), ..
+            } => crate::errln!("{who}: failed after {steps} steps: {e}"),
+            Event::End {
+                steps, cancelled: true, ..
+            } => crate::errln!("{who}: cancelled after {steps} steps"),
+            Event::End { steps, .. } => crate::errln!("{who}: done after {steps} steps"),
             _ => {}
         }
     }
@@ -175,12 +180,19 @@ impl Sink for Progress {
                     bar.set_message(format!("{metric} {value:.2}"));
                 }
             }
-            Event::End { steps, error } => {
+            Event::End {
+                steps,
+                error,
+                cancelled,
+            } => {
                 if let Some(bar) = self.bar(job) {
                     bar.set_position(*steps);
-                    match error {
-                        None => bar.finish(),
-                        Some(e) => bar.abandon_with_message(format!("failed: {e}")),
+                    // `finish` would fill the bar to its length: only a
+                    // job that ran its budget ends full
+                    match (error, cancelled) {
+                        (Some(e), _) => bar.abandon_with_message(format!("failed: {e}")),
+                        (None, true) => bar.abandon_with_message("cancelled"),
+                        (None, false) => bar.finish(),
                     }
                 }
             }

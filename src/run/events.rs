@@ -61,10 +61,12 @@ pub enum Event<'a> {
     /// Something the person running the job may want to know (for
     /// example a checkpoint saved from another configuration).
     Note(&'a str),
-    /// The job is over, with its fault if it failed.
+    /// The job is over, with its fault if it failed; `cancelled`: it was
+    /// stopped ([`super::RunOptions::cancel`]) before its budget.
     End {
         steps: u64,
         error: Option<&'a str>,
+        cancelled: bool,
     },
     /// After a job of a run ended (its [`Event::End`] told): every finished
     /// job's output so far, in job order. The runner sends these one at a

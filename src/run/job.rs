@@ -112,6 +112,7 @@ pub(crate) fn run_job(spec: &Spec, job: &Job, opts: &RunOptions, sink: &dyn Sink
         &Event::End {
             steps: out.steps,
             error: out.error.as_ref().map(|e| e.message.as_str()),
+            cancelled: out.cancelled,
         },
     );
     (out, learner)

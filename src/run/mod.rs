@@ -224,6 +224,7 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
                                 &Event::End {
                                     steps: 0,
                                     error: Some(&error),
+                                    cancelled: false,
                                 },
                             );
                             JobOutput {

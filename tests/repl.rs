@@ -251,6 +251,42 @@ agent rgl {
         .and_then(|n| n.parse().ok())
         .expect("a node count");
     assert!(nodes > 10, "{graph}");
+    // the next tile is within reach: no waypoint is needed, and the reply says that is why
+    let next = ok(&mut s, ":plan rgl from (2, 2) to (3, 2)");
+    assert!(
+        next.contains(": 0 waypoints\n  no waypoints: the goal is within reach of the start (distance "),
+        "{next}"
+    );
+    assert!(
+        next.contains("at most eta_edge = 0.2); the policy goes straight for it"),
+        "{next}"
+    );
+}
+
+#[test]
+fn a_plan_without_waypoints_says_whether_the_goal_is_near_or_the_graph_has_nothing() {
+    let dir = scratch("plan_direct");
+    let mut s = session(&dir);
+    ok(&mut s, TINY);
+    ok(&mut s, ENV);
+    // SoRB's nodes come from pretraining: with none its graph stays empty
+    ok(
+        &mut s,
+        "agent sorb { policy: dqn(hidden: [8])  planner: sorb(nodes: 4, max_edge: 0.01) }",
+    );
+    ok(&mut s, ":train sorb in e for 40 steps");
+    let far = ok(&mut s, ":plan sorb from (1, 1) to (4, 3)");
+    assert!(
+        far.contains(": 0 waypoints\n  no waypoints: the graph has no nodes"),
+        "{far}"
+    );
+    assert!(!far.contains("within reach"), "{far}");
+    let here = ok(&mut s, ":plan sorb from (1, 1) to (1, 1)");
+    assert!(
+        here.contains("no waypoints: the goal is within reach of the start (distance 0.000, at most max_edge = 0.01)"),
+        "{here}"
+    );
+    assert!(!here.contains("no nodes") && !here.contains("no route"), "{here}");
 }
 
 #[test]

@@ -19,6 +19,6 @@ pub mod sorb;
 pub mod tc_rgl;
 mod variant;
 
-pub use planner::{Change, Outcome, Planner, PlannerKind, Settings, Target, Task};
+pub use planner::{Change, Direct, Outcome, Planner, PlannerKind, Settings, Target, Task};
 pub use sgm::two_way_consistent;
 pub use tc_rgl::TcSettings;

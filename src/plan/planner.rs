@@ -123,11 +123,35 @@ pub enum Outcome {
     Explored,
 }
 
+/// Why a task with a goal was planned without waypoints: the policy goes
+/// straight for the goal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Direct {
+    /// The goal is within reach of the start: its distance is at most the
+    /// planner's direct limit (`param`, `eta_edge` or `max_edge`, of value
+    /// `limit`), so no waypoint is needed.
+    Near {
+        distance: f32,
+        param: &'static str,
+        limit: f32,
+    },
+    /// The graph has no node to plan through.
+    EmptyGraph,
+    /// No path of finite edges leads from the node nearest the start
+    /// (`from`) to the node nearest the goal (`to`).
+    NoRoute { from: NodeIndex, to: NodeIndex },
+    /// A test task that replanned: every node near the start or the goal
+    /// already failed in it.
+    Exhausted,
+}
+
 /// One episode's plan and progress.
 #[derive(Clone, Debug)]
 pub struct Task {
     training: bool,
     path: Vec<NodeIndex>,
+    /// Why `path` is empty, for a task with a goal.
+    direct: Option<Direct>,
     /// Index in `path` of the current subgoal; `path.len()` means the final goal.
     at: usize,
     steps: u32,
@@ -149,6 +173,12 @@ impl Task {
     /// The planned waypoints.
     pub fn path(&self) -> &[NodeIndex] {
         &self.path
+    }
+
+    /// Why the plan (to a goal) has no waypoints; `None` when it has some,
+    /// or for a task without a goal.
+    pub fn direct(&self) -> Option<Direct> {
+        self.direct
     }
 
     pub fn outcome(&self) -> Outcome {
@@ -280,6 +310,7 @@ impl Planner {
         let mut task = Task {
             training,
             path: Vec::new(),
+            direct: None,
             at: 0,
             steps: 0,
             goal: goal.map(<[f32]>::to_vec),
@@ -311,22 +342,37 @@ impl Planner {
                     g.shortest_path(v0, target).map(|(_, p)| p).unwrap_or_else(|| vec![v0])
                 });
             }
-            Some(goal) => task.path = self.route(start, goal, &task, learner),
+            Some(goal) => (task.path, task.direct) = self.route(start, goal, &task, learner),
         }
         task
     }
 
     /// A path from the node nearest `start` to the node nearest `goal`,
     /// avoiding what failed earlier in `task`; empty to go straight for the
-    /// goal (it is near, or there is no path).
-    fn route(&mut self, start: &[f32], goal: &[f32], task: &Task, learner: &mut dyn Learner) -> Vec<NodeIndex> {
-        let limit = self.variant.direct_limit(&self.shared.s);
+    /// goal, with the reason (it is near, the graph is empty, or there is no
+    /// path).
+    fn route(
+        &mut self,
+        start: &[f32],
+        goal: &[f32],
+        task: &Task,
+        learner: &mut dyn Learner,
+    ) -> (Vec<NodeIndex>, Option<Direct>) {
+        let (param, limit) = self.variant.direct_limit(&self.shared.s);
         let first_try = task.replans == 0;
         self.with_distance(learner, |g, d, s| {
             let mut direct = [0f32];
             d.distances(start, goal, 1, &mut direct);
-            if (first_try && direct[0] <= limit) || g.node_count() == 0 {
-                return Vec::new();
+            if first_try && direct[0] <= limit {
+                let near = Direct::Near {
+                    distance: direct[0],
+                    param,
+                    limit,
+                };
+                return (Vec::new(), Some(near));
+            }
+            if g.node_count() == 0 {
+                return (Vec::new(), Some(Direct::EmptyGraph));
             }
             // nodes within reach of the start or the goal win over the value's nearest
             let v0 = g
@@ -336,13 +382,14 @@ impl Planner {
                 .within(goal, s.eta_reach, &task.failed_last)
                 .or_else(|| g.nearest_except(goal, true, d, &task.failed_last).map(|(v, _)| v));
             let (Some(v0), Some(vg)) = (v0, vg) else {
-                return Vec::new();
+                return (Vec::new(), Some(Direct::Exhausted));
             };
             // d^π saturates with distance, so sums of hops cannot be
             // compared with one long hop: plan to the node nearest the goal
-            g.shortest_path_avoiding(v0, vg, &task.failed_edges)
-                .map(|(_, p)| p)
-                .unwrap_or_default()
+            match g.shortest_path_avoiding(v0, vg, &task.failed_edges) {
+                Some((_, path)) => (path, None),
+                None => (Vec::new(), Some(Direct::NoRoute { from: v0, to: vg })),
+            }
         })
     }
 
@@ -367,7 +414,7 @@ impl Planner {
             task.failed_first.push(task.path[0]);
         }
         task.replans += 1;
-        task.path = self.route(achieved, &goal, task, learner);
+        (task.path, task.direct) = self.route(achieved, &goal, task, learner);
         task.at = 0;
         task.steps = 0;
         true
@@ -580,6 +627,40 @@ mod tests {
         // with the edge pruned, the plan no longer uses it
         let again = p.begin(&[0.0, 0.0], Some(&[10.0, 0.0]), false, &mut l);
         assert!(again.path().is_empty(), "no finite path: straight for the goal");
+        assert_eq!(again.direct(), Some(Direct::NoRoute { from: a, to: b }));
+    }
+
+    #[test]
+    fn a_plan_without_waypoints_says_why() {
+        let mut l = straight();
+        // no node at all: nothing to plan through
+        let mut empty = planner(PlannerKind::PoRgl, &mut l, &[]);
+        assert_eq!(empty.graph().node_count(), 0);
+        let task = empty.begin(&[0.0, 0.0], Some(&[10.0, 0.0]), false, &mut l);
+        assert!(task.path().is_empty());
+        assert_eq!(task.direct(), Some(Direct::EmptyGraph));
+        // a goal within eta_edge (6) of the start needs no waypoint, graph or not
+        let mut p = planner(PlannerKind::PoRgl, &mut l, &[0.0, 0.0, 5.0, 0.0]);
+        let near = p.begin(&[0.0, 0.0], Some(&[3.0, 0.0]), false, &mut l);
+        assert!(near.path().is_empty());
+        assert_eq!(
+            near.direct(),
+            Some(Direct::Near {
+                distance: 3.0,
+                param: "eta_edge",
+                limit: 6.0
+            })
+        );
+        let task = empty.begin(&[0.0, 0.0], Some(&[3.0, 0.0]), false, &mut l);
+        assert!(matches!(task.direct(), Some(Direct::Near { .. })));
+        // a goal beyond it goes through the graph, and says nothing
+        let far = p.begin(&[0.0, 0.0], Some(&[10.0, 0.0]), false, &mut l);
+        assert_eq!(far.path(), &[NodeIndex::new(0), NodeIndex::new(1)]);
+        assert_eq!(far.direct(), None);
+        // SoRB's limit is max_edge
+        let mut sorb = planner(PlannerKind::Sorb, &mut l, &[]);
+        let task = sorb.begin(&[0.0, 0.0], Some(&[0.0, 0.0]), false, &mut l);
+        assert!(matches!(task.direct(), Some(Direct::Near { param: "max_edge", .. })));
     }
 
     #[test]

@@ -26,8 +26,8 @@ impl Variant for Sgm {
         steps(s)
     }
 
-    fn direct_limit(&self, s: &Settings) -> f32 {
-        s.max_edge
+    fn direct_limit(&self, s: &Settings) -> (&'static str, f32) {
+        ("max_edge", s.max_edge)
     }
 
     fn record(&mut self, shared: &mut Shared, achieved: &[f32], _first: bool) {

@@ -45,9 +45,10 @@ pub(crate) trait Variant: Send {
         }
     }
 
-    /// The distance below which a goal is pursued directly.
-    fn direct_limit(&self, s: &Settings) -> f32 {
-        s.eta_edge
+    /// The distance below which a goal is pursued directly, and the
+    /// parameter that sets it.
+    fn direct_limit(&self, s: &Settings) -> (&'static str, f32) {
+        ("eta_edge", s.eta_edge)
     }
 
     /// How many goals drawn uniformly over free space `prepare` wants.

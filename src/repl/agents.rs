@@ -14,6 +14,7 @@ use super::{counted, Reply, Session};
 use crate::build::{self, Worlds};
 use crate::diag::{codes, Diagnostic};
 use crate::learn::checkpoint;
+use crate::plan::Direct;
 use crate::run::{self, Event, JobId, RunOptions, Sink, Trained};
 use crate::spec::{self, Spec};
 
@@ -379,10 +380,33 @@ impl Session {
             points.len(),
             super::plural(points.len())
         );
-        if points.is_empty() {
-            text.push_str(
-                "  no waypoints: the policy goes straight for the goal (it is within reach, or the graph has no route)\n",
-            );
+        let node_at = |v: petgraph::graph::NodeIndex| {
+            let g: Vec<f64> = graph.node(v).goal.iter().map(|&x| f64::from(x)).collect();
+            draw::position_text(&maze, draw::to_map(frame, &maze, &g))
+        };
+        match task.direct() {
+            Some(Direct::Near { distance, param, limit }) => text.push_str(&format!(
+                "  no waypoints: the goal is within reach of the start (distance {:.3}, \
+                 at most {param} = {limit}); the policy goes straight for it\n",
+                // (+ 0.0: no `-0.000`)
+                distance.max(0.0) + 0.0
+            )),
+            Some(Direct::EmptyGraph) => text.push_str(
+                "  no waypoints: the graph has no nodes (train longer, or check the planner's parameters); \
+                 the policy goes straight for the goal\n",
+            ),
+            Some(Direct::NoRoute { from, to }) => text.push_str(&format!(
+                "  no waypoints: the graph has no route from node {} at {} (nearest the start) to node {} at {} \
+                 (nearest the goal), only pruned edges or none; the policy goes straight for the goal\n",
+                from.index(),
+                node_at(from),
+                to.index(),
+                node_at(to)
+            )),
+            Some(Direct::Exhausted) => text.push_str(
+                "  no waypoints: every node near the start or the goal failed; the policy goes straight for the goal\n",
+            ),
+            None => {}
         }
         let mut marks = vec![
             Mark {

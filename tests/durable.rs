@@ -113,7 +113,7 @@ fn parse_csv(path: &Path, header: &str, agent: usize) -> Rows {
 }
 
 const METRICS: &str = "experiment,env,agent,seed,step,metric,value";
-const EPISODES: &str = "agent,seed,phase,episode,step,length,reward,reached";
+const EPISODES: &str = "agent,seed,phase,episode,step,length,reward,reached,end";
 
 /// The name a temporary file stands for: `.metrics.csv.12-3.reach-tmp` → `metrics.csv`.
 fn real_name(name: &str) -> &str {
@@ -303,6 +303,11 @@ fn kills_at_random_moments_leave_complete_agreeing_files() {
                             "{what}: the cut episode ends where the job stopped"
                         );
                         assert!(f[5].parse::<u64>().unwrap() <= r[5].parse::<u64>().unwrap(), "{what}");
+                        // its end says so, unless it ended by itself at that very step
+                        assert!(
+                            f[8] == "cancelled" || cut == &ref_eps[whole.len()],
+                            "{what}: the cut episode's end: {cut}"
+                        );
                     }
                 }
             }

@@ -765,3 +765,26 @@ fn a_shortened_run_leaves_the_full_runs_results_alone() {
         "the full run's results changed"
     );
 }
+
+#[test]
+fn run_writes_a_loaded_experiments_output_next_to_its_file() {
+    let dir = scratch("run_relative");
+    std::fs::create_dir_all(dir.join("sub")).expect("sub");
+    let script = format!(
+        "{TINY}\n{ENV}\nagent coin {{ policy: random }}\n\
+         experiment walk {{\n  env: e\n  agents: [coin]\n  budget: 50 steps\n  output: \"out\"\n}}\n"
+    );
+    std::fs::write(dir.join("sub/walk.reach"), script).expect("write");
+    let mut s = session(&dir);
+    ok(&mut s, ":load sub/walk.reach");
+    let text = ok(&mut s, ":run walk");
+    assert!(dir.join("sub/out/metrics.csv").is_file(), "{text}");
+    assert!(!dir.join("out").exists(), "written relative to the session:\n{text}");
+    // one typed at the prompt writes relative to the session's directory
+    ok(
+        &mut s,
+        "experiment typed {\n  env: e\n  agents: [coin]\n  budget: 50 steps\n  output: \"typed\"\n}",
+    );
+    ok(&mut s, ":run typed");
+    assert!(dir.join("typed/metrics.csv").is_file());
+}

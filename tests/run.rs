@@ -79,7 +79,7 @@ fn run_trains_every_agent_and_seed_and_writes_tidy_csv() {
     assert!(lines.contains(&"small,field,coin,0,0,phase_train,0"), "{csv}");
     assert!(dir.join("out/spec.ron").exists() && dir.join("out/accuracy.png").exists());
     let episodes = std::fs::read_to_string(dir.join("out/episodes.csv")).unwrap();
-    assert!(episodes.starts_with("agent,seed,phase,episode,step,length,reward,reached\n"));
+    assert!(episodes.starts_with("agent,seed,phase,episode,step,length,reward,reached,end\n"));
     assert_eq!(
         episodes.lines().filter(|l| l.starts_with("quick,0,pretrain,")).count(),
         5
@@ -142,7 +142,7 @@ maze rooms {
 env maze = grid_maze(rooms) {
   start: from_map
   goals: uniform_free
-  max_steps: 40
+  max_steps: 30
 }
 env field = playground(12, 12) {
   motion: grid
@@ -201,10 +201,64 @@ fn a_planner_runs_end_to_end_and_its_spec_ron_reproduces_the_metrics_byte_for_by
     ] {
         assert!(dir.join("out").join(f).exists(), "{f} missing");
     }
+    // episodes.csv says why each episode ended. Pretraining episodes end at
+    // the goal or at the field's max_steps (30); the planner's tasks end when
+    // the planner ends them (reach_steps per subgoal, explore_steps), not at
+    // the maze's max_steps (30), as in the RGL paper's protocol
+    let episodes = std::fs::read_to_string(dir.join("out/episodes.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = episodes.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert!(episodes.starts_with("agent,seed,phase,episode,step,length,reward,reached,end\n"));
+    for r in &rows {
+        let (phase, length, reached, end) = (r[2], r[5].parse::<u32>().unwrap(), r[7], r[8]);
+        match phase {
+            "pretrain" => assert!(
+                (end == "goal" && reached == "true") || (end == "timeout" && length == 30),
+                "{r:?}"
+            ),
+            "plan" => assert!(end == "planner" || end == "budget", "{r:?}"),
+            _ => panic!("a phase of its own: {r:?}"),
+        }
+    }
+    assert!(rows.iter().any(|r| r[8] == "goal") && rows.iter().any(|r| r[8] == "timeout"));
+    let planned: Vec<&Vec<&str>> = rows.iter().filter(|r| r[2] == "plan").collect();
+    assert!(planned.len() > 10, "{episodes}");
+    assert_eq!(planned.last().unwrap()[8], "budget", "the budget ends the last task");
+    assert!(
+        planned
+            .iter()
+            .any(|r| r[8] == "planner" && r[5].parse::<u32>().unwrap() > 30),
+        "a task outlasts the env's max_steps:\n{episodes}"
+    );
+    // so the maze's max_steps changes nothing for this planner agent (its
+    // test episodes, too, end when the planner gives up)
+    let longer = dir.join("longer");
+    std::fs::create_dir_all(&longer).unwrap();
+    write_script(
+        &longer,
+        &PLANNING.replace("max_steps: 30\n}\nenv field", "max_steps: 300\n}\nenv field"),
+    );
+    let out = reach()
+        .current_dir(&longer)
+        .args(["run", "small.reach", "-q", "--no-plots"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let spec = std::fs::read_to_string(longer.join("out/spec.ron")).unwrap();
+    assert!(spec.contains("\"max_steps\": Int(300)"), "{spec}");
+    assert_eq!(
+        std::fs::read_to_string(longer.join("out/metrics.csv")).unwrap(),
+        metrics
+    );
+    assert_eq!(
+        std::fs::read_to_string(longer.join("out/episodes.csv")).unwrap(),
+        episodes
+    );
     // the same spec and seed again, from the run's own spec.ron: the same bytes
     run(&["run", "out/spec.ron", "--out", "again", "-q", "--no-plots"]);
     let again = std::fs::read_to_string(dir.join("again/metrics.csv")).unwrap();
     assert_eq!(metrics, again, "same spec, same seed, same metrics.csv");
+    let again = std::fs::read_to_string(dir.join("again/episodes.csv")).unwrap();
+    assert_eq!(episodes, again, "same spec, same seed, same episodes.csv");
     // --seeds picks other seeds
     run(&[
         "run",
@@ -270,7 +324,7 @@ fn a_goal_curriculum_starts_pretraining_on_near_goals() {
         assert_eq!(lengths.len(), 60, "30 pretraining episodes per seed");
         let reached = csv
             .lines()
-            .filter(|l| l.contains(",pretrain,") && l.ends_with(",true"))
+            .filter(|l| l.contains(",pretrain,") && l.split(',').nth(7) == Some("true"))
             .count();
         (
             lengths.iter().sum::<f64>() / lengths.len() as f64,
@@ -482,4 +536,150 @@ experiment comb_run {
     assert_eq!(sizes.len(), 21, "a graph size at every evaluation: {metrics}");
     assert!(sizes.iter().all(|&n| n <= 40), "a node per cell at most: {sizes:?}");
     assert!(sizes.last().is_some_and(|&n| n >= 2), "the graph grew: {sizes:?}");
+}
+
+/// Random walks in a field whose border ends the episode.
+const BUMPY: &str = r#"
+rewards bumpy {
+  each step: -1
+  on reach goal: 0, end
+  on hit wall: -1, end
+}
+env field = playground(6, 6) {
+  motion: grid
+  max_steps: 8
+}
+agent coin {
+  policy: random
+}
+experiment walk {
+  env: field
+  rewards: bumpy
+  agents: [coin]
+  seeds: [0, 1]
+  budget: 2_000 steps
+}
+"#;
+
+/// Cancels the run (its flag) at step `at` of the first job.
+struct CancelAt {
+    flag: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    at: u64,
+}
+
+impl reach::run::Sink for CancelAt {
+    fn event(&self, _: &reach::run::JobId<'_>, event: &reach::run::Event<'_>) {
+        if matches!(event, reach::run::Event::Step { step } if *step == self.at) {
+            self.flag.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
+    }
+}
+
+#[test]
+fn episodes_csv_says_why_each_episode_ended() {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+    let checked = reach::check::check_source("walk.reach", BUMPY, &reach::check::MemoryLoader::new());
+    let spec = checked.spec.expect("the script checks");
+    let ends = |dir: &Path, cancel_at: Option<u64>| -> Vec<Vec<String>> {
+        let flag = Arc::new(AtomicBool::new(false));
+        let opts = reach::results::Options {
+            run: reach::run::RunOptions {
+                jobs: 1,
+                cancel: Some(flag.clone()),
+                ..reach::run::RunOptions::new(".")
+            },
+            output: Some(dir.to_path_buf()),
+            plots: false,
+            progress: false,
+            ..reach::results::Options::new(".")
+        };
+        let sink = CancelAt {
+            flag,
+            at: cancel_at.unwrap_or(u64::MAX),
+        };
+        reach::results::run_with(&spec, "walk", &opts, &sink).expect("the run");
+        let csv = std::fs::read_to_string(dir.join("episodes.csv")).expect("episodes.csv");
+        assert!(csv.starts_with("agent,seed,phase,episode,step,length,reward,reached,end\n"));
+        csv.lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    };
+    let rows = ends(&temp_dir("ends"), None);
+    for r in &rows {
+        let (length, reached, end) = (r[5].parse::<u32>().unwrap(), r[7].as_str(), r[8].as_str());
+        match end {
+            "goal" => assert_eq!(reached, "true", "{r:?}"),
+            // the border ends an episode by a rule: an event, not the goal
+            "event" => assert_eq!(reached, "false", "{r:?}"),
+            "timeout" => assert_eq!(length, 8, "{r:?}"),
+            "budget" => assert_eq!(r[4], "2000", "{r:?}"),
+            _ => panic!("{r:?}"),
+        }
+    }
+    for end in ["goal", "event", "timeout"] {
+        assert!(rows.iter().any(|r| r[8] == end), "no `{end}` row: {rows:?}");
+    }
+    // the last episode of each seed is cut by the budget, unless it ended by itself there
+    for seed in ["0", "1"] {
+        let last = rows.iter().rev().find(|r| r[1] == seed).unwrap();
+        assert!(last[4] == "2000" && ["budget", "goal", "event", "timeout"].contains(&last[8].as_str()));
+    }
+    // cancelled inside an episode of the first seed (one step before a long
+    // one ends): that episode says so, and the second seed, never begun, is
+    // left out
+    let inside = rows
+        .iter()
+        .find(|r| r[1] == "0" && r[5].parse::<u32>().unwrap() >= 3 && r[4].parse::<u64>().unwrap() > 500)
+        .map(|r| r[4].parse::<u64>().unwrap() - 1)
+        .expect("a long episode");
+    let cut = ends(&temp_dir("ends-cancelled"), Some(inside));
+    let last = cut.last().unwrap();
+    assert!(cut.iter().all(|r| r[1] == "0"), "{cut:?}");
+    assert_eq!(
+        (last[4].as_str(), last[8].as_str()),
+        (inside.to_string().as_str(), "cancelled"),
+        "{last:?}"
+    );
+    assert_eq!(
+        cut[..cut.len() - 1],
+        rows[..cut.len() - 1],
+        "the rows before are the whole run's"
+    );
+}
+
+#[test]
+fn output_is_relative_to_the_script_and_a_spec_ron_repeats_its_run_in_place() {
+    let dir = temp_dir("relative");
+    let sub = dir.join("sub");
+    std::fs::create_dir_all(&sub).unwrap();
+    write_script(&sub, SCRIPT);
+    let run = |cwd: &Path, args: &[&str]| {
+        let out = reach().current_dir(cwd).args(args).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    // `output: "out"` is next to the script, wherever reach runs from
+    let said = run(&dir, &["run", "sub/small.reach", "--no-plots"]);
+    assert!(said.contains("wrote sub/out/metrics.csv"), "{said}");
+    assert!(sub.join("out/metrics.csv").is_file());
+    assert!(!dir.join("out").exists(), "written relative to the working directory");
+    // --out is a path of the command line: relative to the working directory
+    run(&dir, &["run", "sub/small.reach", "--out", "here", "-q", "--no-plots"]);
+    assert!(dir.join("here/metrics.csv").is_file() && !sub.join("here").exists());
+    // the spec.ron of a run names its own directory as the output, so running
+    // it repeats the run in place: the same bytes, nothing nested
+    let results = sub.join("out");
+    let spec = std::fs::read_to_string(results.join("spec.ron")).unwrap();
+    assert!(spec.contains("output: Some(\".\")"), "{spec}");
+    let tables = || ["metrics.csv", "episodes.csv", "spec.ron"].map(|f| std::fs::read(results.join(f)).unwrap());
+    let before = tables();
+    run(&dir, &["run", "sub/out/spec.ron", "-q", "--no-plots"]);
+    assert_eq!(tables(), before, "the repeat wrote other bytes");
+    run(&results, &["run", "spec.ron", "-q", "--no-plots"]);
+    assert_eq!(tables(), before, "the repeat from its own directory wrote other bytes");
+    for nested in ["out", "sub", "here"] {
+        assert!(!results.join(nested).exists(), "{nested} nested in the results");
+    }
 }

@@ -11,7 +11,8 @@ pub fn max_steps(default: i64) -> Param {
         "max_steps",
         positive_int(),
         D::Int(default),
-        "episode length; the episode is truncated after this many steps",
+        "episode length: an episode is truncated (`timeout`) after this many steps; a planner agent's \
+         tasks and test episodes are not, its planner ends them (`reach_steps` per subgoal)",
     )
 }
 

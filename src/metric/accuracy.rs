@@ -12,7 +12,7 @@ pub static ACCURACY: MetricDescriptor = MetricDescriptor {
         component(
             "accuracy",
             Family::Metric,
-            "fraction of uniformly drawn goals the agent reaches within its step limit",
+            "fraction of uniformly drawn goals the agent reaches within its step limit (the env's `max_steps`; a planner agent's: until its planner gives up)",
             vec![p("goals", positive_int(), D::Int(30), "goals per evaluation (RGL: 30)")],
         )
     },

@@ -50,7 +50,7 @@ pub(super) fn rgl_params() -> Vec<Param> {
         p("eta_node", unit_interval(), D::Float(0.5), "normalised distance beyond which an explored state becomes a node (code default 0.5; paper table 6 grid: 0.1)"),
         p("eta_edge", unit_interval(), D::Float(0.7), "normalised distance below which two nodes are linked (code default 0.7; table 6 grid: 0.2)"),
         p("eta_reach", positive(), D::Float(0.8), "distance at which a subgoal counts as reached (code tolerance_radius 0.8; table 6 grid: 1)"),
-        p("reach_steps", positive_int(), D::Int(50), "steps allowed per subgoal before the edge fails"),
+        p("reach_steps", positive_int(), D::Int(50), "steps allowed per subgoal (and for the final goal) before the edge fails; the planner's tasks end by these, not by the env's `max_steps`"),
         replans(),
         p("explore_steps", positive_int(), D::Int(90), "exploration steps from the selected node"),
         p("explore_range", positive(), D::Float(2.0), "radius of exploration goals around the node (code and table 6 grid: 2; the authors' grid runner: 5)"),

@@ -89,7 +89,7 @@ pub static SORB: PlannerDescriptor = PlannerDescriptor {
                     D::Float(5.0),
                     "longest edge, in predicted steps",
                 ),
-                p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
+                p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal (and for the final goal); the planner's tasks end by these, not by the env's `max_steps`"),
                 replans(),
             ],
         )

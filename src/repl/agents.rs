@@ -530,13 +530,13 @@ impl Session {
             return self.unknown("experiment", name, &self.names_in(&self.spec.experiments));
         };
         let mut spec = self.spec.clone();
-        let base = self.config.base_dir.clone();
-        if let Some(exp) = spec.experiments.get_mut(&id) {
-            // relative paths resolve against the session's directory, as `:load` does
-            if base != Path::new(".") {
-                exp.output = exp.output.take().map(|dir| base.join(dir).display().to_string());
-            }
-        }
+        // `output:` (and `load:`) are relative to the file the experiment is
+        // written in, as for `reach run FILE`; typed at the prompt, to the
+        // session's directory
+        let base = self.file_of(&id).map_or_else(
+            || self.config.base_dir.clone(),
+            |file| file.parent().map(Path::to_path_buf).unwrap_or_default(),
+        );
         if let (Some(n), Some(exp)) = (budget, spec.experiments.get_mut(&id)) {
             if n > exp.budget_steps {
                 return Reply::fault(Diagnostic::error(
@@ -556,10 +556,10 @@ impl Session {
         let opts = crate::results::Options {
             run: RunOptions {
                 cancel: Some(self.interrupt.clone()),
-                ..RunOptions::new(self.config.base_dir.clone())
+                ..RunOptions::new(base.clone())
             },
             progress: self.config.progress,
-            ..crate::results::Options::new(self.config.base_dir.clone())
+            ..crate::results::Options::new(base)
         };
         let result = crate::results::run(&spec, &id, &opts);
         self.interrupt.store(false, Ordering::Relaxed);

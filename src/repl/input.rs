@@ -73,7 +73,8 @@ pub const COMMANDS: &[CommandDoc] = &[
     CommandDoc {
         name: ":plan",
         syntax: ":plan AGENT from (X, Y) to (X, Y) [-o FILE.png]",
-        doc: "a trained planner agent's waypoints between two tiles (map coordinates: column, row), drawn on the map",
+        doc: "a trained planner agent's waypoints between two tiles (map coordinates: column, row), drawn on the map; \
+              without waypoints, why (the goal is within reach, the graph is empty, or it has no route)",
     },
     CommandDoc {
         name: ":graph",
@@ -83,7 +84,7 @@ pub const COMMANDS: &[CommandDoc] = &[
     CommandDoc {
         name: ":run",
         syntax: ":run EXPERIMENT [for N steps]",
-        doc: "run an experiment as `reach run` does (its `output:` is written), optionally with a smaller budget \
+        doc: "run an experiment as `reach run` does (its `output:` is written, relative to its file), optionally with a smaller budget \
               (whose results go to `OUTPUT/for-N-steps/`, leaving the full run's alone)",
     },
     CommandDoc {

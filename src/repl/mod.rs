@@ -287,6 +287,13 @@ impl Session {
         reply
     }
 
+    /// The file the item `name` of the session was read from (`None` when
+    /// it was typed at the prompt).
+    fn file_of(&self, name: &str) -> Option<&Path> {
+        let chunk = self.chunks.iter().find(|c| c.name.as_deref() == Some(name))?;
+        self.origins[chunk.origin].path.as_deref()
+    }
+
     fn resolve(&self, path: &Path) -> PathBuf {
         if path.is_absolute() {
             path.to_path_buf()

@@ -35,17 +35,18 @@ pub fn kept(job: &JobOutput) -> bool {
 
 /// `metrics.csv` (experiment, env, agent, seed, step, metric, value) and
 /// `episodes.csv` (agent, seed, phase, episode, step, length, reward,
-/// reached). Metrics are the scheduled evaluations, a planner's graph
+/// reached, end: why the episode ended, [`crate::run::EpisodeEnd::name`]). Metrics are the scheduled evaluations, a planner's graph
 /// statistics (`nodes`, `edges`, `finite_edges`) at each evaluation, and
 /// the step each phase began (`phase_pretrain`, `phase_train`,
 /// `phase_plan`, value = that step). A job cancelled part-way (Ctrl-C,
 /// SIGTERM) ends with a `cancelled` row at the step it stopped (value = that
-/// step); its last episode row is the episode it was in, cut short there.
+/// step); its last episode row is the episode it was in, cut short there
+/// (end `cancelled`).
 /// Both files are staged before either replaces its old version, so they
 /// always hold the same jobs.
 pub fn write_all(dir: &Path, jobs: &[&JobOutput]) -> Result<Vec<PathBuf>, RunError> {
     let mut metrics = String::from("experiment,env,agent,seed,step,metric,value\n");
-    let mut episodes = String::from("agent,seed,phase,episode,step,length,reward,reached\n");
+    let mut episodes = String::from("agent,seed,phase,episode,step,length,reward,reached,end\n");
     for j in jobs.iter().filter(|j| kept(j)) {
         let agent = field(&j.agent);
         let head = format!("{},{},{agent},{}", field(&j.experiment), field(&j.env), j.seed);
@@ -61,8 +62,15 @@ pub fn write_all(dir: &Path, jobs: &[&JobOutput]) -> Result<Vec<PathBuf>, RunErr
         for e in &j.episodes {
             let _ = writeln!(
                 episodes,
-                "{agent},{},{},{},{},{},{},{}",
-                j.seed, e.phase, e.episode, e.step, e.length, e.reward, e.reached
+                "{agent},{},{},{},{},{},{},{},{}",
+                j.seed,
+                e.phase,
+                e.episode,
+                e.step,
+                e.length,
+                e.reward,
+                e.reached,
+                e.end.name()
             );
         }
     }

@@ -70,10 +70,26 @@ pub fn run(spec: &Spec, id: &str, opts: &Options) -> Result<Report, Diagnostic> 
     run_with(spec, id, opts, &run::Quiet)
 }
 
-/// Where experiment `id`'s results go: `opts.output`, else its `output:`.
+/// Where experiment `id`'s results go: `opts.output` (`--out`, a path of
+/// the command line, as given), else its `output:`, which is relative to
+/// the file it is written in (as `use` paths are): resolved against
+/// `opts.run.base_dir`, the directory of the script or `spec.ron`.
 pub fn output_dir(spec: &Spec, id: &str, opts: &Options) -> Option<PathBuf> {
     let exp = spec.experiments.get(id)?;
-    opts.output.clone().or_else(|| exp.output.as_ref().map(PathBuf::from))
+    opts.output
+        .clone()
+        .or_else(|| exp.output.as_deref().map(|o| run::resolve(&opts.run.base_dir, o)))
+}
+
+/// The `spec.ron` written into a run's results directory `dir`: the spec of
+/// the run, its `output:` that directory itself (`"."`, relative to the
+/// `spec.ron`), so that `reach run DIR/spec.ron` repeats the run in place.
+pub fn spec_in_results(spec: &Spec, id: &str, seeds: Option<&[u64]>) -> Spec {
+    let mut ran = run::spec_of_run(spec, id, seeds);
+    if let Some(exp) = ran.experiments.get_mut(id) {
+        exp.output = Some(".".to_string());
+    }
+    ran
 }
 
 /// Why a directory cannot take a run's files.
@@ -205,7 +221,7 @@ pub fn run_claimed(
     let mut files = Vec::new();
     if let Some(dir) = &output {
         // the exact spec run, so that `reach run DIR/spec.ron` repeats it
-        let ran = run::spec_of_run(spec, id, opts.run.seeds.as_deref());
+        let ran = spec_in_results(spec, id, opts.run.seeds.as_deref());
         files.push(csv::write_spec(dir, &ran)?);
     }
     let display = progress::Show::new(opts.progress);

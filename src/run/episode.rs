@@ -5,7 +5,7 @@
 use super::assemble::{stream, Curriculum};
 use super::events::{Event, State};
 use super::job::{to_f32, JobState};
-use super::output::{EpisodeRow, GraphSnapshot};
+use super::output::{EpisodeEnd, EpisodeRow, GraphSnapshot};
 use super::rewarded::RewardedEnv;
 use crate::learn::learner::Experience;
 use crate::plan::Target;
@@ -40,7 +40,7 @@ impl JobState<'_> {
             p.record(&self.achieved32, true);
         }
         let (mut length, mut total, mut reached) = (0u32, 0.0, false);
-        loop {
+        let end = loop {
             self.learner
                 .act(&self.obs32, &self.goal32, true, &mut self.rng_learn, &mut self.action);
             let (out, o) = stage.act(
@@ -80,17 +80,31 @@ impl JobState<'_> {
             to_f32(&self.goal, &mut self.goal32);
             length += 1;
             total += o.reward;
-            reached |= stage.reached(&out);
+            let hit = stage.reached(&out);
+            reached |= hit;
             self.step += 1;
             self.sink.event(&self.id, &Event::Step { step: self.step });
             if self.step % self.state_every == 0 {
                 self.live(&stage.env_id, phase, length, o.reward, total, None);
             }
             self.evaluate_due()?;
-            if o.end || out.truncated || self.step >= self.budget || self.cancelled() {
-                break;
+            let end = if o.end && (hit || out.done) {
+                Some(EpisodeEnd::Goal)
+            } else if out.truncated {
+                Some(EpisodeEnd::Timeout)
+            } else if o.end {
+                Some(EpisodeEnd::Event)
+            } else if self.step >= self.budget {
+                Some(EpisodeEnd::Budget)
+            } else if self.cancelled() {
+                Some(EpisodeEnd::Cancelled)
+            } else {
+                None
+            };
+            if let Some(end) = end {
+                break end;
             }
-        }
+        };
         self.learner.end_episode();
         if let (Some(p), Some(start), true) = (&mut self.planner, start, reached) {
             p.record_success(&start, &self.goal32);
@@ -99,11 +113,11 @@ impl JobState<'_> {
             let delta = if reached { c.step } else { -c.step };
             c.radius = (c.radius + delta).clamp(0.0, c.max);
         }
-        self.end_episode(phase, length, total, reached);
+        self.end_episode(phase, length, total, reached, end);
         Ok(())
     }
 
-    fn end_episode(&mut self, phase: &'static str, length: u32, reward: f64, reached: bool) {
+    fn end_episode(&mut self, phase: &'static str, length: u32, reward: f64, reached: bool, end: EpisodeEnd) {
         self.episode += 1;
         let row = EpisodeRow {
             phase,
@@ -112,6 +126,7 @@ impl JobState<'_> {
             length,
             reward,
             reached,
+            end,
         };
         self.sink.event(&self.id, &Event::Episode(&row));
         self.out.episodes.push(row);
@@ -119,9 +134,12 @@ impl JobState<'_> {
 
     /// One training task of the planner in `stage`: RGL explores from a
     /// node and grows its graph, the others try to reach the env's goal
-    /// through the graph. The planner ends the task; the env's time limit
-    /// and end rules do not (they are about the env's goal, which RGL's
-    /// tasks do not pursue). The policy is fixed in this phase.
+    /// through the graph. The planner ends the task (`end` = `planner`), or
+    /// reaching the env's goal does for the planners that pursue it; the
+    /// env's `max_steps` and end rules do not (they are about the env's
+    /// goal, which RGL's tasks do not pursue, and the RGL paper's protocol
+    /// gives a planner `reach_steps` per subgoal until it gives up), so a
+    /// task may run longer than `max_steps`. The policy is fixed in this phase.
     pub(super) fn plan_episode(&mut self, stage: &mut RewardedEnv) -> Result<(), String> {
         let Some(planner) = self.planner.as_mut() else {
             return Ok(());
@@ -142,6 +160,7 @@ impl JobState<'_> {
         self.graph_state(false);
         let mut target = vec![0f32; self.goal32.len()];
         let (mut length, mut total, mut reached) = (0u32, 0.0, false);
+        let mut end = EpisodeEnd::Planner;
         while let Some(mode) = self
             .planner
             .as_mut()
@@ -170,7 +189,17 @@ impl JobState<'_> {
                 self.live(&stage.env_id, "plan", length, o.reward, total, Some(&target));
             }
             self.evaluate_due()?;
-            if self.step >= self.budget || (hit && !grows) || self.cancelled() {
+            let cut = if hit && !grows {
+                Some(EpisodeEnd::Goal)
+            } else if self.step >= self.budget {
+                Some(EpisodeEnd::Budget)
+            } else if self.cancelled() {
+                Some(EpisodeEnd::Cancelled)
+            } else {
+                None
+            };
+            if let Some(cut) = cut {
+                end = cut;
                 break;
             }
         }
@@ -181,7 +210,7 @@ impl JobState<'_> {
                 self.graph_state(false);
             }
         }
-        self.end_episode("plan", length, total, reached);
+        self.end_episode("plan", length, total, reached, end);
         Ok(())
     }
 

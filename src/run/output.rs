@@ -16,6 +16,50 @@ pub struct EvalRow {
     pub value: f64,
 }
 
+/// Why an episode ended: the `end` column of `episodes.csv`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EpisodeEnd {
+    /// It ended on a step that reached the env's goal (a `reach` event
+    /// with an `end` rule, or the env's own end: a road's last target).
+    Goal,
+    /// The env's `max_steps` truncated it (whatever rule fired on `timeout`).
+    Timeout,
+    /// An `end` rule on another event (a collision, a red light, a
+    /// probabilistic end).
+    Event,
+    /// A planner task that the planner ended: RGL's exploration done, or a
+    /// subgoal (or the goal) not reached in `reach_steps`, no replan left.
+    Planner,
+    /// The experiment's step budget ran out inside it.
+    Budget,
+    /// The run was cancelled inside it (Ctrl-C, SIGTERM).
+    Cancelled,
+}
+
+impl EpisodeEnd {
+    /// How `episodes.csv` writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            EpisodeEnd::Goal => "goal",
+            EpisodeEnd::Timeout => "timeout",
+            EpisodeEnd::Event => "event",
+            EpisodeEnd::Planner => "planner",
+            EpisodeEnd::Budget => "budget",
+            EpisodeEnd::Cancelled => "cancelled",
+        }
+    }
+
+    /// Every cause, in the order of [`EpisodeEnd::name`]'s table.
+    pub const ALL: [EpisodeEnd; 6] = [
+        EpisodeEnd::Goal,
+        EpisodeEnd::Timeout,
+        EpisodeEnd::Event,
+        EpisodeEnd::Planner,
+        EpisodeEnd::Budget,
+        EpisodeEnd::Cancelled,
+    ];
+}
+
 /// One training episode.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EpisodeRow {
@@ -26,6 +70,7 @@ pub struct EpisodeRow {
     pub length: u32,
     pub reward: f64,
     pub reached: bool,
+    pub end: EpisodeEnd,
 }
 
 /// A planner's graph at one step, in the env's goal coordinates.

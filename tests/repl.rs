@@ -251,6 +251,42 @@ agent rgl {
         .and_then(|n| n.parse().ok())
         .expect("a node count");
     assert!(nodes > 10, "{graph}");
+    // the next tile is within reach: no waypoint is needed, and the reply says that is why
+    let next = ok(&mut s, ":plan rgl from (2, 2) to (3, 2)");
+    assert!(
+        next.contains(": 0 waypoints\n  no waypoints: the goal is within reach of the start (distance "),
+        "{next}"
+    );
+    assert!(
+        next.contains("at most eta_edge = 0.2); the policy goes straight for it"),
+        "{next}"
+    );
+}
+
+#[test]
+fn a_plan_without_waypoints_says_whether_the_goal_is_near_or_the_graph_has_nothing() {
+    let dir = scratch("plan_direct");
+    let mut s = session(&dir);
+    ok(&mut s, TINY);
+    ok(&mut s, ENV);
+    // SoRB's nodes come from pretraining: with none its graph stays empty
+    ok(
+        &mut s,
+        "agent sorb { policy: dqn(hidden: [8])  planner: sorb(nodes: 4, max_edge: 0.01) }",
+    );
+    ok(&mut s, ":train sorb in e for 40 steps");
+    let far = ok(&mut s, ":plan sorb from (1, 1) to (4, 3)");
+    assert!(
+        far.contains(": 0 waypoints\n  no waypoints: the graph has no nodes"),
+        "{far}"
+    );
+    assert!(!far.contains("within reach"), "{far}");
+    let here = ok(&mut s, ":plan sorb from (1, 1) to (1, 1)");
+    assert!(
+        here.contains("no waypoints: the goal is within reach of the start (distance 0.000, at most max_edge = 0.01)"),
+        "{here}"
+    );
+    assert!(!here.contains("no nodes") && !here.contains("no route"), "{here}");
 }
 
 #[test]
@@ -531,7 +567,15 @@ fn the_real_binary_in_tmux_edits_completes_renders_cancels_and_quits() {
     for line in TINY.lines() {
         tmux.type_line(line);
     }
-    tmux.wait_for("maze `tiny`: 6 x 5 tiles", 1);
+    let screen = tmux.wait_for("maze `tiny`: 6 x 5 tiles", 1);
+    // every continued line has the continuation prompt, as docs/repl.md shows
+    let typed: Vec<&str> = TINY.lines().collect();
+    let mut shown = vec![format!("reach> {}", typed[0])];
+    shown.extend(typed[1..].iter().map(|l| format!("  ...> {l}")));
+    assert!(
+        screen.contains(&format!("{}\nmaze `tiny`", shown.join("\n"))),
+        "continued lines without `  ...> `:\n{screen}"
+    );
     // Tab completes the command and the name
     tmux.send(&["-l", ":ren"]);
     tmux.send(&["Tab"]);
@@ -548,6 +592,12 @@ fn the_real_binary_in_tmux_edits_completes_renders_cancels_and_quits() {
     tmux.type_line(":type tiny");
     let screen = tmux.wait_for("tiny : maze (6 x 5 tiles)", 1);
     assert!(!screen.contains("maze `half`") && !screen.contains("error"), "{screen}");
+    // Ctrl-D inside an input evaluates it as it stands, and the session goes on
+    tmux.type_line("let k = (1,");
+    // (the prompt of the line Ctrl-C dropped stays on the screen too)
+    tmux.wait_for("  ...>", typed.len() + 1);
+    tmux.send(&["C-d"]);
+    tmux.wait_for("unclosed `(`", 1);
     // a long training, cancelled with Ctrl-C
     tmux.type_line(ENV);
     tmux.type_line(FLAT);
@@ -557,6 +607,19 @@ fn the_real_binary_in_tmux_edits_completes_renders_cancels_and_quits() {
     tmux.send(&["C-c"]);
     let screen = tmux.wait_for("cancelled after ", 1);
     assert!(screen.contains("`flat` keeps what it learnt so far"), "{screen}");
+    // the progress bar stops where the job stopped, and says so
+    let bar = screen
+        .lines()
+        .rev()
+        .find(|l| l.contains("flat seed 0") && l.contains("/1000000000"))
+        .unwrap_or_else(|| panic!("no progress bar:\n{screen}"));
+    // (a bar as wide as the pane wraps, and `-J` joins the next line to it)
+    let bar = bar.split("cancelled after").next().unwrap_or(bar);
+    assert!(bar.trim_end().ends_with("cancelled"), "{bar}");
+    assert!(
+        !bar.contains("1000000000/1000000000"),
+        "the bar jumped to its end: {bar}"
+    );
     // the session goes on, then quits
     tmux.type_line(":save flat flat.ckpt");
     tmux.wait_for("saved `flat`", 1);
@@ -701,4 +764,27 @@ fn a_shortened_run_leaves_the_full_runs_results_alone() {
         full,
         "the full run's results changed"
     );
+}
+
+#[test]
+fn run_writes_a_loaded_experiments_output_next_to_its_file() {
+    let dir = scratch("run_relative");
+    std::fs::create_dir_all(dir.join("sub")).expect("sub");
+    let script = format!(
+        "{TINY}\n{ENV}\nagent coin {{ policy: random }}\n\
+         experiment walk {{\n  env: e\n  agents: [coin]\n  budget: 50 steps\n  output: \"out\"\n}}\n"
+    );
+    std::fs::write(dir.join("sub/walk.reach"), script).expect("write");
+    let mut s = session(&dir);
+    ok(&mut s, ":load sub/walk.reach");
+    let text = ok(&mut s, ":run walk");
+    assert!(dir.join("sub/out/metrics.csv").is_file(), "{text}");
+    assert!(!dir.join("out").exists(), "written relative to the session:\n{text}");
+    // one typed at the prompt writes relative to the session's directory
+    ok(
+        &mut s,
+        "experiment typed {\n  env: e\n  agents: [coin]\n  budget: 50 steps\n  output: \"typed\"\n}",
+    );
+    ok(&mut s, ":run typed");
+    assert!(dir.join("typed/metrics.csv").is_file());
 }

@@ -59,8 +59,8 @@ impl Variant for Sorb {
         steps(s)
     }
 
-    fn direct_limit(&self, s: &Settings) -> f32 {
-        s.max_edge
+    fn direct_limit(&self, s: &Settings) -> (&'static str, f32) {
+        ("max_edge", s.max_edge)
     }
 
     fn record(&mut self, shared: &mut Shared, achieved: &[f32], _first: bool) {
@@ -89,7 +89,7 @@ pub static SORB: PlannerDescriptor = PlannerDescriptor {
                     D::Float(5.0),
                     "longest edge, in predicted steps",
                 ),
-                p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal"),
+                p("reach_steps", positive_int(), D::Int(20), "steps allowed per subgoal (and for the final goal); the planner's tasks end by these, not by the env's `max_steps`"),
                 replans(),
             ],
         )

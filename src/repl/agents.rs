@@ -14,6 +14,7 @@ use super::{counted, Reply, Session};
 use crate::build::{self, Worlds};
 use crate::diag::{codes, Diagnostic};
 use crate::learn::checkpoint;
+use crate::plan::Direct;
 use crate::run::{self, Event, JobId, RunOptions, Sink, Trained};
 use crate::spec::{self, Spec};
 
@@ -379,10 +380,33 @@ impl Session {
             points.len(),
             super::plural(points.len())
         );
-        if points.is_empty() {
-            text.push_str(
-                "  no waypoints: the policy goes straight for the goal (it is within reach, or the graph has no route)\n",
-            );
+        let node_at = |v: petgraph::graph::NodeIndex| {
+            let g: Vec<f64> = graph.node(v).goal.iter().map(|&x| f64::from(x)).collect();
+            draw::position_text(&maze, draw::to_map(frame, &maze, &g))
+        };
+        match task.direct() {
+            Some(Direct::Near { distance, param, limit }) => text.push_str(&format!(
+                "  no waypoints: the goal is within reach of the start (distance {:.3}, \
+                 at most {param} = {limit}); the policy goes straight for it\n",
+                // (+ 0.0: no `-0.000`)
+                distance.max(0.0) + 0.0
+            )),
+            Some(Direct::EmptyGraph) => text.push_str(
+                "  no waypoints: the graph has no nodes (train longer, or check the planner's parameters); \
+                 the policy goes straight for the goal\n",
+            ),
+            Some(Direct::NoRoute { from, to }) => text.push_str(&format!(
+                "  no waypoints: the graph has no route from node {} at {} (nearest the start) to node {} at {} \
+                 (nearest the goal), only pruned edges or none; the policy goes straight for the goal\n",
+                from.index(),
+                node_at(from),
+                to.index(),
+                node_at(to)
+            )),
+            Some(Direct::Exhausted) => text.push_str(
+                "  no waypoints: every node near the start or the goal failed; the policy goes straight for the goal\n",
+            ),
+            None => {}
         }
         let mut marks = vec![
             Mark {
@@ -506,13 +530,13 @@ impl Session {
             return self.unknown("experiment", name, &self.names_in(&self.spec.experiments));
         };
         let mut spec = self.spec.clone();
-        let base = self.config.base_dir.clone();
-        if let Some(exp) = spec.experiments.get_mut(&id) {
-            // relative paths resolve against the session's directory, as `:load` does
-            if base != Path::new(".") {
-                exp.output = exp.output.take().map(|dir| base.join(dir).display().to_string());
-            }
-        }
+        // `output:` (and `load:`) are relative to the file the experiment is
+        // written in, as for `reach run FILE`; typed at the prompt, to the
+        // session's directory
+        let base = self.file_of(&id).map_or_else(
+            || self.config.base_dir.clone(),
+            |file| file.parent().map(Path::to_path_buf).unwrap_or_default(),
+        );
         if let (Some(n), Some(exp)) = (budget, spec.experiments.get_mut(&id)) {
             if n > exp.budget_steps {
                 return Reply::fault(Diagnostic::error(
@@ -532,10 +556,10 @@ impl Session {
         let opts = crate::results::Options {
             run: RunOptions {
                 cancel: Some(self.interrupt.clone()),
-                ..RunOptions::new(self.config.base_dir.clone())
+                ..RunOptions::new(base.clone())
             },
             progress: self.config.progress,
-            ..crate::results::Options::new(self.config.base_dir.clone())
+            ..crate::results::Options::new(base)
         };
         let result = crate::results::run(&spec, &id, &opts);
         self.interrupt.store(false, Ordering::Relaxed);

@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-pub use input::{complete, needs_more, transcript, COMMANDS};
+pub use input::{complete, needs_more, transcript, Pending, COMMANDS, CONTINUED, PROMPT};
 
 use crate::check::{self, Checked, DiskLoader, Shown};
 use crate::diag::{codes, render, render_human, render_json, ColorMode, Diagnostic, Format};
@@ -285,6 +285,13 @@ impl Session {
             self.files.push(full);
         }
         reply
+    }
+
+    /// The file the item `name` of the session was read from (`None` when
+    /// it was typed at the prompt).
+    fn file_of(&self, name: &str) -> Option<&Path> {
+        let chunk = self.chunks.iter().find(|c| c.name.as_deref() == Some(name))?;
+        self.origins[chunk.origin].path.as_deref()
     }
 
     fn resolve(&self, path: &Path) -> PathBuf {

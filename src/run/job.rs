@@ -204,6 +204,7 @@ pub(crate) fn run_job(
         &Event::End {
             steps: out.steps,
             error: out.error.as_ref().map(|e| e.message.as_str()),
+            cancelled: out.cancelled,
         },
     );
     (out, learner)

@@ -129,6 +129,10 @@ enum Command {
         /// Print a maze's map as text instead (`#`/`.`/`S`/`G` rows, or `+--+` thin walls).
         #[arg(long)]
         ascii: bool,
+        /// Pixels per tile (mazes), metre (arenas) or road unit (roads), 1 to 256. Default: 12 px a tile;
+        /// arenas and roads fitted to 800 and 640 px.
+        #[arg(long, value_name = "PX", conflicts_with = "ascii")]
+        scale: Option<u32>,
     },
     /// Explore worlds, agents and planners interactively (`:help` inside).
     Repl {
@@ -399,7 +403,8 @@ fn run(cli: &Cli) -> Outcome {
             item,
             output,
             ascii,
-        } => render(cli, file, item, output.as_deref(), *ascii),
+            scale,
+        } => render(cli, file, item, output.as_deref(), *ascii, *scale),
         Command::Repl { file, script } => {
             let style = reach::repl::terminal::Style {
                 json: matches!(cli.message_format, MessageFormat::Json),
@@ -628,11 +633,14 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
     })
 }
 
-fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool) -> Outcome {
+fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool, scale: Option<u32>) -> Outcome {
     if let Some(path) = output {
         if Format::from_path(path).is_none() {
             return Err(RenderError::UnknownFormat(path.to_path_buf()).into());
         }
+    }
+    if let Some(s) = scale.filter(|s| !reach::render::SCALES.contains(s)) {
+        return Err(RenderError::Scale(s).into());
     }
     let checked = check::check_path(file, &DiskLoader).map_err(unreadable)?;
     report(cli, &checked);
@@ -641,7 +649,7 @@ fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool
     }
     let found = reach::app::named::find(&checked, item, &DiskLoader)?;
     match output {
-        Some(path) if !ascii => reach::outln!("wrote `{}`: {}", path.display(), found.write(path)?),
+        Some(path) if !ascii => reach::outln!("wrote `{}`: {}", path.display(), found.write_scaled(path, scale)?),
         _ => {
             let maze = found
                 .as_text()

@@ -224,3 +224,53 @@ fn reach_run_trains_ppo_on_lidar_nav_and_repeats_its_bytes() {
         "the same script and seed, other bytes"
     );
 }
+
+#[test]
+fn trajectories_are_drawn_over_the_arena_and_change_no_metric() {
+    let dir = std::env::temp_dir().join(format!("reach-lidar-paths-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let with = RUN.replace(
+        "  output: \"out\"",
+        "  every 1_000 steps: snapshot trajectories(episodes: 2)\n  output: \"out\"",
+    );
+    assert_ne!(with, RUN);
+    std::fs::write(dir.join("room.reach"), with).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_reach"))
+        .current_dir(&dir)
+        .args(["run", "room.reach", "-q"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let metrics = std::fs::read_to_string(dir.join("out/metrics.csv")).unwrap();
+    assert_eq!(
+        metrics,
+        run_once("without-paths").0,
+        "drawing test episodes changes no metric"
+    );
+    let svg = std::fs::read_to_string(dir.join("out/trajectories/tiny_ppo-seed0-step2000.svg")).unwrap();
+    assert!(dir.join("out/trajectories/tiny_ppo-seed0-step0.png").exists());
+    assert!(
+        svg.contains("small: tiny_ppo seed 0, test episodes at step 2000"),
+        "{svg}"
+    );
+    // two episodes, each with its start dot and a key in its colour, and paths drawn
+    let mut longest = 0;
+    for (k, colour) in ["#1E88E5", "#8E24AA"].iter().enumerate() {
+        assert!(
+            svg.split("<circle").any(|c| c.contains(&format!("fill=\"{colour}\""))),
+            "episode {} begins with a dot of its colour",
+            k + 1
+        );
+        assert!(svg.contains(&format!("episode {}: ", k + 1)), "{svg}");
+        longest = svg
+            .split("<polyline")
+            .filter(|p| p.contains(&format!("stroke=\"{colour}\"")))
+            .filter_map(|p| p.split("points=\"").nth(1))
+            .map(|p| p.split('"').next().unwrap_or("").split_whitespace().count())
+            .fold(longest, usize::max);
+    }
+    assert!(longest > 2, "a test episode's path is drawn ({longest} points)");
+    assert!(svg.contains("obstacle"), "{svg}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -355,3 +355,55 @@ fn an_arena_is_drawn_in_metres_with_y_up() {
         stderr(&out)
     );
 }
+
+#[test]
+fn scale_sets_the_pixels_per_tile_or_metre_and_is_refused_out_of_range() {
+    let dir = scratch("scale");
+    let file = script(&dir);
+    let png = |name: &str| dir.join(name).to_str().expect("utf-8 path").to_string();
+    // a maze at 30 px a tile: 6 x 5 tiles
+    let out = render(&file, "small", &["-o", &png("small30.png"), "--scale", "30"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stdout(&out).contains("6 x 5 tiles, 180 x 150 px"), "{}", stdout(&out));
+    let (w, h, pixels) = decode(&dir.join("small30.png"));
+    assert_eq!((w, h), (180, 150));
+    let i = 3 * ((30 + 15) * w + 3 * 30 + 15) as usize;
+    assert_eq!(
+        (pixels[i], pixels[i + 1], pixels[i + 2]),
+        reach::render::WALL,
+        "tile (3, 1) at 30 px"
+    );
+    // 1 px a tile is the smallest scale
+    let out = render(&file, "small", &["-o", &png("small1.png"), "--scale", "1"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(decode(&dir.join("small1.png")).0, 6);
+    // an arena at 50 px a metre: 4 x 2 m inside the 12 px margin
+    let arena = dir.join("arena.reach");
+    std::fs::write(
+        &arena,
+        "arena room {\n  size: (4.0, 2.0)\n}\nenv robot = lidar_nav(room)\n",
+    )
+    .expect("the script is written");
+    let out = render(&arena, "room", &["-o", &png("room.png"), "--scale", "50"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(decode(&dir.join("room.png")).0, 4 * 50 + 24);
+    assert_eq!(decode(&dir.join("room.png")).1, 2 * 50 + 24);
+    // out of range: a usage error naming the range, and nothing written
+    for bad in ["0", "257"] {
+        let out = render(&file, "small", &["-o", &png("bad.png"), "--scale", bad]);
+        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+        assert!(
+            stderr(&out).contains("E0803") && stderr(&out).contains("1 to 256 pixels per tile"),
+            "{}",
+            stderr(&out)
+        );
+        assert!(!dir.join("bad.png").exists());
+    }
+    // a picture longer than the largest side is refused, naming its size
+    let huge = dir.join("huge.reach");
+    std::fs::write(&huge, "arena hall {\n  size: (100.0, 10.0)\n}\n").expect("the script is written");
+    let out = render(&huge, "hall", &["-o", &png("hall.png"), "--scale", "200"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("20024 x 2024 px"), "{}", stderr(&out));
+    assert!(!dir.join("hall.png").exists());
+}

@@ -225,6 +225,79 @@ fn a_planner_runs_end_to_end_and_its_spec_ron_reproduces_the_metrics_byte_for_by
 }
 
 #[test]
+fn trajectories_are_drawn_over_the_maze_and_change_no_metric() {
+    let dir = temp_dir("trajectories");
+    let with = PLANNING.replace(
+        "  every 1500 steps: snapshot graph\n",
+        "  every 1500 steps: snapshot graph\n  every 1500 steps: snapshot trajectories(episodes: 3)\n",
+    );
+    assert_ne!(with, PLANNING);
+    write_script(&dir, &with);
+    let run = |args: &[&str]| {
+        let out = reach().current_dir(&dir).args(args).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    };
+    run(&["run", "small.reach", "-q"]);
+    std::fs::write(dir.join("without.reach"), PLANNING).unwrap();
+    run(&["run", "without.reach", "--out", "without", "-q"]);
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+    // the test episodes draw from a stream of their own: every result is as without them
+    assert_eq!(read("out/metrics.csv"), read("without/metrics.csv"));
+    assert_eq!(read("out/episodes.csv"), read("without/episodes.csv"));
+    assert!(!dir.join("without/trajectories").exists());
+    for step in [0, 1500, 3000] {
+        for ext in ["png", "svg"] {
+            let f = format!("out/trajectories/rgl-seed0-step{step}.{ext}");
+            assert!(dir.join(&f).exists(), "{f} missing");
+        }
+    }
+    let svg = read("out/trajectories/rgl-seed0-step3000.svg");
+    assert!(svg.contains("plan: rgl seed 0, test episodes at step 3000"), "{svg}");
+    for (k, colour) in ["#1E88E5", "#8E24AA", "#00ACC1"].iter().enumerate() {
+        // each episode's path is a polyline of its colour, and a key names it
+        let path = svg
+            .split("<polyline")
+            .filter(|p| p.contains(&format!("stroke=\"{colour}\"")))
+            .map(|p| {
+                p.split("points=\"")
+                    .nth(1)
+                    .unwrap_or("")
+                    .split('"')
+                    .next()
+                    .unwrap_or("")
+                    .split_whitespace()
+                    .count()
+            })
+            .max()
+            .unwrap_or(0);
+        assert!(
+            path > 2,
+            "episode {} is a path of its colour {colour} ({path} points)",
+            k + 1
+        );
+        assert!(svg.contains(&format!("episode {}: ", k + 1)), "{svg}");
+    }
+    assert!(!svg.contains("episode 4: "), "three episodes asked for");
+    assert!(
+        svg.contains("where an episode began") && svg.contains("start tile"),
+        "{svg}"
+    );
+    // the graph snapshot's title and legend
+    let graph = read("out/graphs/rgl-seed0-step3000.svg");
+    for text in [
+        "plan: rgl seed 0, graph at step 3000",
+        " nodes",
+        " finite edges",
+        "pruned or failed edge",
+        "(weight +inf)",
+        "wall",
+        "start tile",
+    ] {
+        assert!(graph.contains(text), "the graph picture lacks `{text}`:\n{graph}");
+    }
+}
+
+#[test]
 fn a_bad_seed_range_is_a_usage_error() {
     let dir = temp_dir("seeds");
     write_script(&dir, SCRIPT);
@@ -345,6 +418,87 @@ fn a_courier_learns_to_deliver_and_its_run_repeats_byte_for_byte() {
     run(&["run", "out/spec.ron", "--out", "again", "-q", "--no-plots"]);
     let again = std::fs::read_to_string(dir.join("again/metrics.csv")).unwrap();
     assert_eq!(metrics, again, "same spec, same seed, same metrics.csv");
+}
+
+/// A random agent on a small city, measured in one test episode and in 30.
+const ROUTES: &str = r#"
+use std::rewards::{traffic_rules_probabilistic}
+road city = grid(4, 4) {
+  targets: pick(3)
+  start: random_free
+}
+env deliveries = road_env(city) { observation: direction  max_steps: 12 }
+agent coin {
+  policy: random
+}
+experiment one {
+  env: deliveries
+  rewards: traffic_rules_probabilistic
+  agents: [coin]
+  seeds: [0]
+  budget: 100 steps
+  every 100 steps: evaluate score(episodes: 1)
+  output: "one"
+}
+experiment many {
+  env: deliveries
+  rewards: traffic_rules_probabilistic
+  agents: [coin]
+  seeds: [0]
+  budget: 100 steps
+  every 100 steps: evaluate score(episodes: 30)
+  output: "many"
+}
+"#;
+
+#[test]
+fn a_route_picture_shows_a_test_episode_that_collected_targets_and_a_legend() {
+    let dir = temp_dir("routes");
+    write_script(&dir, ROUTES);
+    let out = reach()
+        .current_dir(&dir)
+        .args(["run", "small.reach", "-q"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+    // both evaluations begin with the same episode (one seed, one stream): it collects nothing
+    let one = read("one/routes/coin-seed0.svg");
+    assert!(
+        one.contains("one: coin seed 0, test at step 100: 0 of 3 targets collected"),
+        "{one}"
+    );
+    assert!(
+        one.contains("no target was collected in the one test episode of the evaluation at step 100"),
+        "{one}"
+    );
+    // of 30 episodes, one that collected a target is drawn
+    let many = read("many/routes/coin-seed0.svg");
+    let title = many
+        .split("many: coin seed 0, test at step 100: ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no title:\n{many}"));
+    let collected: u32 = title.split(' ').next().unwrap_or("").parse().unwrap_or(0);
+    assert!(
+        collected > 0,
+        "a test episode that collected a target: {}",
+        &title[..40.min(title.len())]
+    );
+    assert!(
+        many.contains(
+            "of the 30 test episodes of the evaluation at step 100, the first that collected the most targets"
+        ),
+        "{many}"
+    );
+    for key in [
+        "road",
+        "route taken",
+        "target at the start",
+        "start",
+        "where the episode ended",
+    ] {
+        assert!(many.contains(&format!("\n{key}\n</text>")), "no key `{key}`:\n{many}");
+    }
 }
 
 #[test]

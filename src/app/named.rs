@@ -34,26 +34,61 @@ pub enum Drawing {
 }
 
 impl NamedWorld {
-    /// Draw it to `path`, PNG or SVG by the extension; says what was drawn:
-    /// "maze `small`, 6 x 5 tiles, 72 x 60 px". Nothing is written when it
-    /// cannot be drawn.
+    /// Draw it to `path`, PNG or SVG by the extension, at the default
+    /// scale; says what was drawn: "maze `small`, 6 x 5 tiles, 72 x 60 px".
+    /// Nothing is written when it cannot be drawn.
     pub fn write(&self, path: &Path) -> Result<String, RenderError> {
+        self.write_scaled(path, None)
+    }
+
+    /// [`NamedWorld::write`] at `scale` pixels per tile (mazes), metre
+    /// (arenas) or road unit (road networks), [`crate::render::SCALES`];
+    /// `None`: 12 px a tile, arenas and roads fitted to their long side.
+    /// A picture longer than [`crate::render::MAX_SIDE`] on a side is refused.
+    pub fn write_scaled(&self, path: &Path, scale: Option<u32>) -> Result<String, RenderError> {
+        if let Some(s) = scale {
+            if !crate::render::SCALES.contains(&s) {
+                return Err(RenderError::Scale(s));
+            }
+        }
+        let fits = |(w, h): (u32, u32)| match scale {
+            Some(s) if w.max(h) > crate::render::MAX_SIDE => Err(RenderError::TooBig {
+                width: w,
+                height: h,
+                scale: s,
+            }),
+            _ => Ok((w, h)),
+        };
         let (detail, (w, h)) = match &self.drawing {
             Drawing::Maze(maze) => {
-                let options = Options::default();
-                let size = crate::render::image_size(maze, &options)?;
+                let options = match scale {
+                    Some(s) => Options {
+                        tile_px: s,
+                        max_px: u32::MAX,
+                    },
+                    None => Options::default(),
+                };
+                let size = fits(crate::render::image_size(maze, &options)?)?;
                 crate::render::write(&Scene::new(maze.clone()), &options, path)?;
                 (format!("{} x {} tiles", maze.width, maze.height), size)
             }
             Drawing::Road(scene) => {
-                let size = crate::render::road_size(scene)?;
-                crate::render::write_road(scene, path)?;
+                let scene = RoadScene {
+                    scale: scale.map(f64::from),
+                    ..scene.clone()
+                };
+                let size = fits(crate::render::road_size(&scene)?)?;
+                crate::render::write_road(&scene, path)?;
                 let (nodes, edges) = (scene.positions.len(), scene.edges.len());
                 (format!("{nodes} nodes and {edges} directed edges"), size)
             }
             Drawing::Arena(scene) => {
-                let size = crate::render::arena_size(scene)?;
-                crate::render::write_arena(scene, path)?;
+                let scene = ArenaScene {
+                    scale: scale.map(f64::from),
+                    ..scene.clone()
+                };
+                let size = fits(crate::render::arena_size(&scene)?)?;
+                crate::render::write_arena(&scene, path)?;
                 let a = &scene.arena;
                 let n = a.obstacles.len();
                 let s = if n == 1 { "" } else { "s" };

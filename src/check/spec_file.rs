@@ -535,8 +535,26 @@ impl Validator<'_> {
                 let msg = "a schedule period must be at least 1 step";
                 self.error("E0204", &at.nth("every_steps", k), msg, "zero");
             }
-            if let spec::Action::Evaluate(c) = &s.action {
-                self.component(&at.nth("every_steps", k).field("action"), c, Family::Metric, id);
+            match &s.action {
+                spec::Action::Evaluate(c) => {
+                    self.component(&at.nth("every_steps", k).field("action"), c, Family::Metric, id);
+                }
+                spec::Action::SnapshotTrajectories(c) => {
+                    let action = at.nth("every_steps", k).field("action");
+                    self.component(&action, c, Family::Snapshot, id);
+                    let kind = self.spec.envs.get(&exp.env).map(|e| e.kind.name.as_str());
+                    let descriptor = kind.and_then(|k| Registry::get().env(k));
+                    if let (Some(kind), Some(d)) = (kind, descriptor) {
+                        if !d.trajectories {
+                            let msg = format!(
+                                "`snapshot trajectories` cannot draw the test episodes of env `{}`: a `{kind}` has no maze or arena to draw them over",
+                                exp.env
+                            );
+                            self.error("E0607", &action, msg, "not drawable in this env");
+                        }
+                    }
+                }
+                spec::Action::SnapshotGraph => {}
             }
         }
         if let Some(p) = &exp.publish {

@@ -21,6 +21,7 @@ pub static CORRIDOR: EnvDescriptor = EnvDescriptor {
     positions: Positions::None,
     build,
     maze: super::params::no_maze,
+    trajectories: false,
 };
 
 fn signature() -> Signature {

@@ -254,6 +254,7 @@ pub static GRID_MAZE: super::EnvDescriptor = super::EnvDescriptor {
     positions: super::Positions::Tiles,
     build,
     maze: super::params::world_maze,
+    trajectories: true,
 };
 
 fn signature() -> crate::signature::Signature {

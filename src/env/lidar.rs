@@ -555,6 +555,7 @@ pub static LIDAR_NAV: super::EnvDescriptor = super::EnvDescriptor {
     positions: super::Positions::None,
     build,
     maze: super::params::no_maze,
+    trajectories: true,
 };
 
 fn signature() -> crate::signature::Signature {

@@ -54,6 +54,9 @@ pub struct EnvDescriptor {
     /// The maze the env moves in and the frame of its coordinates, for
     /// drawing (`None` for kinds that move in no maze).
     pub maze: fn(&Spec, Params<'_>) -> Option<(spec::Maze, Frame)>,
+    /// Whether `snapshot trajectories` can draw the kind's test episodes
+    /// over its world (a maze through `maze`, or an arena).
+    pub trajectories: bool,
 }
 
 /// How an env kind's `fixed(x, y)` positions are written.

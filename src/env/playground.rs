@@ -19,6 +19,7 @@ pub static PLAYGROUND: EnvDescriptor = EnvDescriptor {
     positions: Positions::None,
     build,
     maze,
+    trajectories: true,
 };
 
 fn signature() -> Signature {

@@ -326,6 +326,7 @@ pub static POINT_MAZE: super::EnvDescriptor = super::EnvDescriptor {
     positions: super::Positions::Frame,
     build,
     maze: super::params::world_maze,
+    trajectories: true,
 };
 
 fn signature() -> crate::signature::Signature {

@@ -800,6 +800,7 @@ pub static ROAD_ENV: super::EnvDescriptor = super::EnvDescriptor {
     positions: super::Positions::None,
     build,
     maze: super::params::no_maze,
+    trajectories: false,
 };
 
 fn signature() -> crate::signature::Signature {

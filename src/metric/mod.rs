@@ -1,4 +1,5 @@
-//! Evaluation metrics: what `every N steps: evaluate METRIC` measures.
+//! Evaluation metrics: what `every N steps: evaluate METRIC` measures (and,
+//! in [`snapshot`], the kinds of `every N steps: snapshot KIND`).
 //!
 //! Each metric is its own module exporting a [`MetricDescriptor`]: its
 //! signature and how it turns test episodes into a number. The runtime
@@ -9,6 +10,7 @@ pub mod accuracy;
 pub mod goal_rate;
 pub mod mean_reward;
 pub mod score;
+pub mod snapshot;
 
 use crate::signature::Signature;
 use crate::spec::Params;

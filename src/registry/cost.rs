@@ -141,8 +141,18 @@ pub fn job_cost(spec: &Spec, experiment: &str, agent: &str) -> Option<JobCost> {
     let mut seconds = budget * step_seconds;
     let mut evaluations = Vec::new();
     for (k, s) in exp.schedules.iter().enumerate() {
-        let Action::Evaluate(metric) = &s.action else {
-            continue;
+        let metric = match &s.action {
+            Action::Evaluate(metric) => metric,
+            // its test episodes take time like an evaluation's, and warn with the job's whole time
+            Action::SnapshotTrajectories(kind) => {
+                if let Some(d) = Registry::get().snapshot(&kind.name) {
+                    let count = (budget / s.every_steps.max(1) as f64).floor() + 1.0;
+                    let episodes = (d.episodes)(Params::new(&kind.name, kind)) as f64;
+                    seconds += count * episodes * shape.max_steps * (2.0 * acting / FLOPS + STEP_SECONDS);
+                }
+                continue;
+            }
+            Action::SnapshotGraph => continue,
         };
         let Some((episodes, unit)) = metric_episodes(metric) else {
             continue;

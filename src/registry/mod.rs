@@ -1,7 +1,7 @@
 //! The registry: the one list of every component's descriptor.
 //!
 //! A component of reach (an env kind, learner, planner, orderer, road
-//! generator, metric or curriculum) lives in its own module, which exports
+//! generator, metric, curriculum or snapshot kind) lives in its own module, which exports
 //! one descriptor: its [`Signature`] (parameters with types, ranges,
 //! defaults and docs; an env's events and signals) and how it is built from
 //! its checked parameters. This module only lists them. The checker,
@@ -19,6 +19,7 @@ pub use crate::signature::*;
 use crate::env::curriculum::{self, CurriculumDescriptor};
 use crate::env::{grid, lidar, playground, point, road, EnvDescriptor};
 use crate::learn::{dqn, pg, random, sac, LearnerDescriptor};
+use crate::metric::snapshot::{self, SnapshotDescriptor};
 use crate::metric::{accuracy, goal_rate, mean_reward, score, MetricDescriptor};
 use crate::plan::kinds::PlannerDescriptor;
 use crate::plan::orderers::{self, OrdererDescriptor};
@@ -63,6 +64,9 @@ pub static METRICS: &[&MetricDescriptor] = &[
 /// Pretraining curricula: `curriculum:`.
 pub static CURRICULA: &[&CurriculumDescriptor] = &[&curriculum::GOAL_DISC];
 
+/// Snapshot kinds: `every N steps: snapshot KIND`.
+pub static SNAPSHOTS: &[&SnapshotDescriptor] = &[&snapshot::GRAPH, &snapshot::TRAJECTORIES];
+
 /// What builds or runs a registered component.
 #[derive(Clone, Copy)]
 pub enum Descriptor {
@@ -73,6 +77,7 @@ pub enum Descriptor {
     RoadGenerator(&'static RoadGeneratorDescriptor),
     Metric(&'static MetricDescriptor),
     Curriculum(&'static CurriculumDescriptor),
+    Snapshot(&'static SnapshotDescriptor),
 }
 
 impl Descriptor {
@@ -85,6 +90,7 @@ impl Descriptor {
             Descriptor::RoadGenerator(d) => (d.signature)(),
             Descriptor::Metric(d) => (d.signature)(),
             Descriptor::Curriculum(d) => (d.signature)(),
+            Descriptor::Snapshot(d) => (d.signature)(),
         }
     }
 }
@@ -115,6 +121,7 @@ impl Registry {
                 .chain(ROAD_GENERATORS.iter().map(|&d| Descriptor::RoadGenerator(d)))
                 .chain(METRICS.iter().map(|&d| Descriptor::Metric(d)))
                 .chain(CURRICULA.iter().map(|&d| Descriptor::Curriculum(d)))
+                .chain(SNAPSHOTS.iter().map(|&d| Descriptor::Snapshot(d)))
                 .collect();
             Registry {
                 components: descriptors.iter().map(|d| d.signature()).collect(),
@@ -181,6 +188,13 @@ impl Registry {
     pub fn curriculum(&self, name: &str) -> Option<&'static CurriculumDescriptor> {
         match self.descriptor(Family::Curriculum, name)? {
             Descriptor::Curriculum(d) => Some(d),
+            _ => None,
+        }
+    }
+
+    pub fn snapshot(&self, name: &str) -> Option<&'static SnapshotDescriptor> {
+        match self.descriptor(Family::Snapshot, name)? {
+            Descriptor::Snapshot(d) => Some(d),
             _ => None,
         }
     }

@@ -2,13 +2,15 @@
 //! plotters, in the maze pictures' colours.
 //!
 //! An arena is in metres with y up; the picture puts y = 0 at the bottom.
-//! It is fitted to [`LONG_SIDE`] pixels on its long side, inside a margin
-//! of [`MARGIN`] pixels. Drawn back to front:
+//! It is fitted to [`LONG_SIDE`] pixels on its long side (or drawn at the
+//! scene's `scale`, pixels per metre), inside a margin of [`MARGIN`] pixels. Drawn back to front:
 //!
 //! - the floor white, the walled border a dark outline;
 //! - boxes and cylinders filled dark, wall segments dark lines;
 //! - a fixed start as a green square, a fixed goal as an orange disc (a
 //!   uniform rule has no single point to draw);
+//! - trajectories as coloured polylines (one colour each, cycling), with a
+//!   dot at their first point and a diamond at their goal, as over mazes;
 //! - when the scene holds a robot pose, the robot as a blue disc of its
 //!   radius with a white line from its centre along its heading.
 //!
@@ -32,6 +34,10 @@ pub struct ArenaScene {
     pub arena: spec::Arena,
     /// The robot's pose `(x, y, θ)` in metres and radians, and its radius.
     pub robot: Option<((f64, f64, f64), f64)>,
+    /// Paths taken, in metres (y up), drawn under the robot in list order.
+    pub trajectories: Vec<super::Trajectory>,
+    /// Pixels per metre; `None` fits the arena to [`LONG_SIDE`].
+    pub scale: Option<f64>,
 }
 
 impl ArenaScene {
@@ -40,6 +46,8 @@ impl ArenaScene {
         ArenaScene {
             arena: arena.clone(),
             robot: None,
+            trajectories: Vec::new(),
+            scale: None,
         }
     }
 }
@@ -64,7 +72,8 @@ impl Frame {
     }
 }
 
-fn layout(scene: &ArenaScene) -> Result<Picture, RenderError> {
+/// The arena scene laid out in pixels, for a caption ([`super::captioned`]) or painting.
+pub fn arena_layout(scene: &ArenaScene) -> Result<Picture, RenderError> {
     let a = &scene.arena;
     let (w, h) = (a.width, a.height);
     if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
@@ -72,7 +81,10 @@ fn layout(scene: &ArenaScene) -> Result<Picture, RenderError> {
             "an arena of {w} x {h} m has nothing to draw"
         )));
     }
-    let scale = LONG_SIDE / w.max(h);
+    let scale = scene.scale.unwrap_or(LONG_SIDE / w.max(h));
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(RenderError::Draw(format!("{scale} pixels per metre cannot be drawn")));
+    }
     let f = Frame { scale, height: h };
     let (x1, y0) = f.at(w, h);
     let (x0, y1) = f.at(0.0, 0.0);
@@ -138,6 +150,33 @@ fn layout(scene: &ArenaScene) -> Result<Picture, RenderError> {
             color: GOAL,
         });
     }
+    for (i, t) in scene.trajectories.iter().enumerate() {
+        let color = TRAJECTORY[i % TRAJECTORY.len()];
+        let finite = |p: &spec::Point| p.x.is_finite() && p.y.is_finite();
+        let points: Vec<(i32, i32)> = t.points.iter().filter(|p| finite(p)).map(|p| f.at(p.x, p.y)).collect();
+        if let Some(&first) = points.first() {
+            shapes.push(Shape::Circle {
+                centre: first,
+                radius: f.len(0.04, 3),
+                color,
+            });
+        }
+        if points.len() > 1 {
+            shapes.push(Shape::Line {
+                points,
+                color,
+                width: f.len(0.02, 2),
+            });
+        }
+        if let Some(g) = t.goal.filter(finite) {
+            let (x, y) = f.at(g.x, g.y);
+            let r = f.len(0.07, 5) as i32;
+            shapes.push(Shape::Polygon {
+                points: vec![(x, y - r), (x + r, y), (x, y + r), (x - r, y)],
+                color,
+            });
+        }
+    }
     if let Some(((x, y, theta), radius)) = scene.robot {
         let centre = f.at(x, y);
         shapes.push(Shape::Circle {
@@ -156,25 +195,25 @@ fn layout(scene: &ArenaScene) -> Result<Picture, RenderError> {
 
 /// The arena scene as an SVG document.
 pub fn arena_svg(scene: &ArenaScene) -> Result<String, RenderError> {
-    picture_svg(&layout(scene)?)
+    picture_svg(&arena_layout(scene)?)
 }
 
 /// The arena scene as RGB pixels, row by row from the top:
 /// `(pixels, width, height)`.
 pub fn arena_rgb(scene: &ArenaScene) -> Result<(Vec<u8>, u32, u32), RenderError> {
-    picture_rgb(&layout(scene)?)
+    picture_rgb(&arena_layout(scene)?)
 }
 
 /// The picture's size in pixels for `scene`.
 pub fn arena_size(scene: &ArenaScene) -> Result<(u32, u32), RenderError> {
-    layout(scene).map(|p| (p.width, p.height))
+    arena_layout(scene).map(|p| (p.width, p.height))
 }
 
 /// Write the arena scene to `path` as PNG or SVG, by its extension. Nothing
 /// is written when the scene cannot be drawn.
 pub fn write_arena(scene: &ArenaScene, path: &Path) -> Result<(), RenderError> {
     Format::from_path(path).ok_or_else(|| RenderError::UnknownFormat(path.to_path_buf()))?;
-    write_picture(&layout(scene)?, path)
+    write_picture(&arena_layout(scene)?, path)
 }
 
 #[cfg(test)]

@@ -22,12 +22,15 @@
 //!   with a dot at their first point and a diamond at their goal.
 //!
 //! [`scene`] holds the plain data, `maze` lays it out and `picture` paints
-//! any laid-out picture (the road and arena pictures share it). [`ascii`]
+//! any laid-out picture (the road and arena pictures share it); [`caption`]
+//! puts a title above a laid-out picture and a legend of its marks below
+//! (the pictures of a run have both). [`ascii`]
 //! writes the maps back in the language's own map syntax; [`road`] draws
 //! road networks and [`arena`] robot arenas in the same style.
 
 pub mod arena;
 mod ascii;
+pub mod caption;
 mod maze;
 mod picture;
 pub mod plot;
@@ -36,6 +39,7 @@ pub mod scene;
 
 pub use arena::{arena_rgb, arena_size, arena_svg, write_arena, ArenaScene};
 pub use ascii::{ascii, Ascii};
+pub use caption::{captioned, Key, Mark};
 pub use maze::{image_size, layout, rgb, svg, write};
 pub(crate) use picture::{picture_rgb, picture_svg, write_picture};
 pub use picture::{Picture, Shape};
@@ -63,6 +67,12 @@ impl Default for Options {
         }
     }
 }
+
+/// The scales `reach render --scale` takes: pixels per tile, metre or road unit.
+pub const SCALES: std::ops::RangeInclusive<u32> = 1..=256;
+
+/// The longest side of a picture drawn at a chosen scale, in pixels.
+pub const MAX_SIDE: u32 = 16_384;
 
 /// The output formats, chosen by file extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -99,6 +109,10 @@ pub enum RenderError {
     Draw(String),
     /// A road scene that cannot be drawn.
     Road(road::RoadError),
+    /// A scale outside [`SCALES`].
+    Scale(u32),
+    /// At the scale asked for, the picture would be longer than [`MAX_SIDE`].
+    TooBig { width: u32, height: u32, scale: u32 },
 }
 
 impl std::fmt::Display for RenderError {
@@ -123,6 +137,16 @@ impl std::fmt::Display for RenderError {
             RenderError::Write { path, reason } => write!(f, "cannot write `{}`: {reason}", path.display()),
             RenderError::Draw(reason) => write!(f, "drawing failed: {reason}"),
             RenderError::Road(e) => e.fmt(f),
+            RenderError::Scale(s) => write!(
+                f,
+                "a scale of {s} pixels cannot be drawn: the scale is {} to {} pixels per tile, metre or road unit",
+                SCALES.start(),
+                SCALES.end()
+            ),
+            RenderError::TooBig { width, height, scale } => write!(
+                f,
+                "at {scale} pixels per unit the picture would be {width} x {height} px, more than {MAX_SIDE} px on a side"
+            ),
         }
     }
 }
@@ -135,9 +159,15 @@ impl From<RenderError> for crate::diag::Diagnostic {
         let code = match &e {
             RenderError::UnknownFormat(_) => codes::PICTURE_FORMAT,
             RenderError::Write { .. } => codes::CANNOT_WRITE,
+            RenderError::Scale(_) | RenderError::TooBig { .. } => codes::BAD_ARGUMENT,
             _ => codes::DRAWING,
         };
-        Diagnostic::error(code, e.to_string())
+        let d = Diagnostic::error(code, e.to_string());
+        match &e {
+            RenderError::Scale(_) => d.help("for example `--scale 24`; without `--scale` a maze gets 12 px a tile"),
+            RenderError::TooBig { .. } => d.help("use a smaller `--scale`"),
+            _ => d,
+        }
     }
 }
 

@@ -7,8 +7,8 @@
 //! plain data: [`RoadScene::from_spec`] fills it from a checked
 //! [`spec::Road`] at t = 0, and the runtime can fill in the moving parts.
 //!
-//! The drawing is fitted to a canvas [`LONG_SIDE`] pixels on its long side,
-//! with margins for the marks and labels around the outer nodes. As for
+//! The drawing is fitted to a canvas [`LONG_SIDE`] pixels on its long side
+//! (or drawn at the scene's `scale`, pixels per road unit), with margins for the marks and labels around the outer nodes. As for
 //! mazes, the scene is first laid out as a list of pixel marks, then painted
 //! on the backend the file extension chooses; nothing depends on time,
 //! randomness or hash order, so the same scene gives the same bytes.
@@ -64,6 +64,9 @@ pub struct RoadScene {
     pub order: Vec<usize>,
     pub labels: bool,
     pub title: Option<String>,
+    /// Pixels per road unit; `None` fits the network to [`LONG_SIDE`].
+    #[serde(default)]
+    pub scale: Option<f64>,
 }
 
 impl RoadScene {
@@ -99,6 +102,7 @@ impl RoadScene {
             order: Vec::new(),
             labels: true,
             title: None,
+            scale: None,
         }
     }
 }
@@ -418,14 +422,18 @@ fn fit(scene: &RoadScene) -> Result<(RoadFrame, u32, u32, Sizes), RoadError> {
     }
     let inner = f64::from(LONG_SIDE - 2 * MARGIN);
     let long = span_x.max(span_y);
-    // All nodes at one point (or closer than a float can divide): one spot.
-    let scale = if long > 0.0 && (inner / long).is_finite() {
-        inner / long
-    } else {
-        0.0
+    let scale = match scene.scale {
+        Some(s) if s.is_finite() && s > 0.0 && long > 0.0 => s,
+        // All nodes at one point (or closer than a float can divide): one spot.
+        _ if long > 0.0 && (inner / long).is_finite() => inner / long,
+        _ => 0.0,
     };
     let band = if scene.title.is_some() { TITLE_BAND } else { 0 };
-    let side = |span: f64| ((span * scale).round() as u32).min(LONG_SIDE) + 2 * MARGIN;
+    let longest = match scene.scale {
+        Some(_) => u32::MAX / 4,
+        None => LONG_SIDE,
+    };
+    let side = |span: f64| ((span * scale).round().min(f64::from(longest)) as u32) + 2 * MARGIN;
     let (width, height) = (side(span_x), side(span_y) + band);
     let frame = RoadFrame {
         min: (x0, y0),
@@ -724,6 +732,11 @@ fn arrowhead(a: (i32, i32), b: (i32, i32), length: u32) -> Option<Shape> {
 }
 
 // ------------------------------------------------------------ painting
+
+/// The road scene laid out, for a caption ([`super::captioned`]) or painting.
+pub fn road_picture(scene: &RoadScene) -> Result<Picture, RenderError> {
+    Ok(road_layout(scene)?.into_picture())
+}
 
 /// The road scene as an SVG document.
 pub fn road_svg(scene: &RoadScene) -> Result<String, RenderError> {

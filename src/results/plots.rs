@@ -1,16 +1,18 @@
 //! The plots of a run, drawn from its results: each evaluation metric
 //! against interactions (mean ± std over seeds, one line per agent,
-//! pretraining marked), a planner's graph size against interactions, and
-//! the graph snapshots over the maze, and on road envs one test
-//! episode's route (`routes/`).
+//! pretraining marked), a planner's graph size against interactions, the
+//! graph snapshots over the maze (`graphs/`), test trajectories over the
+//! maze or arena (`trajectories/`), and on road envs one test episode's
+//! route (`routes/`). Each picture over a world has a title (experiment,
+//! agent, seed, step) and a legend of what its colours and marks mean.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::render::plot::{curves, panels, CurvePlot, Series};
 use crate::render::road::RoadScene;
-use crate::render::{self, Edge, Graph, Options, Scene};
-use crate::run::{is_graph_metric, JobOutput, Route, GRAPH_METRICS};
+use crate::render::{self, captioned, ArenaScene, Edge, Graph, Key, Mark, Options, Picture, Scene, Trajectory};
+use crate::run::{is_graph_metric, GraphSnapshot, JobOutput, Route, TestPath, TrajectorySnapshot, GRAPH_METRICS};
 use crate::spec::{self, Spec};
 use crate::world::Point;
 
@@ -114,21 +116,30 @@ pub fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec
         }
     }
     let env = spec.experiments.get(id).map(|e| e.env.as_str()).unwrap_or_default();
+    let mut put = |sub: &str, name: &str, picture: &Picture| -> Result<(), String> {
+        let under = dir.join(sub);
+        std::fs::create_dir_all(&under).map_err(|e| format!("{}: {e}", under.display()))?;
+        for ext in ["png", "svg"] {
+            let path = under.join(format!("{name}.{ext}"));
+            render::write_picture(picture, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+            files.push(path);
+        }
+        Ok(())
+    };
+    let drawn = |e: render::RenderError| e.to_string();
     if let Some((maze, frame)) = crate::build::maze_of(spec, env) {
         let (w, h) = (f64::from(maze.width), f64::from(maze.height));
+        let to_map = |x: f64, y: f64| {
+            let p = frame.from_frame(Point::new(x, y), w, h);
+            spec::Point { x: p.x, y: p.y }
+        };
+        let options = run_options(&maze);
         for j in jobs {
             for snap in &j.snapshots {
                 let nodes = snap
                     .nodes
                     .iter()
-                    .map(|g| {
-                        let p = frame.from_frame(
-                            Point::new(f64::from(g[0]), f64::from(g.get(1).copied().unwrap_or(0.0))),
-                            w,
-                            h,
-                        );
-                        spec::Point { x: p.x, y: p.y }
-                    })
+                    .map(|g| to_map(f64::from(g[0]), f64::from(g.get(1).copied().unwrap_or(0.0))))
                     .collect();
                 let edges = snap
                     .edges
@@ -145,35 +156,233 @@ pub fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec
                     edges,
                     plan: snap.plan.clone(),
                 });
-                let graphs = dir.join("graphs");
-                std::fs::create_dir_all(&graphs).map_err(|e| format!("{}: {e}", graphs.display()))?;
-                for ext in ["png", "svg"] {
-                    let path = graphs.join(format!("{}-seed{}-step{}.{ext}", j.agent, j.seed, snap.step));
-                    render::write(&scene, &Options::default(), &path)
-                        .map_err(|e| format!("{}: {e}", path.display()))?;
-                    files.push(path);
+                let title = format!("{id}: {} seed {}, graph at step {}", j.agent, j.seed, snap.step);
+                let picture = render::layout(&scene, &options).map_err(drawn)?;
+                let picture = captioned(picture, Some(&title), &graph_keys(snap, &maze), &[]).map_err(drawn)?;
+                put(
+                    "graphs",
+                    &format!("{}-seed{}-step{}", j.agent, j.seed, snap.step),
+                    &picture,
+                )?;
+            }
+            for snap in &j.trajectories {
+                let mut scene = Scene::new(maze.clone());
+                scene.trajectories = snap
+                    .episodes
+                    .iter()
+                    .map(|path| Trajectory {
+                        points: path.points.iter().map(|&(x, y)| to_map(x, y)).collect(),
+                        goal: Some(to_map(path.goal.0, path.goal.1)),
+                    })
+                    .collect();
+                let picture = render::layout(&scene, &options).map_err(drawn)?;
+                let mut keys = maze_keys(&maze);
+                keys.extend(trajectory_keys(&snap.episodes));
+                let picture = captioned(picture, Some(&trajectory_title(id, j, snap)), &keys, &[]).map_err(drawn)?;
+                put(
+                    "trajectories",
+                    &format!("{}-seed{}-step{}", j.agent, j.seed, snap.step),
+                    &picture,
+                )?;
+            }
+        }
+    } else if let Some(arena) = crate::build::arena_of(spec, env) {
+        for j in jobs {
+            for snap in &j.trajectories {
+                let mut scene = ArenaScene::from_spec(arena);
+                let metres = |(x, y): (f64, f64)| spec::Point { x, y };
+                scene.trajectories = snap
+                    .episodes
+                    .iter()
+                    .map(|path| Trajectory {
+                        points: path.points.iter().copied().map(metres).collect(),
+                        goal: Some(metres(path.goal)),
+                    })
+                    .collect();
+                let picture = render::arena::arena_layout(&scene).map_err(drawn)?;
+                let mut keys = vec![Key::new(Mark::Square(render::WALL), "obstacle")];
+                if arena.start.is_some() {
+                    keys.push(Key::new(Mark::Square(render::START), "fixed start"));
                 }
+                if matches!(arena.goals, spec::ArenaGoals::Fixed(_)) {
+                    keys.push(Key::new(Mark::Dot(render::GOAL), "fixed goal"));
+                }
+                keys.extend(trajectory_keys(&snap.episodes));
+                let picture = captioned(picture, Some(&trajectory_title(id, j, snap)), &keys, &[]).map_err(drawn)?;
+                put(
+                    "trajectories",
+                    &format!("{}-seed{}-step{}", j.agent, j.seed, snap.step),
+                    &picture,
+                )?;
             }
         }
     }
     for j in jobs {
         if let Some(route) = &j.route {
-            let scene = road_scene(route, &j.agent, j.seed);
-            let routes = dir.join("routes");
-            std::fs::create_dir_all(&routes).map_err(|e| format!("{}: {e}", routes.display()))?;
-            for ext in ["png", "svg"] {
-                let path = routes.join(format!("{}-seed{}.{ext}", j.agent, j.seed));
-                render::road::write_road(&scene, &path).map_err(|e| format!("{}: {e}", path.display()))?;
-                files.push(path);
-            }
+            let scene = road_scene(route, id, &j.agent, j.seed);
+            let picture = render::road::road_picture(&scene).map_err(drawn)?;
+            let (keys, notes) = route_keys(route);
+            let picture = captioned(picture, None, &keys, &notes).map_err(drawn)?;
+            put("routes", &format!("{}-seed{}", j.agent, j.seed), &picture)?;
         }
     }
     Ok(files)
 }
 
+/// The scale of a run's maze pictures: 12 px a tile or more, so that a
+/// small maze is at least 480 px on its long side (at most 48 px a tile).
+fn run_options(maze: &spec::Maze) -> Options {
+    let long = maze.width.max(maze.height).max(1);
+    Options {
+        tile_px: (480 / long).clamp(12, 48),
+        ..Options::default()
+    }
+}
+
+/// The keys of a maze's own marks: walls, start and goal tiles.
+fn maze_keys(maze: &spec::Maze) -> Vec<Key> {
+    let mut keys = vec![Key::new(Mark::Square(render::WALL), "wall")];
+    if !maze.starts.is_empty() {
+        keys.push(Key::new(Mark::Square(render::START), "start tile"));
+    }
+    if !maze.goals.is_empty() {
+        keys.push(Key::new(Mark::Dot(render::GOAL), "goal tile"));
+    }
+    keys
+}
+
+/// A graph snapshot's legend: each mark with its count.
+fn graph_keys(snap: &GraphSnapshot, maze: &spec::Maze) -> Vec<Key> {
+    let plural = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    let finite = snap.finite_edge_count();
+    let pruned = snap.edges.len() - finite;
+    let mut keys = vec![
+        Key::new(Mark::Dot(render::NODE), plural(snap.nodes.len(), "node", "nodes")),
+        Key::new(
+            Mark::Line {
+                color: render::GRAPH_EDGE,
+                width: 2,
+            },
+            plural(finite, "finite edge", "finite edges"),
+        ),
+        Key::new(
+            Mark::Line {
+                color: render::FAILED_EDGE,
+                width: 2,
+            },
+            format!(
+                "{} (weight +inf)",
+                plural(pruned, "pruned or failed edge", "pruned or failed edges")
+            ),
+        ),
+    ];
+    if snap.plan.len() > 1 {
+        keys.push(Key::new(
+            Mark::Line {
+                color: render::PLAN,
+                width: 4,
+            },
+            format!(
+                "training task's plan ({})",
+                plural(snap.plan.len(), "waypoint", "waypoints")
+            ),
+        ));
+    }
+    keys.extend(maze_keys(maze));
+    keys
+}
+
+fn trajectory_title(id: &str, j: &JobOutput, snap: &TrajectorySnapshot) -> String {
+    let reached = snap.episodes.iter().filter(|p| p.reached).count();
+    format!(
+        "{id}: {} seed {}, test episodes at step {} ({reached} of {} reached the goal)",
+        j.agent,
+        j.seed,
+        snap.step,
+        snap.episodes.len()
+    )
+}
+
+/// One key per test episode in its colour, then the start and goal marks.
+fn trajectory_keys(paths: &[TestPath]) -> Vec<Key> {
+    let mut keys: Vec<Key> = paths
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let steps = p.points.len().saturating_sub(1);
+            let outcome = if p.reached {
+                "reached its goal"
+            } else {
+                "did not reach its goal"
+            };
+            Key::new(
+                Mark::Line {
+                    color: render::TRAJECTORY[k % render::TRAJECTORY.len()],
+                    width: 3,
+                },
+                format!("episode {}: {outcome}, {steps} steps", k + 1),
+            )
+        })
+        .collect();
+    if !paths.is_empty() {
+        keys.push(Key::new(Mark::Dot(render::road::ARROW), "where an episode began"));
+        keys.push(Key::new(Mark::Diamond(render::road::ARROW), "its goal"));
+    }
+    keys
+}
+
+/// A route picture's legend, and a note when no test episode collected a target.
+fn route_keys(route: &Route) -> (Vec<Key>, Vec<String>) {
+    use render::road;
+    let mut keys = vec![
+        Key::new(
+            Mark::Line {
+                color: road::ROAD,
+                width: 3,
+            },
+            "road",
+        ),
+        Key::new(
+            Mark::Line {
+                color: road::ROUTE,
+                width: 3,
+            },
+            "route taken",
+        ),
+        Key::new(
+            Mark::Disc {
+                fill: road::TARGET,
+                rim: road::TARGET_RIM,
+            },
+            "target at the start",
+        ),
+        Key::new(Mark::Square(road::START), "start"),
+        Key::new(Mark::Dot(road::AGENT), "where the episode ended"),
+    ];
+    if route.lights.iter().any(Option::is_some) {
+        keys.push(Key::new(Mark::Ring(road::RED_LIGHT), "light, red at the start"));
+        keys.push(Key::new(Mark::Ring(road::GREEN_LIGHT), "light, green at the start"));
+    }
+    if !route.order.is_empty() {
+        keys.push(Key::new(Mark::Dashed(road::ORDER), "planned order (numbered)"));
+    }
+    let collected = route.targets.len().saturating_sub(route.left);
+    let (n, step) = (route.tried, route.step);
+    let note = match (collected, n) {
+        (0, 1) => format!("no target was collected in the one test episode of the evaluation at step {step}"),
+        (0, _) => format!(
+            "no target was collected in any of the {n} test episodes of the evaluation at step {step}: the first is shown"
+        ),
+        (_, 1) => format!("the one test episode of the evaluation at step {step}"),
+        _ => format!("of the {n} test episodes of the evaluation at step {step}, the first that collected the most targets"),
+    };
+    let notes = vec![note];
+    (keys, notes)
+}
+
 /// A test episode's route, drawn over the network: the lights and targets
 /// at its start, the route, the courier's order and a title.
-fn road_scene(route: &Route, agent: &str, seed: u64) -> RoadScene {
+fn road_scene(route: &Route, id: &str, agent: &str, seed: u64) -> RoadScene {
     RoadScene {
         positions: route.positions.clone(),
         names: route.names.clone(),
@@ -185,8 +394,9 @@ fn road_scene(route: &Route, agent: &str, seed: u64) -> RoadScene {
         route: route.route.clone(),
         order: route.order.clone(),
         labels: false,
+        scale: None,
         title: Some(format!(
-            "{agent} seed {seed}, test at step {}: {} of {} targets, return {}",
+            "{id}: {agent} seed {seed}, test at step {}: {} of {} targets collected, return {}",
             route.step,
             route.targets.len() - route.left,
             route.targets.len(),

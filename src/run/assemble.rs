@@ -104,6 +104,15 @@ pub(super) fn assemble<'a>(
         .iter()
         .find(|s| matches!(s.action, spec::Action::SnapshotGraph) && s.every_steps > 0)
         .map(|s| s.every_steps);
+    let trajectories = exp.schedules.iter().find_map(|s| match &s.action {
+        spec::Action::SnapshotTrajectories(kind) if s.every_steps > 0 => {
+            let episodes = crate::registry::Registry::get()
+                .snapshot(&kind.name)
+                .map_or(0, |d| (d.episodes)(spec::Params::new(&kind.name, kind)));
+            Some((s.every_steps, episodes))
+        }
+        _ => None,
+    });
     let planner = match &agent.planner {
         Some(c) => {
             let mut p = build::planner(
@@ -144,6 +153,7 @@ pub(super) fn assemble<'a>(
         eval,
         metrics,
         snapshot_every,
+        trajectories,
         planner,
         courier: courier(7)?,
         eval_courier: courier(8)?,
@@ -160,6 +170,7 @@ pub(super) fn assemble<'a>(
         rng_learn,
         rng_env: stream(job.seed, 2),
         rng_eval: stream(job.seed, 3),
+        rng_paths: stream(job.seed, 9),
         out,
         obs: vec![0.0; obs],
         goal: vec![0.0; goal],

@@ -1,11 +1,11 @@
 //! Evaluations: the scheduled metrics, measured in greedy test episodes of
 //! the job's own evaluation env, a planner's graph statistics and
-//! snapshots, and a road env's test route.
+//! snapshots, test trajectories, and a road env's test route.
 
 use super::courier::Courier;
 use super::events::Event;
 use super::job::{to_f32, JobState};
-use super::output::{EvalRow, GraphSnapshot, Route};
+use super::output::{EvalRow, GraphSnapshot, Route, TestPath, TrajectorySnapshot};
 use crate::learn::learner::ActionBuf;
 use crate::spec::Component;
 
@@ -37,7 +37,41 @@ impl JobState<'_> {
                 self.out.snapshots.push(snapshot);
             }
         }
+        if let Some((every, episodes)) = self.trajectories {
+            if self.step % every == 0 {
+                let snapshot = self.trajectory_snapshot(episodes)?;
+                self.out.trajectories.push(snapshot);
+            }
+        }
         Ok(())
+    }
+
+    /// `episodes` greedy test episodes with their paths, drawn from the
+    /// trajectories' own stream: the evaluation stream is swapped out for
+    /// them and back, so no metric or training step sees a difference.
+    fn trajectory_snapshot(&mut self, episodes: u64) -> Result<TrajectorySnapshot, String> {
+        std::mem::swap(&mut self.rng_eval, &mut self.rng_paths);
+        let mut rewards = Vec::new();
+        let mut paths = Vec::new();
+        let mut result = Ok(());
+        for _ in 0..episodes {
+            let mut path = TestPath::default();
+            match self.test_episode(&mut rewards, false, Some(&mut path)) {
+                Ok(reached) => {
+                    path.reached = reached;
+                    paths.push(path);
+                }
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            }
+        }
+        std::mem::swap(&mut self.rng_eval, &mut self.rng_paths);
+        result.map(|()| TrajectorySnapshot {
+            step: self.step,
+            episodes: paths,
+        })
     }
 
     fn record(&mut self, metric: &str, value: f64) {
@@ -57,8 +91,16 @@ impl JobState<'_> {
     }
 
     /// One greedy episode in the evaluation env: whether the goal was
-    /// reached; `rewards` receives the step rewards.
-    fn test_episode(&mut self, rewards: &mut Vec<f64>, record: bool) -> Result<bool, String> {
+    /// reached; `rewards` receives the step rewards. `first` marks an
+    /// evaluation's first episode: on road envs, every episode's route is
+    /// kept while it collected more targets than the evaluation's earlier
+    /// ones. `path` receives P(s) after the reset and every step, and the goal.
+    fn test_episode(
+        &mut self,
+        rewards: &mut Vec<f64>,
+        first: bool,
+        mut path: Option<&mut TestPath>,
+    ) -> Result<bool, String> {
         // Own buffers: an evaluation may fall in the middle of a training
         // episode, whose observation and goal must survive it.
         let (mut obs, mut goal) = (vec![0.0; self.obs.len()], vec![0.0; self.goal.len()]);
@@ -70,14 +112,23 @@ impl JobState<'_> {
             c.reset();
             c.steer(stage.env.as_mut(), self.learner.as_mut())?;
         }
+        // trajectories keep no route
         let mut route = match stage.env.as_road_mut() {
-            Some(road) if record => Some(route_start(road, self.eval_courier.as_ref().map(Courier::order))),
+            Some(road) if path.is_none() => Some(route_start(road, self.eval_courier.as_ref().map(Courier::order))),
             _ => None,
         };
         stage.read_signals();
         stage.rewards.begin_episode(&stage.signals);
         stage.env.goal(&mut goal);
         to_f32(&goal, &mut goal32);
+        let mut at = vec![0.0; goal.len()];
+        let xy = |v: &[f64]| (v.first().copied().unwrap_or(0.0), v.get(1).copied().unwrap_or(0.0));
+        if let Some(path) = path.as_deref_mut() {
+            stage.env.achieved(&mut at);
+            path.points.clear();
+            path.points.push(xy(&at));
+            path.goal = xy(&goal);
+        }
         let mut reached = false;
         rewards.clear();
         // With a planner the policy pursues its subgoals; the env keeps the
@@ -117,6 +168,10 @@ impl JobState<'_> {
             }
             rewards.push(o.reward);
             reached |= stage.reached(&out);
+            if let Some(path) = path.as_deref_mut() {
+                stage.env.achieved(&mut at);
+                path.points.push(xy(&at));
+            }
             if let (Some(route), Some(road)) = (route.as_mut(), stage.env.as_road_mut()) {
                 route.route.push(road.node());
             }
@@ -129,7 +184,22 @@ impl JobState<'_> {
                     route.left = stage.env.as_road_mut().map_or(0, |r| r.remaining_count());
                     route.step = self.step;
                     route.episode_return = rewards.iter().sum::<f64>();
-                    self.out.route = Some(route);
+                    let collected = |r: &Route| r.targets.len().saturating_sub(r.left);
+                    match self.out.route.as_mut() {
+                        // a later episode of the same evaluation wins only by collecting more
+                        Some(kept) if !first && kept.step == self.step => {
+                            route.tried = kept.tried + 1;
+                            if collected(&route) > collected(kept) {
+                                *kept = route;
+                            } else {
+                                kept.tried = route.tried;
+                            }
+                        }
+                        _ => {
+                            route.tried = 1;
+                            self.out.route = Some(route);
+                        }
+                    }
                 }
                 return Ok(reached);
             }
@@ -151,7 +221,7 @@ impl JobState<'_> {
 
 impl crate::metric::Tester for JobState<'_> {
     fn episode(&mut self, rewards: &mut Vec<f64>, first: bool) -> Result<bool, String> {
-        let reached = self.test_episode(rewards, first)?;
+        let reached = self.test_episode(rewards, first, None)?;
         if let Some((metric, done, total, unit)) = &mut self.evaluating {
             *done += 1;
             let event = Event::Evaluating {

@@ -34,6 +34,9 @@ pub(super) struct JobState<'a> {
     pub metrics: Vec<(u64, &'a Component)>,
     /// Every how many steps the planner's graph is kept for drawing.
     pub snapshot_every: Option<u64>,
+    /// `snapshot trajectories`: every how many steps, and how many test
+    /// episodes, drawn from `rng_paths`.
+    pub trajectories: Option<(u64, u64)>,
     pub planner: Option<Planner>,
     /// The order stage of a courier, for training and for evaluation
     /// episodes (which may fall inside a training episode).
@@ -57,6 +60,9 @@ pub(super) struct JobState<'a> {
     pub rng_learn: Rng,
     pub rng_env: Rng,
     pub rng_eval: Rng,
+    /// Stream 9: the test episodes of `snapshot trajectories`, apart from
+    /// every other stream, so drawing them changes no result.
+    pub rng_paths: Rng,
     pub out: &'a mut JobOutput,
     // step buffers
     pub obs: Vec<f64>,

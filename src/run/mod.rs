@@ -28,7 +28,7 @@ use std::sync::{Arc, Mutex};
 pub use assemble::Curriculum;
 pub use events::{Event, Fanout, JobId, Quiet, Ready, Sink};
 pub use fault::checkpoint_fault;
-pub use output::{EpisodeRow, EvalRow, GraphSnapshot, JobOutput, Route, Trained};
+pub use output::{EpisodeRow, EvalRow, GraphSnapshot, JobOutput, Route, TestPath, Trained, TrajectorySnapshot};
 
 use crate::diag::{codes, Diagnostic};
 use crate::spec::Spec;

@@ -1,5 +1,5 @@
 //! What a job produces, as plain data: evaluation and episode rows, graph
-//! snapshots, a road env's test route. Sinks and the caller of
+//! snapshots, test trajectories, a road env's test route. Sinks and the caller of
 //! [`super::run`] read these; nothing here knows how they are drawn or
 //! written.
 
@@ -77,10 +77,30 @@ pub struct Route {
     pub order: Vec<usize>,
     /// The step of the evaluation it was taken at.
     pub step: u64,
+    /// The test episodes of that evaluation it was picked from: the one
+    /// that collected the most targets (the first of those).
+    pub tried: u64,
     /// Targets still to visit when it ended.
     pub left: usize,
     /// The episode's return.
     pub episode_return: f64,
+}
+
+/// `snapshot trajectories`: test episodes at one step, in the env's goal
+/// coordinates (a maze env's frame, an arena's metres).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrajectorySnapshot {
+    pub step: u64,
+    pub episodes: Vec<TestPath>,
+}
+
+/// One test episode's path: P(s) at its start and after every step.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TestPath {
+    pub points: Vec<(f64, f64)>,
+    /// The goal it was given.
+    pub goal: (f64, f64),
+    pub reached: bool,
 }
 
 /// Everything a job produced, also when it failed part-way.
@@ -95,7 +115,10 @@ pub struct JobOutput {
     /// Steps at which a phase began (`pretrain`, `train`, `plan`).
     pub phases: Vec<(&'static str, u64)>,
     pub snapshots: Vec<GraphSnapshot>,
-    /// Road envs: the first test episode of the last evaluation.
+    /// `snapshot trajectories`, one per period.
+    pub trajectories: Vec<TrajectorySnapshot>,
+    /// Road envs: of the last evaluation's test episodes, the first that
+    /// collected the most targets.
     pub route: Option<Route>,
     pub steps: u64,
     pub updates: u64,

@@ -1,7 +1,7 @@
 //! Component signatures: what a component of reach takes and emits.
 //!
-//! Every environment kind, learner, planner, orderer, generator, metric and
-//! curriculum describes itself with a [`Signature`]: its parameters (type,
+//! Every environment kind, learner, planner, orderer, generator, metric,
+//! curriculum and snapshot kind describes itself with a [`Signature`]: its parameters (type,
 //! default, valid range, a one-line doc) and, for environments, the events
 //! and signals its reward rules may use. Each component's own module writes
 //! its signature (with the constructors of [`params`]); `crate::registry`
@@ -26,6 +26,8 @@ pub enum Family {
     Metric,
     /// `curriculum:` of a pretraining stage
     Curriculum,
+    /// `every N steps: snapshot KIND`
+    Snapshot,
 }
 
 impl Family {
@@ -38,6 +40,7 @@ impl Family {
             Family::RoadGenerator => "road generator",
             Family::Metric => "metric",
             Family::Curriculum => "pretraining curriculum",
+            Family::Snapshot => "snapshot kind",
         }
     }
 
@@ -50,7 +53,7 @@ impl Family {
         }
     }
 
-    pub fn all() -> [Family; 7] {
+    pub fn all() -> [Family; 8] {
         [
             Family::Env,
             Family::Learner,
@@ -59,6 +62,7 @@ impl Family {
             Family::RoadGenerator,
             Family::Metric,
             Family::Curriculum,
+            Family::Snapshot,
         ]
     }
 }

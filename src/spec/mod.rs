@@ -518,6 +518,8 @@ pub struct Schedule {
 pub enum Action {
     Evaluate(Component),
     SnapshotGraph,
+    /// `snapshot trajectories(episodes: N)`: test episodes drawn over the world.
+    SnapshotTrajectories(Component),
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -80,6 +80,8 @@ impl Checker<'_> {
             s
         });
         let mut schedules = Vec::new();
+        // where `snapshot trajectories` is asked for: the env must be drawable
+        let mut drawn: Vec<Span> = Vec::new();
         let mut publish = None;
         for entry in &def.body {
             match &entry.kind {
@@ -92,7 +94,11 @@ impl Checker<'_> {
                         );
                         ok = false;
                     }
+                    let action_span = action.span;
                     let action = self.action(m, action);
+                    if matches!(action, Some(spec::Action::SnapshotTrajectories(_))) {
+                        drawn.push(action_span);
+                    }
                     match (every, action) {
                         (Some(every), Some(action)) if every > 0 => schedules.push(spec::Schedule {
                             every_steps: every,
@@ -162,6 +168,9 @@ impl Checker<'_> {
                     ok &= self.actions_fit(&learner, env, *span, "runs in the experiment's env");
                 }
                 ok &= self.order_fits(*agent, env, *span);
+            }
+            for span in &drawn {
+                ok &= self.trajectories_fit(env, *span, env_field);
             }
         }
         let env = env?;
@@ -235,28 +244,45 @@ impl Checker<'_> {
                 };
                 self.component(m, arg, Family::Metric).map(spec::Action::Evaluate)
             }
-            "snapshot" => match &action.argument {
-                Some(Expr {
-                    kind: ExprKind::Name(n),
-                    ..
-                }) if n == "graph" => Some(spec::Action::SnapshotGraph),
-                Some(arg) => {
+            "snapshot" => {
+                let Some(arg) = &action.argument else {
                     self.report(
-                        Diagnostic::error("E0602", "`snapshot` takes `graph`").at(arg.span, "expected `graph`"),
+                        Diagnostic::error("E0602", "`snapshot` needs a kind")
+                            .at(action.span, "snapshot what?")
+                            .help("write `snapshot graph` or `snapshot trajectories(episodes: 5)`"),
                     );
-                    None
-                }
-                None => {
+                    return None;
+                };
+                let callee = match &arg.kind {
+                    ExprKind::Name(n) => Some(n.as_str()),
+                    ExprKind::Call(c) => Some(c.callee.name.as_str()),
+                    _ => None,
+                };
+                let kinds: Vec<&str> = self.registry.family(Family::Snapshot).map(|s| s.name).collect();
+                // a let holding the kind is read by `component`
+                let through_let = matches!(&arg.kind, ExprKind::Name(n)
+                    if matches!(self.lookup(m, n), Lookup::Found(b) if self.kind(b) == Kind::Let));
+                if !through_let && !callee.is_some_and(|c| kinds.contains(&c)) {
+                    let hint = callee
+                        .and_then(|c| did_you_mean(c, kinds.iter().copied()))
+                        .unwrap_or_else(|| "the snapshot kinds are `graph` and `trajectories(episodes: N)`".into());
                     self.report(
-                        Diagnostic::error("E0602", "`snapshot` needs `graph`")
-                            .at(action.span, "write `snapshot graph`"),
+                        Diagnostic::error("E0602", "`snapshot` takes `graph` or `trajectories`")
+                            .at(arg.span, "expected `graph` or `trajectories`")
+                            .help(hint),
                     );
-                    None
+                    return None;
                 }
-            },
+                let kind = self.component(m, arg, Family::Snapshot)?;
+                Some(match kind.name.as_str() {
+                    "graph" => spec::Action::SnapshotGraph,
+                    _ => spec::Action::SnapshotTrajectories(kind),
+                })
+            }
             other => {
-                let hint = did_you_mean(other, ["evaluate", "snapshot"])
-                    .unwrap_or_else(|| "the actions are `evaluate METRIC` and `snapshot graph`".into());
+                let hint = did_you_mean(other, ["evaluate", "snapshot"]).unwrap_or_else(|| {
+                    "the actions are `evaluate METRIC` and `snapshot graph` or `snapshot trajectories`".into()
+                });
                 self.report(
                     Diagnostic::error("E0603", format!("unknown action `{other}`"))
                         .at(action.verb.span, "not a schedule action")

@@ -1,5 +1,6 @@
 //! Cross-item checks: a learner's actions against its env's, an `exact`
-//! order against the targets of its road.
+//! order against the targets of its road, `snapshot trajectories` against
+//! the env's kind.
 
 use crate::check::{Binding, Checker};
 use crate::diag::Diagnostic;
@@ -54,6 +55,42 @@ impl Checker<'_> {
     }
 
     /// An `exact` order refuses more targets than Held–Karp can take.
+    /// `snapshot trajectories` (at `span`) draws test episodes over the
+    /// env's maze or arena: an env kind without one is an error.
+    pub(super) fn trajectories_fit(&mut self, env: Binding, span: Span, env_field: Span) -> bool {
+        let Some(Some(e)) = self.lowered.envs.get(&env).cloned() else {
+            return true;
+        };
+        let Some(descriptor) = self.registry.env(&e.kind.name) else {
+            return true;
+        };
+        if descriptor.trajectories {
+            return true;
+        }
+        let env_name = self.item(env).name().map(|n| n.name.clone()).unwrap_or_default();
+        let drawable: Vec<&str> = crate::registry::ENVS
+            .iter()
+            .filter(|d| d.trajectories)
+            .map(|d| (d.signature)().name)
+            .collect();
+        self.report(
+            Diagnostic::error(
+                "E0607",
+                format!(
+                    "`snapshot trajectories` cannot draw the test episodes of env `{env_name}`: a `{}` has no maze or arena to draw them over",
+                    e.kind.name
+                ),
+            )
+            .at(span, "asked for here")
+            .also(env_field, format!("`{env_name}` is a `{}`", e.kind.name))
+            .help(format!(
+                "trajectories are drawn only in {} envs",
+                crate::diag::one_of(&drawable)
+            )),
+        );
+        false
+    }
+
     pub(super) fn order_fits(&mut self, agent: Binding, env: Binding, span: Span) -> bool {
         let Some(Some(order)) = self
             .lowered

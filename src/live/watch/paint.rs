@@ -115,13 +115,20 @@ impl Dashboard {
             None => " world ".to_string(),
         };
         let show_graph = self.show_graph;
+        let block = Block::default().borders(Borders::ALL).title(title);
+        // a small block maze: every tile has a cell or more, so its walls are
+        // solid cells (drawn first; the canvas draws over them)
+        let solid = world.filter(|w| solid_walls(w, block.inner(area)));
+        if let Some(world) = solid {
+            fill_walls(frame.buffer_mut(), world, block.inner(area));
+        }
         let canvas = Canvas::default()
-            .block(Block::default().borders(Borders::ALL).title(title))
+            .block(block)
             .marker(ratatui::symbols::Marker::Braille)
             .x_bounds([-m, w + m])
             .y_bounds([-m, h + m])
             .paint(move |ctx| {
-                if let Some(world) = world {
+                if let Some(world) = world.filter(|_| solid.is_none()) {
                     paint_world(ctx, world, ax);
                 }
                 ctx.layer();
@@ -281,6 +288,51 @@ fn at(p: &[f64], ax: Axis) -> Option<(f64, f64)> {
     match p {
         [x, y, ..] if x.is_finite() && y.is_finite() => Some((*x, ax.y(*y))),
         _ => None,
+    }
+}
+
+/// The character of a wall cell when walls are drawn solid.
+pub(super) const WALL_CELL: &str = "█";
+
+/// Whether `world` is a block maze small enough for `inner` to give each
+/// tile at least one cell each way: then its walls are solid cells, not
+/// braille dots (which alias at that size).
+fn solid_walls(world: &World, inner: Rect) -> bool {
+    match world {
+        World::Blocks { width, height, .. } => {
+            *width > 0 && *height > 0 && u32::from(inner.width) >= *width && u32::from(inner.height) >= *height
+        }
+        _ => false,
+    }
+}
+
+/// Fill the cells of every wall tile of a block maze with [`WALL_CELL`]:
+/// tile column `c` covers cells `c·W/w ..< (c+1)·W/w` of the `W` cells of
+/// `inner`, as the canvas maps x from 0 to `w` (rows likewise).
+fn fill_walls(buf: &mut ratatui::buffer::Buffer, world: &World, inner: Rect) {
+    let World::Blocks { width, height, rows } = world else {
+        return;
+    };
+    let span = |k: u32, n: u32, cells: u16| {
+        let at = |k: u32| (u64::from(k) * u64::from(cells) / u64::from(n.max(1))) as u16;
+        (at(k), at(k + 1).max(at(k) + 1).min(cells))
+    };
+    let style = Style::default().fg(Color::Gray);
+    for (r, row) in rows.iter().enumerate().take(*height as usize) {
+        let (y0, y1) = span(r as u32, *height, inner.height);
+        for (c, ch) in row.chars().enumerate().take(*width as usize) {
+            if ch != '#' {
+                continue;
+            }
+            let (x0, x1) = span(c as u32, *width, inner.width);
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    if let Some(cell) = buf.cell_mut((inner.x + x, inner.y + y)) {
+                        cell.set_symbol(WALL_CELL).set_style(style);
+                    }
+                }
+            }
+        }
     }
 }
 

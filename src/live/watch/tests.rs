@@ -347,3 +347,67 @@ fn foreign_payloads_are_counted_not_fatal() {
     assert!(b.last_rejection.as_deref().unwrap_or("").contains("reach/v9"));
     assert!(screen(&b).contains("waiting for a run"));
 }
+
+/// A run of a block maze of `rows`.
+fn run_in(rows: Vec<String>) -> RunEvent {
+    let mut start = run_start();
+    if let Some(run) = start.run.as_mut() {
+        run.world = Some(World::Blocks {
+            width: rows[0].chars().count() as u32,
+            height: rows.len() as u32,
+            rows,
+        });
+    }
+    start
+}
+
+#[test]
+fn a_small_maze_has_solid_walls_and_a_large_one_braille() {
+    // 6 x 4 tiles in the world's 60 x 20 cells: 10 x 5 cells a tile
+    let mut b = Dashboard::new("reach/**");
+    b.apply("reach/t", Message::Event(run_start()));
+    b.apply("reach/t", Message::State(state(0, 200, 2, None)));
+    let text = screen(&b);
+    let lines: Vec<Vec<char>> = text.lines().map(|l| l.chars().collect()).collect();
+    // the header, the world's top border, then the maze from its first cell
+    let (top, left) = (2, 1);
+    let cell = |x: usize, y: usize| lines[top + y][left + x];
+    let wall: char = super::paint::WALL_CELL.chars().next().expect("one char");
+    for x in 0..60 {
+        for y in 0..5 {
+            assert_eq!(
+                cell(x, y),
+                wall,
+                "row 0 of the maze is wall, at cell ({x}, {y}):\n{text}"
+            );
+        }
+    }
+    for y in 5..15 {
+        assert_eq!(cell(0, y), wall, "column 0 is wall:\n{text}");
+        assert_eq!(cell(59, y), wall, "column 5 is wall:\n{text}");
+        // the inside is free: no wall cell, no braille
+        let inside: String = (10..50).map(|x| cell(x, y)).collect();
+        assert!(
+            !inside.contains(wall) && !inside.chars().any(|c| ('\u{2801}'..='\u{28ff}').contains(&c)),
+            "free tiles are empty: {inside:?}\n{text}"
+        );
+    }
+    assert!(
+        text.contains('@') && text.contains('G'),
+        "the agent and goal over the maze:\n{text}"
+    );
+    // 120 x 40 tiles in 60 x 20 cells: braille dots, no solid cells
+    let mut rows = vec!["#".repeat(120)];
+    rows.extend((0..38).map(|_| format!("#{}#", ".".repeat(118))));
+    rows.push("#".repeat(120));
+    let mut b = Dashboard::new("reach/**");
+    b.apply("reach/t", Message::Event(run_in(rows)));
+    b.apply("reach/t", Message::State(state(0, 200, 2, None)));
+    let text = screen(&b);
+    assert!(
+        !text.contains(wall),
+        "a large maze is not drawn with solid cells:\n{text}"
+    );
+    let braille = text.chars().filter(|c| ('\u{2801}'..='\u{28ff}').contains(c)).count();
+    assert!(braille > 100, "its walls are braille:\n{text}");
+}

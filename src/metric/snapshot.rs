@@ -44,7 +44,7 @@ pub static TRAJECTORIES: SnapshotDescriptor = SnapshotDescriptor {
                 "episodes",
                 int(1, MAX_TRAJECTORIES),
                 D::Int(DEFAULT_TRAJECTORIES),
-                "test episodes drawn",
+                "test episodes drawn, 1 to 32",
             )],
         )
     },

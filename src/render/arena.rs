@@ -162,10 +162,10 @@ pub fn arena_layout(scene: &ArenaScene) -> Result<Picture, RenderError> {
             });
         }
         if points.len() > 1 {
-            shapes.push(Shape::Line {
+            shapes.push(Shape::Path {
                 points,
                 color,
-                width: f.len(0.02, 2),
+                width: f.len(0.02, 2).min(5),
             });
         }
         if let Some(g) = t.goal.filter(finite) {

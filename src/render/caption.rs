@@ -102,6 +102,11 @@ fn moved(shape: &Shape, dx: i32, dy: i32) -> Shape {
             color,
             width,
         },
+        Shape::Path { points, color, width } => Shape::Path {
+            points: pts(&points),
+            color,
+            width,
+        },
         Shape::Dashed {
             points,
             color,

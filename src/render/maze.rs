@@ -222,21 +222,22 @@ pub fn layout(scene: &Scene, options: &Options) -> Result<Picture, RenderError> 
         let color = TRAJECTORY[i % TRAJECTORY.len()];
         let points: Vec<(i32, i32)> = t.points.iter().filter_map(|p| px.point(*p)).collect();
         if let Some(&first) = points.first() {
+            // large enough to find on a big maze's small tiles
             shapes.push(Shape::Circle {
                 centre: first,
-                radius: px.len(0.2, 1),
+                radius: px.len(0.2, 4),
                 color,
             });
         }
         if points.len() > 1 {
-            shapes.push(Shape::Line {
+            shapes.push(Shape::Path {
                 points,
                 color,
-                width: px.len(1.0 / 6.0, 1),
+                width: px.len(1.0 / 6.0, 2).min(5),
             });
         }
         if let Some((x, y)) = t.goal.and_then(|g| px.point(g)) {
-            let r = px.len(0.35, 2) as i32;
+            let r = px.len(0.35, 6) as i32;
             shapes.push(Shape::Polygon {
                 points: vec![(x, y - r), (x + r, y), (x, y + r), (x - r, y)],
                 color,

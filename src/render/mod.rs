@@ -19,7 +19,8 @@
 //! - Graph edges are green lines while finite, red once pruned or failed
 //!   (as in the RGL paper's Figure 3); the current plan is a thick blue
 //!   polyline over them, and nodes are indigo dots on top. Trajectories are coloured polylines (one colour each, cycling),
-//!   with a dot at their first point and a diamond at their goal.
+//!   with a dot at their first point and a diamond at their goal (at least
+//!   4 and 6 px across, so they show on a large maze's small tiles).
 //!
 //! [`scene`] holds the plain data, `maze` lays it out and `picture` paints
 //! any laid-out picture (the road and arena pictures share it); [`caption`]

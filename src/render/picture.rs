@@ -38,6 +38,15 @@ pub enum Shape {
         color: (u8, u8, u8),
         width: u32,
     },
+    /// A polyline that may cross and retrace itself (a trajectory): SVG
+    /// draws it as one polyline; pixels draw it segment by segment with a
+    /// disc at each joint, since a thick polyline filled as one outline
+    /// leaves gaps where it overlaps itself.
+    Path {
+        points: Vec<(i32, i32)>,
+        color: (u8, u8, u8),
+        width: u32,
+    },
     Dashed {
         points: Vec<(i32, i32)>,
         color: (u8, u8, u8),
@@ -72,7 +81,23 @@ pub(crate) fn style(color: (u8, u8, u8), filled: bool, width: u32) -> ShapeStyle
     }
 }
 
-fn paint<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, picture: &Picture) -> Result<(), RenderError> {
+/// `points` without repeats of the point before (a step that did not move).
+fn distinct(points: &[(i32, i32)]) -> Vec<(i32, i32)> {
+    let mut out: Vec<(i32, i32)> = Vec::with_capacity(points.len());
+    for &p in points {
+        if out.last() != Some(&p) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// Paint `picture`; `pixels` for a bitmap backend (see [`Shape::Path`]).
+fn paint<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    picture: &Picture,
+    pixels: bool,
+) -> Result<(), RenderError> {
     let fail = |e: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| RenderError::Draw(e.to_string());
     for shape in &picture.shapes {
         match shape {
@@ -95,6 +120,24 @@ fn paint<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, picture: &Picture) -
             Shape::Line { points, color, width } => area
                 .draw(&PathElement::new(points.clone(), style(*color, false, *width)))
                 .map_err(fail)?,
+            Shape::Path { points, color, width } => {
+                let points = distinct(points);
+                if !pixels || points.len() < 3 {
+                    area.draw(&PathElement::new(points, style(*color, false, *width)))
+                        .map_err(fail)?;
+                    continue;
+                }
+                for pair in points.windows(2) {
+                    area.draw(&PathElement::new(pair.to_vec(), style(*color, false, *width)))
+                        .map_err(fail)?;
+                }
+                if *width >= 3 {
+                    for &joint in &points[1..points.len() - 1] {
+                        area.draw(&Circle::new(joint, width / 2, style(*color, true, 0)))
+                            .map_err(fail)?;
+                    }
+                }
+            }
             Shape::Dashed {
                 points,
                 color,
@@ -141,7 +184,7 @@ pub(crate) fn picture_svg(picture: &Picture) -> Result<String, RenderError> {
     let mut text = String::new();
     {
         let area = SVGBackend::with_string(&mut text, (picture.width, picture.height)).into_drawing_area();
-        paint(&area, picture)?;
+        paint(&area, picture, false)?;
         area.present().map_err(|e| RenderError::Draw(e.to_string()))?;
     }
     Ok(text)
@@ -154,7 +197,7 @@ pub(crate) fn picture_rgb(picture: &Picture) -> Result<(Vec<u8>, u32, u32), Rend
     let mut pixels = vec![0u8; 3 * w as usize * h as usize];
     {
         let area = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
-        paint(&area, picture)?;
+        paint(&area, picture, true)?;
         area.present().map_err(|e| RenderError::Draw(e.to_string()))?;
     }
     Ok((pixels, w, h))

@@ -241,7 +241,14 @@ fn run_options(maze: &spec::Maze) -> Options {
 
 /// The keys of a maze's own marks: walls, start and goal tiles.
 fn maze_keys(maze: &spec::Maze) -> Vec<Key> {
-    let mut keys = vec![Key::new(Mark::Square(render::WALL), "wall")];
+    let walls = match &maze.layout {
+        spec::Layout::Blocks { rows } => rows.iter().any(|r| r.contains('#')),
+        spec::Layout::Walls { segments } => !segments.is_empty(),
+    };
+    let mut keys = Vec::new();
+    if walls {
+        keys.push(Key::new(Mark::Square(render::WALL), "wall"));
+    }
     if !maze.starts.is_empty() {
         keys.push(Key::new(Mark::Square(render::START), "start tile"));
     }
@@ -320,7 +327,11 @@ fn trajectory_keys(paths: &[TestPath]) -> Vec<Key> {
                     color: render::TRAJECTORY[k % render::TRAJECTORY.len()],
                     width: 3,
                 },
-                format!("episode {}: {outcome}, {steps} steps", k + 1),
+                format!(
+                    "episode {}: {outcome}, {steps} step{}",
+                    k + 1,
+                    if steps == 1 { "" } else { "s" }
+                ),
             )
         })
         .collect();

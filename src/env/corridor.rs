@@ -22,6 +22,7 @@ pub static CORRIDOR: EnvDescriptor = EnvDescriptor {
     build,
     maze: super::params::no_maze,
     targets: false,
+    trajectories: false,
 };
 
 fn signature() -> Signature {

@@ -255,6 +255,7 @@ pub static GRID_MAZE: super::EnvDescriptor = super::EnvDescriptor {
     build,
     maze: super::params::world_maze,
     targets: false,
+    trajectories: true,
 };
 
 fn signature() -> crate::signature::Signature {

@@ -556,6 +556,7 @@ pub static LIDAR_NAV: super::EnvDescriptor = super::EnvDescriptor {
     build,
     maze: super::params::no_maze,
     targets: false,
+    trajectories: true,
 };
 
 fn signature() -> crate::signature::Signature {

@@ -58,6 +58,9 @@ pub struct EnvDescriptor {
     /// orders (a road network's deliveries); the checker refuses an
     /// `order:` on other kinds.
     pub targets: bool,
+    /// Whether `snapshot trajectories` can draw the kind's test episodes
+    /// over its world (a maze through `maze`, or an arena).
+    pub trajectories: bool,
 }
 
 /// How an env kind's `fixed(x, y)` positions are written.

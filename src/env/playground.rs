@@ -20,6 +20,7 @@ pub static PLAYGROUND: EnvDescriptor = EnvDescriptor {
     build,
     maze,
     targets: false,
+    trajectories: true,
 };
 
 fn signature() -> Signature {

@@ -327,6 +327,7 @@ pub static POINT_MAZE: super::EnvDescriptor = super::EnvDescriptor {
     build,
     maze: super::params::world_maze,
     targets: false,
+    trajectories: true,
 };
 
 fn signature() -> crate::signature::Signature {

@@ -801,6 +801,7 @@ pub static ROAD_ENV: super::EnvDescriptor = super::EnvDescriptor {
     build,
     maze: super::params::no_maze,
     targets: true,
+    trajectories: false,
 };
 
 fn signature() -> crate::signature::Signature {

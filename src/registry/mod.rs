@@ -249,7 +249,7 @@ impl Registry {
                         out.push_str(&format!(
                             "| `{}` | {} | {} | {} |\n",
                             param.name,
-                            cell(&param.ty.describe()),
+                            cell(&param.ty.describe_with_range()),
                             cell(&default),
                             cell(param.doc)
                         ));
@@ -383,10 +383,90 @@ mod tests {
     }
 
     #[test]
+    fn ranges_are_shown_in_interval_notation() {
+        assert_eq!(
+            Ty::Float {
+                min: f64::MIN_POSITIVE,
+                max: 1.0
+            }
+            .describe_with_range(),
+            "a number in (0, 1]"
+        );
+        assert_eq!(Ty::Float { min: 0.0, max: 1.0 }.range().as_deref(), Some("in [0, 1]"));
+        assert_eq!(
+            Ty::Float {
+                min: 0.0,
+                max: f64::MAX
+            }
+            .range()
+            .as_deref(),
+            Some("≥ 0")
+        );
+        assert_eq!(
+            Ty::Float {
+                min: f64::MIN_POSITIVE,
+                max: f64::MAX
+            }
+            .range()
+            .as_deref(),
+            Some("> 0")
+        );
+        assert_eq!(
+            Ty::Float {
+                min: f64::MIN,
+                max: 5.0
+            }
+            .range()
+            .as_deref(),
+            Some("≤ 5")
+        );
+        assert_eq!(
+            Ty::Float {
+                min: f64::MIN,
+                max: f64::MAX
+            }
+            .range(),
+            None
+        );
+        assert_eq!(Ty::Int { min: 1, max: 64 }.range().as_deref(), Some("in [1, 64]"));
+        assert_eq!(
+            Ty::Int {
+                min: 1,
+                max: i64::from(u32::MAX)
+            }
+            .range()
+            .as_deref(),
+            Some("≥ 1")
+        );
+        assert_eq!(
+            Ty::FloatRange { min: 0.0, max: 1000.0 }.range().as_deref(),
+            Some("within [0, 1000]")
+        );
+        assert_eq!(Ty::Bool.range(), None);
+    }
+
+    #[test]
+    fn docs_components_md_shows_ranges() {
+        let md = Registry::get().markdown();
+        assert!(md.contains("| `eta_node` | a number in [0, 1] | `0.5` |"), "{md}");
+        assert!(md.contains("| `lr` | a number > 0 | `0.001` |"), "{md}");
+    }
+
+    #[test]
     fn help_text_shows_defaults_and_variants() {
         let rgl = Registry::get().find(Family::Planner, "rgl").expect("rgl is registered");
         let text = describe_signature(rgl);
-        assert!(text.contains("eta_node: a number = 0.5"), "{text}");
+        assert!(text.contains("eta_node: a number in [0, 1] = 0.5"), "{text}");
+        assert!(text.contains("reach_steps: an integer ≥ 1 = 50"), "{text}");
+        assert!(text.contains("replans: an integer in [0, 1000]"), "{text}");
+        let dqn = Registry::get().find(Family::Learner, "dqn").expect("dqn is registered");
+        let text = describe_signature(dqn);
+        assert!(text.contains("lr: a number > 0 = 0.001"), "{text}");
+        // a variant's parameters with their ranges
+        assert!(
+            text.contains("k: an integer ≥ 1 = 4 — relabelled goals per transition"),
+            "{text}"
+        );
         let grid = Registry::get()
             .find(Family::Env, "grid_maze")
             .expect("grid_maze is registered");

@@ -163,6 +163,76 @@ impl Ty {
     }
 }
 
+/// A bound of a number type, as help shows it: `0.001`, `1e-9`, `5`.
+fn bound(x: f64) -> String {
+    format!("{x}")
+}
+
+impl Ty {
+    /// The valid values of a bounded type, as `reach help` and
+    /// `docs/components.md` show them: `in (0, 1]`, `in [1, 64]`, `≥ 0`,
+    /// `> 0`, `within [0, 1000]`. `None` where every value of the type is
+    /// valid. A bound at the end of the type's own range (`f64::MAX`, an
+    /// integer bound of 2³²−1 or more, as the checker's messages treat it)
+    /// is shown as no bound; `f64::MIN_POSITIVE` is shown as an open 0.
+    pub fn range(&self) -> Option<String> {
+        match *self {
+            Ty::Int { min, max } => {
+                let lo = (min > i64::MIN).then_some(min);
+                let hi = (max < i64::from(u32::MAX)).then_some(max);
+                match (lo, hi) {
+                    (Some(lo), Some(hi)) => Some(format!("in [{lo}, {hi}]")),
+                    (Some(lo), None) => Some(format!("≥ {lo}")),
+                    (None, Some(hi)) => Some(format!("≤ {hi}")),
+                    (None, None) => None,
+                }
+            }
+            Ty::Float { min, max } => float_interval(min, max).map(|i| match i {
+                Interval::Both(text) => format!("in {text}"),
+                Interval::One(text) => text,
+            }),
+            Ty::FloatRange { min, max } => float_interval(min, max).map(|i| match i {
+                Interval::Both(text) => format!("within {text}"),
+                Interval::One(text) => format!("with both ends {text}"),
+            }),
+            _ => None,
+        }
+    }
+
+    /// How help names the type: its description and, for a bounded number,
+    /// its range (`a number in (0, 1]`).
+    pub fn describe_with_range(&self) -> String {
+        match self.range() {
+            Some(range) => format!("{} {range}", self.describe()),
+            None => self.describe(),
+        }
+    }
+}
+
+/// A float interval with both ends (`(0, 1]`) or one (`> 0`, `≤ 5`).
+enum Interval {
+    Both(String),
+    One(String),
+}
+
+fn float_interval(min: f64, max: f64) -> Option<Interval> {
+    // (text of the lower end, whether it is open)
+    let lo = if min <= f64::MIN {
+        None
+    } else if min == f64::MIN_POSITIVE {
+        Some(("0".to_string(), true))
+    } else {
+        Some((bound(min), false))
+    };
+    let hi = (max < f64::MAX).then(|| bound(max));
+    match (lo, hi) {
+        (Some((lo, open)), Some(hi)) => Some(Interval::Both(format!("{}{lo}, {hi}]", if open { "(" } else { "[" }))),
+        (Some((lo, open)), None) => Some(Interval::One(format!("{} {lo}", if open { ">" } else { "≥" }))),
+        (None, Some(hi)) => Some(Interval::One(format!("≤ {hi}"))),
+        (None, None) => None,
+    }
+}
+
 /// "a maze", "an env".
 fn article(word: &str) -> String {
     let vowel = word.starts_with(['a', 'e', 'i', 'o', 'u']);
@@ -293,6 +363,25 @@ impl EventSig {
     }
 }
 
+/// ` = 0.001`, ` (optional)` or ` (required)`.
+pub fn default_text(param: &Param) -> String {
+    match (&param.default, param.optional) {
+        (Some(d), _) => format!(" = {d}"),
+        (None, true) => " (optional)".to_string(),
+        (None, false) => " (required)".to_string(),
+    }
+}
+
+/// How a variant is written: `uniform_free` or `fixed(x, y)`.
+pub fn variant_call(v: &Variant) -> String {
+    let params: Vec<&str> = v.params.iter().map(|p| p.name).collect();
+    if params.is_empty() {
+        v.name.to_string()
+    } else {
+        format!("{}({})", v.name, params.join(", "))
+    }
+}
+
 /// The parameter documentation of one signature, as `reach help NAME` shows it.
 pub fn describe_signature(signature: &Signature) -> String {
     let mut out = format!(
@@ -305,27 +394,26 @@ pub fn describe_signature(signature: &Signature) -> String {
         out.push_str("  parameters:\n");
     }
     for param in &signature.params {
-        let default = match (&param.default, param.optional) {
-            (Some(d), _) => format!(" = {d}"),
-            (None, true) => " (optional)".to_string(),
-            (None, false) => " (required)".to_string(),
-        };
+        let default = default_text(param);
         out.push_str(&format!(
             "    {}: {}{}\n        {}\n",
             param.name,
-            param.ty.describe(),
+            param.ty.describe_with_range(),
             default,
             param.doc
         ));
         if let Ty::Choice(variants) = &param.ty {
             for v in variants {
-                let params: Vec<String> = v.params.iter().map(|p| p.name.to_string()).collect();
-                let call = if params.is_empty() {
-                    v.name.to_string()
-                } else {
-                    format!("{}({})", v.name, params.join(", "))
-                };
-                out.push_str(&format!("          {call}: {}\n", v.doc));
+                out.push_str(&format!("          {}: {}\n", variant_call(v), v.doc));
+                for p in &v.params {
+                    out.push_str(&format!(
+                        "            {}: {}{} — {}\n",
+                        p.name,
+                        p.ty.describe_with_range(),
+                        default_text(p),
+                        p.doc
+                    ));
+                }
             }
         }
     }

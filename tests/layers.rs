@@ -86,6 +86,51 @@ fn every_diagnostic_code_is_documented() {
     }
 }
 
+/// Codes of one group of ten (`E040x`) run on without a hole, so a reader
+/// never wonders whether a code is missing from the page: a code that is
+/// not used is listed as "not assigned" (and then nothing may report it).
+#[test]
+fn diagnostic_codes_have_no_unexplained_gaps() {
+    let docs = std::fs::read_to_string("docs/errors.md").expect("docs/errors.md");
+    let rows: Vec<(String, &str)> = docs
+        .lines()
+        .filter_map(|line| {
+            let rest = line.strip_prefix("| ")?;
+            let (code, meaning) = rest.split_once(" |")?;
+            let is_code =
+                code.len() == 5 && code.starts_with(['E', 'W']) && code[1..].bytes().all(|b| b.is_ascii_digit());
+            is_code.then(|| (code.to_string(), meaning.trim()))
+        })
+        .collect();
+    assert!(rows.len() > 100, "found only {} codes", rows.len());
+    let number = |code: &str| code[1..].parse::<u32>().expect("digits");
+    for pair in rows.windows(2) {
+        let ((a, _), (b, _)) = (&pair[0], &pair[1]);
+        let (x, y) = (number(a), number(b));
+        if a[..1] == b[..1] && x / 10 == y / 10 {
+            assert_eq!(
+                y,
+                x + 1,
+                "docs/errors.md goes from {a} to {b}: list the codes between as \"not assigned\""
+            );
+        }
+    }
+    let mut source = String::new();
+    let mut files = Vec::new();
+    rust_files(Path::new("src"), &mut files);
+    for path in files {
+        source.push_str(&std::fs::read_to_string(&path).expect("utf-8"));
+    }
+    for (code, meaning) in &rows {
+        if meaning.starts_with("not assigned") {
+            assert!(
+                !source.contains(&format!("\"{code}\"")),
+                "{code} is listed as not assigned but is used"
+            );
+        }
+    }
+}
+
 #[test]
 fn the_terminal_is_used_only_in_the_repl_frontend() {
     for (path, text) in files_outside("src/repl/terminal.rs") {

@@ -43,7 +43,7 @@ fn the_turtle_experiments_envs_build_with_the_reference_state() {
         assert_eq!(env.observation_dim(), 366, "{id}: 360 beams + 6");
         assert_eq!(env.action_space(), ActionSpace::Discrete(4));
         assert_eq!(env.event_names(), LIDAR_EVENTS);
-        assert_eq!(env.signal_names(), &signature.signals[..]);
+        assert_eq!(env.signal_names(), &signature.signal_names()[..]);
         assert_eq!(env.reach_threshold(), 0.2);
         let mut rng = Rng::seed_from_u64(0);
         env.reset(&mut rng);

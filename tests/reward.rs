@@ -80,7 +80,7 @@ fn vocabulary(kind: &str) -> Vec<String> {
 
 fn signals_of(kind: &str) -> Vec<&'static str> {
     match Registry::get().find(Family::Env, kind) {
-        Some(signature) => signature.signals.clone(),
+        Some(signature) => signature.signal_names(),
         None => panic!("no env kind {kind}"),
     }
 }
@@ -356,28 +356,32 @@ fn delta_and_prev_across_steps_and_episodes() {
     let mut program = compile_for(&rewards, "grid_maze");
     let mut run = rng(0);
     let wall = bit("grid_maze", "hit wall");
-    let mut step = |p: &mut RewardProgram, events, signals: [f64; 2]| p.step(events, &signals, &mut run).reward;
+    // grid_maze signals: goal_distance, path_distance, step
+    let mut step = |p: &mut RewardProgram, events, signals: [f64; 3]| p.step(events, &signals, &mut run).reward;
 
     // Before any episode there is no previous value.
-    assert!(step(&mut program, Events::NONE, [1.0, 1.0]).is_nan());
+    assert!(step(&mut program, Events::NONE, [1.0, 0.0, 1.0]).is_nan());
 
-    program.begin_episode(&[5.0, 0.0]);
-    assert_eq!(step(&mut program, Events::NONE, [4.0, 1.0]), 1.0); // (5 - 4) + 100 * 0
-    assert_eq!(step(&mut program, Events::NONE, [4.5, 2.0]), 99.5); // (4 - 4.5) + 100 * 1
-                                                                    // A rule fires: each step is skipped, but the state still moves on.
-    assert_eq!(step(&mut program, wall, [4.5, 3.0]), 4.5); // prev(goal_distance)
-    assert_eq!(step(&mut program, Events::NONE, [2.5, 4.0]), 302.0); // (4.5 - 2.5) + 100 * 3
+    program.begin_episode(&[5.0, 0.0, 0.0]);
+    assert_eq!(step(&mut program, Events::NONE, [4.0, 0.0, 1.0]), 1.0); // (5 - 4) + 100 * 0
+    assert_eq!(step(&mut program, Events::NONE, [4.5, 0.0, 2.0]), 99.5); // (4 - 4.5) + 100 * 1
+                                                                         // A rule fires: each step is skipped, but the state still moves on.
+    assert_eq!(step(&mut program, wall, [4.5, 0.0, 3.0]), 4.5); // prev(goal_distance)
+    assert_eq!(step(&mut program, Events::NONE, [2.5, 0.0, 4.0]), 302.0); // (4.5 - 2.5) + 100 * 3
 
     // A new episode forgets the old one.
-    program.begin_episode(&[10.0, 0.0]);
-    assert_eq!(step(&mut program, Events::NONE, [7.0, 1.0]), 3.0);
-    assert_eq!(step(&mut program, wall, [7.0, 2.0]), 7.0);
+    program.begin_episode(&[10.0, 0.0, 0.0]);
+    assert_eq!(step(&mut program, Events::NONE, [7.0, 0.0, 1.0]), 3.0);
+    assert_eq!(step(&mut program, wall, [7.0, 0.0, 2.0]), 7.0);
 
     // Missing values read as NaN; extra ones are ignored.
     program.begin_episode(&[1.0]);
-    assert!(step(&mut program, Events::NONE, [1.0, 1.0]).is_nan());
-    program.begin_episode(&[1.0, 0.0, 99.0]);
-    assert_eq!(program.step(Events::NONE, &[0.5, 1.0, 98.0], &mut rng(0)).reward, 0.5);
+    assert!(step(&mut program, Events::NONE, [1.0, 0.0, 1.0]).is_nan());
+    program.begin_episode(&[1.0, 0.0, 0.0, 99.0]);
+    assert_eq!(
+        program.step(Events::NONE, &[0.5, 0.0, 1.0, 98.0], &mut rng(0)).reward,
+        0.5
+    );
 }
 
 #[test]
@@ -687,4 +691,42 @@ fn ieee_corner_cases_are_reported_as_non_finite() {
         end: true,
     };
     assert_eq!(fine.finite("x"), Ok(fine));
+}
+
+// ------------------------------------------------------------------ path_distance
+
+/// An experiment in an env of `kind` (built by `env_line`) whose rewards
+/// shape by `path_distance`; the codes of its diagnostics.
+fn path_distance_codes(world: &str, env_line: &str) -> Vec<&'static str> {
+    let text = format!(
+        "{world}\n{env_line}\nrewards shaped {{\n  each step: -0.1 * path_distance\n  on reach goal: 0, end\n}}\n\
+         agent a {{ policy: ppo }}\n\
+         experiment x {{\n  env: e\n  rewards: shaped\n  agents: [a]\n  budget: 1_000 steps\n}}\n"
+    );
+    let checked = check_source("path.reach", &text, &MemoryLoader::new());
+    checked.diagnostics.iter().map(|d| d.code).collect()
+}
+
+#[test]
+fn path_distance_is_provided_by_the_maze_kinds_and_refused_elsewhere() {
+    let maze = "use std::mazes::{four_rooms}";
+    for env in [
+        "env e = grid_maze(four_rooms)",
+        "env e = point_maze(four_rooms)",
+        "env e = playground(10, 10)",
+        "env e = corridor(8)",
+    ] {
+        assert_eq!(path_distance_codes(maze, env), Vec::<&str>::new(), "{env}");
+    }
+    let arena = "arena stage {\n  size: (4.0, 4.0)\n}";
+    assert_eq!(path_distance_codes(arena, "env e = lidar_nav(stage)"), ["E0408"]);
+    let road = "road city = grid(3, 3)";
+    let codes = path_distance_codes(road, "env e = road_env(city)");
+    assert!(codes.contains(&"E0408"), "{codes:?}");
+    for kind in ["grid_maze", "point_maze", "playground", "corridor"] {
+        assert!(signals_of(kind).contains(&"path_distance"), "{kind}");
+    }
+    for kind in ["lidar_nav", "road_env"] {
+        assert!(!signals_of(kind).contains(&"path_distance"), "{kind}");
+    }
 }

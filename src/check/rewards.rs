@@ -480,12 +480,12 @@ impl Checker<'_> {
         }
         let mut ok = misfits.is_empty();
         for (signal, span) in &r.signals {
-            if !signature.signals.contains(&signal.as_str()) {
+            if !signature.signal_names().contains(&signal.as_str()) {
                 self.report(
                     Diagnostic::error("E0408", format!("`{kind}` envs have no signal `{signal}`"))
                         .at(*span, "not provided by this env")
                         .also(use_span, used_with.clone())
-                        .help(format!("`{kind}` provides {}", one_of(&signature.signals))),
+                        .help(format!("`{kind}` provides {}", one_of(&signature.signal_names()))),
                 );
                 ok = false;
             }

@@ -31,7 +31,10 @@ fn signature() -> Signature {
         vec![required("length", int(2, 1 << 20), "cells in the chain"), max_steps(50)],
     );
     corridor.events = maze_events();
-    corridor.signals = MAZE_SIGNALS.to_vec();
+    corridor.signals = super::params::maze_signals(
+        "cells between the agent and the goal",
+        "the same as `goal_distance`: a chain has one path",
+    );
     corridor
 }
 
@@ -138,7 +141,8 @@ impl GoalEnv for Corridor {
 
     fn signal(&self, index: usize) -> f64 {
         match index {
-            0 => f64::from(self.cell.abs_diff(self.goal)),
+            // a chain: the path is the straight line
+            0 | 1 => f64::from(self.cell.abs_diff(self.goal)),
             _ => f64::from(self.steps),
         }
     }

@@ -39,6 +39,7 @@ pub struct GridMaze {
     pos: usize,
     goal: usize,
     steps: u32,
+    path: super::PathField,
 }
 
 impl GridMaze {
@@ -56,6 +57,7 @@ impl GridMaze {
             pos: 0,
             goal: 0,
             steps: 0,
+            path: super::PathField::default(),
         }
     }
 
@@ -176,6 +178,7 @@ impl GoalEnv for GridMaze {
     fn signal(&self, index: usize) -> f64 {
         match index {
             0 => (self.tile_centre(self.pos) - self.tile_centre(self.goal)).norm(),
+            1 => self.path.distance(&self.world, self.pos, self.goal),
             _ => f64::from(self.steps),
         }
     }
@@ -311,7 +314,10 @@ fn signature() -> crate::signature::Signature {
         ],
     );
     grid.events = maze_events();
-    grid.signals = MAZE_SIGNALS.to_vec();
+    grid.signals = super::params::maze_signals(
+        "Euclidean (straight-line) distance between the centres of the agent's tile and the goal's, in tiles; it ignores walls",
+        "shortest path from the agent's tile to the goal's over the free tiles, in moves (= tiles), by breadth-first search around every wall; a tile with no path reads the maze's number of free tiles",
+    );
     grid
 }
 

@@ -559,7 +559,7 @@ pub static LIDAR_NAV: super::EnvDescriptor = super::EnvDescriptor {
 
 fn signature() -> crate::signature::Signature {
     use super::params::max_steps;
-    use crate::signature::params::{component, event, event_on, p, positive, required};
+    use crate::signature::params::{component, event, event_on, p, positive, required, signal};
     use crate::signature::{Default as D, Family, ItemRef, Ty};
     let mut lidar = component(
         "lidar_nav",
@@ -594,11 +594,17 @@ fn signature() -> crate::signature::Signature {
         event("timeout", "the episode reached `max_steps`"),
     ];
     lidar.signals = vec![
-        "goal_distance",
-        "goal_heading",
-        "obstacle_distance",
-        "obstacle_heading",
-        "step",
+        signal(
+            "goal_distance",
+            "Euclidean distance from the robot to the goal (m), through obstacles",
+        ),
+        signal(
+            "goal_heading",
+            "the goal's bearing minus the robot's heading, in (−π, π]",
+        ),
+        signal("obstacle_distance", "the smallest LiDAR beam (m)"),
+        signal("obstacle_heading", "that beam's angle from the heading, in (−π, π]"),
+        signal("step", "steps taken in this episode"),
     ];
     lidar
 }

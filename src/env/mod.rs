@@ -36,7 +36,7 @@ pub use road::{
 
 use crate::signature::Signature;
 use crate::spec::{self, BuildError, Params, Spec};
-use crate::world::{Frame, Worlds};
+use crate::world::{Frame, MazeWorld, Worlds};
 
 /// How an env kind is built from its checked parameters.
 pub type EnvBuilder = fn(&Spec, Params<'_>, &mut Worlds) -> Result<Box<dyn GoalEnv + Send>, BuildError>;
@@ -98,8 +98,39 @@ pub fn maze_step_end(events: Events, reached: bool, steps: u32, max_steps: u32) 
 
 /// The events maze environments emit, as reward rules name them.
 pub const MAZE_EVENTS: [&str; 3] = ["reach goal", "hit wall", "timeout"];
-/// The signals maze environments provide, in signal-index order.
-pub const MAZE_SIGNALS: [&str; 2] = ["goal_distance", "step"];
+/// The signals maze environments provide, in signal-index order:
+/// `goal_distance` (Euclidean, between the agent's position and the goal, in
+/// the env's world units), `path_distance` (the shortest path over the
+/// maze's free tiles, see [`PathField`]) and `step` (steps taken in the
+/// episode).
+pub const MAZE_SIGNALS: [&str; 3] = ["goal_distance", "path_distance", "step"];
+
+/// A maze env's `path_distance`: the breadth-first distances of every tile to
+/// the goal's tile ([`MazeWorld::path_steps`]), computed when first read
+/// after the goal's tile changed and kept for that goal. Grid moves have
+/// length 1, a tile's side, so the distance is in steps and in world units
+/// alike; a point maze reads the tile its point is in. A tile with no path
+/// to the goal reads the maze's number of free tiles, longer than any path.
+#[derive(Clone, Debug, Default)]
+pub struct PathField {
+    /// The goal tile and its distances.
+    cache: std::cell::RefCell<Option<(usize, Vec<u32>)>>,
+}
+
+impl PathField {
+    /// The path distance from tile `from` to tile `goal` (row-major indices).
+    pub fn distance(&self, world: &MazeWorld, from: usize, goal: usize) -> f64 {
+        let mut cache = self.cache.borrow_mut();
+        let field = match &*cache {
+            Some((g, field)) if *g == goal => field,
+            _ => &cache.insert((goal, world.path_steps(goal))).1,
+        };
+        match field.get(from).copied() {
+            Some(steps) if steps != crate::world::UNREACHABLE => f64::from(steps),
+            _ => world.free_tiles().len() as f64,
+        }
+    }
+}
 
 /// What a step did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

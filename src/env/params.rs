@@ -1,8 +1,8 @@
 //! Parameters and events shared by the env kinds' signatures, and what the
 //! maze kinds share when they are built.
 
-use crate::signature::params::{choice, event, event_on, p, positive_int, v};
-use crate::signature::{Default as D, EventSig, Param};
+use crate::signature::params::{choice, event, event_on, p, positive_int, signal, v};
+use crate::signature::{Default as D, EventSig, Param, SignalSig};
 use crate::spec::{self, BuildError, Params, Spec};
 use crate::world::Frame;
 
@@ -37,6 +37,18 @@ pub fn maze_events() -> Vec<EventSig> {
         event_on("hit", &["wall"], "`hit wall`: a move was blocked by a wall"),
         event("timeout", "the episode reached `max_steps`"),
     ]
+}
+
+/// The signals of a maze kind, in the order of [`super::MAZE_SIGNALS`]:
+/// what its `goal_distance` and `path_distance` measure, and `step`.
+pub fn maze_signals(goal_distance: &'static str, path_distance: &'static str) -> Vec<SignalSig> {
+    let signals = vec![
+        signal("goal_distance", goal_distance),
+        signal("path_distance", path_distance),
+        signal("step", "steps taken in this episode"),
+    ];
+    debug_assert!(signals.iter().map(|s| s.name).eq(super::MAZE_SIGNALS));
+    signals
 }
 
 /// An env's `frame:`.

@@ -6,7 +6,6 @@ use std::sync::Arc;
 use super::params::{max_steps, maze_events};
 use super::{
     Dynamics, EnvDescriptor, GoalEnv, GridMaze, Noise, PointMaze, PointRule, PointSettings, Positions, TileRule,
-    MAZE_SIGNALS,
 };
 use crate::signature::params::{choice, component, p, positive_int, required, v};
 use crate::signature::{Default as D, Family, Signature};
@@ -42,7 +41,10 @@ fn signature() -> Signature {
         ],
     );
     playground.events = maze_events();
-    playground.signals = MAZE_SIGNALS.to_vec();
+    playground.signals = super::params::maze_signals(
+        "Euclidean (straight-line) distance between the agent (a tile centre, or the point) and the goal, in tiles",
+        "shortest path in tiles between the agent's tile and the goal's; on the open field, the Manhattan distance",
+    );
     playground
 }
 

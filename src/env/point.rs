@@ -87,6 +87,7 @@ pub struct PointMaze {
     pos: Point,
     goal: Point,
     steps: u32,
+    path: super::PathField,
 }
 
 impl PointMaze {
@@ -97,11 +98,21 @@ impl PointMaze {
             pos: Point::origin(),
             goal: Point::origin(),
             steps: 0,
+            path: super::PathField::default(),
         }
     }
 
     pub fn world(&self) -> &Arc<MazeWorld> {
         &self.world
+    }
+
+    /// The row-major index of the tile a point (map coordinates) is in; a
+    /// point on the map's far edge counts in the last tile.
+    fn tile_of(&self, p: Point) -> usize {
+        let (w, h) = (self.world.width, self.world.height);
+        let c = (p.x.floor().max(0.0) as u32).min(w - 1);
+        let r = (p.y.floor().max(0.0) as u32).min(h - 1);
+        (r * w + c) as usize
     }
 
     /// The position in map coordinates.
@@ -310,6 +321,9 @@ impl GoalEnv for PointMaze {
     fn signal(&self, index: usize) -> f64 {
         match index {
             0 => (self.pos - self.goal).norm(),
+            1 => self
+                .path
+                .distance(&self.world, self.tile_of(self.pos), self.tile_of(self.goal)),
             _ => f64::from(self.steps),
         }
     }
@@ -429,7 +443,10 @@ fn signature() -> crate::signature::Signature {
         ],
     );
     point.events = maze_events();
-    point.signals = MAZE_SIGNALS.to_vec();
+    point.signals = super::params::maze_signals(
+        "Euclidean (straight-line) distance between the point and the goal, in tiles; it ignores walls",
+        "shortest path over the tile grid the maze is built from, from the tile the point is in to the goal's tile, in tiles (breadth-first search over free tiles, around every wall; 0 inside the goal's tile; a tile with no path reads the maze's number of free tiles)",
+    );
     point
 }
 

@@ -804,7 +804,7 @@ pub static ROAD_ENV: super::EnvDescriptor = super::EnvDescriptor {
 
 fn signature() -> crate::signature::Signature {
     use super::params::max_steps;
-    use crate::signature::params::{choice, component, event, event_on, p, required, v};
+    use crate::signature::params::{choice, component, event, event_on, p, required, signal, v};
     use crate::signature::{Default as D, EventSig, Family, ItemRef, Ty};
     let mut road = component(
         "road_env",
@@ -849,7 +849,14 @@ fn signature() -> crate::signature::Signature {
         event("idle", "stayed where there is no light"),
         event("timeout", "the episode reached `max_steps`"),
     ];
-    road.signals = vec!["remaining_targets", "target_distance", "step"];
+    road.signals = vec![
+        signal("remaining_targets", "targets not yet collected this episode"),
+        signal(
+            "target_distance",
+            "road hops from the current node to the active target (0 when there is none, `max_hops + 1` when it cannot be reached)",
+        ),
+        signal("step", "steps taken in this episode"),
+    ];
     road.rewards = Some(("traffic_rules", "the road paper's table"));
     road
 }

@@ -80,7 +80,7 @@ fn event_and_signal_names_are_the_registry_vocabulary() {
     let entry = crate::registry::Registry::get()
         .find(crate::registry::Family::Env, "road_env")
         .expect("road_env is registered");
-    assert_eq!(entry.signals, ROAD_SIGNALS);
+    assert_eq!(entry.signal_names(), ROAD_SIGNALS);
     let mut spelled: Vec<String> = Vec::new();
     for e in &entry.events {
         let before = spelled.len();

@@ -357,3 +357,104 @@ fn slide_moves_the_first_frame_axis_first() {
     env.step_action([1.0, -1.0], &mut rng(0));
     assert!(close(env.position(), Point::new(2.05, 0.95)), "{:?}", env.position());
 }
+
+/// A U-turn: the goal is two rows below the start, ten moves away.
+const U_TURN: [&str; 5] = ["#######", "#S....#", "#####.#", "#G....#", "#######"];
+
+#[test]
+fn path_distance_goes_around_walls_where_goal_distance_cuts_through() {
+    let mut env = GridMaze::new(
+        maze(&U_TURN),
+        Frame::Centered,
+        TileRule::OneOf(vec![(1, 1)]),
+        TileRule::OneOf(vec![(1, 3)]),
+        100,
+    );
+    env.reset(&mut rng(0));
+    assert_eq!(env.signal_names(), ["goal_distance", "path_distance", "step"]);
+    assert_eq!(env.signal(0), 2.0, "Euclidean: two rows, through the wall");
+    assert_eq!(env.signal(1), 10.0, "four right, two down, four left");
+    env.step_move(3);
+    assert_eq!(env.signal(0), 5f64.sqrt());
+    assert_eq!(env.signal(1), 9.0);
+    assert_eq!(env.signal(2), 1.0, "step");
+    // A planner's subgoal replaces the goal: the distances follow it.
+    let mut g = [0.0; 2];
+    env.place((5, 1));
+    env.goal(&mut g);
+    // the tile (5, 3), in the centred frame of a 7 × 5 maze
+    env.set_goal(&[5.5 - 3.5, -(3.5 - 2.5)]);
+    assert_eq!(env.signal(1), 2.0);
+    env.set_goal(&g);
+    assert_eq!(env.signal(1), 6.0);
+}
+
+#[test]
+fn path_distance_without_a_path_is_the_number_of_free_tiles() {
+    let world = maze(&["#####", "#.#.#", "#####"]);
+    let mut env = GridMaze::new(
+        world,
+        Frame::Centered,
+        TileRule::OneOf(vec![(1, 1)]),
+        TileRule::OneOf(vec![(3, 1)]),
+        100,
+    );
+    env.reset(&mut rng(0));
+    assert_eq!(env.signal(0), 2.0);
+    assert_eq!(env.signal(1), 2.0, "two free tiles, no path between them");
+}
+
+#[test]
+fn path_distance_respects_thin_walls() {
+    // 3 × 2 tiles; a thin wall under the first two tiles of row 0 leaves the
+    // way down only at the right.
+    let m = spec::Maze {
+        doc: None,
+        width: 3,
+        height: 2,
+        layout: Layout::Walls {
+            segments: vec![spec::Segment {
+                from: spec::Point { x: 0.0, y: 1.0 },
+                to: spec::Point { x: 2.0, y: 1.0 },
+            }],
+        },
+        starts: vec![],
+        goals: vec![],
+    };
+    let world = Arc::new(MazeWorld::new(&m, 0.0));
+    let mut env = GridMaze::new(
+        world,
+        Frame::Centered,
+        TileRule::OneOf(vec![(0, 0)]),
+        TileRule::OneOf(vec![(0, 1)]),
+        100,
+    );
+    env.reset(&mut rng(0));
+    assert_eq!(env.signal(0), 1.0);
+    assert_eq!(env.signal(1), 5.0, "right, right, down, then left twice");
+}
+
+#[test]
+fn point_path_distance_is_over_the_tiles_of_the_maze() {
+    let mut env = PointMaze::new(
+        maze(&U_TURN),
+        point::PointSettings {
+            frame: Frame::Centered,
+            noise: Noise::None,
+            dynamics: Dynamics::Reject,
+            substeps: 10,
+            dt: 0.1,
+            start: PointRule::Fixed(Point::new(1.3, 1.7)),
+            goals: PointRule::Fixed(Point::new(1.5, 3.5)),
+            goal_threshold: 0.7,
+            max_steps: 500,
+        },
+    );
+    env.reset(&mut rng(0));
+    assert!((env.signal(0) - 0.2f64.hypot(1.8)).abs() < 1e-12, "Euclidean");
+    assert_eq!(env.signal(1), 10.0, "from tile (1, 1) to tile (1, 3), around the wall");
+    // one step right (no noise): 1.0 further along row 1, into tile (2, 1)
+    env.step_action([1.0, 0.0], &mut rng(0));
+    assert!((env.position().x - 2.3).abs() < 1e-9);
+    assert_eq!(env.signal(1), 9.0);
+}

@@ -260,8 +260,10 @@ impl Registry {
                     out.push_str(&format!("\nEvents: {}.\n", events.join(", ")));
                 }
                 if !sig.signals.is_empty() {
-                    let signals: Vec<String> = sig.signals.iter().map(|s| format!("`{s}`")).collect();
-                    out.push_str(&format!("\nSignals: {}.\n", signals.join(", ")));
+                    out.push_str("\n| signal | meaning |\n| --- | --- |\n");
+                    for signal in &sig.signals {
+                        out.push_str(&format!("| `{}` | {} |\n", signal.name, cell(signal.doc)));
+                    }
                 }
             }
         }
@@ -271,7 +273,7 @@ impl Registry {
     pub fn all_signals(&self) -> Vec<&'static str> {
         let mut signals: Vec<&'static str> = self
             .family(Family::Env)
-            .flat_map(|e| e.signals.iter().copied())
+            .flat_map(|e| e.signals.iter().map(|s| s.name))
             .collect();
         signals.sort_unstable();
         signals.dedup();
@@ -473,5 +475,7 @@ mod tests {
         let text = describe_signature(grid);
         assert!(text.contains("world: the name of a maze (required)"), "{text}");
         assert!(text.contains("on reach goal"), "{text}");
+        assert!(text.contains("goal_distance: Euclidean"), "{text}");
+        assert!(text.contains("path_distance: shortest path"), "{text}");
     }
 }

@@ -16,6 +16,10 @@ pub(super) struct RewardedEnv {
     rewards_id: String,
     reach_bit: Option<u32>,
     pub signals: Vec<f64>,
+    /// Which of the env's signals the rewards read: only those are read
+    /// each step (the others stay 0), so a signal no rule uses, such as
+    /// `path_distance`'s search, costs nothing.
+    used: Vec<bool>,
 }
 
 impl RewardedEnv {
@@ -35,6 +39,7 @@ impl RewardedEnv {
             .position(|n| n.starts_with("reach"))
             .map(|b| b as u32);
         let signals = vec![0.0; env.signal_names().len()];
+        let used = env.signal_names().iter().map(|n| rewards.uses_signal(n)).collect();
         Ok(RewardedEnv {
             env,
             env_id: env_id.to_string(),
@@ -42,12 +47,15 @@ impl RewardedEnv {
             rewards_id: rewards_id.to_string(),
             reach_bit,
             signals,
+            used,
         })
     }
 
     pub fn read_signals(&mut self) {
-        for (i, s) in self.signals.iter_mut().enumerate() {
-            *s = self.env.signal(i);
+        for (i, (s, used)) in self.signals.iter_mut().zip(&self.used).enumerate() {
+            if *used {
+                *s = self.env.signal(i);
+            }
         }
     }
 
@@ -117,5 +125,53 @@ impl<'a> Envs<'a> {
     /// Env `env_id` with the rewards.
     pub fn build(&mut self, env_id: &str) -> Result<RewardedEnv, String> {
         RewardedEnv::new(self.spec, env_id, &self.rewards, &self.rewards_id, &mut self.worlds)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::check::{check_source, MemoryLoader};
+
+    /// A U-turn maze: the goal two rows below the start, ten moves away.
+    const SCRIPT: &str = r#"
+maze u {
+  map: """
+    #######
+    #S....#
+    #####.#
+    #G....#
+    #######
+  """
+}
+env e = grid_maze(u) { start: from_map, goals: from_map }
+rewards by_path {
+  each step: -path_distance
+}
+"#;
+
+    #[test]
+    fn path_distance_shapes_rewards_and_unused_signals_are_not_read() {
+        let checked = check_source("t.reach", SCRIPT, &MemoryLoader::new());
+        let Some(spec) = checked.spec else {
+            panic!("{:?}", checked.diagnostics);
+        };
+        let rewards = spec.rewards["by_path"].clone();
+        let mut env = match RewardedEnv::new(&spec, "e", &rewards, "by_path", &mut Worlds::default()) {
+            Ok(env) => env,
+            Err(e) => panic!("{e}"),
+        };
+        assert_eq!(env.env.signal_names(), ["goal_distance", "path_distance", "step"]);
+        env.env.reset(&mut Rng::seed_from_u64(0));
+        env.read_signals();
+        // path_distance read; goal_distance (2, through the wall) and step are not
+        assert_eq!(env.signals, [0.0, 10.0, 0.0]);
+        env.rewards.begin_episode(&env.signals);
+        let out = env.env.step(Action::Discrete(3), &mut Rng::seed_from_u64(0));
+        env.read_signals();
+        let o = env.rewards.step(out.events, &env.signals, &mut Rng::seed_from_u64(0));
+        assert_eq!(o.reward, -9.0, "one move right, nine to go around the wall");
     }
 }

@@ -305,7 +305,7 @@ pub struct Signature {
     pub params: Vec<Param>,
     /// For environments: the events and signals reward rules may use.
     pub events: Vec<EventSig>,
-    pub signals: Vec<&'static str>,
+    pub signals: Vec<SignalSig>,
     /// Pairs `(a, b)` of parameters where `a` must be less than `b`.
     pub less_than: Vec<(&'static str, &'static str)>,
     /// Pairs `(a, b)` of parameters where `a` must not exceed `b` (a
@@ -325,11 +325,24 @@ impl Signature {
             .any(|s| s.name == "reach" && s.objects.contains(&"goal"))
     }
 
+    /// The names of the env's signals, in signal-index order.
+    pub fn signal_names(&self) -> Vec<&'static str> {
+        self.signals.iter().map(|s| s.name).collect()
+    }
+
     /// The `std::rewards` block written for this env kind when the default
     /// rewards cannot serve it, and what it is.
     pub fn stdlib_rewards(&self) -> Option<(&'static str, &'static str)> {
         self.rewards
     }
+}
+
+/// A signal an environment provides to reward formulas: `goal_distance`.
+#[derive(Clone, Debug)]
+pub struct SignalSig {
+    pub name: &'static str,
+    /// What it measures, in which units.
+    pub doc: &'static str,
 }
 
 /// An event an environment emits: `reach goal`, `run_red(left)`, `stop at red`.
@@ -424,7 +437,10 @@ pub fn describe_signature(signature: &Signature) -> String {
         }
     }
     if !signature.signals.is_empty() {
-        out.push_str(&format!("  signals: {}\n", signature.signals.join(", ")));
+        out.push_str("  signals:\n");
+        for signal in &signature.signals {
+            out.push_str(&format!("    {}: {}\n", signal.name, signal.doc));
+        }
     }
     out
 }

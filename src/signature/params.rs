@@ -1,7 +1,7 @@
 //! Constructors for signatures, shared by every component's module.
 
 use super::Default as D;
-use super::{EventSig, Family, Param, Signature, Ty, Variant};
+use super::{EventSig, Family, Param, SignalSig, Signature, Ty, Variant};
 
 /// A parameter with a default.
 pub fn p(name: &'static str, ty: Ty, default: D, doc: &'static str) -> Param {
@@ -93,4 +93,9 @@ pub fn event_on(name: &'static str, object: &'static [&'static str], doc: &'stat
         at: &[],
         doc,
     }
+}
+
+/// A signal with what it measures.
+pub fn signal(name: &'static str, doc: &'static str) -> SignalSig {
+    SignalSig { name, doc }
 }

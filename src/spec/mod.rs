@@ -334,6 +334,12 @@ pub struct Rewards {
 }
 
 impl Rewards {
+    /// Whether any formula of the block reads signal `name`.
+    pub fn uses_signal(&self, name: &str) -> bool {
+        let rewards = self.rules.iter().map(|r| &r.reward);
+        self.each_step.iter().chain(rewards).any(|f| f.uses_signal(name))
+    }
+
     /// [`DEFAULT_REWARDS`]: -1 per step, 0 and the end on reaching the goal,
     /// as `std::rewards::sparse` is written (a test keeps the two equal).
     pub fn sparse() -> Rewards {
@@ -391,6 +397,22 @@ pub enum Formula {
 }
 
 impl Formula {
+    /// Whether the formula reads signal `name` (itself, or its `prev` or `delta`).
+    pub fn uses_signal(&self, name: &str) -> bool {
+        let mut stack: Vec<&Formula> = vec![self];
+        while let Some(f) = stack.pop() {
+            match f {
+                Formula::Signal(s) if s == name => return true,
+                Formula::Number(_) | Formula::Bool(_) | Formula::Signal(_) => {}
+                Formula::Neg(a) | Formula::Not(a) => stack.push(a),
+                Formula::Binary(_, a, b) => stack.extend([&**a, &**b]),
+                Formula::If(a, b, c) => stack.extend([&**a, &**b, &**c]),
+                Formula::Call(_, args) => stack.extend(args),
+            }
+        }
+        false
+    }
+
     /// How deeply the formula nests (a number or signal is 1).
     pub fn depth(&self) -> usize {
         let mut deepest = 0;

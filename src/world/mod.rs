@@ -111,6 +111,9 @@ impl Frame {
     }
 }
 
+/// What [`MazeWorld::path_steps`] holds for a tile with no path to the goal.
+pub const UNREACHABLE: u32 = u32::MAX;
+
 /// A maze ready for queries.
 #[derive(Clone, Debug)]
 pub struct MazeWorld {
@@ -226,6 +229,39 @@ impl MazeWorld {
 
     pub fn obstacles(&self) -> &[Obstacle] {
         &self.obstacles
+    }
+
+    /// Shortest-path lengths in grid moves from every tile to tile `goal`
+    /// (row-major index), by breadth-first search over the free tiles and
+    /// the moves between them that no wall (block or thin) blocks: the
+    /// `path_distance` signal. Wall tiles, tiles from which `goal` cannot
+    /// be reached, and every tile when `goal` is a wall or off the map read
+    /// [`UNREACHABLE`].
+    pub fn path_steps(&self, goal: usize) -> Vec<u32> {
+        let (w, n) = (self.width as usize, self.moves.len());
+        let mut dist = vec![UNREACHABLE; n];
+        if goal >= n || self.walls[goal] {
+            return dist;
+        }
+        dist[goal] = 0;
+        let mut queue = std::collections::VecDeque::from([goal]);
+        while let Some(tile) = queue.pop_front() {
+            let (c, r) = ((tile % w) as i64, (tile / w) as i64);
+            for (a, (dx, dy)) in MOVES.iter().enumerate() {
+                let (nc, nr) = (c + i64::from(*dx), r + i64::from(*dy));
+                if nc < 0 || nr < 0 || nc >= i64::from(self.width) || nr >= i64::from(self.height) {
+                    continue;
+                }
+                let next = nr as usize * w + nc as usize;
+                // the move from `next` back into `tile` (MOVES pairs up/down, left/right)
+                let back = a ^ 1;
+                if dist[next] == UNREACHABLE && self.moves[next] & (1 << back) != 0 {
+                    dist[next] = dist[tile] + 1;
+                    queue.push_back(next);
+                }
+            }
+        }
+        dist
     }
 
     /// The move mask of a tile (see [`MOVES`]).

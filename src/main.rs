@@ -679,7 +679,7 @@ fn help(cli: &Cli, name: Option<&str>) -> Outcome {
     let mut out = String::new();
     match name {
         None => {
-            out.push_str("reach components (`reach help NAME` for parameters):\n");
+            out.push_str("reach items and components (`reach help NAME` for fields, parameters and examples):\n");
             out.push_str(&registry.listing());
             out.push_str("\nstdlib modules: ");
             out.push_str(&reach::stdlib::module_names().collect::<Vec<_>>().join(", "));
@@ -687,10 +687,13 @@ fn help(cli: &Cli, name: Option<&str>) -> Outcome {
         }
         Some(name) => {
             let Some(described) = registry.describe(name) else {
-                let names = registry.components.iter().map(|c| c.name);
-                let unknown = Diagnostic::error(codes::UNKNOWN_COMPONENT, format!("no component named `{name}`"))
-                    .maybe_help(reach::diag::did_you_mean(name, names))
-                    .note("`reach help` lists them all");
+                let names = registry.help_names();
+                let unknown = Diagnostic::error(
+                    codes::UNKNOWN_COMPONENT,
+                    format!("no item, line or component named `{name}`"),
+                )
+                .maybe_help(reach::diag::did_you_mean(name, names))
+                .note("`reach help` lists them all");
                 emit(cli, &[unknown]);
                 return Ok(ExitCode::from(2));
             };

@@ -123,10 +123,151 @@ fn help_lists_the_registry_and_describes_one_component() {
     }
     let one = reach().args(["help", "rgl"]).output().expect("runs");
     let text = String::from_utf8_lossy(&one.stdout);
-    assert!(text.contains("eta_node: a number = 0.5"), "{text}");
+    assert!(text.contains("eta_node: a number in [0, 1] = 0.5"), "{text}");
+    assert!(text.contains("reach_steps: an integer ≥ 1 = 50"), "{text}");
     let unknown = reach().args(["help", "rgll"]).output().expect("runs");
     assert_eq!(unknown.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&unknown.stderr).contains("did you mean `rgl`?"));
+}
+
+/// `reach help NAME` of an item, line or value form: its fields (with
+/// types and ranges), its lines and its example.
+fn help_of(name: &str) -> String {
+    let out = reach().args(["help", name]).output().expect("runs");
+    assert!(
+        out.status.success(),
+        "`reach help {name}` failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn help_describes_items_lines_and_value_forms_with_an_example() {
+    let arena = help_of("arena");
+    for needle in [
+        "arena — item",
+        "size: a size `(width, height)` (required)",
+        "robot: one of `diff_drive`",
+        "lines: box, wall, cylinder",
+        "example:",
+        "box (4.0, 2.0) size (1.0, 3.0)",
+    ] {
+        assert!(
+            arena.contains(needle),
+            "`{needle}` missing from `reach help arena`:\n{arena}"
+        );
+    }
+    let experiment = help_of("experiment");
+    for field in [
+        "env:",
+        "rewards:",
+        "agents:",
+        "seeds:",
+        "budget:",
+        "output:",
+        "lines: every, publish",
+        "every 1_000 steps: evaluate",
+    ] {
+        assert!(
+            experiment.contains(field),
+            "`{field}` missing from `reach help experiment`:\n{experiment}"
+        );
+    }
+    let rewards = help_of("rewards");
+    assert!(rewards.contains("lines: each, on"), "{rewards}");
+    // the box's centre convention
+    let boxed = help_of("box");
+    assert!(
+        boxed.contains("(x, y) is the box's centre and (w, h) its whole width and height"),
+        "{boxed}"
+    );
+    let robot = help_of("diff_drive");
+    assert!(robot.contains("wheel_speed: a number > 0 = 0.4"), "{robot}");
+    assert!(robot.contains("in: an arena's `robot:`"), "{robot}");
+    for name in [
+        "use", "let", "maze", "road", "env", "agent", "wall", "cylinder", "node", "edge", "each", "on", "pretrain",
+        "every", "publish", "beams",
+    ] {
+        assert!(help_of(name).contains("example:"), "`reach help {name}` has no example");
+    }
+    // `reach help` lists the items and lines too
+    let all = reach().arg("help").output().expect("runs");
+    let all = String::from_utf8_lossy(&all.stdout);
+    for needle in [
+        "items (",
+        "  experiment ",
+        "lines inside items:",
+        "  box ",
+        "value forms:",
+        "  diff_drive ",
+    ] {
+        assert!(all.contains(needle), "`{needle}` missing from `reach help`:\n{all}");
+    }
+    let unknown = reach().args(["help", "arenna"]).output().expect("runs");
+    assert_eq!(unknown.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&unknown.stderr).contains("did you mean `arena`?"));
+}
+
+/// Every example `reach help` shows checks with the real checker, without
+/// a single diagnostic.
+#[test]
+fn every_help_example_checks_clean() {
+    let registry = reach::registry::Registry::get();
+    assert!(registry.syntax.entries.len() >= 20);
+    for s in &registry.syntax.entries {
+        let checked = check_source(&format!("{}.reach", s.name()), s.example, &MemoryLoader::new());
+        assert!(
+            checked.diagnostics.is_empty() && checked.spec.is_some(),
+            "the example of `reach help {}` does not check clean:\n{}",
+            s.name(),
+            reach::diag::render_human(&checked.sources, &checked.diagnostics, reach::diag::ColorMode::Never)
+        );
+    }
+}
+
+/// The checker accepts exactly the fields `reach help ITEM` lists: a field
+/// of the list is accepted, any other is refused naming the list.
+#[test]
+fn the_checker_accepts_the_fields_help_lists() {
+    use reach::registry::{Registry, SyntaxKind};
+    for s in Registry::get()
+        .syntax
+        .entries
+        .iter()
+        .filter(|s| s.kind == SyntaxKind::Item)
+    {
+        let fields = s.field_names();
+        if fields.is_empty() || s.name() == "env" {
+            continue;
+        }
+        // the body of the item itself, not of a `use … {…}` before it
+        let at = s
+            .example
+            .find(&format!("{} ", s.name()))
+            .expect("the example holds the item");
+        let brace = at + s.example[at..].find('{').expect("the item has a body");
+        let bad = format!(
+            "{}{{\n  not_a_field: 1\n{}",
+            &s.example[..brace],
+            &s.example[brace + 1..]
+        );
+        let checked = check_source("bad.reach", &bad, &MemoryLoader::new());
+        let unknown = checked
+            .diagnostics
+            .iter()
+            .find(|d| d.code == "E0214")
+            .unwrap_or_else(|| panic!("{}: no E0214 for `not_a_field`", s.name()));
+        let help = unknown.help.clone().unwrap_or_default();
+        for field in &fields {
+            assert!(
+                help.contains(&format!("`{field}`")),
+                "{}: the checker's fields `{help}` lack `{field}`",
+                s.name()
+            );
+        }
+        assert_eq!(help.matches('`').count(), 2 * fields.len(), "{}: {help}", s.name());
+    }
 }
 
 const MAZES: &str = r#"

@@ -434,9 +434,22 @@ fn expressions_types_help_and_run() {
         "rgl",
         "dqn",
         "parameters: ",
+        "items (",
+        "  experiment ",
+        "  box ",
     ] {
         assert!(help.contains(needle), "`{needle}` missing from :help:\n{help}");
     }
+    // `:help NAME` of an item, a line or a value form is `reach help NAME`'s text
+    let registry = reach::registry::Registry::get();
+    for name in ["arena", "box", "diff_drive", "experiment", "rewards"] {
+        let want = registry.describe(name).expect("described");
+        assert_eq!(ok(&mut s, &format!(":help {name}")), want, ":help {name}");
+    }
+    // `env` is a command and an item: both are shown; `:help :env` is the command alone
+    let env = ok(&mut s, ":help env");
+    assert!(env.starts_with(":env ") && env.contains("env — item"), "{env}");
+    assert!(!ok(&mut s, ":help :env").contains("env — item"));
     let r: Reply = s.eval(":quit");
     assert!(r.quit);
 }

@@ -10,8 +10,6 @@ use crate::span::Span;
 use crate::spec::{self, Formula, Function};
 use crate::syntax::ast::{self, BinaryOp, Def, EntryKind, Expr, ExprKind, UnaryOp};
 
-use super::items::Form;
-
 /// A rewards item with where each event and signal was used, so an
 /// experiment can check them against its env's kind.
 #[derive(Clone)]
@@ -25,12 +23,7 @@ impl Checker<'_> {
     // ------------------------------------------------------------ rewards
 
     pub(super) fn rewards(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<CheckedRewards> {
-        self.fields(
-            def,
-            &[],
-            &[Form::Each, Form::On],
-            "a rewards block holds `each step: EXPR` and `on EVENT: EXPR[, end [with p P]]` rules",
-        );
+        self.fields_of(def, crate::registry::Item::Rewards);
         let registry = self.registry;
         let mut ok = true;
         let mut each_step = Vec::new();

@@ -10,11 +10,13 @@
 //! same list. Adding a component is its own file plus one line here.
 
 pub mod cost;
+pub mod items;
 
 use std::sync::LazyLock;
 
 pub use crate::env::Positions;
 pub use crate::signature::*;
+pub use items::{describe_syntax, Catalogue, Form, Item, Syntax, SyntaxKind};
 
 use crate::env::curriculum::{self, CurriculumDescriptor};
 use crate::env::{grid, lidar, playground, point, road, EnvDescriptor};
@@ -93,6 +95,8 @@ impl Descriptor {
 pub struct Registry {
     pub components: Vec<Signature>,
     descriptors: Vec<Descriptor>,
+    /// The items of a script, their statement lines and value forms.
+    pub syntax: Catalogue,
 }
 
 impl std::fmt::Debug for Registry {
@@ -119,6 +123,7 @@ impl Registry {
             Registry {
                 components: descriptors.iter().map(|d| d.signature()).collect(),
                 descriptors,
+                syntax: Catalogue::new(),
             }
         });
         &REGISTRY
@@ -195,10 +200,38 @@ impl Registry {
         self.family(Family::Env).flat_map(|e| e.events.iter())
     }
 
-    /// Every component by family, a line each with its parameters' names
-    /// under it, as `reach help` and the REPL's `:help` list them.
+    /// The syntax of an item, as the checker reads its fields and lines.
+    pub fn item(&self, item: Item) -> &Syntax {
+        self.syntax.item(item)
+    }
+
+    /// Every name `reach help NAME` knows: items, lines, value forms and
+    /// components.
+    pub fn help_names(&self) -> impl Iterator<Item = &'static str> + '_ {
+        let syntax = self.syntax.entries.iter().flat_map(|s| s.names.iter().copied());
+        syntax.chain(self.components.iter().map(|c| c.name))
+    }
+
+    /// Every item, statement line and value form, then every component by
+    /// family, a line each with its fields or parameters under it, as `reach
+    /// help` and the REPL's `:help` list them.
     pub fn listing(&self) -> String {
         let mut out = String::new();
+        for kind in [SyntaxKind::Item, SyntaxKind::Statement, SyntaxKind::Value] {
+            let heading = match kind {
+                SyntaxKind::Item => "items (`reach help ITEM` for its fields and an example)",
+                SyntaxKind::Statement => "lines inside items",
+                SyntaxKind::Value => "value forms",
+            };
+            out.push_str(&format!("\n{heading}:\n"));
+            for s in self.syntax.entries.iter().filter(|s| s.kind == kind) {
+                out.push_str(&format!("  {:<18} {}\n", s.name(), s.form));
+                let fields = s.field_names();
+                if kind == SyntaxKind::Item && !fields.is_empty() {
+                    out.push_str(&format!("  {:<18}   fields: {}\n", "", fields.join(", ")));
+                }
+            }
+        }
         for family in Family::all() {
             out.push_str(&format!("\n{}:\n", family.plural()));
             for sig in self.family(family) {
@@ -212,16 +245,17 @@ impl Registry {
         out
     }
 
-    /// The parameter documentation of every component named `name`
-    /// (`None`: there is none).
+    /// The documentation of every item, line, value form and component
+    /// named `name` (`None`: there is none).
     pub fn describe(&self, name: &str) -> Option<String> {
-        let found: String = self
+        let syntax = self.syntax.find(name).map(describe_syntax);
+        let components = self
             .components
             .iter()
             .filter(|c| c.name == name)
-            .map(describe_signature)
-            .collect();
-        (!found.is_empty()).then_some(found)
+            .map(describe_signature);
+        let found: Vec<String> = syntax.chain(components).collect();
+        (!found.is_empty()).then(|| found.join("\n"))
     }
 
     /// `docs/components.md`: every component's parameters, and every env
@@ -232,8 +266,41 @@ impl Registry {
             "# Components\n\n\
              Generated from the registry (`src/registry/`) by \
              `REACH_BLESS=1 cargo test --lib registry`; a test keeps it current. \
-             `reach help NAME` prints the same for one component.\n",
+             `reach help NAME` prints the same for one item or component.\n",
         );
+        for (kind, heading) in [
+            (SyntaxKind::Item, "Items"),
+            (SyntaxKind::Statement, "Lines inside items"),
+            (SyntaxKind::Value, "Value forms"),
+        ] {
+            out.push_str(&format!("\n## {heading}\n"));
+            for s in self.syntax.entries.iter().filter(|s| s.kind == kind) {
+                let names: Vec<String> = s.names.iter().map(|n| format!("`{n}`")).collect();
+                out.push_str(&format!(
+                    "\n### {}\n\n`{}`\n\n{}\n",
+                    names.join(", "),
+                    s.form,
+                    cell(s.doc)
+                ));
+                if !s.within.is_empty() {
+                    out.push_str(&format!("\nIn: {}.\n", s.within));
+                }
+                if !s.fields.is_empty() {
+                    let what = if kind == SyntaxKind::Item { "field" } else { "parameter" };
+                    out.push_str(&format!(
+                        "\n| {what} | type | default | meaning |\n| --- | --- | --- | --- |\n"
+                    ));
+                    for param in &s.fields {
+                        out.push_str(&param_row(param));
+                    }
+                }
+                if !s.forms.is_empty() {
+                    let lines: Vec<String> = s.forms.iter().map(|f| format!("`{}`", f.help_name())).collect();
+                    out.push_str(&format!("\nLines: {}.\n", lines.join(", ")));
+                }
+                out.push_str(&format!("\n```reach\n{}\n```\n", s.example));
+            }
+        }
         for family in Family::all() {
             out.push_str(&format!("\n## {}\n", family.plural()));
             for sig in self.family(family) {
@@ -241,18 +308,7 @@ impl Registry {
                 if !sig.params.is_empty() {
                     out.push_str("\n| parameter | type | default | meaning |\n| --- | --- | --- | --- |\n");
                     for param in &sig.params {
-                        let default = match (&param.default, param.optional) {
-                            (Some(d), _) => format!("`{d}`"),
-                            (None, true) => "(optional)".to_string(),
-                            (None, false) => "(required)".to_string(),
-                        };
-                        out.push_str(&format!(
-                            "| `{}` | {} | {} | {} |\n",
-                            param.name,
-                            cell(&param.ty.describe_with_range()),
-                            cell(&default),
-                            cell(param.doc)
-                        ));
+                        out.push_str(&param_row(param));
                     }
                 }
                 if !sig.events.is_empty() {
@@ -279,6 +335,23 @@ impl Registry {
         signals.dedup();
         signals
     }
+}
+
+/// A parameter or field as a row of `docs/components.md`.
+fn param_row(param: &Param) -> String {
+    let cell = |s: &str| s.replace('|', "\\|");
+    let default = match (&param.default, param.optional) {
+        (Some(d), _) => format!("`{d}`"),
+        (None, true) => "(optional)".to_string(),
+        (None, false) => "(required)".to_string(),
+    };
+    format!(
+        "| `{}` | {} | {} | {} |\n",
+        param.name,
+        cell(&param.ty.describe_with_range()),
+        cell(&default),
+        cell(param.doc)
+    )
 }
 
 #[cfg(test)]

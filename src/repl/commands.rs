@@ -264,20 +264,26 @@ fn help(topic: &str) -> Reply {
     } else {
         format!(":{topic}")
     };
-    if let Some(c) = COMMANDS.iter().find(|c| c.name == with_colon) {
-        return Reply::ok(format!("{}\n  {}", c.syntax, c.doc));
-    }
-    if let Some(described) = registry.describe(topic) {
-        return Reply::ok(described);
+    // `:help env` is the command and the item; `:help :env` the command alone
+    let command = COMMANDS
+        .iter()
+        .find(|c| c.name == with_colon)
+        .map(|c| format!("{}\n  {}", c.syntax, c.doc));
+    let described = (!topic.starts_with(':')).then(|| registry.describe(topic)).flatten();
+    match (command, described) {
+        (Some(c), Some(d)) => return Reply::ok(format!("{c}\n\n{d}")),
+        (Some(c), None) => return Reply::ok(c),
+        (None, Some(d)) => return Reply::ok(d),
+        (None, None) => {}
     }
     let candidates = COMMANDS
         .iter()
         .map(|c| c.name.trim_start_matches(':'))
-        .chain(registry.components.iter().map(|c| c.name));
+        .chain(registry.help_names());
     Reply::fault(
         Diagnostic::error(
             codes::UNKNOWN_COMMAND,
-            format!("no command or component named `{topic}`"),
+            format!("no command, item or component named `{topic}`"),
         )
         .maybe_help(crate::diag::did_you_mean(topic.trim_start_matches(':'), candidates))
         .note("`:help` lists them all"),

@@ -199,6 +199,18 @@ impl Ty {
         }
     }
 
+    /// The variants of a choice (also one side of an [`Ty::Either`]).
+    pub fn variants(&self) -> &[Variant] {
+        match self {
+            Ty::Choice(variants) => variants,
+            Ty::Either(a, b) => match (a.variants(), b.variants()) {
+                ([], vs) | (vs, []) => vs,
+                (vs, _) => vs,
+            },
+            _ => &[],
+        }
+    }
+
     /// How help names the type: its description and, for a bounded number,
     /// its range (`a number in (0, 1]`).
     pub fn describe_with_range(&self) -> String {
@@ -395,6 +407,34 @@ pub fn variant_call(v: &Variant) -> String {
     }
 }
 
+/// Parameters as `reach help` shows them: a line with the name, the type
+/// with its range and the default, the doc under it, and a choice's
+/// variants with their own parameters.
+pub fn describe_params(params: &[Param], out: &mut String) {
+    for param in params {
+        let default = default_text(param);
+        out.push_str(&format!(
+            "    {}: {}{}\n        {}\n",
+            param.name,
+            param.ty.describe_with_range(),
+            default,
+            param.doc
+        ));
+        for v in param.ty.variants() {
+            out.push_str(&format!("          {}: {}\n", variant_call(v), v.doc));
+            for p in &v.params {
+                out.push_str(&format!(
+                    "            {}: {}{} — {}\n",
+                    p.name,
+                    p.ty.describe_with_range(),
+                    default_text(p),
+                    p.doc
+                ));
+            }
+        }
+    }
+}
+
 /// The parameter documentation of one signature, as `reach help NAME` shows it.
 pub fn describe_signature(signature: &Signature) -> String {
     let mut out = format!(
@@ -406,30 +446,7 @@ pub fn describe_signature(signature: &Signature) -> String {
     if !signature.params.is_empty() {
         out.push_str("  parameters:\n");
     }
-    for param in &signature.params {
-        let default = default_text(param);
-        out.push_str(&format!(
-            "    {}: {}{}\n        {}\n",
-            param.name,
-            param.ty.describe_with_range(),
-            default,
-            param.doc
-        ));
-        if let Ty::Choice(variants) = &param.ty {
-            for v in variants {
-                out.push_str(&format!("          {}: {}\n", variant_call(v), v.doc));
-                for p in &v.params {
-                    out.push_str(&format!(
-                        "            {}: {}{} — {}\n",
-                        p.name,
-                        p.ty.describe_with_range(),
-                        default_text(p),
-                        p.doc
-                    ));
-                }
-            }
-        }
-    }
+    describe_params(&signature.params, &mut out);
     if !signature.events.is_empty() {
         out.push_str("  events:\n");
         for event in &signature.events {

@@ -14,6 +14,17 @@ pub fn p(name: &'static str, ty: Ty, default: D, doc: &'static str) -> Param {
     }
 }
 
+/// A parameter the script may leave out, which then is not set.
+pub fn optional(name: &'static str, ty: Ty, doc: &'static str) -> Param {
+    Param {
+        name,
+        ty,
+        default: None,
+        optional: true,
+        doc,
+    }
+}
+
 /// A parameter the script must give.
 pub fn required(name: &'static str, ty: Ty, doc: &'static str) -> Param {
     Param {

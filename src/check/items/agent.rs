@@ -1,6 +1,5 @@
 //! Lowering agents: the stages and how they combine.
 
-use super::Form;
 use crate::check::Checker;
 use crate::diag::Diagnostic;
 use crate::registry::{Family, Ty};
@@ -9,12 +8,7 @@ use crate::syntax::ast::{self, Def, DefKind, EntryKind};
 
 impl Checker<'_> {
     pub(super) fn agent(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Agent> {
-        let fields = self.fields(
-            def,
-            &["policy", "navigator", "planner", "order", "load", "freeze", "curriculum"],
-            &[Form::Pretrain],
-            "an agent has the stages `policy:` or `navigator:`, `pretrain:` (with `curriculum:`), `planner:`, `order:`, and `load:`, `freeze:`",
-        );
+        let fields = self.fields_of(def, crate::registry::Item::Agent);
         let mut ok = true;
         let mut component = |checker: &mut Self, key: &str, family: Family| -> Option<Component> {
             let e = fields.get(key)?.clone();

@@ -32,7 +32,7 @@ impl Checker<'_> {
                         format!("{} cannot appear in an env", crate::check::value::a(&other.describe())),
                     )
                     .at(entry.span, "not allowed here")
-                    .help("an env block holds the kind's parameters as `name: value`"),
+                    .help(self.registry.item(crate::registry::Item::Env).hint),
                 ),
             }
         }

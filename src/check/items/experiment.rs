@@ -1,7 +1,6 @@
 //! Lowering experiments: env, rewards, agents, seeds, budget, schedules
 //! and publishing.
 
-use super::Form;
 use crate::check::value::Lookup;
 use crate::check::{Binding, Checker, Kind};
 use crate::diag::{did_you_mean, Diagnostic};
@@ -12,12 +11,7 @@ use crate::syntax::ast::{self, Def, DefKind, EntryKind, Expr, ExprKind};
 
 impl Checker<'_> {
     pub(super) fn experiment(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Experiment> {
-        let fields = self.fields(
-            def,
-            &["env", "rewards", "agents", "seeds", "budget", "output"],
-            &[Form::Every, Form::Publish],
-            "an experiment has `env:`, `rewards:`, `agents:`, `seeds:`, `budget:`, `every N steps: …`, `output:` and `publish:`",
-        );
+        let fields = self.fields_of(def, crate::registry::Item::Experiment);
         let mut ok = true;
         let env = self
             .require(def, &fields, "env", "grid")

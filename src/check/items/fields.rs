@@ -5,6 +5,7 @@ use std::collections::HashMap;
 
 use crate::check::Checker;
 use crate::diag::{did_you_mean, one_of, Diagnostic};
+use crate::registry::Item;
 use crate::span::Span;
 use crate::syntax::ast::{Def, EntryKind, Expr};
 
@@ -23,20 +24,9 @@ impl Fields {
     }
 }
 
-/// Which statement forms an item allows, for "cannot appear here" errors.
-#[derive(Clone, Copy, PartialEq)]
-pub(in crate::check) enum Form {
-    Wall,
-    Box,
-    Cylinder,
-    Node,
-    Edge,
-    Each,
-    On,
-    Every,
-    Pretrain,
-    Publish,
-}
+/// Which statement lines an item allows, for "cannot appear here" errors
+/// (the registry's item syntax lists them per item).
+pub(in crate::check) use crate::registry::Form;
 
 fn form_of(kind: &EntryKind) -> Option<Form> {
     Some(match kind {
@@ -55,9 +45,17 @@ fn form_of(kind: &EntryKind) -> Option<Form> {
 }
 
 impl Checker<'_> {
+    /// Split the body of an item into fields and statement lines, checked
+    /// against the item's syntax in the registry (`reach help ITEM` shows the
+    /// same).
+    pub(in crate::check) fn fields_of(&mut self, def: &Def, item: Item) -> Fields {
+        let syntax = self.registry.item(item);
+        self.fields(def, &syntax.field_names(), &syntax.forms, syntax.hint)
+    }
+
     /// Split a body into fields (checked against `allowed`) and statements
     /// (checked against `forms`).
-    pub(in crate::check) fn fields(&mut self, def: &Def, allowed: &[&str], forms: &[Form], hint: &str) -> Fields {
+    fn fields(&mut self, def: &Def, allowed: &[&str], forms: &[Form], hint: &str) -> Fields {
         let mut map: HashMap<String, (Span, Expr)> = HashMap::new();
         let what = format!("{} `{}`", def.kind.keyword(), def.name.name);
         for entry in &def.body {

@@ -12,7 +12,7 @@ mod fit;
 mod lets;
 
 pub(super) use experiment::publish_key_fault;
-pub(super) use fields::{Fields, Form};
+pub(super) use fields::Fields;
 
 use super::{Binding, Checker};
 use crate::syntax::ast::{self, DefKind};

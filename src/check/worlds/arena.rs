@@ -1,10 +1,9 @@
 //! Lowering arenas: the size, obstacles, robot, LiDAR and goals.
 
-use super::{param, positive};
-use crate::check::items::Form;
 use crate::check::Checker;
 use crate::diag::Diagnostic;
-use crate::registry::{Default as D, Ty, Variant};
+use crate::registry::items::{arena_goals_ty, arena_lidar_ty, arena_robot_ty};
+use crate::registry::Ty;
 use crate::spec::{self, Point, Segment, Value};
 use crate::syntax::ast::{Def, EntryKind, Expr};
 
@@ -61,105 +60,10 @@ fn arena_goals_of(v: &Value) -> spec::ArenaGoals {
     }
 }
 
-fn arena_robot_ty() -> Ty {
-    Ty::Choice(vec![Variant {
-        name: "diff_drive",
-        doc: "differential-drive robot (TurtleBot3 Burger)",
-        params: vec![
-            param(
-                "wheel_speed",
-                positive(),
-                Some(D::Float(spec::Robot::BURGER.wheel_speed)),
-                "maximum wheel speed (m/s)",
-            ),
-            param(
-                "radius",
-                positive(),
-                Some(D::Float(spec::Robot::BURGER.radius)),
-                "body radius (m)",
-            ),
-            param(
-                "track",
-                positive(),
-                Some(D::Float(spec::Robot::BURGER.track)),
-                "distance between the wheels (m; the Burger's wheel separation is 0.160)",
-            ),
-        ],
-    }])
-}
-
-fn arena_lidar_ty() -> Ty {
-    Ty::Choice(vec![Variant {
-        name: "beams",
-        doc: "a planar LiDAR with evenly spaced beams",
-        params: vec![
-            param(
-                "count",
-                Ty::Int { min: 1, max: 4096 },
-                Some(D::Int(i64::from(spec::Lidar::LDS_01.beams))),
-                "number of beams",
-            ),
-            param(
-                "range",
-                Ty::FloatRange { min: 0.0, max: 1000.0 },
-                None,
-                "minimum..maximum range (m)",
-            ),
-        ],
-    }])
-}
-
-fn arena_goals_ty() -> Ty {
-    Ty::Choice(vec![
-        Variant {
-            name: "uniform_free",
-            doc: "uniform over free space",
-            params: vec![param(
-                "clearance",
-                Ty::Float {
-                    min: 0.0,
-                    max: f64::MAX,
-                },
-                Some(D::Float(spec::ArenaGoals::CLEARANCE)),
-                "minimum distance from obstacles (m)",
-            )],
-        },
-        Variant {
-            name: "fixed",
-            doc: "a given point",
-            params: vec![
-                param(
-                    "x",
-                    Ty::Float {
-                        min: f64::MIN,
-                        max: f64::MAX,
-                    },
-                    None,
-                    "x (m)",
-                ),
-                param(
-                    "y",
-                    Ty::Float {
-                        min: f64::MIN,
-                        max: f64::MAX,
-                    },
-                    None,
-                    "y (m)",
-                ),
-            ],
-        },
-    ])
-}
-
 impl Checker<'_> {
     pub(in crate::check) fn arena(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Arena> {
         let name = def.name.name.clone();
-        let fields = self.fields(
-            def,
-            &["size", "robot", "lidar", "goals", "start"],
-            &[Form::Box, Form::Wall, Form::Cylinder],
-            "an arena has `size:`, `box`, `wall` and `cylinder` lines, `robot:`, `lidar:`, `goals:` and `start:`",
-        );
+        let fields = self.fields_of(def, crate::registry::Item::Arena);
         let size = self.require(def, &fields, "size", "(12.5, 8.0)");
         let (w, h) = match size {
             Some(e) => match self.value(m, &e, &Ty::Size)? {

@@ -1,6 +1,6 @@
 //! Lowering mazes: block and thin-wall maps, and `size` + `wall`.
 
-use crate::check::items::{Fields, Form};
+use crate::check::items::Fields;
 use crate::check::maps::{self, MapOut};
 use crate::check::Checker;
 use crate::diag::Diagnostic;
@@ -11,12 +11,7 @@ use crate::syntax::ast::{Def, Entry, EntryKind, Expr, ExprKind};
 impl Checker<'_> {
     pub(in crate::check) fn maze(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Maze> {
         let name = def.name.name.clone();
-        let fields = self.fields(
-            def,
-            &["map", "thin", "size", "start", "goal"],
-            &[Form::Wall],
-            "a maze has `map:`, `thin:` or `size:` with `wall (x, y) -> (x, y)` lines, and optionally `start:` and `goal:`",
-        );
+        let fields = self.fields_of(def, crate::registry::Item::Maze);
         let layouts: Vec<&str> = ["map", "thin", "size"]
             .into_iter()
             .filter(|k| fields.get(k).is_some())

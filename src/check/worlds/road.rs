@@ -2,41 +2,14 @@
 
 use std::collections::{HashMap, HashSet};
 
-use super::{param, unit_interval};
-use crate::check::items::{Fields, Form};
+use crate::check::items::Fields;
 use crate::check::Checker;
 use crate::diag::{did_you_mean, Diagnostic};
-use crate::registry::{Default as D, Family, Param, Ty, Variant};
+use crate::registry::items::{light_params, road_lights_ty, road_start_ty, road_targets_ty};
+use crate::registry::Family;
 use crate::span::Span;
 use crate::spec::{self, Point, Value};
 use crate::syntax::ast::{self, Def, EntryKind, ExprKind};
-
-fn light_params() -> Vec<Param> {
-    let int = |min| Ty::Int { min, max: 1_000_000 };
-    vec![
-        Param {
-            name: "green",
-            ty: int(1),
-            default: None,
-            optional: false,
-            doc: "steps the light stays green",
-        },
-        Param {
-            name: "red",
-            ty: int(1),
-            default: None,
-            optional: false,
-            doc: "steps the light stays red",
-        },
-        Param {
-            name: "offset",
-            ty: int(0),
-            default: Some(D::Int(0)),
-            optional: false,
-            doc: "phase offset in steps",
-        },
-    ]
-}
 
 /// A checked `targets:` value in its typed form (`None`: not of
 /// [`road_targets_ty`], which the checker has reported).
@@ -87,58 +60,6 @@ fn number(v: Option<&Value>) -> Option<f64> {
         Some(Value::Int(n)) => Some(*n as f64),
         _ => None,
     }
-}
-
-/// Road `targets:` — node names, `random(p:, at_least:)` or `pick(n)`.
-fn road_targets_ty() -> Ty {
-    Ty::Either(
-        Box::new(Ty::Names),
-        Box::new(Ty::Choice(vec![
-            Variant {
-                name: "random",
-                doc: "each node is a target with probability p",
-                params: vec![
-                    param("p", unit_interval(), None, "probability that a node is a target"),
-                    param(
-                        "at_least",
-                        Ty::Int { min: 0, max: 1_000_000 },
-                        Some(D::Int(1)),
-                        "minimum number of targets",
-                    ),
-                ],
-            },
-            Variant {
-                name: "pick",
-                doc: "exactly n distinct nodes drawn uniformly (`pick(1)`: the single-target task)",
-                params: vec![param(
-                    "n",
-                    Ty::Int { min: 1, max: 1_000_000 },
-                    None,
-                    "number of targets",
-                )],
-            },
-        ])),
-    )
-}
-
-fn road_lights_ty() -> Ty {
-    let int = Ty::Int { min: 1, max: 1_000_000 };
-    Ty::Choice(vec![
-        Variant {
-            name: "random",
-            doc: "each node gets a light with probability p",
-            params: vec![
-                param("p", unit_interval(), None, "probability that a node has a light"),
-                param("green", int.clone(), Some(D::Int(3)), "steps green"),
-                param("red", int, Some(D::Int(3)), "steps red"),
-            ],
-        },
-        Variant {
-            name: "none",
-            doc: "no lights besides those given on nodes",
-            params: vec![],
-        },
-    ])
 }
 
 impl Checker<'_> {
@@ -227,12 +148,7 @@ impl Checker<'_> {
 
     pub(in crate::check) fn road(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Road> {
         let name = def.name.name.clone();
-        let fields = self.fields(
-            def,
-            &["targets", "lights", "start"],
-            &[Form::Node, Form::Edge],
-            "a road has `node NAME (x, y)` and `a -> b` / `a <-> b` lines, and `targets:`, `lights:`, `start:`",
-        );
+        let fields = self.fields_of(def, crate::registry::Item::Road);
         let mut ok = true;
         let mut nodes: Vec<spec::RoadNode> = Vec::new();
         let mut index: HashMap<String, (usize, Span)> = HashMap::new();
@@ -459,12 +375,7 @@ impl Checker<'_> {
                     None
                 }
                 _ => {
-                    let ty = Ty::Choice(vec![Variant {
-                        name: "random_free",
-                        doc: "a uniformly drawn node",
-                        params: vec![],
-                    }]);
-                    let v = self.value(m, &e, &ty).map(|_| spec::RoadStart::RandomFree);
+                    let v = self.value(m, &e, &road_start_ty()).map(|_| spec::RoadStart::RandomFree);
                     ok &= v.is_some();
                     v
                 }

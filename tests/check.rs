@@ -481,3 +481,45 @@ fn a_planner_on_a_policy_never_trained_is_a_warning() {
     assert!(warnings(&script("dqn\n  load: \"ckpt/a\"")).is_empty());
     assert!(warnings(&script("random")).is_empty());
 }
+
+/// Five mistakes of different kinds and phases — a syntax error in one item,
+/// a range, an unknown parameter, a wrong type and an unknown name in the
+/// others — are reported together; a scanner fault (an unbalanced bracket)
+/// is reported alone, as the README says.
+#[test]
+fn five_mistakes_of_different_phases_give_five_errors() {
+    let five = r#"
+use std::mazes::{four_rooms}
+
+env grid = grid_maze(four_rooms) { max_steps: 0 }
+
+rewards r {
+  each step: -1 +
+}
+
+agent a {
+  policy: dqn(hiden: [64], lr: 1e-3)
+}
+
+agent b {
+  policy: sac(gamma: "high")
+}
+
+experiment e {
+  env: gridd
+  agents: [a, b]
+  budget: 1_000 steps
+}
+"#;
+    let checked = check_source("five.reach", five, &MemoryLoader::new());
+    let mut codes: Vec<&str> = checked.diagnostics.iter().map(|d| d.code).collect();
+    codes.sort_unstable();
+    assert_eq!(codes, ["E0001", "E0201", "E0203", "E0204", "E0206"]);
+    let scan = five.replace("[64], lr", "[64, lr");
+    let checked = check_source("scan.reach", &scan, &MemoryLoader::new());
+    let codes: Vec<&str> = checked.diagnostics.iter().map(|d| d.code).collect();
+    assert_eq!(codes, ["E0004"]);
+    let readme = std::fs::read_to_string("README.md").expect("README.md");
+    assert!(readme.contains("A file with five mistakes reports five,\nwhichever phase finds them"));
+    assert!(readme.contains("which is reported alone"));
+}

@@ -96,7 +96,7 @@ fn unknown_events_and_signals_name_the_rule() {
     let error = compile_error(&turtle, &["collide", "reach goal"], &MAZE_SIGNALS);
     assert_eq!(
         error.to_string(),
-        "`each step` formula 1: the env has no signal `goal_heading`; its signals are `goal_distance`, `step`"
+        "`each step` formula 1: the env has no signal `goal_heading`; its signals are `goal_distance`, `path_distance`, `step`"
     );
     let traffic = stdlib_rewards("traffic_rules");
     let error = compile_error(&traffic, &["reach target", "stop at red", "leave road", "u_turn"], &[]);

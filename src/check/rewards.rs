@@ -10,8 +10,6 @@ use crate::span::Span;
 use crate::spec::{self, Formula, Function};
 use crate::syntax::ast::{self, BinaryOp, Def, EntryKind, Expr, ExprKind, UnaryOp};
 
-use super::items::Form;
-
 /// A rewards item with where each event and signal was used, so an
 /// experiment can check them against its env's kind.
 #[derive(Clone)]
@@ -25,12 +23,7 @@ impl Checker<'_> {
     // ------------------------------------------------------------ rewards
 
     pub(super) fn rewards(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<CheckedRewards> {
-        self.fields(
-            def,
-            &[],
-            &[Form::Each, Form::On],
-            "a rewards block holds `each step: EXPR` and `on EVENT: EXPR[, end [with p P]]` rules",
-        );
+        self.fields_of(def, crate::registry::Item::Rewards);
         let registry = self.registry;
         let mut ok = true;
         let mut each_step = Vec::new();
@@ -480,12 +473,12 @@ impl Checker<'_> {
         }
         let mut ok = misfits.is_empty();
         for (signal, span) in &r.signals {
-            if !signature.signals.contains(&signal.as_str()) {
+            if !signature.signal_names().contains(&signal.as_str()) {
                 self.report(
                     Diagnostic::error("E0408", format!("`{kind}` envs have no signal `{signal}`"))
                         .at(*span, "not provided by this env")
                         .also(use_span, used_with.clone())
-                        .help(format!("`{kind}` provides {}", one_of(&signature.signals))),
+                        .help(format!("`{kind}` provides {}", one_of(&signature.signal_names()))),
                 );
                 ok = false;
             }

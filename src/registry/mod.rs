@@ -10,11 +10,13 @@
 //! same list. Adding a component is its own file plus one line here.
 
 pub mod cost;
+pub mod items;
 
 use std::sync::LazyLock;
 
 pub use crate::env::Positions;
 pub use crate::signature::*;
+pub use items::{describe_syntax, Catalogue, Form, Item, Syntax, SyntaxKind};
 
 use crate::env::curriculum::{self, CurriculumDescriptor};
 use crate::env::{grid, lidar, playground, point, road, EnvDescriptor};
@@ -99,6 +101,8 @@ impl Descriptor {
 pub struct Registry {
     pub components: Vec<Signature>,
     descriptors: Vec<Descriptor>,
+    /// The items of a script, their statement lines and value forms.
+    pub syntax: Catalogue,
 }
 
 impl std::fmt::Debug for Registry {
@@ -126,6 +130,7 @@ impl Registry {
             Registry {
                 components: descriptors.iter().map(|d| d.signature()).collect(),
                 descriptors,
+                syntax: Catalogue::new(),
             }
         });
         &REGISTRY
@@ -209,10 +214,38 @@ impl Registry {
         self.family(Family::Env).flat_map(|e| e.events.iter())
     }
 
-    /// Every component by family, a line each with its parameters' names
-    /// under it, as `reach help` and the REPL's `:help` list them.
+    /// The syntax of an item, as the checker reads its fields and lines.
+    pub fn item(&self, item: Item) -> &Syntax {
+        self.syntax.item(item)
+    }
+
+    /// Every name `reach help NAME` knows: items, lines, value forms and
+    /// components.
+    pub fn help_names(&self) -> impl Iterator<Item = &'static str> + '_ {
+        let syntax = self.syntax.entries.iter().flat_map(|s| s.names.iter().copied());
+        syntax.chain(self.components.iter().map(|c| c.name))
+    }
+
+    /// Every item, statement line and value form, then every component by
+    /// family, a line each with its fields or parameters under it, as `reach
+    /// help` and the REPL's `:help` list them.
     pub fn listing(&self) -> String {
         let mut out = String::new();
+        for kind in [SyntaxKind::Item, SyntaxKind::Statement, SyntaxKind::Value] {
+            let heading = match kind {
+                SyntaxKind::Item => "items (`reach help ITEM` for its fields and an example)",
+                SyntaxKind::Statement => "lines inside items",
+                SyntaxKind::Value => "value forms",
+            };
+            out.push_str(&format!("\n{heading}:\n"));
+            for s in self.syntax.entries.iter().filter(|s| s.kind == kind) {
+                out.push_str(&format!("  {:<18} {}\n", s.name(), s.form));
+                let fields = s.field_names();
+                if kind == SyntaxKind::Item && !fields.is_empty() {
+                    out.push_str(&format!("  {:<18}   fields: {}\n", "", fields.join(", ")));
+                }
+            }
+        }
         for family in Family::all() {
             out.push_str(&format!("\n{}:\n", family.plural()));
             for sig in self.family(family) {
@@ -226,16 +259,17 @@ impl Registry {
         out
     }
 
-    /// The parameter documentation of every component named `name`
-    /// (`None`: there is none).
+    /// The documentation of every item, line, value form and component
+    /// named `name` (`None`: there is none).
     pub fn describe(&self, name: &str) -> Option<String> {
-        let found: String = self
+        let syntax = self.syntax.find(name).map(describe_syntax);
+        let components = self
             .components
             .iter()
             .filter(|c| c.name == name)
-            .map(describe_signature)
-            .collect();
-        (!found.is_empty()).then_some(found)
+            .map(describe_signature);
+        let found: Vec<String> = syntax.chain(components).collect();
+        (!found.is_empty()).then(|| found.join("\n"))
     }
 
     /// `docs/components.md`: every component's parameters, and every env
@@ -246,8 +280,41 @@ impl Registry {
             "# Components\n\n\
              Generated from the registry (`src/registry/`) by \
              `REACH_BLESS=1 cargo test --lib registry`; a test keeps it current. \
-             `reach help NAME` prints the same for one component.\n",
+             `reach help NAME` prints the same for one item or component.\n",
         );
+        for (kind, heading) in [
+            (SyntaxKind::Item, "Items"),
+            (SyntaxKind::Statement, "Lines inside items"),
+            (SyntaxKind::Value, "Value forms"),
+        ] {
+            out.push_str(&format!("\n## {heading}\n"));
+            for s in self.syntax.entries.iter().filter(|s| s.kind == kind) {
+                let names: Vec<String> = s.names.iter().map(|n| format!("`{n}`")).collect();
+                out.push_str(&format!(
+                    "\n### {}\n\n`{}`\n\n{}\n",
+                    names.join(", "),
+                    s.form,
+                    cell(s.doc)
+                ));
+                if !s.within.is_empty() {
+                    out.push_str(&format!("\nIn: {}.\n", s.within));
+                }
+                if !s.fields.is_empty() {
+                    let what = if kind == SyntaxKind::Item { "field" } else { "parameter" };
+                    out.push_str(&format!(
+                        "\n| {what} | type | default | meaning |\n| --- | --- | --- | --- |\n"
+                    ));
+                    for param in &s.fields {
+                        out.push_str(&param_row(param));
+                    }
+                }
+                if !s.forms.is_empty() {
+                    let lines: Vec<String> = s.forms.iter().map(|f| format!("`{}`", f.help_name())).collect();
+                    out.push_str(&format!("\nLines: {}.\n", lines.join(", ")));
+                }
+                out.push_str(&format!("\n```reach\n{}\n```\n", s.example));
+            }
+        }
         for family in Family::all() {
             out.push_str(&format!("\n## {}\n", family.plural()));
             for sig in self.family(family) {
@@ -255,18 +322,7 @@ impl Registry {
                 if !sig.params.is_empty() {
                     out.push_str("\n| parameter | type | default | meaning |\n| --- | --- | --- | --- |\n");
                     for param in &sig.params {
-                        let default = match (&param.default, param.optional) {
-                            (Some(d), _) => format!("`{d}`"),
-                            (None, true) => "(optional)".to_string(),
-                            (None, false) => "(required)".to_string(),
-                        };
-                        out.push_str(&format!(
-                            "| `{}` | {} | {} | {} |\n",
-                            param.name,
-                            cell(&param.ty.describe()),
-                            cell(&default),
-                            cell(param.doc)
-                        ));
+                        out.push_str(&param_row(param));
                     }
                 }
                 if !sig.events.is_empty() {
@@ -274,8 +330,10 @@ impl Registry {
                     out.push_str(&format!("\nEvents: {}.\n", events.join(", ")));
                 }
                 if !sig.signals.is_empty() {
-                    let signals: Vec<String> = sig.signals.iter().map(|s| format!("`{s}`")).collect();
-                    out.push_str(&format!("\nSignals: {}.\n", signals.join(", ")));
+                    out.push_str("\n| signal | meaning |\n| --- | --- |\n");
+                    for signal in &sig.signals {
+                        out.push_str(&format!("| `{}` | {} |\n", signal.name, cell(signal.doc)));
+                    }
                 }
             }
         }
@@ -285,12 +343,29 @@ impl Registry {
     pub fn all_signals(&self) -> Vec<&'static str> {
         let mut signals: Vec<&'static str> = self
             .family(Family::Env)
-            .flat_map(|e| e.signals.iter().copied())
+            .flat_map(|e| e.signals.iter().map(|s| s.name))
             .collect();
         signals.sort_unstable();
         signals.dedup();
         signals
     }
+}
+
+/// A parameter or field as a row of `docs/components.md`.
+fn param_row(param: &Param) -> String {
+    let cell = |s: &str| s.replace('|', "\\|");
+    let default = match (&param.default, param.optional) {
+        (Some(d), _) => format!("`{d}`"),
+        (None, true) => "(optional)".to_string(),
+        (None, false) => "(required)".to_string(),
+    };
+    format!(
+        "| `{}` | {} | {} | {} |\n",
+        param.name,
+        cell(&param.ty.describe_with_range()),
+        cell(&default),
+        cell(param.doc)
+    )
 }
 
 #[cfg(test)]
@@ -397,15 +472,97 @@ mod tests {
     }
 
     #[test]
+    fn ranges_are_shown_in_interval_notation() {
+        assert_eq!(
+            Ty::Float {
+                min: f64::MIN_POSITIVE,
+                max: 1.0
+            }
+            .describe_with_range(),
+            "a number in (0, 1]"
+        );
+        assert_eq!(Ty::Float { min: 0.0, max: 1.0 }.range().as_deref(), Some("in [0, 1]"));
+        assert_eq!(
+            Ty::Float {
+                min: 0.0,
+                max: f64::MAX
+            }
+            .range()
+            .as_deref(),
+            Some("≥ 0")
+        );
+        assert_eq!(
+            Ty::Float {
+                min: f64::MIN_POSITIVE,
+                max: f64::MAX
+            }
+            .range()
+            .as_deref(),
+            Some("> 0")
+        );
+        assert_eq!(
+            Ty::Float {
+                min: f64::MIN,
+                max: 5.0
+            }
+            .range()
+            .as_deref(),
+            Some("≤ 5")
+        );
+        assert_eq!(
+            Ty::Float {
+                min: f64::MIN,
+                max: f64::MAX
+            }
+            .range(),
+            None
+        );
+        assert_eq!(Ty::Int { min: 1, max: 64 }.range().as_deref(), Some("in [1, 64]"));
+        assert_eq!(
+            Ty::Int {
+                min: 1,
+                max: i64::from(u32::MAX)
+            }
+            .range()
+            .as_deref(),
+            Some("≥ 1")
+        );
+        assert_eq!(
+            Ty::FloatRange { min: 0.0, max: 1000.0 }.range().as_deref(),
+            Some("within [0, 1000]")
+        );
+        assert_eq!(Ty::Bool.range(), None);
+    }
+
+    #[test]
+    fn docs_components_md_shows_ranges() {
+        let md = Registry::get().markdown();
+        assert!(md.contains("| `eta_node` | a number in [0, 1] | `0.5` |"), "{md}");
+        assert!(md.contains("| `lr` | a number > 0 | `0.001` |"), "{md}");
+    }
+
+    #[test]
     fn help_text_shows_defaults_and_variants() {
         let rgl = Registry::get().find(Family::Planner, "rgl").expect("rgl is registered");
         let text = describe_signature(rgl);
-        assert!(text.contains("eta_node: a number = 0.5"), "{text}");
+        assert!(text.contains("eta_node: a number in [0, 1] = 0.5"), "{text}");
+        assert!(text.contains("reach_steps: an integer ≥ 1 = 50"), "{text}");
+        assert!(text.contains("replans: an integer in [0, 1000]"), "{text}");
+        let dqn = Registry::get().find(Family::Learner, "dqn").expect("dqn is registered");
+        let text = describe_signature(dqn);
+        assert!(text.contains("lr: a number > 0 = 0.001"), "{text}");
+        // a variant's parameters with their ranges
+        assert!(
+            text.contains("k: an integer ≥ 1 = 4 — relabelled goals per transition"),
+            "{text}"
+        );
         let grid = Registry::get()
             .find(Family::Env, "grid_maze")
             .expect("grid_maze is registered");
         let text = describe_signature(grid);
         assert!(text.contains("world: the name of a maze (required)"), "{text}");
         assert!(text.contains("on reach goal"), "{text}");
+        assert!(text.contains("goal_distance: Euclidean"), "{text}");
+        assert!(text.contains("path_distance: shortest path"), "{text}");
     }
 }

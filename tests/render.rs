@@ -355,3 +355,54 @@ fn an_arena_is_drawn_in_metres_with_y_up() {
         stderr(&out)
     );
 }
+
+const GENERATED: &str = r#"
+maze perfect = backtracker(size: 11, seed: 3)
+maze halls = rooms(size: 15, seed: 2)
+maze coil = spiral(size: 9, seed: 5)
+maze teeth = comb(size: 11, seed: 6)
+"#;
+
+/// A fixed seed draws a fixed maze: the generators' ASCII is pinned here,
+/// so a change to a generator or to the RNG stream it draws from fails it.
+/// The drawing checks back (as a `map:`) to the generated maze, and renders
+/// as a picture.
+#[test]
+fn generated_mazes_draw_a_fixed_ascii_per_seed_and_check_back() {
+    let dir = scratch("generated");
+    let file = dir.join("generated.reach");
+    std::fs::write(&file, GENERATED).expect("write script");
+    let want = [
+        (
+            "perfect",
+            "###########\n#S..#.....#\n###.#.#.###\n#.#.#G#...#\n#.#.###.#.#\n#.#...#.#.#\n#.###.###.#\n#...#...#.#\n#.#.###.#.#\n#.#.......#\n###########\n",
+        ),
+        (
+            "halls",
+            "###############\n#S........#...#\n#...#.....#...#\n#...#.....#...#\n#...#.....#.###\n#...#.........#\n#...#.....#...#\n#...#.....#...#\n#######.#######\n#...#...#....G#\n#...#...#.....#\n#...#...#.....#\n#...#...#.....#\n#.............#\n###############\n",
+        ),
+        (
+            "coil",
+            "#########\n#......S#\n#.#######\n#.#.....#\n#.#.###.#\n#.#..G#.#\n#.#####.#\n#.......#\n#########\n",
+        ),
+        (
+            "teeth",
+            "###########\n###########\n###########\n#.#.#.#####\n#.#.#.#####\n#.#.#.#.#G#\n#.#.#.#.#.#\n#.#.#.#.#.#\n#.#.#.#.#.#\n#S........#\n###########\n",
+        ),
+    ];
+    let original = checked_maze(GENERATED, "perfect");
+    assert!(original.generator.is_some(), "the spec names the generator");
+    for (name, ascii) in want {
+        let out = render(&file, name, &["--ascii"]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        assert_eq!(stdout(&out), ascii, "{name}");
+        let mut generated = checked_maze(GENERATED, name);
+        generated.generator = None;
+        assert_eq!(checked_maze(&maze_item(name, "map", ascii), name), generated, "{name}");
+        let png = dir.join(format!("{name}.png"));
+        let out = render(&file, name, &["-o", png.to_str().expect("utf-8 path")]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let (w, h, _) = decode(&png);
+        assert_eq!(w, h, "{name}: a square maze draws square");
+    }
+}

@@ -256,6 +256,9 @@ impl Validator<'_> {
                 let at = Needles::item("mazes", id);
                 self.error("E0204", &at, format!("maze `{id}`: {e}"), "this maze");
             }
+            if let Some(g) = &maze.generator {
+                self.maze_generator(id, maze, g);
+            }
         }
         for (id, road) in &spec.roads {
             self.road(id, road);
@@ -349,6 +352,38 @@ impl Validator<'_> {
         }
         if let Some(g) = &road.generator {
             self.component(&at.field("generator"), g, Family::RoadGenerator, id);
+        }
+    }
+
+    /// A generated maze's generator is a registered one with valid
+    /// parameters, and its layout is what that generator draws.
+    fn maze_generator(&mut self, id: &str, maze: &spec::Maze, g: &Component) {
+        let at = Needles::item("mazes", id).field("generator");
+        let before = self.diags.len();
+        self.component(&at, g, Family::MazeGenerator, id);
+        if self.diags.len() > before {
+            return;
+        }
+        let Some(d) = self.registry.maze_generator(&g.name) else {
+            return;
+        };
+        match (d.generate)(spec::Params::new(id, g)) {
+            Err(e) => self.error("E0313", &at, format!("maze `{id}`: {}", e.message), "this generator"),
+            Ok(made) => {
+                let same = matches!(&maze.layout, spec::Layout::Blocks { rows } if *rows == made.rows);
+                if !same {
+                    let msg = format!(
+                        "maze `{id}`: the layout is not what `{}` draws with these parameters",
+                        g.name
+                    );
+                    self.error(
+                        "E0313",
+                        &Needles::item("mazes", id).field("layout"),
+                        msg,
+                        "edited layout",
+                    );
+                }
+            }
         }
     }
 

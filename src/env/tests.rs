@@ -19,6 +19,7 @@ fn maze(rows: &[&str]) -> Arc<MazeWorld> {
         },
         starts: vec![],
         goals: vec![],
+        generator: None,
     };
     Arc::new(MazeWorld::new(&m, 0.0))
 }

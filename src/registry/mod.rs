@@ -1,7 +1,7 @@
 //! The registry: the one list of every component's descriptor.
 //!
-//! A component of reach (an env kind, learner, planner, orderer, road
-//! generator, metric or curriculum) lives in its own module, which exports
+//! A component of reach (an env kind, learner, planner, orderer, road or
+//! maze generator, metric or curriculum) lives in its own module, which exports
 //! one descriptor: its [`Signature`] (parameters with types, ranges,
 //! defaults and docs; an env's events and signals) and how it is built from
 //! its checked parameters. This module only lists them. The checker,
@@ -24,6 +24,7 @@ use crate::plan::kinds::PlannerDescriptor;
 use crate::plan::orderers::{self, OrdererDescriptor};
 use crate::plan::{po_rgl, rgl, sgm, sorb, tc_rgl};
 use crate::world::generators::{self, RoadGeneratorDescriptor};
+use crate::world::maze_generators::{self, MazeGeneratorDescriptor};
 
 /// Environment kinds: `env NAME = KIND(world) { … }`.
 pub static ENVS: &[&EnvDescriptor] = &[
@@ -52,6 +53,14 @@ pub static ORDERERS: &[&OrdererDescriptor] = &[
 /// Road generators: `road NAME = GENERATOR(…)`.
 pub static ROAD_GENERATORS: &[&RoadGeneratorDescriptor] = &[&generators::GRID];
 
+/// Maze generators: `maze NAME = GENERATOR(size: N, seed: K)`.
+pub static MAZE_GENERATORS: &[&MazeGeneratorDescriptor] = &[
+    &maze_generators::BACKTRACKER,
+    &maze_generators::ROOMS,
+    &maze_generators::SPIRAL,
+    &maze_generators::COMB,
+];
+
 /// Metrics: `every N steps: evaluate METRIC`.
 pub static METRICS: &[&MetricDescriptor] = &[
     &accuracy::ACCURACY,
@@ -71,6 +80,7 @@ pub enum Descriptor {
     Planner(&'static PlannerDescriptor),
     Orderer(&'static OrdererDescriptor),
     RoadGenerator(&'static RoadGeneratorDescriptor),
+    MazeGenerator(&'static MazeGeneratorDescriptor),
     Metric(&'static MetricDescriptor),
     Curriculum(&'static CurriculumDescriptor),
 }
@@ -83,6 +93,7 @@ impl Descriptor {
             Descriptor::Planner(d) => (d.signature)(),
             Descriptor::Orderer(d) => (d.signature)(),
             Descriptor::RoadGenerator(d) => (d.signature)(),
+            Descriptor::MazeGenerator(d) => (d.signature)(),
             Descriptor::Metric(d) => (d.signature)(),
             Descriptor::Curriculum(d) => (d.signature)(),
         }
@@ -113,6 +124,7 @@ impl Registry {
                 .chain(PLANNERS.iter().map(|&d| Descriptor::Planner(d)))
                 .chain(ORDERERS.iter().map(|&d| Descriptor::Orderer(d)))
                 .chain(ROAD_GENERATORS.iter().map(|&d| Descriptor::RoadGenerator(d)))
+                .chain(MAZE_GENERATORS.iter().map(|&d| Descriptor::MazeGenerator(d)))
                 .chain(METRICS.iter().map(|&d| Descriptor::Metric(d)))
                 .chain(CURRICULA.iter().map(|&d| Descriptor::Curriculum(d)))
                 .collect();
@@ -167,6 +179,13 @@ impl Registry {
     pub fn road_generator(&self, name: &str) -> Option<&'static RoadGeneratorDescriptor> {
         match self.descriptor(Family::RoadGenerator, name)? {
             Descriptor::RoadGenerator(d) => Some(d),
+            _ => None,
+        }
+    }
+
+    pub fn maze_generator(&self, name: &str) -> Option<&'static MazeGeneratorDescriptor> {
+        match self.descriptor(Family::MazeGenerator, name)? {
+            Descriptor::MazeGenerator(d) => Some(d),
             _ => None,
         }
     }

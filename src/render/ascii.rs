@@ -141,6 +141,7 @@ mod tests {
             },
             starts: vec![Tile { col: 1, row: 0 }],
             goals: vec![Tile { col: 2, row: 1 }, Tile { col: 9, row: 9 }],
+            generator: None,
         };
         let out = ascii(&maze);
         assert_eq!(out.text, "#S.#\n..G.\n");
@@ -167,6 +168,7 @@ mod tests {
             },
             starts: vec![Tile { col: 0, row: 0 }],
             goals: vec![Tile { col: 0, row: 0 }, Tile { col: 1, row: 1 }],
+            generator: None,
         };
         let out = ascii(&maze);
         assert_eq!(out.text, "+--+--+\n SG   |\n+  +--+\n    G |\n+  +  +\n");

@@ -318,6 +318,7 @@ mod tests {
             },
             starts: vec![spec::Tile { col: 1, row: 1 }],
             goals: vec![spec::Tile { col: 3, row: 1 }],
+            generator: None,
         }
     }
 
@@ -344,6 +345,7 @@ mod tests {
             layout: Layout::Blocks { rows },
             starts: vec![],
             goals: vec![],
+            generator: None,
         };
         let options = Options::default();
         assert_eq!(image_size(&maze, &options).expect("size"), (4000, 40));
@@ -430,6 +432,7 @@ mod tests {
             },
             starts: vec![spec::Tile { col: 0, row: 0 }],
             goals: vec![spec::Tile { col: 3, row: 2 }],
+            generator: None,
         };
         let mut scene = Scene::new(maze);
         scene.graph = Some(Graph {

@@ -107,6 +107,7 @@ mod tests {
             },
             starts: vec![Tile { col: 1, row: 1 }],
             goals: Vec::new(),
+            generator: None,
         }
     }
 
@@ -143,6 +144,7 @@ mod tests {
             },
             starts: Vec::new(),
             goals: Vec::new(),
+            generator: None,
         };
         assert_eq!(
             overlay(

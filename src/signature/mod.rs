@@ -22,6 +22,8 @@ pub enum Family {
     Orderer,
     /// `road NAME = GENERATOR(…)`
     RoadGenerator,
+    /// `maze NAME = GENERATOR(size: N, seed: K)`
+    MazeGenerator,
     /// `every N steps: evaluate METRIC`
     Metric,
     /// `curriculum:` of a pretraining stage
@@ -36,6 +38,7 @@ impl Family {
             Family::Planner => "planner",
             Family::Orderer => "target orderer",
             Family::RoadGenerator => "road generator",
+            Family::MazeGenerator => "maze generator",
             Family::Metric => "metric",
             Family::Curriculum => "pretraining curriculum",
         }
@@ -50,13 +53,14 @@ impl Family {
         }
     }
 
-    pub fn all() -> [Family; 7] {
+    pub fn all() -> [Family; 8] {
         [
             Family::Env,
             Family::Learner,
             Family::Planner,
             Family::Orderer,
             Family::RoadGenerator,
+            Family::MazeGenerator,
             Family::Metric,
             Family::Curriculum,
         ]

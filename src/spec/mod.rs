@@ -150,6 +150,10 @@ pub struct Maze {
     pub starts: Vec<Tile>,
     /// Goal tiles (`G` glyphs or `goal:`), in reading order.
     pub goals: Vec<Tile>,
+    /// The generator the layout came from (`maze m = backtracker(…)`), if
+    /// any; the layout holds its output, so nothing downstream reruns it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generator: Option<Component>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

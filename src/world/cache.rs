@@ -110,5 +110,6 @@ pub fn open_field(width: u32, height: u32) -> spec::Maze {
         },
         starts: Vec::new(),
         goals: Vec::new(),
+        generator: None,
     }
 }

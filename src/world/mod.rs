@@ -27,6 +27,7 @@ use crate::spec::{self, Layout};
 mod arena;
 mod cache;
 pub mod generators;
+pub mod maze_generators;
 mod road;
 pub use arena::ArenaWorld;
 pub use cache::{open_field, validate_maze, Worlds};
@@ -395,6 +396,7 @@ mod tests {
             },
             starts: vec![],
             goals: vec![],
+            generator: None,
         }
     }
 
@@ -442,6 +444,7 @@ mod tests {
             },
             starts: vec![],
             goals: vec![],
+            generator: None,
         };
         for thickness in [0.0, 0.01] {
             let world = MazeWorld::new(&maze, thickness);

@@ -1,22 +1,49 @@
-//! Lowering mazes: block and thin-wall maps, and `size` + `wall`.
+//! Lowering mazes: block and thin-wall maps, `size` + `wall`, and generated
+//! mazes (`maze NAME = GENERATOR(size: N, seed: K)`).
 
 use crate::check::items::{Fields, Form};
 use crate::check::maps::{self, MapOut};
 use crate::check::Checker;
 use crate::diag::Diagnostic;
+use crate::signature::Family;
 use crate::span::Span;
 use crate::spec::{self, Point, Segment, Tile};
-use crate::syntax::ast::{Def, Entry, EntryKind, Expr, ExprKind};
+use crate::syntax::ast::{Call, Def, Entry, EntryKind, Expr, ExprKind};
 
 impl Checker<'_> {
     pub(in crate::check) fn maze(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Maze> {
         let name = def.name.name.clone();
-        let fields = self.fields(
-            def,
-            &["map", "thin", "size", "start", "goal"],
-            &[Form::Wall],
-            "a maze has `map:`, `thin:` or `size:` with `wall (x, y) -> (x, y)` lines, and optionally `start:` and `goal:`",
-        );
+        let generated = def.init.is_some();
+        let fields = if let Some(call) = &def.init {
+            // A drawn layout besides the generator's: the second layout.
+            let drawn = def.body.iter().find_map(|e| match &e.kind {
+                EntryKind::Field { key, .. } if ["map", "thin", "size"].contains(&key.name.as_str()) => Some(key.span),
+                EntryKind::Wall { .. } => Some(e.span),
+                _ => None,
+            });
+            if let Some(at) = drawn {
+                self.report(
+                    Diagnostic::error("E0309", format!("maze `{name}` has more than one layout"))
+                        .at(at, "second layout")
+                        .also(call.span, "generated here")
+                        .help("a generated maze takes its layout from the generator; its body holds only `start:` and `goal:`, in place of the generator's tiles"),
+                );
+                return None;
+            }
+            self.fields(
+                def,
+                &["start", "goal"],
+                &[],
+                "a generated maze takes its layout from the generator, and optionally `start:` and `goal:` in place of the generator's",
+            )
+        } else {
+            self.fields(
+                def,
+                &["map", "thin", "size", "start", "goal"],
+                &[Form::Wall],
+                "a maze has `map:`, `thin:` or `size:` with `wall (x, y) -> (x, y)` lines, and optionally `start:` and `goal:`",
+            )
+        };
         let layouts: Vec<&str> = ["map", "thin", "size"]
             .into_iter()
             .filter(|k| fields.get(k).is_some())
@@ -36,16 +63,22 @@ impl Checker<'_> {
             .collect();
         let mut out: Vec<Diagnostic> = Vec::new();
         let file = self.modules[m].file;
-        let lowered: Option<MapOut> = match layouts.first().copied() {
-            None => {
+        let mut generator = None;
+        let lowered: Option<MapOut> = match (&def.init, layouts.first().copied()) {
+            (Some(call), _) => {
+                let made = self.generate_maze(m, &name, call);
+                generator = made.as_ref().map(|(g, _)| g.clone());
+                made.map(|(_, map)| map)
+            }
+            (None, None) => {
                 self.report(
                     Diagnostic::error("E0216", format!("maze `{name}` has no layout"))
                         .at(def.name.span, "nothing to draw")
-                        .help("give `map: \"\"\"…\"\"\"` (block walls), `thin: \"\"\"…\"\"\"` (thin walls) or `size: (w, h)` with `wall` lines"),
+                        .help("give `map: \"\"\"…\"\"\"` (block walls), `thin: \"\"\"…\"\"\"` (thin walls), `size: (w, h)` with `wall` lines, or generate one (`maze m = backtracker(size: 21, seed: 0)`)"),
                 );
                 return None;
             }
-            Some(key @ ("map" | "thin")) => {
+            (None, Some(key @ ("map" | "thin"))) => {
                 let e = fields.get(key).cloned()?;
                 if let Some(first) = walls.first() {
                     self.report(
@@ -64,7 +97,7 @@ impl Checker<'_> {
                     maps::thin_map(&name, file, block, e.span, &mut out)
                 }
             }
-            Some(_) => self.size_maze(m, &name, &fields, &walls),
+            (None, Some(_)) => self.size_maze(m, &name, &fields, &walls),
         };
         for d in out {
             self.report(d);
@@ -91,7 +124,10 @@ impl Checker<'_> {
             let Some(e) = fields.get(key).cloned() else {
                 continue;
             };
-            if let Some((_, glyph)) = from_map.first() {
+            if generated {
+                // `start:` / `goal:` replace the generator's tiles.
+                list.clear();
+            } else if let Some((_, glyph)) = from_map.first() {
                 let glyph_name = if key == "start" { "S" } else { "G" };
                 self.report(
                     Diagnostic::error(
@@ -127,7 +163,49 @@ impl Checker<'_> {
             },
             starts,
             goals,
+            generator,
         })
+    }
+
+    /// `maze NAME = GENERATOR(size: N, seed: K)`: the generator's block map,
+    /// its start and goal tiles (located at the call), and the checked call.
+    fn generate_maze(&mut self, m: usize, name: &str, call: &Call) -> Option<(spec::Component, MapOut)> {
+        let g = self.component_call(m, &call.callee, &call.args, call.span, Family::MazeGenerator)?;
+        let registry = crate::registry::Registry::get();
+        let d = registry.maze_generator(&g.name)?;
+        match (d.generate)(spec::Params::new(name, &g)) {
+            Ok(maze) => {
+                let width = maze.rows.first().map_or(0, |r| r.len()) as u32;
+                let height = maze.rows.len() as u32;
+                let map = MapOut {
+                    width,
+                    height,
+                    rows: maze.rows,
+                    segments: Vec::new(),
+                    starts: vec![(maze.start, call.span)],
+                    goals: vec![(maze.goal, call.span)],
+                };
+                Some((g, map))
+            }
+            Err(e) => {
+                // The argument at fault: by name, else by position.
+                let position = registry
+                    .find(Family::MazeGenerator, &g.name)
+                    .and_then(|s| s.params.iter().position(|p| p.name == e.param));
+                let at = call
+                    .args
+                    .iter()
+                    .find(|a| a.name.as_ref().is_some_and(|n| n.name == e.param))
+                    .or_else(|| position.and_then(|i| call.args.get(i).filter(|a| a.name.is_none())))
+                    .map_or(call.span, |a| a.span());
+                self.report(
+                    Diagnostic::error("E0313", format!("maze `{name}`: {}", e.message))
+                        .at(at, format!("`{}` cannot be used by `{}`", e.param, g.name))
+                        .help(e.help),
+                );
+                None
+            }
+        }
     }
 
     /// A `start:`/`goal:` tile `(col, row)`: inside the maze and not a wall.

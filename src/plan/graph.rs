@@ -49,6 +49,13 @@ pub struct GrowRule {
     pub eta_node: f32,
     /// Edges link a new node to nodes within this distance.
     pub eta_edge: f32,
+    /// Keep a candidate that is near a node when it would link some node
+    /// `u` (an in-edge `u → c`) to some node `w` (`c → w`) that no finite
+    /// path leads from `u` to. d^π cannot see walls, so in a 1-wide corridor
+    /// the corner between two nodes is "near" both; once the edge round the
+    /// corner fails (a greedy policy pushes into the wall) nothing else
+    /// joins the two sides, and without this the graph never grows past it.
+    pub bridge: bool,
 }
 
 /// The graph.
@@ -260,23 +267,38 @@ impl ReachGraph {
             let (d_in, d_out) = d.split_at(n);
             // Algorithm 1: a node close both ways makes the candidate redundant
             let near = (0..n).any(|k| d_in[k] <= rule.eta_node && d_out[k] <= rule.eta_node);
-            if near {
-                continue;
-            }
             let ins: Vec<usize> = (0..n).filter(|&k| d_in[k] < rule.eta_edge).collect();
-            if ins.is_empty() {
+            let outs: Vec<usize> = (0..n).filter(|&k| d_out[k] < rule.eta_edge).collect();
+            if ins.is_empty() || (near && !(rule.bridge && self.bridges(&ins, &outs))) {
                 continue;
             }
             let v = self.add_node(c.to_vec());
             for k in ins {
                 self.link(NodeIndex::new(k), v, f64::from(d_in[k]));
             }
-            for k in (0..n).filter(|&k| d_out[k] < rule.eta_edge) {
+            for k in outs {
                 self.link(v, NodeIndex::new(k), f64::from(d_out[k]));
             }
             added.push(v);
         }
         added
+    }
+
+    /// Whether some node of `outs` cannot be reached over finite edges from
+    /// some node of `ins` (other than itself).
+    fn bridges(&self, ins: &[usize], outs: &[usize]) -> bool {
+        let finite = EdgeFiltered::from_fn(&self.g, |e: petgraph::graph::EdgeReference<'_, Edge>| {
+            e.weight().cost.is_finite()
+        });
+        let mut seen = vec![false; self.g.node_count()];
+        ins.iter().any(|&u| {
+            seen.fill(false);
+            let mut bfs = Bfs::new(&finite, NodeIndex::new(u));
+            while let Some(x) = bfs.next(&finite) {
+                seen[x.index()] = true;
+            }
+            outs.iter().any(|&w| w != u && !seen[w])
+        })
     }
 
     /// Nodes with an edge into `v`.
@@ -336,6 +358,7 @@ mod tests {
             GrowRule {
                 eta_node: 0.5,
                 eta_edge: 10.0,
+                bridge: false,
             },
             &mut dist,
         );
@@ -351,6 +374,7 @@ mod tests {
         let rule = GrowRule {
             eta_node: 0.1,
             eta_edge: 0.5,
+            bridge: false,
         };
         let added = g.grow(&[1.0, 0.0], 2, rule, &mut one_way);
         assert!(added.is_empty() && g.node_count() == 1, "no in-edge, no node");
@@ -368,6 +392,7 @@ mod tests {
         let rule = GrowRule {
             eta_node: 1.0,
             eta_edge: 2.0,
+            bridge: false,
         };
         // a trajectory along a line, every 0.5
         let path: Vec<f32> = (0..=10).map(|k| k as f32 * 0.5).collect();
@@ -388,6 +413,7 @@ mod tests {
         let rule = GrowRule {
             eta_node: 0.1,
             eta_edge: 0.2,
+            bridge: false,
         };
         // an exploration that walks back and forth over three cells, 100 times
         let walk: Vec<f32> = (0..300).map(|k| (k % 3) as f32).collect();
@@ -428,5 +454,43 @@ mod tests {
         // from the nodes to the goal: 0.0 reaches it in 2
         assert_eq!(g.nearest(&[2.0], true, &mut one_way), Some((NodeIndex::new(0), 2.0)));
         assert!(ReachGraph::new().nearest(&[0.0], true, &mut one_way).is_none());
+    }
+
+    /// A 1-wide corridor turning a corner: a at (0, 3), the corner at
+    /// (0, 0), b at (3, 0), and d^π Euclidean (blind to the wall between a
+    /// and b). With a → b failed (pruned), the corner is near both a and b,
+    /// so the paper's rule drops it and b stays cut off from a; `bridge`
+    /// keeps it, with an edge in from a and out to b.
+    #[test]
+    fn a_bridge_rejoins_the_two_sides_of_a_failed_corner_edge() {
+        let build = || {
+            let mut g = ReachGraph::new();
+            let a = g.add_node(vec![0.0, 3.0]);
+            let b = g.add_node(vec![3.0, 0.0]);
+            g.link(a, b, 4.2);
+            g.link(b, a, 4.2);
+            g.prune(a, b);
+            (g, a, b)
+        };
+        let mut dist = |x: &[f32], y: &[f32]| euclid(x, y);
+        let rule = |bridge| GrowRule {
+            eta_node: 3.5,
+            eta_edge: 5.0,
+            bridge,
+        };
+        let corner = [0.0, 0.0];
+        let (mut paper, a, b) = build();
+        assert!(
+            paper.grow(&corner, 2, rule(false), &mut dist).is_empty(),
+            "near both: dropped"
+        );
+        assert!(paper.shortest_path(a, b).is_none(), "and b stays cut off");
+        let (mut bridged, a, b) = build();
+        let added = bridged.grow(&corner, 2, rule(true), &mut dist);
+        assert_eq!(added.len(), 1);
+        let (_, path) = bridged.shortest_path(a, b).expect("a path round the corner");
+        assert_eq!(path, vec![a, added[0], b]);
+        // A near candidate that joins nothing new is still dropped.
+        assert!(bridged.grow(&[0.0, 0.5], 2, rule(true), &mut dist).is_empty());
     }
 }

@@ -6,7 +6,7 @@
 use super::planner::{planner_rng, Planner, PlannerKind, Settings};
 use super::tc_rgl::TcSettings;
 use crate::signature::params::{choice, int, p, positive, positive_int, unit_interval, v};
-use crate::signature::{Default as D, Param, Signature};
+use crate::signature::{Default as D, Param, Signature, Ty};
 use crate::spec::{BuildError, Component, Params, Value};
 
 /// A planner as the registry lists it.
@@ -64,6 +64,13 @@ pub(super) fn rgl_params() -> Vec<Param> {
             D::Word("node"),
             "where exploration goals are drawn",
         ),
+        Param {
+            name: "bridge",
+            ty: Ty::Bool,
+            default: None,
+            optional: true,
+            doc: "grow keeps a candidate near a node when it links two nodes that no finite path joins: a failed edge round a corner of a 1-wide corridor otherwise cuts the graph for good (reach's addition; absent = false, the paper's rule)",
+        },
     ]
 }
 
@@ -115,6 +122,7 @@ fn settings(
         } else {
             0
         },
+        bridge: opt("bridge") && p.boolean("bridge")?,
         nodes: if opt("nodes") { p.size("nodes")? } else { 0 },
         prune: float("prune", 0.0)? as f32,
         max_edge: float("max_edge", 0.0)? as f32,

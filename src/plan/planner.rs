@@ -92,6 +92,9 @@ pub struct Settings {
     /// RGL: steps spent on one exploration goal before another is drawn
     /// (0: until it is reached or the exploration ends).
     pub explore_patience: u32,
+    /// RGL: `grow` keeps a near candidate that links two nodes no finite
+    /// path joins ([`GrowRule::bridge`]).
+    pub bridge: bool,
     /// PO-RGL, SoRB, SGM: initial or candidate nodes.
     pub nodes: usize,
     /// SGM: two-way consistency threshold, in steps.
@@ -452,6 +455,7 @@ impl Planner {
             let rule = GrowRule {
                 eta_node: self.shared.s.eta_node,
                 eta_edge: self.shared.s.eta_edge,
+                bridge: self.shared.s.bridge,
             };
             let gd = self.shared.goal_dim;
             change.nodes_added = self.with_distance(learner, |g, d, _| g.grow(&task.visited, gd, rule, d).len());
@@ -530,6 +534,7 @@ mod tests {
             explore_range: 4.0,
             explore_chain: false,
             explore_patience: 0,
+            bridge: false,
             nodes: 2,
             prune: 0.5,
             max_edge: 6.0,

@@ -483,3 +483,66 @@ experiment comb_run {
     assert!(sizes.iter().all(|&n| n <= 40), "a node per cell at most: {sizes:?}");
     assert!(sizes.last().is_some_and(|&n| n >= 2), "the graph grew: {sizes:?}");
 }
+
+/// Issue 17, item 3: on a generated 11 x 11 spiral (one 1-wide corridor of
+/// 49 tiles), RGL with the paper's rule stalls: the edge round the first
+/// corner fails (the greedy policy, told the corner is reached one tile
+/// early, pushes into the wall), nothing else joins the two sides, and the
+/// graph stops at a handful of nodes. With `bridge` (and waypoints reached
+/// on their own tile) the graph follows the corridor to its end.
+#[test]
+fn rgl_with_bridge_follows_a_generated_spiral_where_the_paper_rule_stalls() {
+    let dir = temp_dir("spiral_bridge");
+    let script = r#"
+use std::rewards::{sparse}
+maze coil = spiral(size: 11, seed: 0)
+env coil_grid = grid_maze(coil) { start: from_map  goals: uniform_free  max_steps: 100 }
+env field = playground(10, 10) { motion: grid  max_steps: 40 }
+let tilo = dqn(hidden: [64, 64], buffer: 50_000, updates_per_step: 2, her: future(4), relabel: rgl_ratio)
+agent paper { policy: tilo
+  pretrain: 100 episodes in field  freeze: true
+  planner: rgl(eta_node: 0.1, eta_edge: 0.2, eta_reach: 1.0, explore_range: 2, explore_patience: 8, explore_around: last_goal) }
+agent bridged { policy: tilo
+  pretrain: 100 episodes in field  freeze: true
+  planner: rgl(eta_node: 0.1, eta_edge: 0.2, eta_reach: 0.5, explore_range: 2, explore_patience: 8, explore_around: last_goal, bridge: true) }
+experiment coil_run {
+  env: coil_grid
+  rewards: sparse
+  agents: [paper, bridged]
+  seeds: [0]
+  budget: 20_000 steps
+  every 5_000 steps: evaluate accuracy(goals: 30)
+  output: "out"
+}
+"#;
+    write_script(&dir, script);
+    let out = reach()
+        .current_dir(&dir)
+        .args(["run", "small.reach", "--no-plots", "-q"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let metrics = std::fs::read_to_string(dir.join("out/metrics.csv")).unwrap();
+    let last = |agent: &str, metric: &str| -> f64 {
+        metrics
+            .lines()
+            .filter(|l| l.contains(&format!(",{agent},")) && l.contains(&format!(",20000,{metric},")))
+            .map(|l| l.rsplit(',').next().unwrap().parse::<f64>().unwrap())
+            .next()
+            .unwrap_or_else(|| panic!("no {metric} of {agent} at 20000: {metrics}"))
+    };
+    let (paper, bridged) = (last("paper", "accuracy"), last("bridged", "accuracy"));
+    let (paper_nodes, bridged_nodes) = (last("paper", "nodes"), last("bridged", "nodes"));
+    assert!(
+        paper <= 0.5 && paper_nodes <= 12.0,
+        "the paper's rule stalls: {paper} with {paper_nodes} nodes"
+    );
+    assert!(
+        bridged >= 0.9,
+        "bridged RGL reaches the corridor's goals: {bridged} with {bridged_nodes} nodes"
+    );
+    assert!(
+        bridged_nodes > paper_nodes && bridged_nodes <= 49.0,
+        "{bridged_nodes} nodes, at most a node per tile"
+    );
+}

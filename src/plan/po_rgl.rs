@@ -36,7 +36,8 @@ pub static PO_RGL: PlannerDescriptor = PlannerDescriptor {
             D::Int(200),
             "initial nodes drawn uniformly over free space (reach's choice; not in the code)",
         )];
-        po.extend(rgl_params());
+        // PO-RGL never grows, so `bridge` (a rule of `grow`) is not one of its parameters
+        po.extend(rgl_params().into_iter().filter(|p| p.name != "bridge"));
         component(
             "po_rgl",
             Family::Planner,

@@ -19,6 +19,7 @@ fn maze(rows: &[&str]) -> Arc<MazeWorld> {
         },
         starts: vec![],
         goals: vec![],
+        generator: None,
     };
     Arc::new(MazeWorld::new(&m, 0.0))
 }
@@ -420,6 +421,7 @@ fn path_distance_respects_thin_walls() {
         },
         starts: vec![],
         goals: vec![],
+        generator: None,
     };
     let world = Arc::new(MazeWorld::new(&m, 0.0));
     let mut env = GridMaze::new(

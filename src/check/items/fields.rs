@@ -55,7 +55,7 @@ impl Checker<'_> {
 
     /// Split a body into fields (checked against `allowed`) and statements
     /// (checked against `forms`).
-    fn fields(&mut self, def: &Def, allowed: &[&str], forms: &[Form], hint: &str) -> Fields {
+    pub(in crate::check) fn fields(&mut self, def: &Def, allowed: &[&str], forms: &[Form], hint: &str) -> Fields {
         let mut map: HashMap<String, (Span, Expr)> = HashMap::new();
         let what = format!("{} `{}`", def.kind.keyword(), def.name.name);
         for entry in &def.body {

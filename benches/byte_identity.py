@@ -13,10 +13,13 @@ steps at most), and run one by one. The SHA-256 of each `metrics.csv` and
 line, exiting 1 on any difference. A refactoring that claims to change no
 behaviour records the table before and checks it after, on one machine:
 the learners' matrix products go through gemm, which picks its kernels by
-the CPU's SIMD features, so another CPU can round differently (the recorded
-table's `rgl_point` and `turtle` lines came from a machine with other
-features; on an AVX2-only EPYC both the recorded "before" commit and the
-"after" give 8f8f…/d1ce…, 6d96…/b13d…, 3132…/1c7d… there). `--only SUBSTR`
+the CPU's SIMD features, so another CPU can round differently. The table
+was re-recorded on 2026-12-24 on a 2-core AMD EPYC with AVX-512 (after
+`episodes.csv` gained its `end` column); its `metrics.csv` lines, but for the
+`thin_walls` ones (whose RGL settings changed), equal the
+earlier table's, recorded on a CPU of the same features. On an AVX2-only
+EPYC the `rgl_point` and `turtle` `metrics.csv` lines differ (8f8f…, 6d96…,
+3132…), for the code before a change and after it alike. `--only SUBSTR`
 checks the scripts whose name contains SUBSTR.
 """
 

@@ -32,7 +32,7 @@ pub(super) struct JobState<'a> {
     pub learner: Box<dyn Learner>,
     /// The stall guard's pulse of this job.
     pub beat: Arc<Beat>,
-    /// Whether the graph's growth was checked (after a quarter of the budget).
+    /// Whether the graph's growth was checked (after a quarter of its planning steps).
     pub growth_checked: bool,
     pub space: ActionSpace,
     /// The env of test episodes (its own, so training episodes survive an evaluation).

@@ -542,6 +542,18 @@ impl Validator<'_> {
                 self.error("E0605", &at.field("agents"), msg, "listed twice");
             }
             self.reference(&at.field("agents"), agent, ItemRef::Agent);
+            // an order stage needs an env whose episodes hold targets
+            let ordered = self.spec.agents.get(agent).is_some_and(|a| a.order.is_some());
+            let kind = self.spec.envs.get(&exp.env).map(|e| e.kind.name.as_str());
+            if let (true, Some(kind), Some(d)) = (ordered, kind, kind.and_then(|k| Registry::get().env(k))) {
+                if !d.targets {
+                    let msg = format!(
+                        "agent `{agent}` has an `order:` stage, but env `{}` ({kind}) has no targets to order",
+                        exp.env
+                    );
+                    self.error("E0607", &at.field("agents"), msg, "runs in an env without targets");
+                }
+            }
         }
         if exp.seeds.is_empty() {
             self.error(

@@ -595,18 +595,14 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
             p.finish();
         }
         let report = report.map_err(|e| e.context(format_args!("experiment `{id}`")))?;
-        let warnings: Vec<Diagnostic> = report
-            .warnings
-            .iter()
-            .map(|w| w.clone().context(format_args!("experiment `{id}`")))
-            .collect();
-        emit_in(cli, sources, &warnings);
-        let faults: Vec<Diagnostic> = report
-            .errors
-            .iter()
-            .map(|e| e.clone().context(format_args!("experiment `{id}`")))
-            .collect();
-        emit_in(cli, sources, &faults);
+        // the jobs' warnings, then their faults, each in its experiment
+        for found in [&report.warnings, &report.errors] {
+            let found: Vec<Diagnostic> = found
+                .iter()
+                .map(|d| d.clone().context(format_args!("experiment `{id}`")))
+                .collect();
+            emit_in(cli, sources, &found);
+        }
         failed |= !report.errors.is_empty();
         if quiet {
             // -q: nothing on success; faults went to stderr above

@@ -23,7 +23,7 @@ impl Checker<'_> {
     // ------------------------------------------------------------ rewards
 
     pub(super) fn rewards(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<CheckedRewards> {
-        self.fields_of(def, crate::registry::Item::Rewards);
+        self.fields_of(def);
         let registry = self.registry;
         let mut ok = true;
         let mut each_step = Vec::new();

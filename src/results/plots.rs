@@ -159,46 +159,23 @@ pub fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec
                 let title = format!("{id}: {} seed {}, graph at step {}", j.agent, j.seed, snap.step);
                 let picture = render::layout(&scene, &options).map_err(drawn)?;
                 let picture = captioned(picture, Some(&title), &graph_keys(snap, &maze), &[]).map_err(drawn)?;
-                put(
-                    "graphs",
-                    &format!("{}-seed{}-step{}", j.agent, j.seed, snap.step),
-                    &picture,
-                )?;
+                put("graphs", &snapshot_name(j, snap.step), &picture)?;
             }
             for snap in &j.trajectories {
                 let mut scene = Scene::new(maze.clone());
-                scene.trajectories = snap
-                    .episodes
-                    .iter()
-                    .map(|path| Trajectory {
-                        points: path.points.iter().map(|&(x, y)| to_map(x, y)).collect(),
-                        goal: Some(to_map(path.goal.0, path.goal.1)),
-                    })
-                    .collect();
+                scene.trajectories = drawn_paths(snap, |(x, y)| to_map(x, y));
                 let picture = render::layout(&scene, &options).map_err(drawn)?;
                 let mut keys = maze_keys(&maze);
                 keys.extend(trajectory_keys(&snap.episodes));
                 let picture = captioned(picture, Some(&trajectory_title(id, j, snap)), &keys, &[]).map_err(drawn)?;
-                put(
-                    "trajectories",
-                    &format!("{}-seed{}-step{}", j.agent, j.seed, snap.step),
-                    &picture,
-                )?;
+                put("trajectories", &snapshot_name(j, snap.step), &picture)?;
             }
         }
     } else if let Some(arena) = crate::build::arena_of(spec, env) {
         for j in jobs {
             for snap in &j.trajectories {
                 let mut scene = ArenaScene::from_spec(arena);
-                let metres = |(x, y): (f64, f64)| spec::Point { x, y };
-                scene.trajectories = snap
-                    .episodes
-                    .iter()
-                    .map(|path| Trajectory {
-                        points: path.points.iter().copied().map(metres).collect(),
-                        goal: Some(metres(path.goal)),
-                    })
-                    .collect();
+                scene.trajectories = drawn_paths(snap, |(x, y)| spec::Point { x, y });
                 let picture = render::arena::arena_layout(&scene).map_err(drawn)?;
                 let mut keys = vec![Key::new(Mark::Square(render::WALL), "obstacle")];
                 if arena.start.is_some() {
@@ -209,11 +186,7 @@ pub fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec
                 }
                 keys.extend(trajectory_keys(&snap.episodes));
                 let picture = captioned(picture, Some(&trajectory_title(id, j, snap)), &keys, &[]).map_err(drawn)?;
-                put(
-                    "trajectories",
-                    &format!("{}-seed{}-step{}", j.agent, j.seed, snap.step),
-                    &picture,
-                )?;
+                put("trajectories", &snapshot_name(j, snap.step), &picture)?;
             }
         }
     }
@@ -297,6 +270,23 @@ fn graph_keys(snap: &GraphSnapshot, maze: &spec::Maze) -> Vec<Key> {
     }
     keys.extend(maze_keys(maze));
     keys
+}
+
+/// A snapshot picture's file name: `AGENT-seedK-stepN`.
+fn snapshot_name(j: &JobOutput, step: u64) -> String {
+    format!("{}-seed{}-step{}", j.agent, j.seed, step)
+}
+
+/// A snapshot's test paths as drawn trajectories, every point (and goal)
+/// through `at` into the picture's coordinates.
+fn drawn_paths(snap: &TrajectorySnapshot, at: impl Fn((f64, f64)) -> spec::Point) -> Vec<Trajectory> {
+    snap.episodes
+        .iter()
+        .map(|path| Trajectory {
+            points: path.points.iter().copied().map(&at).collect(),
+            goal: Some(at(path.goal)),
+        })
+        .collect()
 }
 
 fn trajectory_title(id: &str, j: &JobOutput, snap: &TrajectorySnapshot) -> String {

@@ -105,13 +105,16 @@ impl JobState<'_> {
     /// A planner whose graph has no finite edge after a quarter of its
     /// planning steps cannot plan: say so, once.
     pub fn check_growth(&mut self) {
+        if self.growth_checked {
+            return;
+        }
         let began = self
             .out
             .phases
             .iter()
             .find(|(p, _)| *p == "plan")
             .map_or(0, |&(_, s)| s);
-        if self.growth_checked || self.step < began + self.budget.saturating_sub(began) / 4 {
+        if self.step < began + self.budget.saturating_sub(began) / 4 {
             return;
         }
         self.growth_checked = true;

@@ -8,7 +8,7 @@ use crate::syntax::ast::{self, Def, DefKind, EntryKind};
 
 impl Checker<'_> {
     pub(super) fn agent(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Agent> {
-        let fields = self.fields_of(def, crate::registry::Item::Agent);
+        let fields = self.fields_of(def);
         let mut ok = true;
         let mut component = |checker: &mut Self, key: &str, family: Family| -> Option<Component> {
             let e = fields.get(key)?.clone();

@@ -11,7 +11,7 @@ use crate::syntax::ast::{self, Def, DefKind, EntryKind, Expr, ExprKind};
 
 impl Checker<'_> {
     pub(super) fn experiment(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Experiment> {
-        let fields = self.fields_of(def, crate::registry::Item::Experiment);
+        let fields = self.fields_of(def);
         let mut ok = true;
         let env = self
             .require(def, &fields, "env", "grid")

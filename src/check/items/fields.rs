@@ -48,8 +48,8 @@ impl Checker<'_> {
     /// Split the body of an item into fields and statement lines, checked
     /// against the item's syntax in the registry (`reach help ITEM` shows the
     /// same).
-    pub(in crate::check) fn fields_of(&mut self, def: &Def, item: Item) -> Fields {
-        let syntax = self.registry.item(item);
+    pub(in crate::check) fn fields_of(&mut self, def: &Def) -> Fields {
+        let syntax = self.registry.item(Item::from(def.kind));
         self.fields(def, &syntax.field_names(), &syntax.forms, syntax.hint)
     }
 

@@ -63,7 +63,7 @@ fn arena_goals_of(v: &Value) -> spec::ArenaGoals {
 impl Checker<'_> {
     pub(in crate::check) fn arena(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Arena> {
         let name = def.name.name.clone();
-        let fields = self.fields_of(def, crate::registry::Item::Arena);
+        let fields = self.fields_of(def);
         let size = self.require(def, &fields, "size", "(12.5, 8.0)");
         let (w, h) = match size {
             Some(e) => match self.value(m, &e, &Ty::Size)? {

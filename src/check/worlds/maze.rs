@@ -37,7 +37,7 @@ impl Checker<'_> {
                 "a generated maze takes its layout from the generator, and optionally `start:` and `goal:` in place of the generator's",
             )
         } else {
-            self.fields_of(def, crate::registry::Item::Maze)
+            self.fields_of(def)
         };
         let layouts: Vec<&str> = ["map", "thin", "size"]
             .into_iter()

@@ -148,7 +148,7 @@ impl Checker<'_> {
 
     pub(in crate::check) fn road(&mut self, m: usize, def: &Def, doc: Option<String>) -> Option<spec::Road> {
         let name = def.name.name.clone();
-        let fields = self.fields_of(def, crate::registry::Item::Road);
+        let fields = self.fields_of(def);
         let mut ok = true;
         let mut nodes: Vec<spec::RoadNode> = Vec::new();
         let mut index: HashMap<String, (usize, Span)> = HashMap::new();

@@ -83,22 +83,6 @@ pub enum Item {
     Experiment,
 }
 
-impl From<crate::syntax::ast::DefKind> for Item {
-    /// The help entry of a named definition's kind.
-    fn from(kind: crate::syntax::ast::DefKind) -> Item {
-        use crate::syntax::ast::DefKind;
-        match kind {
-            DefKind::Maze => Item::Maze,
-            DefKind::Road => Item::Road,
-            DefKind::Arena => Item::Arena,
-            DefKind::Env => Item::Env,
-            DefKind::Rewards => Item::Rewards,
-            DefKind::Agent => Item::Agent,
-            DefKind::Experiment => Item::Experiment,
-        }
-    }
-}
-
 /// One item, statement line or value form.
 #[derive(Clone, Debug)]
 pub struct Syntax {

@@ -49,7 +49,7 @@ impl Checker<'_> {
     /// against the item's syntax in the registry (`reach help ITEM` shows the
     /// same).
     pub(in crate::check) fn fields_of(&mut self, def: &Def) -> Fields {
-        let syntax = self.registry.item(Item::from(def.kind));
+        let syntax = self.registry.item(help_entry(def.kind));
         self.fields(def, &syntax.field_names(), &syntax.forms, syntax.hint)
     }
 
@@ -127,5 +127,19 @@ impl Checker<'_> {
                 None
             }
         }
+    }
+}
+
+/// The help entry of a named definition's kind, whose fields the checker accepts.
+fn help_entry(kind: crate::syntax::ast::DefKind) -> Item {
+    use crate::syntax::ast::DefKind;
+    match kind {
+        DefKind::Maze => Item::Maze,
+        DefKind::Road => Item::Road,
+        DefKind::Arena => Item::Arena,
+        DefKind::Env => Item::Env,
+        DefKind::Rewards => Item::Rewards,
+        DefKind::Agent => Item::Agent,
+        DefKind::Experiment => Item::Experiment,
     }
 }

@@ -85,6 +85,99 @@ fn dqn() -> Dqn {
     d
 }
 
+/// DQN exactly as `benches/anchors/bench_jax_dqn.py` writes it: 4-64-64-4,
+/// ReLU, batch 100, Adam 1e-3, MSE, γ 0.99, a max over the target network (not
+/// Double), Polyak τ 0.005.
+fn dqn_anchor() -> Dqn {
+    let cfg = DqnConfig {
+        hidden: vec![64, 64],
+        activation: Activation::Relu,
+        optimizer: AdamConfig::adam(1e-3),
+        gamma: 0.99,
+        tau: 5e-3,
+        buffer: 100_000,
+        batch: 100,
+        epsilon: Epsilon {
+            start: 1.0,
+            end: 0.01,
+            delay: 20,
+            period: 1000,
+        },
+        double: false,
+        loss: TdLoss::Mse,
+        her: Strategy::None,
+        relabel: Reward::Reached { threshold: 0.5 },
+        input: GoalInput::Concat,
+        support: None,
+        ensemble: 1,
+        updates_per_step: 1,
+    };
+    let mut rng = Rng::seed_from_u64(0);
+    let mut d = Dqn::new(cfg, spaces(ActionSpace::Discrete(4)), &mut rng).unwrap();
+    transitions(10_000, 1, Some(4), |e| d.remember(e));
+    d
+}
+
+/// Multiply-adds per input row of a forward pass through layers `sizes`.
+fn macs(sizes: &[usize]) -> f64 {
+    sizes.windows(2).map(|w| (w[0] * w[1]) as f64).sum()
+}
+
+/// FLOPs of one DQN update without Double: forward passes of the online net
+/// on s and the target net on s', then the backward pass (∂W for every
+/// layer, ∂x for all but the first).
+fn dqn_update_flops(sizes: &[usize], batch: usize) -> f64 {
+    let fwd = macs(sizes);
+    let dx = fwd - (sizes[0] * sizes[1]) as f64;
+    2.0 * batch as f64 * (2.0 * fwd + fwd + dx)
+}
+
+/// The host's single-core f32 gemm rate in FLOP/s for `m×k · k×n` products
+/// by the gemm crate (candle's own kernels), one thread: the median of 15
+/// timed batches of products, each batch long enough to time.
+fn gemm_rate(m: usize, n: usize, k: usize) -> f64 {
+    let a: Vec<f32> = (0..m * k).map(|j| (j % 17) as f32 * 0.01).collect();
+    let b: Vec<f32> = (0..k * n).map(|j| (j % 13) as f32 * 0.01).collect();
+    let mut c = vec![0f32; m * n];
+    let reps = (50_000_000 / (m * n * k)).max(1);
+    let mut times: Vec<f64> = (0..16)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            for _ in 0..reps {
+                // SAFETY: a is m×k, b is k×n and c is m×n, all row-major.
+                unsafe {
+                    gemm::gemm(
+                        m,
+                        n,
+                        k,
+                        c.as_mut_ptr(),
+                        1,
+                        n as isize,
+                        false,
+                        a.as_ptr(),
+                        1,
+                        k as isize,
+                        b.as_ptr(),
+                        1,
+                        n as isize,
+                        0.0,
+                        1.0,
+                        false,
+                        false,
+                        false,
+                        gemm::Parallelism::None,
+                    )
+                };
+                black_box(&c);
+            }
+            t.elapsed().as_secs_f64() / reps as f64
+        })
+        .skip(1)
+        .collect();
+    times.sort_by(f64::total_cmp);
+    2.0 * (m * n * k) as f64 / times[times.len() / 2]
+}
+
 fn sac() -> Sac {
     let cfg = SacConfig {
         hidden: vec![64, 64, 64],
@@ -146,9 +239,22 @@ fn inputs(n: usize) -> Vec<f32> {
 fn bench(c: &mut Criterion) {
     threads::tune_allocator();
     eprintln!(
-        "cores: {}; candle's own pool: {} threads",
-        threads::cores(),
+        "host: {}; candle's own pool: {} threads",
+        threads::host(),
         candle_core::utils::get_num_threads()
+    );
+    let rate = gemm_rate(512, 512, 512);
+    let small = gemm_rate(100, 64, 64);
+    let flops = dqn_update_flops(&[4, 64, 64, 4], 100);
+    eprintln!(
+        "single-core gemm rate (512x512x512, gemm crate): {:.1} GFLOP/s; at a layer's shape \
+         (100x64 by 64x64): {:.1} GFLOP/s; a DQN update (4-64-64-4, batch 100) is {:.2} MFLOP, \
+         so its FLOP bound is {:.1} us ({:.1} us at the layer-shape rate)",
+        rate / 1e9,
+        small / 1e9,
+        flops / 1e6,
+        flops / rate * 1e6,
+        flops / small * 1e6
     );
     let mut rng = Rng::seed_from_u64(0);
     let net = Mlp::new(&[4, 64, 64, 4], Activation::Relu, Init::Torch, &mut rng).unwrap();
@@ -193,6 +299,11 @@ fn bench(c: &mut Criterion) {
         let mut r = Rng::seed_from_u64(9);
         c.bench_function(&format!("dqn_update/4-64-64-4 batch 100 t{t}"), |b| {
             b.iter(|| d.update(&mut r).unwrap())
+        });
+        let mut d = dqn_anchor();
+        d.update(&mut r).unwrap();
+        c.bench_function(&format!("dqn_step/anchor 4-64-64-4 batch 100, fixed batch t{t}"), |b| {
+            b.iter(|| d.learn_drawn().unwrap())
         });
         let states: Vec<f32> = x1000[..2000].to_vec();
         let goals: Vec<f32> = x1000[2000..].to_vec();

@@ -18,10 +18,10 @@ use rand::Rng as _;
 use super::her::{self, Strategy};
 use super::input::GoalInput;
 use super::learner::{
-    assign, finite_loss, named, named_target, snapshot, target_from, ActionBuf, Experience, LearnError, LearnResult,
-    Learner, Named, Spaces,
+    assign, finite_loss, finite_value, named, named_target, snapshot, target_from, ActionBuf, Experience, LearnError,
+    LearnResult, Learner, Named, Spaces,
 };
-use super::net::{Activation, FastMlp, Init, Mlp};
+use super::net::{Activation, FastMlp, Init, Mlp, Tape};
 use super::offpolicy::Minibatches;
 use super::optim::{Adam, AdamConfig};
 use super::replay::zeros;
@@ -95,6 +95,10 @@ pub struct Dqn {
     /// Per-action expected values and their ensemble sum (acting).
     q_one: Vec<f32>,
     q_sum: Vec<f32>,
+    /// The fused training step's buffers (DQN; C51 runs through candle's graph).
+    tape: Tape,
+    dout: Vec<f32>,
+    targets: Vec<f32>,
     /// Exploring interactions so far (the ε schedule's clock).
     steps: u64,
     updates: u64,
@@ -130,6 +134,9 @@ impl Dqn {
             q_row: vec![0.0; actions * atoms],
             q_one: vec![0.0; actions],
             q_sum: vec![0.0; actions],
+            tape: Tape::default(),
+            dout: Vec::new(),
+            targets: Vec::new(),
             cfg,
             spaces,
             actions,
@@ -195,95 +202,142 @@ impl Dqn {
 
     /// One gradient update from a replay minibatch (what `observe` does per step).
     pub fn update(&mut self, rng: &mut Rng) -> LearnResult<()> {
-        let n = self.data.draw(rng);
-        let b = &self.data.batch;
-        let input = self.data.x.len() / n;
-        let (na, atoms) = (self.actions, self.atoms);
-        let width = na * atoms;
-        let x = Tensor::from_slice(&self.data.x, (n, input), &Device::Cpu)?;
-        let update = self.updates;
-        let name = self.name();
-        let mut q_online = vec![0f32; na];
+        self.data.draw(rng);
+        self.learn_drawn()
+    }
+
+    /// One gradient update on the minibatch drawn last (benches time this
+    /// alone: the network step without replay sampling and relabelling).
+    pub fn learn_drawn(&mut self) -> LearnResult<()> {
+        let n = self.data.batch.rows;
+        let width = self.actions * self.atoms;
         for m in 0..self.members.len() {
             // next action: argmax of the online net (Double) or the target net
             self.members[m].target.forward_batch(&self.data.x2, n, &mut self.out2);
             if self.cfg.double {
                 self.members[m].online.forward_batch(&self.data.x2, n, &mut self.out);
             }
-            let loss = match self.cfg.support {
-                None => {
-                    let mut y = vec![0f32; n];
-                    let mut chosen = vec![0u32; n];
-                    for k in 0..n {
-                        let next = &self.out2[k * width..(k + 1) * width];
-                        let best = if self.cfg.double {
-                            next[Self::argmax(&self.out[k * width..(k + 1) * width])]
-                        } else {
-                            next.iter().copied().fold(f32::NEG_INFINITY, f32::max)
-                        };
-                        let cont = if b.terminal[k] { 0.0 } else { 1.0 };
-                        y[k] = b.reward[k] + self.cfg.gamma * cont * best;
-                        chosen[k] = b.action[k] as u32;
-                    }
-                    let a = Tensor::from_vec(chosen, (n, 1), &Device::Cpu)?;
-                    let y = Tensor::from_vec(y, (n, 1), &Device::Cpu)?;
-                    let q_sa = self.members[m].q.forward(&x)?.gather(&a, 1)?;
-                    match self.cfg.loss {
-                        TdLoss::Mse => candle_nn::loss::mse(&q_sa, &y)?,
-                        TdLoss::Huber => candle_nn::loss::huber(&q_sa, &y, 1.0)?,
-                    }
-                }
-                Some(s) => {
-                    // projected target distribution, placed in the taken action's block
-                    let mut target = vec![0f32; n * width];
-                    let mut p = vec![0f32; atoms];
-                    for k in 0..n {
-                        let next = &self.out2[k * width..(k + 1) * width];
-                        let pick = if self.cfg.double {
-                            &self.out[k * width..(k + 1) * width]
-                        } else {
-                            next
-                        };
-                        Self::expected(self.cfg.support, pick, &mut q_online);
-                        let a_next = Self::argmax(&q_online);
-                        let logits = &next[a_next * atoms..(a_next + 1) * atoms];
-                        let mx = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-                        let mut den = 0.0;
-                        for (pj, &l) in p.iter_mut().zip(logits) {
-                            *pj = (l - mx).exp();
-                            den += *pj;
-                        }
-                        let a = b.action[k] as usize;
-                        let row = &mut target[k * width + a * atoms..k * width + (a + 1) * atoms];
-                        let cont = if b.terminal[k] { 0.0 } else { 1.0 };
-                        let dz = (s.v_max - s.v_min) / (atoms - 1) as f32;
-                        for (j, &pj) in p.iter().enumerate() {
-                            let tz = (b.reward[k] + self.cfg.gamma * cont * s.z(j)).clamp(s.v_min, s.v_max);
-                            let pos = (tz - s.v_min) / dz;
-                            let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
-                            let w = pj / den;
-                            if lo == hi {
-                                row[lo] += w;
-                            } else {
-                                row[lo] += w * (hi as f32 - pos);
-                                row[hi.min(atoms - 1)] += w * (pos - lo as f32);
-                            }
-                        }
-                    }
-                    let target = Tensor::from_vec(target, (n, na, atoms), &Device::Cpu)?;
-                    let logits = self.members[m].q.forward(&x)?.reshape((n, na, atoms))?;
-                    let logp = candle_nn::ops::log_softmax(&logits, D::Minus1)?;
-                    ((target * logp)?.sum_all()? * (-1.0 / n as f64))?
-                }
-            };
-            finite_loss(&loss, name, update, "TD")?;
-            let grads = loss.backward()?;
+            match self.cfg.support {
+                None => self.td_step(m, n)?,
+                Some(s) => self.c51_step(m, n, width, s)?,
+            }
             let member = &mut self.members[m];
-            member.opt.step(&grads)?;
             member.target.polyak_from(&member.q, self.cfg.tau)?;
             member.q.refresh(&mut member.online)?;
         }
         self.updates += 1;
+        Ok(())
+    }
+
+    /// DQN's TD step on member `m`, fused: a taped forward pass, the loss's
+    /// gradient written by hand, a taped backward pass and Adam over slices.
+    /// No autodiff graph and no allocation; the same bits as candle's graph
+    /// (`candle_nn::loss::mse`/`huber` after a `gather`), which
+    /// `fused_td_step_matches_the_candle_graph` checks.
+    fn td_step(&mut self, m: usize, n: usize) -> LearnResult<()> {
+        let (na, name, update) = (self.actions, self.name(), self.updates);
+        let b = &self.data.batch;
+        self.targets.resize(n, 0.0);
+        for k in 0..n {
+            let next = &self.out2[k * na..(k + 1) * na];
+            let best = if self.cfg.double {
+                next[Self::argmax(&self.out[k * na..(k + 1) * na])]
+            } else {
+                next.iter().copied().fold(f32::NEG_INFINITY, f32::max)
+            };
+            let cont = if b.terminal[k] { 0.0 } else { 1.0 };
+            self.targets[k] = b.reward[k] + self.cfg.gamma * cont * best;
+        }
+        let member = &mut self.members[m];
+        let q = member.q.forward_taped(&self.data.x, n, &mut self.tape)?;
+        self.dout.clear();
+        self.dout.resize(n * na, 0.0);
+        // candle's `mean_all` is an affine by 1/n in f32, and `mse`'s backward
+        // is ((q - y) · 1/n) · 2; Huber's (δ = 1) is (q - y) · 1/n inside the
+        // band and ±1/n outside it.
+        let inv_n = (1.0 / n as f64) as f32;
+        let mut loss = 0f32;
+        for k in 0..n {
+            let a = b.action[k] as usize;
+            let d = q[k * na + a] - self.targets[k];
+            self.dout[k * na + a] = match self.cfg.loss {
+                TdLoss::Mse => {
+                    loss += d * d;
+                    (d * inv_n) * 2.0
+                }
+                TdLoss::Huber if d.abs() <= 1.0 => {
+                    loss += 0.5 * d * d;
+                    d * inv_n
+                }
+                TdLoss::Huber => {
+                    loss += d.abs() - 0.5;
+                    if d >= 0.0 {
+                        inv_n
+                    } else {
+                        -inv_n
+                    }
+                }
+            };
+        }
+        finite_value(loss * inv_n, name, update, "TD")?;
+        member
+            .q
+            .backward_taped(&self.data.x, &mut self.tape, &self.dout, None)?;
+        member.opt.step_slices(&self.tape.grad_slices())?;
+        Ok(())
+    }
+
+    /// C51's step on member `m`: the projected target distribution, then
+    /// cross-entropy through candle's graph.
+    fn c51_step(&mut self, m: usize, n: usize, width: usize, s: Support) -> LearnResult<()> {
+        let (na, atoms) = (self.actions, self.atoms);
+        let b = &self.data.batch;
+        let input = self.data.x.len() / n;
+        let x = Tensor::from_slice(&self.data.x, (n, input), &Device::Cpu)?;
+        let mut q_online = vec![0f32; na];
+        // projected target distribution, placed in the taken action's block
+        let mut target = vec![0f32; n * width];
+        let mut p = vec![0f32; atoms];
+        for k in 0..n {
+            let next = &self.out2[k * width..(k + 1) * width];
+            let pick = if self.cfg.double {
+                &self.out[k * width..(k + 1) * width]
+            } else {
+                next
+            };
+            Self::expected(self.cfg.support, pick, &mut q_online);
+            let a_next = Self::argmax(&q_online);
+            let logits = &next[a_next * atoms..(a_next + 1) * atoms];
+            let mx = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            let mut den = 0.0;
+            for (pj, &l) in p.iter_mut().zip(logits) {
+                *pj = (l - mx).exp();
+                den += *pj;
+            }
+            let a = b.action[k] as usize;
+            let row = &mut target[k * width + a * atoms..k * width + (a + 1) * atoms];
+            let cont = if b.terminal[k] { 0.0 } else { 1.0 };
+            let dz = (s.v_max - s.v_min) / (atoms - 1) as f32;
+            for (j, &pj) in p.iter().enumerate() {
+                let tz = (b.reward[k] + self.cfg.gamma * cont * s.z(j)).clamp(s.v_min, s.v_max);
+                let pos = (tz - s.v_min) / dz;
+                let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+                let w = pj / den;
+                if lo == hi {
+                    row[lo] += w;
+                } else {
+                    row[lo] += w * (hi as f32 - pos);
+                    row[hi.min(atoms - 1)] += w * (pos - lo as f32);
+                }
+            }
+        }
+        let target = Tensor::from_vec(target, (n, na, atoms), &Device::Cpu)?;
+        let logits = self.members[m].q.forward(&x)?.reshape((n, na, atoms))?;
+        let logp = candle_nn::ops::log_softmax(&logits, D::Minus1)?;
+        let loss = ((target * logp)?.sum_all()? * (-1.0 / n as f64))?;
+        finite_loss(&loss, self.name(), self.updates, "TD")?;
+        let grads = loss.backward()?;
+        self.members[m].opt.step(&grads)?;
         Ok(())
     }
 }
@@ -577,4 +631,138 @@ fn build(
     Ok(Box::new(
         Dqn::new(cfg, spaces, rng).map_err(|e| super::build_fault(&p, e))?,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learn::input::Layout;
+    use rand::SeedableRng;
+
+    fn dqn(loss: TdLoss, double: bool) -> Dqn {
+        let cfg = DqnConfig {
+            hidden: vec![16, 16],
+            activation: Activation::Relu,
+            optimizer: AdamConfig::adam(1e-2),
+            gamma: 0.9,
+            tau: 0.05,
+            buffer: 1_000,
+            batch: 32,
+            epsilon: Epsilon {
+                start: 1.0,
+                end: 0.01,
+                delay: 0,
+                period: 100,
+            },
+            double,
+            loss,
+            her: Strategy::Future(4),
+            relabel: her::Reward::Reached { threshold: 0.5 },
+            input: GoalInput::Concat,
+            support: None,
+            ensemble: 2,
+            updates_per_step: 1,
+        };
+        let spaces = Spaces {
+            layout: Layout::position(2),
+            action: ActionSpace::Discrete(3),
+        };
+        let mut d = Dqn::new(cfg, spaces, &mut Rng::seed_from_u64(7)).unwrap();
+        let mut r = Rng::seed_from_u64(1);
+        for k in 0..300 {
+            // large rewards put Huber's errors on both sides of its band
+            let mut v = || r.random_range(-3.0f32..3.0);
+            let (o, o2, g) = ([v(), v()], [v(), v()], [v(), v()]);
+            d.remember(&Experience {
+                observation: &o,
+                goal: &g,
+                action: &[(k % 3) as f32],
+                reward: if k % 5 == 0 { 4.0 } else { -1.0 },
+                next_observation: &o2,
+                achieved_next: &o2,
+                terminal: k % 20 == 19,
+                truncated: false,
+            });
+        }
+        d
+    }
+
+    /// The update as candle's autodiff graph computes it: what `td_step` replaced.
+    fn graph_update(d: &mut Dqn, rng: &mut Rng) {
+        let n = d.data.draw(rng);
+        let na = d.actions;
+        let input = d.data.x.len() / n;
+        let x = Tensor::from_slice(&d.data.x, (n, input), &Device::Cpu).unwrap();
+        for m in 0..d.members.len() {
+            d.members[m].target.forward_batch(&d.data.x2, n, &mut d.out2);
+            d.members[m].online.forward_batch(&d.data.x2, n, &mut d.out);
+            let b = &d.data.batch;
+            let mut y = vec![0f32; n];
+            let mut chosen = vec![0u32; n];
+            for k in 0..n {
+                let next = &d.out2[k * na..(k + 1) * na];
+                let best = if d.cfg.double {
+                    next[Dqn::argmax(&d.out[k * na..(k + 1) * na])]
+                } else {
+                    next.iter().copied().fold(f32::NEG_INFINITY, f32::max)
+                };
+                let cont = if b.terminal[k] { 0.0 } else { 1.0 };
+                y[k] = b.reward[k] + d.cfg.gamma * cont * best;
+                chosen[k] = b.action[k] as u32;
+            }
+            let a = Tensor::from_vec(chosen, (n, 1), &Device::Cpu).unwrap();
+            let y = Tensor::from_vec(y, (n, 1), &Device::Cpu).unwrap();
+            let q_sa = d.members[m].q.forward(&x).unwrap().gather(&a, 1).unwrap();
+            let loss = match d.cfg.loss {
+                TdLoss::Mse => candle_nn::loss::mse(&q_sa, &y).unwrap(),
+                TdLoss::Huber => candle_nn::loss::huber(&q_sa, &y, 1.0).unwrap(),
+            };
+            let grads = loss.backward().unwrap();
+            let member = &mut d.members[m];
+            member.opt.step(&grads).unwrap();
+            member.target.polyak_from(&member.q, d.cfg.tau).unwrap();
+            member.q.refresh(&mut member.online).unwrap();
+        }
+        d.updates += 1;
+    }
+
+    fn bits(d: &Dqn) -> Vec<u32> {
+        d.weights()
+            .iter()
+            .flat_map(|(_, t)| t.flatten_all().unwrap().to_vec1::<f32>().unwrap())
+            .map(f32::to_bits)
+            .collect()
+    }
+
+    #[test]
+    fn fused_td_step_matches_the_candle_graph() {
+        for loss in [TdLoss::Mse, TdLoss::Huber] {
+            for double in [false, true] {
+                let (mut fused, mut graph) = (dqn(loss, double), dqn(loss, double));
+                assert_eq!(bits(&fused), bits(&graph));
+                for step in 0..20 {
+                    fused.update(&mut Rng::seed_from_u64(step)).unwrap();
+                    graph_update(&mut graph, &mut Rng::seed_from_u64(step));
+                    assert_eq!(
+                        bits(&fused),
+                        bits(&graph),
+                        "{loss:?}, double {double}: weights differ after update {step}"
+                    );
+                }
+                let start = dqn(loss, double);
+                assert_ne!(bits(&fused), bits(&start), "the updates must move the weights");
+            }
+        }
+    }
+
+    #[test]
+    fn a_non_finite_td_error_is_an_error_naming_the_update() {
+        let mut d = dqn(TdLoss::Mse, true);
+        d.update(&mut Rng::seed_from_u64(0)).unwrap();
+        d.members[0].q.b[2]
+            .set(&Tensor::new(&[f32::NAN; 3], &Device::Cpu).unwrap())
+            .unwrap();
+        let e = d.update(&mut Rng::seed_from_u64(1)).unwrap_err().to_string();
+        assert!(e.contains("update 1") && e.contains("TD"), "{e}");
+    }
 }

@@ -156,7 +156,11 @@ pub type LearnResult<T> = Result<T, LearnError>;
 
 /// Read a scalar loss and stop on NaN/inf.
 pub(crate) fn finite_loss(loss: &Tensor, learner: &str, update: u64, name: &'static str) -> LearnResult<f32> {
-    let value = loss.to_scalar::<f32>()?;
+    finite_value(loss.to_scalar::<f32>()?, learner, update, name)
+}
+
+/// [`finite_loss`] for a loss computed outside candle (fused steps).
+pub(crate) fn finite_value(value: f32, learner: &str, update: u64, name: &'static str) -> LearnResult<f32> {
     if value.is_finite() {
         Ok(value)
     } else {

@@ -130,6 +130,157 @@ unsafe fn matmul(
     }
 }
 
+/// `y = act(x · Wt + b)` for `x (n, i)`, `Wt (i, o)`, `b (o)` into `y (n, o)`:
+/// the bias written first, one gemm accumulating onto it, the activation in
+/// place. The one forward kernel of [`LinearAct`] and [`Mlp::forward_taped`].
+#[allow(clippy::too_many_arguments)]
+fn linear_forward(x: &[f32], n: usize, i: usize, wt: &[f32], b: &[f32], o: usize, act: Activation, y: &mut [f32]) {
+    assert!(x.len() >= n * i && wt.len() == i * o && b.len() == o && y.len() == n * o);
+    for row in y.chunks_exact_mut(o) {
+        row.copy_from_slice(b);
+    }
+    // SAFETY: x is n×i, wt is i×o and y is n×o, all row-major and contiguous (asserted).
+    unsafe {
+        matmul(
+            n,
+            o,
+            i,
+            y.as_mut_ptr(),
+            true,
+            x.as_ptr(),
+            1,
+            i as isize,
+            wt.as_ptr(),
+            1,
+            o as isize,
+            threads::gemm_parallelism(),
+        )
+    };
+    act.apply(y);
+}
+
+/// Where [`linear_backward`] writes: `∂L/∂z` (scratch, `n × o`), `∂L/∂Wᵀ`
+/// (`i × o`), `∂L/∂b` (`o`) and, when asked, `∂L/∂x` (`n × i`).
+struct LayerGrads<'a> {
+    gz: &'a mut [f32],
+    /// `None` when only the input gradient is wanted.
+    dwt: Option<&'a mut [f32]>,
+    db: Option<&'a mut [f32]>,
+    dx: Option<&'a mut [f32]>,
+}
+
+/// The backward pass of one layer, given its input `x`, weights `Wᵀ`, output
+/// `y = act(z)` and `g = ∂L/∂y`: `gz = g ⊙ act'(y)`, `db = Σ_rows gz`,
+/// `dWᵀ = xᵀ · gz`, `dx = gz · W`. The one backward kernel of [`LinearAct`]
+/// and [`Mlp::backward_taped`], so both give the same bits.
+#[allow(clippy::too_many_arguments)]
+fn linear_backward(
+    x: &[f32],
+    n: usize,
+    i: usize,
+    wt: &[f32],
+    o: usize,
+    act: Activation,
+    y: &[f32],
+    g: &[f32],
+    out: LayerGrads<'_>,
+) {
+    let LayerGrads { gz, dwt, db, dx } = out;
+    assert!(x.len() >= n * i && wt.len() == i * o && y.len() >= n * o && g.len() >= n * o);
+    assert!(gz.len() == n * o);
+    let (y, g) = (&y[..n * o], &g[..n * o]);
+    match act {
+        Activation::Identity => gz.copy_from_slice(g),
+        Activation::Relu => {
+            for ((z, &gv), &yv) in gz.iter_mut().zip(g).zip(y) {
+                *z = if yv > 0.0 { gv } else { 0.0 };
+            }
+        }
+        Activation::Tanh => {
+            for ((z, &gv), &yv) in gz.iter_mut().zip(g).zip(y) {
+                *z = gv * (1.0 - yv * yv);
+            }
+        }
+    }
+    let par = threads::gemm_parallelism();
+    if let Some(db) = db {
+        assert!(db.len() == o);
+        db.fill(0.0);
+        for row in gz.chunks_exact(o) {
+            for (d, &v) in db.iter_mut().zip(row) {
+                *d += v;
+            }
+        }
+    }
+    if let Some(dwt) = dwt {
+        assert!(dwt.len() == i * o);
+        // SAFETY: dWt (i×o) = xᵀ (i×n) · gz (n×o); xᵀ(r, k) = x[k·i + r]; shapes asserted.
+        unsafe {
+            matmul(
+                i,
+                o,
+                n,
+                dwt.as_mut_ptr(),
+                false,
+                x.as_ptr(),
+                i as isize,
+                1,
+                gz.as_ptr(),
+                1,
+                o as isize,
+                par,
+            )
+        };
+    }
+    if let Some(dx) = dx {
+        assert!(dx.len() >= n * i);
+        // SAFETY: dx (n×i) = gz (n×o) · Wtᵀ (o×i); Wtᵀ(c, r) = wt[r·o + c]; shapes asserted.
+        unsafe {
+            matmul(
+                n,
+                i,
+                o,
+                dx.as_mut_ptr(),
+                false,
+                gz.as_ptr(),
+                1,
+                o as isize,
+                wt.as_ptr(),
+                o as isize,
+                1,
+                par,
+            )
+        };
+    }
+}
+
+/// The buffers of one batched pass through an [`Mlp`] outside candle's
+/// autodiff graph: each layer's output, kept for [`Mlp::backward_taped`],
+/// scratch for the backward pass, and the gradients it writes. Buffers are
+/// sized on the first batch and reused, so a training step allocates
+/// nothing.
+#[derive(Default)]
+pub struct Tape {
+    rows: usize,
+    outs: Vec<Vec<f32>>,
+    gz: Vec<f32>,
+    carry: [Vec<f32>; 2],
+    /// `∂L/∂Wᵀ` and `∂L/∂b` per layer, interleaved like [`Mlp::vars`].
+    pub grads: Vec<Vec<f32>>,
+}
+
+impl Tape {
+    /// The last layer's output of the last [`Mlp::forward_taped`].
+    pub fn output(&self) -> &[f32] {
+        self.outs.last().map_or(&[], |o| &o[..])
+    }
+
+    /// The gradients as slices, in [`Mlp::vars`] order (for the optimiser).
+    pub fn grad_slices(&self) -> Vec<&[f32]> {
+        self.grads.iter().map(|g| &g[..]).collect()
+    }
+}
+
 /// `y = act(x · Wt + b)` for `x (n, in)`, `Wt (in, out)`, `b (out)`, as one
 /// candle op with its own backward pass.
 pub struct LinearAct {
@@ -158,28 +309,8 @@ impl CustomOp3 for LinearAct {
         let x = contiguous(s1, l1, "input")?;
         let wt = contiguous(s2, l2, "weights")?;
         let b = contiguous(s3, l3, "bias")?;
-        let mut y = Vec::with_capacity(n * o);
-        for _ in 0..n {
-            y.extend_from_slice(b);
-        }
-        // SAFETY: x is n×i, wt is i×o and y is n×o, all row-major and contiguous.
-        unsafe {
-            matmul(
-                n,
-                o,
-                i,
-                y.as_mut_ptr(),
-                true,
-                x.as_ptr(),
-                1,
-                i as isize,
-                wt.as_ptr(),
-                1,
-                o as isize,
-                threads::gemm_parallelism(),
-            )
-        };
-        self.act.apply(&mut y);
+        let mut y = vec![0f32; n * o];
+        linear_forward(x, n, i, wt, b, o, self.act, &mut y);
         Ok((CpuStorage::F32(y), Shape::from((n, o))))
     }
 
@@ -193,75 +324,26 @@ impl CustomOp3 for LinearAct {
     ) -> Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
         let (n, i) = x.dims2()?;
         let o = wt.dim(1)?;
-        // gz = grad ⊙ act'(y), db = Σ_rows gz
         let mut gz = vec![0f32; n * o];
-        with_f32(grad, |g| {
-            with_f32(y, |y| match self.act {
-                Activation::Identity => gz.copy_from_slice(g),
-                Activation::Relu => {
-                    for ((z, &gv), &yv) in gz.iter_mut().zip(g).zip(y) {
-                        *z = if yv > 0.0 { gv } else { 0.0 };
-                    }
-                }
-                Activation::Tanh => {
-                    for ((z, &gv), &yv) in gz.iter_mut().zip(g).zip(y) {
-                        *z = gv * (1.0 - yv * yv);
-                    }
-                }
-            })
-        })??;
         let mut db = vec![0f32; o];
-        for row in gz.chunks_exact(o) {
-            for (d, &v) in db.iter_mut().zip(row) {
-                *d += v;
-            }
-        }
-        let par = threads::gemm_parallelism();
         let mut dwt = vec![0f32; i * o];
+        let mut dx = x.track_op().then(|| vec![0f32; n * i]);
         with_f32(x, |xs| {
-            // SAFETY: dWt (i×o) = xᵀ (i×n) · gz (n×o); xᵀ(r, k) = x[k·i + r].
-            unsafe {
-                matmul(
-                    i,
-                    o,
-                    n,
-                    dwt.as_mut_ptr(),
-                    false,
-                    xs.as_ptr(),
-                    i as isize,
-                    1,
-                    gz.as_ptr(),
-                    1,
-                    o as isize,
-                    par,
-                )
-            }
-        })?;
-        let dx = if x.track_op() {
-            let mut dx = vec![0f32; n * i];
             with_f32(wt, |w| {
-                // SAFETY: dx (n×i) = gz (n×o) · Wtᵀ (o×i); Wtᵀ(c, r) = wt[r·o + c].
-                unsafe {
-                    matmul(
-                        n,
-                        i,
-                        o,
-                        dx.as_mut_ptr(),
-                        false,
-                        gz.as_ptr(),
-                        1,
-                        o as isize,
-                        w.as_ptr(),
-                        o as isize,
-                        1,
-                        par,
-                    )
-                }
-            })?;
-            Some(Tensor::from_vec(dx, (n, i), x.device())?)
-        } else {
-            None
-        };
+                with_f32(y, |ys| {
+                    with_f32(grad, |g| {
+                        let grads = LayerGrads {
+                            gz: &mut gz,
+                            dwt: Some(&mut dwt),
+                            db: Some(&mut db),
+                            dx: dx.as_deref_mut(),
+                        };
+                        linear_backward(xs, n, i, w, o, self.act, ys, g, grads)
+                    })
+                })
+            })
+        })????;
+        let dx = dx.map(|dx| Tensor::from_vec(dx, (n, i), x.device())).transpose()?;
         let dev = x.device();
         Ok((
             dx,
@@ -351,6 +433,120 @@ impl Mlp {
             h = h.apply_op3(self.wt[k].as_tensor(), self.b[k].as_tensor(), LinearAct { act })?;
         }
         Ok(h)
+    }
+
+    /// Forward pass of `rows` inputs (row-major `x`) outside the autodiff
+    /// graph, every layer's output kept in `tape`; returns the output.
+    /// Bit for bit what [`Mlp::forward`] computes.
+    pub fn forward_taped<'t>(&self, x: &[f32], rows: usize, tape: &'t mut Tape) -> Result<&'t [f32]> {
+        let layers = self.wt.len();
+        if x.len() != rows * self.input_dim() {
+            bail!(
+                "forward: {} values are not {rows} rows of {}",
+                x.len(),
+                self.input_dim()
+            );
+        }
+        if tape.outs.len() != layers || tape.rows != rows {
+            tape.rows = rows;
+            tape.outs = self.sizes[1..].iter().map(|&o| vec![0f32; rows * o]).collect();
+        }
+        for k in 0..layers {
+            let act = if k + 1 < layers { self.act } else { Activation::Identity };
+            let (i, o) = (self.sizes[k], self.sizes[k + 1]);
+            let (before, after) = tape.outs.split_at_mut(k);
+            let input = if k == 0 { x } else { &before[k - 1][..] };
+            let y = &mut after[0][..];
+            with_f32(self.wt[k].as_tensor(), |wt| {
+                with_f32(self.b[k].as_tensor(), |b| {
+                    linear_forward(input, rows, i, wt, b, o, act, y)
+                })
+            })??;
+        }
+        Ok(tape.output())
+    }
+
+    /// Backward pass of the last [`Mlp::forward_taped`] on the same `x`,
+    /// given `dout = ∂L/∂output` (`rows × output`): writes every layer's
+    /// gradients into `tape.grads` and, when `dx` is given, `∂L/∂x` into it.
+    /// Bit for bit the gradients candle's backward pass gives through
+    /// [`Mlp::forward`].
+    pub fn backward_taped(&self, x: &[f32], tape: &mut Tape, dout: &[f32], dx: Option<&mut [f32]>) -> Result<()> {
+        self.backward_tape(x, tape, dout, dx, true)
+    }
+
+    /// [`Mlp::backward_taped`] for `∂L/∂x` alone (a critic differentiated
+    /// for its actor): the weight gradients are neither computed nor written.
+    pub fn input_gradient_taped(&self, x: &[f32], tape: &mut Tape, dout: &[f32], dx: &mut [f32]) -> Result<()> {
+        self.backward_tape(x, tape, dout, Some(dx), false)
+    }
+
+    fn backward_tape(
+        &self,
+        x: &[f32],
+        tape: &mut Tape,
+        dout: &[f32],
+        dx: Option<&mut [f32]>,
+        weights: bool,
+    ) -> Result<()> {
+        let layers = self.wt.len();
+        let rows = tape.rows;
+        if tape.outs.len() != layers || x.len() != rows * self.input_dim() || dout.len() != rows * self.output_dim() {
+            bail!("backward: the tape does not hold a forward pass of this input");
+        }
+        if tape.grads.len() != 2 * layers {
+            tape.grads = (0..layers)
+                .flat_map(|k| {
+                    [
+                        vec![0f32; self.sizes[k] * self.sizes[k + 1]],
+                        vec![0f32; self.sizes[k + 1]],
+                    ]
+                })
+                .collect();
+        }
+        let widest = self.sizes.iter().copied().max().unwrap_or(1);
+        if tape.gz.len() < rows * widest {
+            tape.gz.resize(rows * widest, 0.0);
+            for c in &mut tape.carry {
+                c.resize(rows * widest, 0.0);
+            }
+        }
+        let Tape {
+            outs, gz, carry, grads, ..
+        } = tape;
+        let [carry_a, carry_b] = carry;
+        let mut dx = dx;
+        // `g` is ∂L/∂(layer k's output): dout for the last layer, then carried.
+        let mut g_in_a = false;
+        for k in (0..layers).rev() {
+            let act = if k + 1 < layers { self.act } else { Activation::Identity };
+            let (i, o) = (self.sizes[k], self.sizes[k + 1]);
+            let input = if k == 0 { x } else { &outs[k - 1][..] };
+            let (g, next): (&[f32], &mut [f32]) = if k + 1 == layers {
+                (dout, &mut carry_a[..])
+            } else if g_in_a {
+                (&carry_a[..], &mut carry_b[..])
+            } else {
+                (&carry_b[..], &mut carry_a[..])
+            };
+            let into = if k == 0 {
+                dx.as_deref_mut()
+            } else {
+                Some(&mut next[..rows * i])
+            };
+            let (dw, db) = grads[2 * k..2 * k + 2].split_at_mut(1);
+            let out = LayerGrads {
+                gz: &mut gz[..rows * o],
+                dwt: weights.then_some(&mut dw[0][..]),
+                db: weights.then_some(&mut db[0][..]),
+                dx: into,
+            };
+            with_f32(self.wt[k].as_tensor(), |wt| {
+                linear_backward(input, rows, i, wt, o, act, &outs[k], g, out)
+            })?;
+            g_in_a = if k + 1 == layers { true } else { !g_in_a };
+        }
+        Ok(())
     }
 
     /// `self ← self + τ (other − self)`, in place.

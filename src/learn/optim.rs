@@ -8,7 +8,7 @@
 //! ≈ 20 µs to ≈ 5 µs here.
 
 use candle_core::backprop::GradStore;
-use candle_core::{bail, CpuStorage, InplaceOp2, Layout, Result, Storage, Tensor, Var};
+use candle_core::{bail, CpuStorage, InplaceOp1, InplaceOp2, Layout, Result, Storage, Tensor, Var};
 use std::cell::RefCell;
 
 fn slice_mut<'a>(s: &'a mut CpuStorage, l: &Layout) -> Result<&'a mut [f32]> {
@@ -66,14 +66,8 @@ struct AdamKernel<'a> {
     grad_scale: f32,
 }
 
-impl InplaceOp2 for AdamKernel<'_> {
-    fn name(&self) -> &'static str {
-        "reach-adam"
-    }
-
-    fn cpu_fwd(&self, s1: &mut CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<()> {
-        let p = slice_mut(s1, l1)?;
-        let g = slice(s2, l2)?;
+impl AdamKernel<'_> {
+    fn apply(&self, p: &mut [f32], g: &[f32]) -> Result<()> {
         let mut m = self.m.borrow_mut();
         let mut v = self.v.borrow_mut();
         if p.len() != g.len() || p.len() != m.len() {
@@ -89,6 +83,32 @@ impl InplaceOp2 for AdamKernel<'_> {
             p[j] = p[j] * self.decay - self.step * mj / (vj.sqrt() * self.inv_sqrt_bc2 + self.eps);
         }
         Ok(())
+    }
+}
+
+impl InplaceOp2 for AdamKernel<'_> {
+    fn name(&self) -> &'static str {
+        "reach-adam"
+    }
+
+    fn cpu_fwd(&self, s1: &mut CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<()> {
+        self.apply(slice_mut(s1, l1)?, slice(s2, l2)?)
+    }
+}
+
+/// [`AdamKernel`] with its gradient given as a slice (fused training steps).
+struct AdamSliceKernel<'a, 'g> {
+    kernel: AdamKernel<'a>,
+    g: &'g [f32],
+}
+
+impl InplaceOp1 for AdamSliceKernel<'_, '_> {
+    fn name(&self) -> &'static str {
+        "reach-adam"
+    }
+
+    fn cpu_fwd(&self, s: &mut CpuStorage, l: &Layout) -> Result<()> {
+        self.kernel.apply(slice_mut(s, l)?, self.g)
     }
 }
 
@@ -136,32 +156,77 @@ impl Adam {
         Ok(())
     }
 
+    /// The kernel of the next step, whose gradients are scaled by `grad_scale`.
+    fn kernel(&mut self, i: usize, grad_scale: f32) -> AdamKernel<'_> {
+        let c = self.config;
+        let bc1 = 1.0 - c.beta1.powi(self.t);
+        let bc2 = 1.0 - c.beta2.powi(self.t);
+        AdamKernel {
+            m: RefCell::new(&mut self.m[i]),
+            v: RefCell::new(&mut self.v[i]),
+            step: (c.lr / bc1) as f32,
+            beta1: c.beta1 as f32,
+            beta2: c.beta2 as f32,
+            eps: c.eps as f32,
+            inv_sqrt_bc2: (1.0 / bc2.sqrt()) as f32,
+            decay: (1.0 - c.lr * c.weight_decay) as f32,
+            grad_scale,
+        }
+    }
+
     /// One step from the gradients of a backward pass. Returns the global
     /// gradient norm before clipping.
     pub fn step(&mut self, grads: &GradStore) -> Result<f64> {
         self.t += 1;
-        let c = self.config;
-        let bc1 = 1.0 - c.beta1.powi(self.t);
-        let bc2 = 1.0 - c.beta2.powi(self.t);
-        let (gs, norm, grad_scale) = gradients(&self.vars, grads, c.max_grad_norm)?;
-        for (i, var) in self.vars.iter().enumerate() {
-            if let Some(g) = &gs[i] {
-                let k = AdamKernel {
-                    m: RefCell::new(&mut self.m[i]),
-                    v: RefCell::new(&mut self.v[i]),
-                    step: (c.lr / bc1) as f32,
-                    beta1: c.beta1 as f32,
-                    beta2: c.beta2 as f32,
-                    eps: c.eps as f32,
-                    inv_sqrt_bc2: (1.0 / bc2.sqrt()) as f32,
-                    decay: (1.0 - c.lr * c.weight_decay) as f32,
-                    grad_scale,
-                };
-                var.as_tensor().inplace_op2(g, &k)?;
+        let (gs, norm, grad_scale) = gradients(&self.vars, grads, self.config.max_grad_norm)?;
+        for (i, g) in gs.iter().enumerate() {
+            if let Some(g) = g {
+                let var = self.vars[i].clone();
+                var.as_tensor().inplace_op2(g, &self.kernel(i, grad_scale))?;
             }
         }
         Ok(norm)
     }
+
+    /// One step from gradients given as slices, one per parameter in the
+    /// order of construction (a fused training step's [`super::net::Tape`]).
+    /// The same arithmetic as [`Adam::step`]; returns the norm before clipping.
+    pub fn step_slices(&mut self, grads: &[&[f32]]) -> Result<f64> {
+        if grads.len() != self.vars.len() {
+            bail!(
+                "optimiser: {} gradients for {} parameters",
+                grads.len(),
+                self.vars.len()
+            );
+        }
+        self.t += 1;
+        let sq: f64 = grads
+            .iter()
+            .map(|g| g.iter().map(|x| f64::from(*x) * f64::from(*x)).sum::<f64>())
+            .sum();
+        let (norm, grad_scale) = clip(sq, self.config.max_grad_norm);
+        for (i, g) in grads.iter().enumerate() {
+            let var = self.vars[i].clone();
+            let kernel = AdamSliceKernel {
+                kernel: self.kernel(i, grad_scale),
+                g,
+            };
+            var.as_tensor().inplace_op1(&kernel)?;
+        }
+        Ok(norm)
+    }
+}
+
+/// The global norm from its square, and the factor that clips it to `max_norm`.
+fn clip(sq: f64, max_norm: Option<f64>) -> (f64, f32) {
+    let norm = sq.sqrt();
+    let mut scale = 1.0f32;
+    if let Some(max) = max_norm {
+        if norm > max {
+            scale = (max / (norm + 1e-6)) as f32;
+        }
+    }
+    (norm, scale)
 }
 
 /// The contiguous gradients of `vars`, their global norm, and the factor
@@ -188,13 +253,7 @@ fn gradients(vars: &[Var], grads: &GradStore, max_norm: Option<f64>) -> Result<(
         let Storage::Cpu(s) = &*s else { bail!("CPU only") };
         sq += slice(s, l)?.iter().map(|x| f64::from(*x) * f64::from(*x)).sum::<f64>();
     }
-    let norm = sq.sqrt();
-    let mut scale = 1.0f32;
-    if let Some(max) = max_norm {
-        if norm > max {
-            scale = (max / (norm + 1e-6)) as f32;
-        }
-    }
+    let (norm, scale) = clip(sq, max_norm);
     Ok((gs, norm, scale))
 }
 

@@ -53,3 +53,32 @@ pub fn tune_allocator() {
         }
     });
 }
+
+/// The host's CPU model, core count and the vector flags that decide the
+/// learners' speed, for benchmark output: figures mean nothing without them.
+pub fn host() -> String {
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let field = |name: &str| {
+        info.lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split_once(':'))
+            .map(|(_, v)| v.trim().to_string())
+    };
+    let model = field("model name").unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    let flags = field("flags").unwrap_or_default();
+    let wanted = ["avx2", "fma", "avx512f", "avx512vl", "avx512_bf16", "amx_tile"];
+    let has: Vec<&str> = wanted
+        .iter()
+        .copied()
+        .filter(|w| flags.split_whitespace().any(|f| f == *w))
+        .collect();
+    format!(
+        "{model}; {} cores; flags {}",
+        cores(),
+        if has.is_empty() {
+            "none of avx2/fma/avx512".to_string()
+        } else {
+            has.join(" ")
+        }
+    )
+}

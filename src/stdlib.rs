@@ -12,6 +12,11 @@ pub const MODULES: &[(&str, &str, &str)] = &[
         include_str!("../stdlib/agents.reach"),
     ),
     (
+        "std::tables",
+        "<std>/tables.reach",
+        include_str!("../stdlib/tables.reach"),
+    ),
+    (
         "std::rewards",
         "<std>/rewards.reach",
         include_str!("../stdlib/rewards.reach"),

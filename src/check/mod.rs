@@ -307,6 +307,7 @@ pub(crate) struct Lowered {
     pub mazes: HashMap<Binding, Option<spec::Maze>>,
     pub roads: HashMap<Binding, Option<spec::Road>>,
     pub arenas: HashMap<Binding, Option<spec::Arena>>,
+    pub tables: HashMap<Binding, Option<spec::Table>>,
     pub envs: HashMap<Binding, Option<spec::Env>>,
     pub rewards: HashMap<Binding, Option<rewards::CheckedRewards>>,
     pub agents: HashMap<Binding, Option<spec::Agent>>,
@@ -408,6 +409,8 @@ impl<'l> Checker<'l> {
                 spec.roads.insert(id, x.clone());
             } else if let Some(Some(x)) = l.arenas.get(&b) {
                 spec.arenas.insert(id, x.clone());
+            } else if let Some(Some(x)) = l.tables.get(&b) {
+                spec.tables.insert(id, x.clone());
             } else if let Some(Some(x)) = l.envs.get(&b) {
                 spec.envs.insert(id, x.clone());
             } else if let Some(Some(x)) = l.rewards.get(&b) {

@@ -70,7 +70,7 @@ pub fn check_spec_text(display: &str, text: &str) -> Checked {
     let names = spec
         .as_ref()
         .map(|s: &Spec| {
-            let ids = s.mazes.keys().chain(s.roads.keys()).chain(s.arenas.keys());
+            let ids = s.mazes.keys().chain(s.roads.keys()).chain(s.arenas.keys()).chain(s.tables.keys());
             let ids = ids.chain(s.envs.keys()).chain(s.rewards.keys()).chain(s.agents.keys());
             ids.chain(s.experiments.keys())
                 .map(|k| (k.clone(), k.clone()))
@@ -266,6 +266,9 @@ impl Validator<'_> {
         for (id, arena) in &spec.arenas {
             self.arena(id, arena);
         }
+        for (id, table) in &spec.tables {
+            self.table(id, table);
+        }
         for (id, env) in &spec.envs {
             let at = Needles::item("envs", id).field("kind");
             self.component(&at, &env.kind, Family::Env, id);
@@ -384,6 +387,20 @@ impl Validator<'_> {
                     );
                 }
             }
+        }
+    }
+
+    /// A table's faults, each at the field it concerns.
+    fn table(&mut self, id: &str, table: &spec::Table) {
+        let at = Needles::item("tables", id);
+        for f in crate::world::pinball::table_faults(table) {
+            let field = match f.part {
+                crate::world::pinball::Part::Ball => "ball",
+                crate::world::pinball::Part::Target => "target",
+                crate::world::pinball::Part::Start(_) => "starts",
+                crate::world::pinball::Part::Polygon(..) => "polygons",
+            };
+            self.error(f.code, &at.field(field), format!("table `{id}`: {}", f.message), "here");
         }
     }
 
@@ -623,6 +640,7 @@ impl Validator<'_> {
             ItemRef::Maze => spec.mazes.keys().collect(),
             ItemRef::Road => spec.roads.keys().collect(),
             ItemRef::Arena => spec.arenas.keys().collect(),
+            ItemRef::Table => spec.tables.keys().collect(),
             ItemRef::Env => spec.envs.keys().collect(),
             ItemRef::Rewards => spec.rewards.keys().collect(),
             ItemRef::Agent => spec.agents.keys().collect(),
@@ -814,6 +832,30 @@ impl Validator<'_> {
                     ));
                 }
             }
+            (Ty::Disc, Value::List(items)) => match items.as_slice() {
+                [Value::Float(x), Value::Float(y), Value::Float(r)] => {
+                    if !(x.is_finite() && y.is_finite() && r.is_finite() && *r > 0.0) {
+                        return range(format!("({x}, {y}, {r})"), "a finite centre".into(), "a positive radius".into());
+                    }
+                }
+                _ => return wrong(ty.describe()),
+            },
+            (Ty::PointList { min_len }, Value::List(items)) => {
+                if items.len() < *min_len {
+                    return Err((
+                        "E0204",
+                        format!("`{name}` needs at least {min_len} point(s), found {}", items.len()),
+                        "too short".into(),
+                    ));
+                }
+                for p in items {
+                    match p {
+                        Value::Point(x, y) if x.is_finite() && y.is_finite() => {}
+                        Value::Point(x, y) => return range(format!("({x}, {y})"), "finite".into(), "finite".into()),
+                        _ => return wrong(ty.describe()),
+                    }
+                }
+            }
             (Ty::IntSet, Value::List(items)) => {
                 if items.is_empty() {
                     return Err(("E0204", format!("`{name}` is empty"), "no values".into()));
@@ -928,7 +970,9 @@ fn describe(v: &Value) -> String {
 /// Whether `v` has the outward shape of `ty` (for [`Ty::Either`]).
 fn shape_fits(ty: &Ty, v: &Value) -> bool {
     match ty {
-        Ty::Names | Ty::RefList(_) | Ty::Words(_) | Ty::IntList { .. } | Ty::IntSet => matches!(v, Value::List(_)),
+        Ty::Names | Ty::RefList(_) | Ty::Words(_) | Ty::IntList { .. } | Ty::IntSet | Ty::Disc | Ty::PointList { .. } => {
+            matches!(v, Value::List(_))
+        }
         Ty::Choice(_) | Ty::Component(_) => matches!(v, Value::Call(_) | Value::Word(_)),
         Ty::Ref(_) => matches!(v, Value::Ref(_)),
         Ty::Point | Ty::Size => matches!(v, Value::Point(..)),

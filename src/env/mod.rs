@@ -10,7 +10,7 @@
 //!
 //! Maze environments work in map coordinates internally (see
 //! [`crate::world`]) and expose their `frame`; `lidar_nav` works in arena
-//! metres.
+//! metres; `pinball` on a table's unit square, y down.
 
 pub mod corridor;
 pub mod curriculum;
@@ -19,6 +19,7 @@ pub mod lidar;
 #[cfg(test)]
 mod lidar_tests;
 pub mod params;
+pub mod pinball;
 pub mod playground;
 pub mod point;
 pub mod road;
@@ -29,6 +30,7 @@ pub use grid::{GridBatch, GridMaze, TileRule};
 pub use lidar::{
     lidar_event, wrap_angle, ArenaRule, LidarEnv, LidarSettings, Move, CONTROL_PERIOD, LIDAR_EVENTS, LIDAR_SIGNALS,
 };
+pub use pinball::{pinball_event, PinballEnv, PinballSettings, PINBALL_EVENTS, PINBALL_SIGNALS};
 pub use point::{Dynamics, Noise, PointBatch, PointMaze, PointRule, PointSettings};
 pub use road::{
     road_event, LightRule, RoadEnv, RoadObservation, RoadSettings, StartRule, TargetRule, ROAD_EVENTS, ROAD_SIGNALS,

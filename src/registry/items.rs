@@ -1,6 +1,6 @@
 //! The item syntax: every item a script holds (`use`, `let`, `maze`, `road`,
-//! `arena`, `env`, `rewards`, `agent`, `experiment`), the statement lines of
-//! their bodies (`wall`, `box`, `cylinder`, `node`, `a -> b`, `each step`,
+//! `arena`, `table`, `env`, `rewards`, `agent`, `experiment`), the statement lines of
+//! their bodies (`wall`, `box`, `cylinder`, `polygon`, `node`, `a -> b`, `each step`,
 //! `on EVENT`, `pretrain`, `every N steps`, `publish`) and the value forms of
 //! an arena's fields (`diff_drive`, `beams`), each with its fields, what it
 //! means and an example.
@@ -21,6 +21,7 @@ pub enum Form {
     Wall,
     Box,
     Cylinder,
+    Polygon,
     Node,
     Edge,
     Each,
@@ -37,6 +38,7 @@ impl Form {
             Form::Wall => "wall",
             Form::Box => "box",
             Form::Cylinder => "cylinder",
+            Form::Polygon => "polygon",
             Form::Node => "node",
             Form::Edge => "edge",
             Form::Each => "each",
@@ -77,6 +79,7 @@ pub enum Item {
     Maze,
     Road,
     Arena,
+    Table,
     Env,
     Rewards,
     Agent,
@@ -371,6 +374,8 @@ const ROAD_HINT: &str =
     "a road has `node NAME (x, y)` and `a -> b` / `a <-> b` lines, and `targets:`, `lights:`, `start:`";
 const ARENA_HINT: &str =
     "an arena has `size:`, `box`, `wall` and `cylinder` lines, `robot:`, `lidar:`, `goals:` and `start:`";
+const TABLE_HINT: &str =
+    "a table has `ball:`, `target:`, `start:` and `polygon [(x, y), …]` lines, in the unit square (y down)";
 const ENV_HINT: &str = "an env block holds the kind's parameters as `name: value`";
 const REWARDS_HINT: &str = "a rewards block holds `each step: EXPR` and `on EVENT: EXPR[, end [with p P]]` rules";
 const AGENT_HINT: &str = "an agent has the stages `policy:` or `navigator:`, `pretrain:` (with `curriculum:`), `planner:`, `order:`, and `load:`, `freeze:`";
@@ -490,10 +495,28 @@ pub fn all() -> Vec<Syntax> {
             "arena stage {\n  size: (12.5, 8.0)\n  box (4.0, 2.0) size (1.0, 3.0)\n  wall (8.0, 0.0) -> (8.0, 5.0)\n  cylinder (10.0, 6.0) radius 0.3\n  robot: diff_drive(wheel_speed: 0.4)\n  lidar: beams(360, range: 0.12..3.5)\n  goals: uniform_free(clearance: 0.3)\n  start: (1.0, 1.0)\n}",
         ),
         item(
+            &["table"],
+            "table NAME { ball: R  target: (x, y, r)  start: [(x, y), …]  polygon [(x, y), …] … }",
+            "a pinball table for `pinball` (Konidaris & Barto 2009): the unit square, x right and y down from the \
+             top-left corner, as the tables' configuration files write it; the ball's radius, the target disc, the \
+             start positions (one drawn uniformly per episode) and the obstacles as `polygon` lines (the border too: \
+             nothing else keeps the ball on the table). Each polygon needs at least 3 points and must not cross \
+             itself; starts must leave the ball clear of every polygon; the target's centre must be on the table \
+             and outside the polygons. `std::tables` holds RLPy's three tables",
+            vec![
+                required("ball", crate::signature::params::float(f64::MIN_POSITIVE, 0.5), "the ball's radius"),
+                required("target", Ty::Disc, "the target disc: its centre and radius"),
+                required("start", Ty::PointList { min_len: 1 }, "the start positions; each episode starts at one drawn uniformly"),
+            ],
+            vec![Form::Polygon],
+            TABLE_HINT,
+            "table tiny {\n  ball: 0.02\n  target: (0.9, 0.2, 0.04)\n  start: [(0.2, 0.9)]\n  polygon [(0.0, 0.0), (0.0, 0.01), (1.0, 0.01), (1.0, 0.0)]\n  polygon [(0.45, 0.45), (0.55, 0.45), (0.55, 0.55), (0.45, 0.55)]\n}\n\nenv ball = pinball(tiny)",
+        ),
+        item(
             &["env"],
             "env NAME = KIND(WORLD, …) { PARAM: VALUE … }",
             "an environment: an env kind (`reach help` lists them: grid_maze, point_maze, playground, road_env, \
-             lidar_nav, corridor) in a world, with the kind's parameters given in the call or in the block \
+             lidar_nav, pinball, corridor) in a world, with the kind's parameters given in the call or in the block \
              (`reach help KIND` lists them)",
             Vec::new(),
             Vec::new(),
@@ -575,6 +598,16 @@ pub fn all() -> Vec<Syntax> {
             "`arena`",
             Vec::new(),
             "arena pillars {\n  size: (3.7, 3.7)\n  cylinder (1.25, 1.25) radius 0.15\n  cylinder (2.45, 2.45) radius 0.15\n}",
+        ),
+        line(
+            &["polygon"],
+            SyntaxKind::Statement,
+            "polygon [(x, y), (x, y), (x, y), …]",
+            "a polygon obstacle of a pinball table: its corners in order (at least 3, no two edges crossing), in the \
+             table's unit square, y down; the ball bounces off its edges",
+            "`table`",
+            Vec::new(),
+            "table box {\n  ball: 0.02\n  target: (0.9, 0.2, 0.04)\n  start: [(0.2, 0.9)]\n  polygon [(0.45, 0.45), (0.55, 0.45), (0.55, 0.55), (0.45, 0.55)]\n}",
         ),
         line(
             &["node"],

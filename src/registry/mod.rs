@@ -19,7 +19,7 @@ pub use crate::signature::*;
 pub use items::{describe_syntax, Catalogue, Form, Item, Syntax, SyntaxKind};
 
 use crate::env::curriculum::{self, CurriculumDescriptor};
-use crate::env::{grid, lidar, playground, point, road, EnvDescriptor};
+use crate::env::{grid, lidar, pinball, playground, point, road, EnvDescriptor};
 use crate::learn::{dqn, pg, random, sac, LearnerDescriptor};
 use crate::metric::snapshot::{self, SnapshotDescriptor};
 use crate::metric::{accuracy, goal_rate, mean_reward, score, MetricDescriptor};
@@ -36,6 +36,7 @@ pub static ENVS: &[&EnvDescriptor] = &[
     &playground::PLAYGROUND,
     &road::ROAD_ENV,
     &lidar::LIDAR_NAV,
+    &pinball::PINBALL,
     &crate::env::corridor::CORRIDOR,
 ];
 

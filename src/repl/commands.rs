@@ -189,6 +189,8 @@ impl Session {
             ron_of(x)
         } else if let Some(x) = s.arenas.get(&id) {
             ron_of(x)
+        } else if let Some(x) = s.tables.get(&id) {
+            ron_of(x)
         } else if let Some(x) = s.envs.get(&id) {
             ron_of(x)
         } else if let Some(x) = s.rewards.get(&id) {

@@ -574,6 +574,7 @@ impl Session {
                 ("a maze", s.mazes.contains_key(id)),
                 ("a road", s.roads.contains_key(id)),
                 ("an arena", s.arenas.contains_key(id)),
+                ("a table", s.tables.contains_key(id)),
                 ("an env", s.envs.contains_key(id)),
                 ("a rewards block", s.rewards.contains_key(id)),
                 ("an agent", s.agents.contains_key(id)),
@@ -691,7 +692,7 @@ fn starts_like_an_item(text: &str) -> bool {
     // `maze x {`, `let x =`, `use std`: an item; `maze` alone is a name
     matches!(
         word.as_str(),
-        "use" | "let" | "maze" | "road" | "arena" | "env" | "rewards" | "agent" | "experiment"
+        "use" | "let" | "maze" | "road" | "arena" | "table" | "env" | "rewards" | "agent" | "experiment"
     ) && rest.starts_with(|c: char| c.is_alphabetic() || c == '_' || c == '"')
 }
 
@@ -749,6 +750,14 @@ fn describe_item(spec: &Spec, checked: &Checked, name: &str) -> String {
     }
     if spec.arenas.contains_key(id) {
         return format!("arena `{name}`");
+    }
+    if let Some(t) = spec.tables.get(id) {
+        return format!(
+            "table `{name}`: {} polygons, {} start(s), ball radius {}",
+            t.polygons.len(),
+            t.starts.len(),
+            t.ball
+        );
     }
     if let Some(e) = spec.envs.get(id) {
         let world = match e.kind.params.get("world") {

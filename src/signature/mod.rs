@@ -77,6 +77,7 @@ pub enum ItemRef {
     Maze,
     Road,
     Arena,
+    Table,
     Env,
     Rewards,
     Agent,
@@ -88,6 +89,7 @@ impl ItemRef {
             ItemRef::Maze => "maze",
             ItemRef::Road => "road",
             ItemRef::Arena => "arena",
+            ItemRef::Table => "table",
             ItemRef::Env => "env",
             ItemRef::Rewards => "rewards",
             ItemRef::Agent => "agent",
@@ -114,6 +116,12 @@ pub enum Ty {
     Point,
     /// `(width, height)`, both positive.
     Size,
+    /// `(x, y, r)`: a disc, its radius positive.
+    Disc,
+    /// `[(x, y), …]`: at least `min_len` points.
+    PointList {
+        min_len: usize,
+    },
     /// `[64, 64]`: positive integers.
     IntList {
         min_len: usize,
@@ -153,6 +161,8 @@ impl Ty {
             Ty::Str => "a string".into(),
             Ty::Point => "a point `(x, y)`".into(),
             Ty::Size => "a size `(width, height)`".into(),
+            Ty::Disc => "a disc `(x, y, radius)`".into(),
+            Ty::PointList { .. } => "a list of points `[(x, y), …]`".into(),
             Ty::IntList { .. } => "a list of integers such as `[64, 64]`".into(),
             Ty::Count(unit) => format!("a count of {} such as `100 {}`", unit.as_str(), unit.as_str()),
             Ty::FloatRange { .. } => "a range `a..b`".into(),

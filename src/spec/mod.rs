@@ -38,6 +38,10 @@ pub struct Spec {
     pub mazes: BTreeMap<String, Maze>,
     pub roads: BTreeMap<String, Road>,
     pub arenas: BTreeMap<String, Arena>,
+    /// Pinball tables; left out of a spec that has none, so specs without
+    /// tables read and write as before.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub tables: BTreeMap<String, Table>,
     pub envs: BTreeMap<String, Env>,
     pub rewards: BTreeMap<String, Rewards>,
     pub agents: BTreeMap<String, Agent>,
@@ -248,6 +252,23 @@ pub struct Arena {
     pub goals: ArenaGoals,
     /// A fixed start; `None`: uniform over free space.
     pub start: Option<Point>,
+}
+
+/// A pinball table (Konidaris & Barto 2009): the unit square, x right and
+/// y down from the top-left corner, with polygon obstacles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Table {
+    pub doc: Option<String>,
+    /// The ball's radius.
+    pub ball: f64,
+    /// The target disc's centre.
+    pub target: Point,
+    pub target_radius: f64,
+    /// Start positions; an episode starts at one drawn uniformly.
+    pub starts: Vec<Point>,
+    /// The obstacles, each a simple polygon of at least 3 points, in order.
+    pub polygons: Vec<Vec<Point>>,
 }
 
 /// An arena's robot: `robot: diff_drive(…)`.
@@ -561,6 +582,7 @@ pub enum World<'s> {
     Maze(&'s str, &'s Maze),
     Road(&'s str, &'s Road),
     Arena(&'s str, &'s Arena),
+    Table(&'s str, &'s Table),
 }
 
 impl Spec {
@@ -575,6 +597,9 @@ impl Spec {
         }
         if let Some((id, road)) = self.roads.get_key_value(id) {
             return Some(World::Road(id, road));
+        }
+        if let Some((id, table)) = self.tables.get_key_value(id) {
+            return Some(World::Table(id, table));
         }
         let (id, arena) = self.arenas.get_key_value(id)?;
         Some(World::Arena(id, arena))
@@ -596,6 +621,7 @@ impl Spec {
             mazes: BTreeMap::new(),
             roads: BTreeMap::new(),
             arenas: BTreeMap::new(),
+            tables: BTreeMap::new(),
             envs: BTreeMap::new(),
             rewards: BTreeMap::new(),
             agents: BTreeMap::new(),

@@ -64,6 +64,7 @@ pub enum DefKind {
     Maze,
     Road,
     Arena,
+    Table,
     Env,
     Rewards,
     Agent,
@@ -84,6 +85,7 @@ impl DefKind {
             DefKind::Maze => "mazes",
             DefKind::Road => "roads",
             DefKind::Arena => "arenas",
+            DefKind::Table => "tables",
             DefKind::Env => "envs",
             DefKind::Rewards => "rewards blocks",
             DefKind::Agent => "agents",
@@ -96,6 +98,7 @@ impl DefKind {
             DefKind::Maze => "maze",
             DefKind::Road => "road",
             DefKind::Arena => "arena",
+            DefKind::Table => "table",
             DefKind::Env => "env",
             DefKind::Rewards => "rewards",
             DefKind::Agent => "agent",
@@ -130,6 +133,8 @@ pub enum EntryKind {
     Box { at: Expr, size: Expr },
     /// `cylinder (x, y) radius r`
     Cylinder { at: Expr, radius: Expr },
+    /// `polygon [(x, y), …]`
+    Polygon { points: Expr },
     /// `node a (0, 0) light(green: 4, red: 2)`
     Node { name: Ident, at: Expr, light: Option<Call> },
     /// `a -> b`, `a <-> b`
@@ -158,6 +163,7 @@ impl EntryKind {
             EntryKind::Wall { .. } => "`wall` statement".into(),
             EntryKind::Box { .. } => "`box` statement".into(),
             EntryKind::Cylinder { .. } => "`cylinder` statement".into(),
+            EntryKind::Polygon { .. } => "`polygon` statement".into(),
             EntryKind::Node { .. } => "`node` statement".into(),
             EntryKind::Edge { .. } => "edge statement".into(),
             EntryKind::Each { .. } => "`each step` rule".into(),

@@ -113,6 +113,7 @@ fn is_keyword_token(rule: Rule) -> bool {
             | Rule::kw_node
             | Rule::kw_on
             | Rule::kw_p
+            | Rule::kw_polygon
             | Rule::kw_radius
             | Rule::kw_rewards
             | Rule::kw_road
@@ -122,6 +123,7 @@ fn is_keyword_token(rule: Rule) -> bool {
             | Rule::kw_wall
             | Rule::kw_with
             | Rule::kw_step
+            | Rule::kw_table
     )
 }
 
@@ -210,6 +212,7 @@ impl Builder {
             Rule::maze_item => ItemKind::Def(self.def(inner, DefKind::Maze)?),
             Rule::road_item => ItemKind::Def(self.def(inner, DefKind::Road)?),
             Rule::arena_item => ItemKind::Def(self.def(inner, DefKind::Arena)?),
+            Rule::table_item => ItemKind::Def(self.def(inner, DefKind::Table)?),
             Rule::env_item => ItemKind::Def(self.def(inner, DefKind::Env)?),
             Rule::rewards_item => ItemKind::Def(self.def(inner, DefKind::Rewards)?),
             Rule::agent_item => ItemKind::Def(self.def(inner, DefKind::Agent)?),
@@ -304,6 +307,9 @@ impl Builder {
             Rule::cylinder_entry => EntryKind::Cylinder {
                 at: self.expr(c.next(self, Rule::expr_point)?)?,
                 radius: self.primary(c.any(self)?)?,
+            },
+            Rule::polygon_entry => EntryKind::Polygon {
+                points: self.expr(c.next(self, Rule::expr_point)?)?,
             },
             Rule::node_entry => EntryKind::Node {
                 name: self.ident(c.next(self, Rule::ident)?),
@@ -771,7 +777,7 @@ fn describe_expected(positives: &[Rule], found: &str) -> (String, Option<String>
     }
     let help = if has(Rule::item) || has(Rule::EOI) && names.len() <= 1 {
         Some(
-            "a file is a list of items: `use`, `let`, `maze`, `road`, `arena`, `env`, `rewards`, `agent`, `experiment`"
+            "a file is a list of items: `use`, `let`, `maze`, `road`, `arena`, `table`, `env`, `rewards`, `agent`, `experiment`"
                 .to_string(),
         )
     } else if has(Rule::entry) {

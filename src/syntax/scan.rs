@@ -14,12 +14,13 @@ use crate::span::{FileId, Span};
 /// rejected before parsing.
 pub const MAX_NESTING: usize = 64;
 
-const ITEM_KEYWORDS: [&str; 9] = [
+const ITEM_KEYWORDS: [&str; 10] = [
     "use",
     "let",
     "maze",
     "road",
     "arena",
+    "table",
     "env",
     "rewards",
     "agent",

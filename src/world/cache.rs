@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use super::{ArenaWorld, MazeWorld, RoadWorld};
+use super::{ArenaWorld, MazeWorld, PinballWorld, RoadWorld};
 use crate::spec::{self, fault, BuildError, Spec};
 
 /// Worlds built once per spec and shared by every env copy.
@@ -13,6 +13,7 @@ pub struct Worlds {
     mazes: HashMap<String, Arc<MazeWorld>>,
     roads: HashMap<String, Arc<RoadWorld>>,
     arenas: HashMap<String, Arc<ArenaWorld>>,
+    tables: HashMap<String, Arc<PinballWorld>>,
 }
 
 impl Worlds {
@@ -29,6 +30,10 @@ impl Worlds {
 
     pub fn arena(&mut self, spec: &Spec, id: &str) -> Result<Arc<ArenaWorld>, BuildError> {
         cached(&mut self.arenas, &spec.arenas, id, "arena", ArenaWorld::new)
+    }
+
+    pub fn table(&mut self, spec: &Spec, id: &str) -> Result<Arc<PinballWorld>, BuildError> {
+        cached(&mut self.tables, &spec.tables, id, "table", PinballWorld::new)
     }
 }
 

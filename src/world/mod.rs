@@ -1,5 +1,6 @@
 //! Static maze geometry: wall tiles and thin walls as one set of obstacles.
-//! (Road networks are in `road.rs`, robot arenas in `arena.rs`.)
+//! (Road networks are in `road.rs`, robot arenas in `arena.rs`, pinball
+//! tables in `pinball.rs`.)
 //!
 //! A [`MazeWorld`] is built once from a [`spec::Maze`] and then only queried.
 //! It works in **map coordinates** (tile units, x to the right, y down from
@@ -28,8 +29,10 @@ mod arena;
 mod cache;
 pub mod generators;
 pub mod maze_generators;
+pub mod pinball;
 mod road;
 pub use arena::ArenaWorld;
+pub use pinball::PinballWorld;
 pub use cache::{open_field, validate_maze, Worlds};
 pub use road::{turn_class, RoadWorld, Turn, ALL_PAIRS_MAX_NODES};
 

@@ -24,6 +24,7 @@ impl Checker<'_> {
             DefKind::Maze,
             DefKind::Road,
             DefKind::Arena,
+            DefKind::Table,
             DefKind::Env,
             DefKind::Rewards,
             DefKind::Agent,
@@ -54,6 +55,10 @@ impl Checker<'_> {
                         DefKind::Arena => {
                             let x = self.arena(m, &def, doc);
                             self.lowered.arenas.insert(b, x);
+                        }
+                        DefKind::Table => {
+                            let x = self.table(m, &def, doc);
+                            self.lowered.tables.insert(b, x);
                         }
                         DefKind::Env => {
                             let x = self.env(m, &def, doc);

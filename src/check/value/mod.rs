@@ -27,6 +27,7 @@ pub fn item_ref_kind(r: ItemRef) -> DefKind {
         ItemRef::Maze => DefKind::Maze,
         ItemRef::Road => DefKind::Road,
         ItemRef::Arena => DefKind::Arena,
+        ItemRef::Table => DefKind::Table,
         ItemRef::Env => DefKind::Env,
         ItemRef::Rewards => DefKind::Rewards,
         ItemRef::Agent => DefKind::Agent,
@@ -80,6 +81,39 @@ impl Checker<'_> {
                     return None;
                 }
                 Some(Value::Point(w, h))
+            }
+            Ty::Disc => {
+                let ExprKind::Tuple(items) = &e.kind else {
+                    self.mismatch(e, "a disc `(x, y, radius)`");
+                    return None;
+                };
+                if items.len() != 3 {
+                    self.mismatch(e, "a disc `(x, y, radius)`");
+                    return None;
+                }
+                let x = self.number(m, &items[0]);
+                let y = self.number(m, &items[1]);
+                let r = self.float_in(m, &items[2], f64::MIN_POSITIVE, f64::MAX);
+                let (x, y, r) = (x?.as_f64(), y?.as_f64(), r?);
+                Some(Value::List(vec![Value::Float(x), Value::Float(y), Value::Float(r)]))
+            }
+            Ty::PointList { min_len } => {
+                let ExprKind::List(items) = &e.kind else {
+                    self.mismatch(e, "a list of points `[(x, y), …]`");
+                    return None;
+                };
+                if items.len() < *min_len {
+                    self.report(
+                        Diagnostic::error("E0204", format!("expected at least {min_len} point(s), found {}", items.len()))
+                            .at(e.span, "too short"),
+                    );
+                    return None;
+                }
+                let points: Vec<Option<Value>> = items
+                    .iter()
+                    .map(|x| self.point(m, x).map(|(x, y)| Value::Point(x, y)))
+                    .collect();
+                points.into_iter().collect::<Option<Vec<_>>>().map(Value::List)
             }
             Ty::IntList { min_len } => {
                 let ExprKind::List(items) = &e.kind else {
@@ -252,12 +286,12 @@ impl Checker<'_> {
 /// Whether `e` has the outward shape of `ty` (for [`Ty::Either`]).
 fn shape_fits(ty: &Ty, e: &Expr) -> bool {
     match ty {
-        Ty::Names | Ty::RefList(_) | Ty::Words(_) | Ty::IntList { .. } => {
+        Ty::Names | Ty::RefList(_) | Ty::Words(_) | Ty::IntList { .. } | Ty::PointList { .. } => {
             matches!(e.kind, ExprKind::List(_))
         }
         Ty::Choice(_) | Ty::Component(_) => matches!(e.kind, ExprKind::Name(_) | ExprKind::Call(_)),
         Ty::Ref(_) => matches!(e.kind, ExprKind::Name(_)),
-        Ty::Point | Ty::Size => matches!(e.kind, ExprKind::Tuple(_)),
+        Ty::Point | Ty::Size | Ty::Disc => matches!(e.kind, ExprKind::Tuple(_)),
         Ty::Int { .. } | Ty::Float { .. } => matches!(
             e.kind,
             ExprKind::Int(_) | ExprKind::Float(_) | ExprKind::Unary(..) | ExprKind::Binary(..)

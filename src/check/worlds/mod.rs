@@ -2,5 +2,6 @@
 //! One file each: [`maze`], [`road`], [`arena`].
 
 mod arena;
+mod table;
 mod maze;
 mod road;

@@ -123,7 +123,7 @@ enum Command {
     },
     /// List the registered components, or describe one with its parameters.
     Help { name: Option<String> },
-    /// Draw a maze or road network (or the world of an env) to PNG or SVG, or a maze as ASCII.
+    /// Draw a maze, road network, arena or pinball table (or the world of an env) to PNG or SVG, or a maze as ASCII.
     Render {
         file: PathBuf,
         /// A maze, road or env of the script, an imported name, or an id such as `std::mazes::hard`.
@@ -134,8 +134,8 @@ enum Command {
         /// Print a maze's map as text instead (`#`/`.`/`S`/`G` rows, or `+--+` thin walls).
         #[arg(long)]
         ascii: bool,
-        /// Pixels per tile (mazes), metre (arenas) or road unit (roads), 1 to 256. Default: 12 px a tile;
-        /// arenas and roads fitted to 800 and 640 px.
+        /// Pixels per tile (mazes), metre (arenas), road unit (roads) or table side (pinball tables), 1 to 256.
+        /// Default: 12 px a tile; arenas and roads fitted to 800 and 640 px, tables 600 px a side.
         #[arg(long, value_name = "PX", conflicts_with = "ascii")]
         scale: Option<u32>,
     },

@@ -11,6 +11,7 @@ use crate::check::{check_source, Checked, Loader};
 use crate::diag::{did_you_mean, one_of};
 use crate::render::arena::ArenaScene;
 use crate::render::road::RoadScene;
+use crate::render::table::TableScene;
 use crate::render::{Options, RenderError, Scene};
 use crate::spec::{self, Spec, Value};
 
@@ -31,6 +32,8 @@ pub enum Drawing {
     Road(RoadScene),
     /// A robot arena ([`ArenaScene::from_spec`]).
     Arena(ArenaScene),
+    /// A pinball table ([`TableScene::from_spec`]).
+    Table(TableScene),
 }
 
 impl NamedWorld {
@@ -94,6 +97,16 @@ impl NamedWorld {
                 let s = if n == 1 { "" } else { "s" };
                 (format!("{} x {} m with {n} obstacle{s}", a.width, a.height), size)
             }
+            Drawing::Table(scene) => {
+                let scene = TableScene {
+                    scale: scale.map(f64::from),
+                    ..scene.clone()
+                };
+                let size = fits(crate::render::table_size(&scene)?)?;
+                crate::render::write_table(&scene, path)?;
+                let t = &scene.table;
+                (format!("{} polygons, ball radius {}", t.polygons.len(), t.ball), size)
+            }
         };
         Ok(format!("{}, {detail}, {w} x {h} px", self.what))
     }
@@ -105,6 +118,7 @@ impl NamedWorld {
             Drawing::Maze(maze) => return Ok(maze),
             Drawing::Road(_) => "road networks",
             Drawing::Arena(_) => "arenas",
+            Drawing::Table(_) => "pinball tables",
         };
         Err(format!(
             "cannot print {} as text: {kind} are drawn only as pictures",
@@ -116,7 +130,7 @@ impl NamedWorld {
     pub fn maze(&self) -> Option<&spec::Maze> {
         match &self.drawing {
             Drawing::Maze(maze) => Some(maze),
-            Drawing::Road(_) | Drawing::Arena(_) => None,
+            Drawing::Road(_) | Drawing::Arena(_) | Drawing::Table(_) => None,
         }
     }
 }
@@ -242,7 +256,7 @@ fn not_a_maze(item: &str, reason: impl Into<String>) -> FindError {
     let reason = reason.into();
     FindError::NotAMaze {
         item: item.to_string(),
-        reason: format!("{reason}; `reach render` draws mazes, road networks, arenas and the worlds of their envs"),
+        reason: format!("{reason}; `reach render` draws mazes, road networks, arenas, pinball tables and the worlds of their envs"),
     }
 }
 
@@ -275,6 +289,12 @@ fn lookup(spec: &Spec, name: &str, id: &str) -> Result<NamedWorld, FindError> {
             what: format!("arena `{id}`"),
         });
     }
+    if let Some(table) = spec.tables.get(id) {
+        return Ok(NamedWorld {
+            drawing: Drawing::Table(TableScene::from_spec(table)),
+            what: format!("table `{id}`"),
+        });
+    }
     let Some(env) = spec.envs.get(id) else {
         let kind = if spec.rewards.contains_key(id) {
             "a rewards block"
@@ -296,12 +316,16 @@ fn lookup(spec: &Spec, name: &str, id: &str) -> Result<NamedWorld, FindError> {
                 drawing: road_scene(road, world),
                 what: format!("env `{name}` (road `{world}`)"),
             }),
-            (None, None) => match spec.arenas.get(world) {
-                Some(arena) => Ok(NamedWorld {
+            (None, None) => match (spec.arenas.get(world), spec.tables.get(world)) {
+                (Some(arena), _) => Ok(NamedWorld {
                     drawing: Drawing::Arena(ArenaScene::from_spec(arena)),
                     what: format!("env `{name}` (arena `{world}`)"),
                 }),
-                None => Err(not_a_maze(
+                (None, Some(table)) => Ok(NamedWorld {
+                    drawing: Drawing::Table(TableScene::from_spec(table)),
+                    what: format!("env `{name}` (table `{world}`)"),
+                }),
+                (None, None) => Err(not_a_maze(
                     name,
                     format!("env `{name}` ({}) runs in the world `{world}`", kind.name),
                 )),
@@ -471,6 +495,13 @@ mod tests {
         assert!(err.to_string().contains("did you mean `city`?"), "{err}");
         let err = find_in("std::mazes::nope").expect_err("unknown");
         assert!(matches!(err, FindError::Unknown { .. }));
+        let table = "use std::tables::{pinball_box}\nenv ball = pinball(pinball_box)\n";
+        let found = find_with(table, "pinball_box").expect("a table is drawn");
+        assert!(matches!(&found.drawing, Drawing::Table(s) if s.table.polygons.len() == 5));
+        assert_eq!(found.what, "table `std::tables::pinball_box`");
+        let found = find_with(table, "ball").expect("an env on a table is drawn");
+        assert_eq!(found.what, "env `ball` (table `std::tables::pinball_box`)");
+        assert!(found.as_text().is_err(), "tables are pictures only");
         let arena = "arena stage {\n  size: (4.0, 3.0)\n}\nenv robot = lidar_nav(stage)\nagent a { policy: random }\n";
         let found = find_with(arena, "stage").expect("an arena is drawn");
         assert!(
@@ -483,7 +514,7 @@ mod tests {
         let err = find_with(arena, "a").expect_err("an agent");
         assert_eq!(
             err.to_string(),
-            "cannot draw `a`: it is an agent; `reach render` draws mazes, road networks, arenas and the worlds of their envs"
+            "cannot draw `a`: it is an agent; `reach render` draws mazes, road networks, arenas, pinball tables and the worlds of their envs"
         );
     }
 }

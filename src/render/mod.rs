@@ -27,9 +27,11 @@
 //! puts a title above a laid-out picture and a legend of its marks below
 //! (the pictures of a run have both). [`ascii`]
 //! writes the maps back in the language's own map syntax; [`road`] draws
-//! road networks and [`arena`] robot arenas in the same style.
+//! road networks, [`arena`] robot arenas and [`table`] pinball tables in the
+//! same style.
 
 pub mod arena;
+pub mod table;
 mod ascii;
 pub mod caption;
 mod maze;
@@ -39,6 +41,7 @@ pub mod road;
 pub mod scene;
 
 pub use arena::{arena_rgb, arena_size, arena_svg, write_arena, ArenaScene};
+pub use table::{table_rgb, table_size, table_svg, write_table, TableScene};
 pub use ascii::{ascii, Ascii};
 pub use caption::{captioned, Key, Mark};
 pub use maze::{image_size, layout, rgb, svg, write};

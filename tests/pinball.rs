@@ -19,7 +19,9 @@ use reach::world::PinballWorld;
 const TABLES: [&str; 3] = ["pinball_simple_single", "pinball_hard_single", "pinball_box"];
 
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/pinball").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/pinball")
+        .join(name)
 }
 
 fn spec_of(text: &str) -> Spec {
@@ -78,7 +80,10 @@ fn the_stdlib_tables_are_the_shipped_configurations() {
     let spec = spec_of(&format!("use std::tables::{{{uses}}}\n"));
     for name in TABLES {
         let cfg = read_cfg(&data(&format!("{name}.cfg")));
-        let ours = spec.tables.get(&format!("std::tables::{name}")).expect("a stdlib table");
+        let ours = spec
+            .tables
+            .get(&format!("std::tables::{name}"))
+            .expect("a stdlib table");
         assert!(ours.doc.is_some(), "{name} is documented");
         let ours = Table {
             doc: None,
@@ -134,7 +139,10 @@ fn trajectories_match_the_reference_step_on_the_hard_table() {
             continue;
         }
         let state: Vec<f64> = line.split(' ').map(hex_float).collect();
-        blocks.last_mut().expect("a block").push([state[0], state[1], state[2], state[3]]);
+        blocks
+            .last_mut()
+            .expect("a block")
+            .push([state[0], state[1], state[2], state[3]]);
     }
     blocks.pop();
     assert_eq!(blocks.len(), seqs.len());
@@ -157,11 +165,20 @@ fn trajectories_match_the_reference_step_on_the_hard_table() {
                 break;
             }
         }
-        assert_eq!(ours.len(), expected.len(), "sequence {k}: the episode ends at the same step");
+        assert_eq!(
+            ours.len(),
+            expected.len(),
+            "sequence {k}: the episode ends at the same step"
+        );
         for (t, (a, b)) in ours.iter().zip(expected).enumerate() {
             for i in 0..4 {
                 let d = (a[i] - b[i]).abs();
-                assert!(d <= 1e-9, "sequence {k}, step {t}, entry {i}: reach {} vs reference {}", a[i], b[i]);
+                assert!(
+                    d <= 1e-9,
+                    "sequence {k}, step {t}, entry {i}: reach {} vs reference {}",
+                    a[i],
+                    b[i]
+                );
                 worst = worst.max(d);
             }
         }

@@ -256,7 +256,9 @@ fn not_a_maze(item: &str, reason: impl Into<String>) -> FindError {
     let reason = reason.into();
     FindError::NotAMaze {
         item: item.to_string(),
-        reason: format!("{reason}; `reach render` draws mazes, road networks, arenas, pinball tables and the worlds of their envs"),
+        reason: format!(
+            "{reason}; `reach render` draws mazes, road networks, arenas, pinball tables and the worlds of their envs"
+        ),
     }
 }
 

@@ -70,7 +70,12 @@ pub fn check_spec_text(display: &str, text: &str) -> Checked {
     let names = spec
         .as_ref()
         .map(|s: &Spec| {
-            let ids = s.mazes.keys().chain(s.roads.keys()).chain(s.arenas.keys()).chain(s.tables.keys());
+            let ids = s
+                .mazes
+                .keys()
+                .chain(s.roads.keys())
+                .chain(s.arenas.keys())
+                .chain(s.tables.keys());
             let ids = ids.chain(s.envs.keys()).chain(s.rewards.keys()).chain(s.agents.keys());
             ids.chain(s.experiments.keys())
                 .map(|k| (k.clone(), k.clone()))
@@ -835,7 +840,11 @@ impl Validator<'_> {
             (Ty::Disc, Value::List(items)) => match items.as_slice() {
                 [Value::Float(x), Value::Float(y), Value::Float(r)] => {
                     if !(x.is_finite() && y.is_finite() && r.is_finite() && *r > 0.0) {
-                        return range(format!("({x}, {y}, {r})"), "a finite centre".into(), "a positive radius".into());
+                        return range(
+                            format!("({x}, {y}, {r})"),
+                            "a finite centre".into(),
+                            "a positive radius".into(),
+                        );
                     }
                 }
                 _ => return wrong(ty.describe()),
@@ -970,7 +979,13 @@ fn describe(v: &Value) -> String {
 /// Whether `v` has the outward shape of `ty` (for [`Ty::Either`]).
 fn shape_fits(ty: &Ty, v: &Value) -> bool {
     match ty {
-        Ty::Names | Ty::RefList(_) | Ty::Words(_) | Ty::IntList { .. } | Ty::IntSet | Ty::Disc | Ty::PointList { .. } => {
+        Ty::Names
+        | Ty::RefList(_)
+        | Ty::Words(_)
+        | Ty::IntList { .. }
+        | Ty::IntSet
+        | Ty::Disc
+        | Ty::PointList { .. } => {
             matches!(v, Value::List(_))
         }
         Ty::Choice(_) | Ty::Component(_) => matches!(v, Value::Call(_) | Value::Word(_)),

@@ -105,15 +105,10 @@ pub fn reflect(v: [f64; 2], e: [f64; 2]) -> [f64; 2] {
     [speed * theta.cos(), speed * theta.sin()]
 }
 
+/// The reference's clip to [−2, 2].
 #[inline]
 fn clip(x: f64) -> f64 {
-    if x > 2.0 {
-        2.0
-    } else if x < -2.0 {
-        -2.0
-    } else {
-        x
-    }
+    x.clamp(-2.0, 2.0)
 }
 
 #[inline]
@@ -419,9 +414,16 @@ fn signature() -> crate::signature::Signature {
         ],
     );
     pinball.events = vec![
-        event_on("reach", &["goal"], "`reach goal`: the ball entered the goal disc (the step ends there)"),
+        event_on(
+            "reach",
+            &["goal"],
+            "`reach goal`: the ball entered the goal disc (the step ends there)",
+        ),
         event("bounce", "the ball hit a polygon during the step"),
-        event("thrust", "the executed action was an impulse (not `none`): RLPy charges -5 for it, -1 otherwise"),
+        event(
+            "thrust",
+            "the executed action was an impulse (not `none`): RLPy charges -5 for it, -1 otherwise",
+        ),
         event("timeout", "the episode reached `max_steps`"),
     ];
     pinball.signals = vec![
@@ -492,14 +494,21 @@ mod tests {
 
     #[test]
     fn the_reference_reflection_is_the_mirror_image_about_the_edge() {
-        let cases: [([f64; 2], [f64; 2]); 3] = [([1.0, 0.5], [1.0, 0.0]), ([-0.3, 1.2], [0.6, 0.8]), ([0.7, -1.9], [0.0, 1.0])];
+        let cases: [([f64; 2], [f64; 2]); 3] = [
+            ([1.0, 0.5], [1.0, 0.0]),
+            ([-0.3, 1.2], [0.6, 0.8]),
+            ([0.7, -1.9], [0.0, 1.0]),
+        ];
         for (v, e) in cases {
             let n = (e[0] * e[0] + e[1] * e[1]).sqrt();
             let u = [e[0] / n, e[1] / n];
             let d = v[0] * u[0] + v[1] * u[1];
             let mirror = [2.0 * d * u[0] - v[0], 2.0 * d * u[1] - v[1]];
             let got = reflect(v, e);
-            assert!((got[0] - mirror[0]).abs() < 1e-12 && (got[1] - mirror[1]).abs() < 1e-12, "{v:?} about {e:?}: {got:?} vs {mirror:?}");
+            assert!(
+                (got[0] - mirror[0]).abs() < 1e-12 && (got[1] - mirror[1]).abs() < 1e-12,
+                "{v:?} about {e:?}: {got:?} vs {mirror:?}"
+            );
         }
     }
 

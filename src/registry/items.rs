@@ -431,7 +431,7 @@ pub fn all() -> Vec<Syntax> {
         item(
             &["use"],
             "use std::MODULE::{a, b} | use std::MODULE::name | use \"./file.reach\"",
-            "brings items of the embedded stdlib (`std::mazes`, `std::agents`, `std::rewards`) or of another file \
+            "brings items of the embedded stdlib (`std::mazes`, `std::tables`, `std::agents`, `std::rewards`) or of another file \
              (relative to this one; its items are then `file::name`) into scope",
             Vec::new(),
             Vec::new(),

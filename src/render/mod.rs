@@ -31,7 +31,6 @@
 //! same style.
 
 pub mod arena;
-pub mod table;
 mod ascii;
 pub mod caption;
 mod maze;
@@ -39,9 +38,9 @@ mod picture;
 pub mod plot;
 pub mod road;
 pub mod scene;
+pub mod table;
 
 pub use arena::{arena_rgb, arena_size, arena_svg, write_arena, ArenaScene};
-pub use table::{table_rgb, table_size, table_svg, write_table, TableScene};
 pub use ascii::{ascii, Ascii};
 pub use caption::{captioned, Key, Mark};
 pub use maze::{image_size, layout, rgb, svg, write};
@@ -49,6 +48,7 @@ pub(crate) use picture::{picture_rgb, picture_svg, write_picture};
 pub use picture::{Picture, Shape};
 pub use road::{road_rgb, road_size, road_svg, write_road, RoadError, RoadScene};
 pub use scene::{Edge, Graph, Scene, Trajectory};
+pub use table::{table_rgb, table_size, table_svg, write_table, TableScene};
 
 use std::path::{Path, PathBuf};
 

@@ -51,7 +51,9 @@ impl TableScene {
 pub fn table_layout(scene: &TableScene) -> Result<Picture, RenderError> {
     let scale = scene.scale.unwrap_or(SIDE);
     if !(scale.is_finite() && scale > 0.0) {
-        return Err(RenderError::Draw(format!("{scale} pixels per table unit cannot be drawn")));
+        return Err(RenderError::Draw(format!(
+            "{scale} pixels per table unit cannot be drawn"
+        )));
     }
     let at = |x: f64, y: f64| -> (i32, i32) {
         const FAR: f64 = (1 << 24) as f64;
@@ -165,7 +167,11 @@ mod tests {
         let (x, y) = at(0.7, 0.7);
         assert_eq!(pixel(&rgb, w, x, y), FREE, "free table");
         let svg = table_svg(&scene).expect("an SVG");
-        assert!(svg.starts_with("<svg") && svg.contains("<polygon"), "{}", &svg[..200.min(svg.len())]);
+        assert!(
+            svg.starts_with("<svg") && svg.contains("<polygon"),
+            "{}",
+            &svg[..200.min(svg.len())]
+        );
         assert_eq!(table_svg(&scene).expect("again"), svg, "the same bytes");
     }
 }

@@ -32,8 +32,8 @@ pub mod maze_generators;
 pub mod pinball;
 mod road;
 pub use arena::ArenaWorld;
-pub use pinball::PinballWorld;
 pub use cache::{open_field, validate_maze, Worlds};
+pub use pinball::PinballWorld;
 pub use road::{turn_class, RoadWorld, Turn, ALL_PAIRS_MAX_NODES};
 
 pub type Point = Point2<f64>;

@@ -124,14 +124,21 @@ pub fn table_faults(table: &spec::Table) -> Vec<TableFault> {
         if poly.len() < 3 {
             faults.push(TableFault {
                 code: "E0330",
-                message: format!("polygon {} has {} point(s); a polygon needs at least 3", k + 1, poly.len()),
+                message: format!(
+                    "polygon {} has {} point(s); a polygon needs at least 3",
+                    k + 1,
+                    poly.len()
+                ),
                 against: None,
-            part: Part::Polygon(k, None),
+                part: Part::Polygon(k, None),
                 help: "list the polygon's corners in order, e.g. `polygon [(0.4, 0.4), (0.6, 0.4), (0.5, 0.6)]`",
             });
             continue;
         }
-        if let Some(i) = poly.iter().position(|q| !q.x.is_finite() || !q.y.is_finite() || !on_table(q)) {
+        if let Some(i) = poly
+            .iter()
+            .position(|q| !q.x.is_finite() || !q.y.is_finite() || !on_table(q))
+        {
             faults.push(TableFault {
                 code: "E0307",
                 message: format!(
@@ -141,7 +148,7 @@ pub fn table_faults(table: &spec::Table) -> Vec<TableFault> {
                     k + 1
                 ),
                 against: None,
-            part: Part::Polygon(k, Some(i)),
+                part: Part::Polygon(k, Some(i)),
                 help: "a table is the unit square: 0 <= x, y <= 1, y down from the top-left corner",
             });
             continue;
@@ -149,9 +156,13 @@ pub fn table_faults(table: &spec::Table) -> Vec<TableFault> {
         match self_intersection(poly) {
             Some((i, j)) if i == j => faults.push(TableFault {
                 code: "E0331",
-                message: format!("polygon {} repeats point {} as the next one: an edge of no length", k + 1, i + 1),
+                message: format!(
+                    "polygon {} repeats point {} as the next one: an edge of no length",
+                    k + 1,
+                    i + 1
+                ),
                 against: None,
-            part: Part::Polygon(k, Some((i + 1) % poly.len())),
+                part: Part::Polygon(k, Some((i + 1) % poly.len())),
                 help: "drop the repeated point",
             }),
             Some((i, j)) => faults.push(TableFault {
@@ -165,25 +176,21 @@ pub fn table_faults(table: &spec::Table) -> Vec<TableFault> {
                     (j + 1) % poly.len() + 1
                 ),
                 against: None,
-            part: Part::Polygon(k, None),
+                part: Part::Polygon(k, None),
                 help: "list the corners in order around the polygon, so that no two edges cross",
             }),
             None => simple[k] = true,
         }
     }
-    let usable: Vec<(usize, &Vec<spec::Point>)> = table
-        .polygons
-        .iter()
-        .enumerate()
-        .filter(|(k, _)| simple[*k])
-        .collect();
+    let usable: Vec<(usize, &Vec<spec::Point>)> =
+        table.polygons.iter().enumerate().filter(|(k, _)| simple[*k]).collect();
     for (s, q) in table.starts.iter().enumerate() {
         if !(q.x.is_finite() && q.y.is_finite() && on_table(q)) {
             faults.push(TableFault {
                 code: "E0307",
                 message: format!("start ({}, {}) lies off the table", q.x, q.y),
                 against: None,
-            part: Part::Start(s),
+                part: Part::Start(s),
                 help: "a table is the unit square: 0 <= x, y <= 1, y down from the top-left corner",
             });
             continue;
@@ -233,7 +240,12 @@ pub fn table_faults(table: &spec::Table) -> Vec<TableFault> {
     } else if let Some((k, _)) = usable.iter().find(|(_, poly)| inside_polygon(poly, (t.x, t.y))) {
         faults.push(TableFault {
             code: "E0334",
-            message: format!("the target ({}, {}) lies inside polygon {}: the ball can never reach it", t.x, t.y, k + 1),
+            message: format!(
+                "the target ({}, {}) lies inside polygon {}: the ball can never reach it",
+                t.x,
+                t.y,
+                k + 1
+            ),
             against: Some(*k),
             part: Part::Target,
             help: "put the target's centre in free space",
@@ -389,7 +401,10 @@ impl PinballWorld {
         let q = P::new(pos[0], pos[1]);
         self.obstacles.iter().any(|o| {
             let pts: Vec<P> = o.edges.iter().map(|e| e.segment.a).collect();
-            point_in_poly2d(&q, &pts) || o.edges.iter().any(|e| e.segment.distance_to_local_point(&q, true) < depth)
+            point_in_poly2d(&q, &pts)
+                || o.edges
+                    .iter()
+                    .any(|e| e.segment.distance_to_local_point(&q, true) < depth)
         })
     }
 
@@ -478,7 +493,11 @@ mod tests {
         assert_eq!(codes(&off), ["E0333"]);
         let buried = table(vec![square(0.4, 0.4, 0.2)], pt(0.1, 0.1), pt(0.5, 0.5));
         assert_eq!(codes(&buried), ["E0334"]);
-        let outside = table(vec![vec![pt(0.4, 0.4), pt(1.4, 0.4), pt(0.5, 0.6)]], pt(0.1, 0.1), pt(0.9, 0.9));
+        let outside = table(
+            vec![vec![pt(0.4, 0.4), pt(1.4, 0.4), pt(0.5, 0.6)]],
+            pt(0.1, 0.1),
+            pt(0.9, 0.9),
+        );
         assert_eq!(codes(&outside), ["E0307"]);
     }
 

@@ -104,8 +104,11 @@ impl Checker<'_> {
                 };
                 if items.len() < *min_len {
                     self.report(
-                        Diagnostic::error("E0204", format!("expected at least {min_len} point(s), found {}", items.len()))
-                            .at(e.span, "too short"),
+                        Diagnostic::error(
+                            "E0204",
+                            format!("expected at least {min_len} point(s), found {}", items.len()),
+                        )
+                        .at(e.span, "too short"),
                     );
                     return None;
                 }

@@ -2,6 +2,6 @@
 //! One file each: [`maze`], [`road`], [`arena`].
 
 mod arena;
-mod table;
 mod maze;
 mod road;
+mod table;

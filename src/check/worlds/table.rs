@@ -98,7 +98,10 @@ impl Checker<'_> {
         let faults = table_faults(&table);
         for f in &faults {
             let (span, label) = match f.part {
-                Part::Ball => (ball_e.as_ref().map_or(def.name.span, |e| e.span), "the ball".to_string()),
+                Part::Ball => (
+                    ball_e.as_ref().map_or(def.name.span, |e| e.span),
+                    "the ball".to_string(),
+                ),
                 Part::Target => (
                     target_e.as_ref().map_or(def.name.span, |e| e.span),
                     "the target".to_string(),

@@ -27,7 +27,8 @@
 //! puts a title above a laid-out picture and a legend of its marks below
 //! (the pictures of a run have both). [`ascii`]
 //! writes the maps back in the language's own map syntax; [`road`] draws
-//! road networks and [`arena`] robot arenas in the same style.
+//! road networks, [`arena`] robot arenas and [`table`] pinball tables in the
+//! same style.
 
 pub mod arena;
 mod ascii;
@@ -37,6 +38,7 @@ mod picture;
 pub mod plot;
 pub mod road;
 pub mod scene;
+pub mod table;
 
 pub use arena::{arena_rgb, arena_size, arena_svg, write_arena, ArenaScene};
 pub use ascii::{ascii, Ascii};
@@ -46,6 +48,7 @@ pub(crate) use picture::{picture_rgb, picture_svg, write_picture};
 pub use picture::{Picture, Shape};
 pub use road::{road_rgb, road_size, road_svg, write_road, RoadError, RoadScene};
 pub use scene::{Edge, Graph, Scene, Trajectory};
+pub use table::{table_rgb, table_size, table_svg, write_table, TableScene};
 
 use std::path::{Path, PathBuf};
 

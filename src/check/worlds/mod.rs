@@ -4,3 +4,4 @@
 mod arena;
 mod maze;
 mod road;
+mod table;

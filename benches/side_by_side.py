@@ -15,6 +15,7 @@ import glob, json, os, re, subprocess, sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PY = os.path.join(ROOT, "target", "anchors", "bin", "python")
+SB3 = os.path.join(ROOT, "target", "anchors-sb3", "bin", "python")
 
 def host():
     info = open("/proc/cpuinfo").read()
@@ -37,12 +38,20 @@ def reach_bench(filters):
     rate = re.search(r"gemm rate .*?: ([0-9.]+) GFLOP/s; at a layer's shape .*?: ([0-9.]+) GFLOP/s", out.stderr)
     return medians, float(bound.group(1)) if bound else None, " / ".join(rate.groups()) if rate else "?"
 
-def anchor(script, *flags):
-    if not os.path.exists(PY):
+def anchor(script, *flags, py=PY):
+    if not os.path.exists(py):
         return {}
-    out = subprocess.run([PY, os.path.join(ROOT, "benches", "anchors", script), *flags],
+    out = subprocess.run([py, os.path.join(ROOT, "benches", "anchors", script), *flags],
                          capture_output=True, text=True)
-    return {k: float(v) for k, v in re.findall(r"^(\w+_us) ([0-9.]+)$", out.stdout, re.M)}
+    return {k: float(v) for k, v in re.findall(r"^(\w+_(?:us|per_s)) ([0-9.]+)$", out.stdout, re.M)}
+
+def train_bench():
+    out = subprocess.run(["cargo", "bench", "--locked", "--bench", "train"], cwd=ROOT, capture_output=True, text=True)
+    if out.returncode != 0:
+        sys.exit(out.stdout + out.stderr)
+    rates = {a: float(r) for a, r in re.findall(r"^\s*(\w+): median\s+([0-9.]+) env steps/s", out.stdout, re.M)}
+    rgl = re.search(r"rgl: median ([0-9.]+) s per seed.*", out.stdout)
+    return rates, rgl.group(0) if rgl else "rgl: not run"
 
 def main():
     print(f"host: {host()}")
@@ -69,6 +78,15 @@ def main():
         ratio = f"{r / j:.2f}" if r and j else "-"
         fb = f"{r / bound:.2f}" if r and bound and name.startswith("dqn_step") else "-"
         print(f"| {label} | {r:.1f} | {j if j else '-'} | {ratio} | {fb} |" if r else f"| {label} | not run | | | |")
+    rates, rgl = train_bench()
+    sb3 = anchor("bench_sb3.py", py=SB3)
+    print(f"\nload after the training benches and SB3: {os.getloadavg()[0]:.2f}")
+    print("\n| training, four_rooms, 1 job | reach (env steps/s) | SB3, same host | reach / SB3 |")
+    print("| --- | --- | --- | --- |")
+    for agent, key in [("dqn_sb3", "sb3_dqn_steps_per_s"), ("dqn_her", None), ("ppo_sb3", "sb3_ppo_steps_per_s"), ("a2c_sb3", None)]:
+        r, a = rates.get(agent), sb3.get(key) if key else None
+        print(f"| {agent} | {r:.0f} | {a:.0f} | {r / a:.1f}x |" if r and a else f"| {agent} | {r:.0f} | - | - |" if r else f"| {agent} | not run | | |")
+    print(f"\n{rgl.strip()}")
 
 if __name__ == "__main__":
     main()

@@ -2,10 +2,13 @@
 //! on the four-rooms grid maze, learner updates included, one job on one
 //! core — median of 5 runs. `cargo bench --bench train`.
 //!
-//! The anchors are the Stable-Baselines3 figures for the same network
-//! sizes and settings, measured by the author on this machine kind
-//! (they are not re-measured by this binary): DQN (batch 100, an update
-//! every step) 636 steps/s, PPO (n_steps 2048) 1,747/s, A2C 1,395/s.
+//! The ratios printed are against the first wave's Stable-Baselines3 figures
+//! for the same network sizes and settings on another host (DQN, batch 100,
+//! an update every step: 636 steps/s; PPO, n_steps 2048: 1,747/s; A2C
+//! 1,395/s). Only a ratio measured on the same host holds:
+//! `benches/side_by_side.py` runs this binary and then
+//! `benches/anchors/bench_sb3.py` (SB3 on the same env, written in Python)
+//! one after the other.
 //!
 //! Then one RGL seed as the paper runs it: 100,000 interactions on
 //! four-rooms, 100 pretraining episodes in the 40 × 40 playground counted,

@@ -58,6 +58,19 @@ pub struct GrowRule {
     /// corner fails (a greedy policy pushes into the wall) nothing else
     /// joins the two sides, and without this the graph never grows past it.
     pub bridge: bool,
+    /// `Some(reach)`: a candidate near a node (both ways, by the distance)
+    /// is redundant only if the agent travelled between them: it is within
+    /// `reach` of the node, or the explored trail leading to it passes
+    /// within `reach` of the node and every state on the way since was near
+    /// the node too. d^π cannot see walls, so it calls two parallel 1-wide
+    /// corridors (the teeth of a comb, the rings of a spiral) near; a walk
+    /// between them leaves the node's neighbourhood, so under this rule a
+    /// state in the next corridor becomes a node. `None`: the paper's rule.
+    pub travelled: Option<f32>,
+}
+
+fn euclid(a: &[f32], b: &[f32]) -> f32 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>().sqrt()
 }
 
 /// The graph.
@@ -246,7 +259,30 @@ impl ReachGraph {
         distance: &mut dyn Distance,
         halt: &AtomicBool,
     ) -> Vec<NodeIndex> {
+        self.grow_trail(None, candidates, goal_dim, rule, distance, halt)
+    }
+
+    /// [`ReachGraph::grow`] from a trail that began at `origin` (where the
+    /// exploration started; not itself a candidate), which
+    /// [`GrowRule::travelled`] reads as the trail's first state.
+    pub fn grow_trail(
+        &mut self,
+        origin: Option<&[f32]>,
+        candidates: &[f32],
+        goal_dim: usize,
+        rule: GrowRule,
+        distance: &mut dyn Distance,
+        halt: &AtomicBool,
+    ) -> Vec<NodeIndex> {
         let mut added = Vec::new();
+        // rule.travelled: the trail so far, each state with which nodes it was near
+        let mut trail: Vec<(&[f32], Vec<bool>)> = Vec::new();
+        if let (Some(_), Some(o)) = (rule.travelled, origin) {
+            if self.g.node_count() > 0 && o.len() == goal_dim {
+                let (_, near) = self.distances_both(o, rule, distance);
+                trail.push((o, near));
+            }
+        }
         for c in candidates.chunks_exact(goal_dim) {
             if halt.load(Ordering::Relaxed) {
                 break;
@@ -254,26 +290,37 @@ impl ReachGraph {
             let n = self.g.node_count();
             if n == 0 {
                 added.push(self.add_node(c.to_vec()));
+                trail.push((c, Vec::new()));
                 continue;
             }
-            // A node's own state is redundant whatever d^π says of it: V(g, g)
-            // is never trained, so d^π(g, g) can exceed η_node, and without
-            // this a grid maze's few cells became thousands of copies, linked
-            // near-completely (2,071 nodes and 4.1 M edges on a 40-cell maze),
-            // every grow slower than the last: a run that seemed to hang.
-            if self.within(c, 0.0, &[]).is_some() {
-                continue;
-            }
-            // one call: rows 0..n are node → c, rows n..2n are c → node
-            let (into_from, into_to) = self.pairs(c, true);
-            let (out_from, out_to) = self.pairs(c, false);
-            let from = [into_from, out_from].concat();
-            let to = [into_to, out_to].concat();
-            let mut d = vec![0f32; 2 * n];
-            distance.distances(&from, &to, 2 * n, &mut d);
+            let (d, near) = match rule.travelled {
+                Some(reach) => {
+                    // every state of the trail is measured, even one on a node,
+                    // so the trail stays contiguous
+                    let (d, near_each) = self.distances_both(c, rule, distance);
+                    let on_node = self.within(c, 0.0, &[]).is_some();
+                    let near = (0..n).any(|k| near_each[k] && self.travelled_to(k, c, &trail, reach));
+                    trail.push((c, near_each));
+                    if on_node {
+                        continue;
+                    }
+                    (d, near)
+                }
+                None => {
+                    // A node's own state is redundant whatever d^π says of it: V(g, g)
+                    // is never trained, so d^π(g, g) can exceed η_node, and without
+                    // this a grid maze's few cells became thousands of copies, linked
+                    // near-completely (2,071 nodes and 4.1 M edges on a 40-cell maze),
+                    // every grow slower than the last: a run that seemed to hang.
+                    if self.within(c, 0.0, &[]).is_some() {
+                        continue;
+                    }
+                    let (d, near_each) = self.distances_both(c, rule, distance);
+                    // Algorithm 1: a node close both ways makes the candidate redundant
+                    (d, near_each.iter().any(|&x| x))
+                }
+            };
             let (d_in, d_out) = d.split_at(n);
-            // Algorithm 1: a node close both ways makes the candidate redundant
-            let near = (0..n).any(|k| d_in[k] <= rule.eta_node && d_out[k] <= rule.eta_node);
             let ins: Vec<usize> = (0..n).filter(|&k| d_in[k] < rule.eta_edge).collect();
             let outs: Vec<usize> = (0..n).filter(|&k| d_out[k] < rule.eta_edge).collect();
             if ins.is_empty() || (near && !(rule.bridge && self.bridges(&ins, &outs))) {
@@ -289,6 +336,43 @@ impl ReachGraph {
             added.push(v);
         }
         added
+    }
+
+    /// d(node → c) for every node, then d(c → node), in one batched call,
+    /// and whether each node is within `eta_node` of `c` both ways.
+    fn distances_both(&self, c: &[f32], rule: GrowRule, distance: &mut dyn Distance) -> (Vec<f32>, Vec<bool>) {
+        let n = self.g.node_count();
+        // one call: rows 0..n are node → c, rows n..2n are c → node
+        let (into_from, into_to) = self.pairs(c, true);
+        let (out_from, out_to) = self.pairs(c, false);
+        let from = [into_from, out_from].concat();
+        let to = [into_to, out_to].concat();
+        let mut d = vec![0f32; 2 * n];
+        distance.distances(&from, &to, 2 * n, &mut d);
+        let near = (0..n).map(|k| d[k] <= rule.eta_node && d[n + k] <= rule.eta_node).collect();
+        (d, near)
+    }
+
+    /// [`GrowRule::travelled`]: whether `c` is within `reach` of node `k`,
+    /// or the `trail` before it, walked back, comes within `reach` of `k`
+    /// before it leaves `k`'s neighbourhood. A node added during this grow
+    /// is not in the flags of the states before it, but walking back meets
+    /// its own state (on it) first.
+    fn travelled_to(&self, k: usize, c: &[f32], trail: &[(&[f32], Vec<bool>)], reach: f32) -> bool {
+        let node = &self.g[NodeIndex::new(k)].goal;
+        let on = |s: &[f32]| euclid(s, node) <= reach;
+        if on(c) {
+            return true;
+        }
+        for (s, near) in trail.iter().rev() {
+            if on(s) {
+                return true;
+            }
+            if !near.get(k).copied().unwrap_or(false) {
+                return false;
+            }
+        }
+        false
     }
 
     /// Whether some node of `outs` cannot be reached over finite edges from
@@ -366,6 +450,7 @@ mod tests {
                 eta_node: 0.5,
                 eta_edge: 10.0,
                 bridge: false,
+            travelled: None,
             },
             &mut dist,
             &AtomicBool::new(false),
@@ -383,6 +468,7 @@ mod tests {
             eta_node: 0.1,
             eta_edge: 0.5,
             bridge: false,
+            travelled: None,
         };
         let added = g.grow(&[1.0, 0.0], 2, rule, &mut one_way, &AtomicBool::new(false));
         assert!(added.is_empty() && g.node_count() == 1, "no in-edge, no node");
@@ -401,6 +487,7 @@ mod tests {
             eta_node: 1.0,
             eta_edge: 2.0,
             bridge: false,
+            travelled: None,
         };
         // a trajectory along a line, every 0.5
         let path: Vec<f32> = (0..=10).map(|k| k as f32 * 0.5).collect();
@@ -422,6 +509,7 @@ mod tests {
             eta_node: 0.1,
             eta_edge: 0.2,
             bridge: false,
+            travelled: None,
         };
         // an exploration that walks back and forth over three cells, 100 times
         let walk: Vec<f32> = (0..300).map(|k| (k % 3) as f32).collect();
@@ -472,6 +560,7 @@ mod tests {
             eta_node: 0.5,
             eta_edge: 2.0,
             bridge: false,
+            travelled: None,
         };
         let mut dist = |x: &[f32], y: &[f32]| euclid(x, y);
         let added = g.grow(&[1.0, 2.0], 1, rule, &mut dist, &AtomicBool::new(true));
@@ -500,6 +589,7 @@ mod tests {
             eta_node: 3.5,
             eta_edge: 5.0,
             bridge,
+            travelled: None,
         };
         let corner = [0.0, 0.0];
         let (mut paper, a, b) = build();
@@ -519,5 +609,48 @@ mod tests {
         assert!(bridged
             .grow(&[0.0, 0.5], 2, rule(true), &mut dist, &AtomicBool::new(false))
             .is_empty());
+    }
+
+    /// Two parallel 1-wide corridors (comb teeth) along y = 0 and y = 2,
+    /// joined by a spine at x = 0, and d^π Euclidean (blind to the wall
+    /// between them). Nodes: e at the entrance of tooth B (0, 2) and a deep
+    /// in tooth A (4, 0). The agent explores tooth B from e to its end. The
+    /// paper's rule calls every state of tooth B near e or a and adds none;
+    /// `travelled` drops only what the walk from e stays near, and adds the
+    /// first state the walk reaches beyond e's neighbourhood, though d^π
+    /// calls it near a: the agent never went from a to it.
+    #[test]
+    fn travelled_keeps_a_state_of_the_next_corridor_that_the_value_calls_near() {
+        let build = || {
+            let mut g = ReachGraph::new();
+            let e = g.add_node(vec![0.0, 2.0]);
+            let a = g.add_node(vec![4.0, 0.0]);
+            g.link(e, a, 4.5);
+            g.link(a, e, 4.5);
+            g
+        };
+        let mut dist = |x: &[f32], y: &[f32]| euclid(x, y);
+        let rule = |travelled| GrowRule {
+            eta_node: 2.5,
+            eta_edge: 5.0,
+            bridge: false,
+            travelled,
+        };
+        let walk = [1.0, 2.0, 2.0, 2.0, 3.0, 2.0, 4.0, 2.0, 5.0, 2.0];
+        let origin = [0.0, 2.0];
+        let no = AtomicBool::new(false);
+        let mut paper = build();
+        assert!(
+            paper.grow_trail(Some(&origin), &walk, 2, rule(None), &mut dist, &no).is_empty(),
+            "the paper's rule: every state of tooth B is near e or a"
+        );
+        let mut travelled = build();
+        let added = travelled.grow_trail(Some(&origin), &walk, 2, rule(Some(0.5)), &mut dist, &no);
+        let goals: Vec<&[f32]> = added.iter().map(|&v| &travelled.node(v).goal[..]).collect();
+        assert_eq!(goals, vec![&[3.0, 2.0][..]], "(1, 2) and (2, 2) were walked to from e; (4, 2) and (5, 2) from the new node");
+        // without the origin nothing says the walk began at e, so its first state is new
+        let mut no_origin = build();
+        let added = no_origin.grow_trail(None, &walk, 2, rule(Some(0.5)), &mut dist, &no);
+        assert_eq!(no_origin.node(added[0]).goal, vec![1.0, 2.0]);
     }
 }

@@ -71,6 +71,13 @@ pub(super) fn rgl_params() -> Vec<Param> {
             optional: true,
             doc: "grow keeps a candidate near a node when it links two nodes that no finite path joins: a failed edge round a corner of a 1-wide corridor otherwise cuts the graph for good (reach's addition; absent = false, the paper's rule)",
         },
+        Param {
+            name: "travelled",
+            ty: Ty::Bool,
+            default: None,
+            optional: true,
+            doc: "grow calls a candidate near a node (eta_node both ways) redundant only if the agent travelled between them: the exploration trail reached it from within eta_reach of the node without leaving the node's eta_node neighbourhood. d^pi cannot see walls, so parallel 1-wide corridors (comb teeth, spiral rings) otherwise merge and the graph never enters the next one (reach's addition; absent = false, the paper's rule)",
+        },
     ]
 }
 
@@ -123,6 +130,7 @@ fn settings(
             0
         },
         bridge: opt("bridge") && p.boolean("bridge")?,
+        travelled: opt("travelled") && p.boolean("travelled")?,
         nodes: if opt("nodes") { p.size("nodes")? } else { 0 },
         prune: float("prune", 0.0)? as f32,
         max_edge: float("max_edge", 0.0)? as f32,

@@ -98,6 +98,9 @@ pub struct Settings {
     /// RGL: `grow` keeps a near candidate that links two nodes no finite
     /// path joins ([`GrowRule::bridge`]).
     pub bridge: bool,
+    /// RGL: `grow` calls a candidate near a node redundant only if the agent
+    /// travelled between them ([`GrowRule::travelled`], within `eta_reach`).
+    pub travelled: bool,
     /// PO-RGL, SoRB, SGM: initial or candidate nodes.
     pub nodes: usize,
     /// SGM: two-way consistency threshold, in steps.
@@ -165,6 +168,8 @@ pub struct Task {
     explore: Option<Explore>,
     /// P(s) of the states visited while exploring, row-major.
     visited: Vec<f32>,
+    /// P(s) where the exploration began (empty before it does).
+    origin: Vec<f32>,
     outcome: Outcome,
     /// Test tasks: edges and last nodes that failed in this task, and the replans so far.
     failed_edges: Vec<(NodeIndex, NodeIndex)>,
@@ -329,6 +334,7 @@ impl Planner {
             goal: goal.map(<[f32]>::to_vec),
             explore: None,
             visited: Vec::new(),
+            origin: Vec::new(),
             outcome: Outcome::Running,
             failed_edges: Vec::new(),
             failed_first: Vec::new(),
@@ -490,6 +496,7 @@ impl Planner {
             None => achieved.to_vec(),
         };
         task.explore = Some(Explore::around(center, &self.shared.s, &mut self.shared.rng));
+        task.origin = achieved.to_vec();
         self.explore_step(task, achieved, goal)
     }
 
@@ -513,10 +520,14 @@ impl Planner {
                 eta_node: self.shared.s.eta_node,
                 eta_edge: self.shared.s.eta_edge,
                 bridge: self.shared.s.bridge,
+                travelled: self.shared.s.travelled.then_some(self.shared.s.eta_reach),
             };
             let gd = self.shared.goal_dim;
             let halt = self.shared.halt.clone();
-            change.nodes_added = self.with_distance(learner, |g, d, _| g.grow(&task.visited, gd, rule, d, &halt).len());
+            let origin = (!task.origin.is_empty()).then_some(&task.origin[..]);
+            change.nodes_added = self.with_distance(learner, |g, d, _| {
+                g.grow_trail(origin, &task.visited, gd, rule, d, &halt).len()
+            });
         }
         change
     }
@@ -593,6 +604,7 @@ mod tests {
             explore_chain: false,
             explore_patience: 0,
             bridge: false,
+            travelled: false,
             nodes: 2,
             prune: 0.5,
             max_edge: 6.0,

@@ -36,8 +36,8 @@ pub static PO_RGL: PlannerDescriptor = PlannerDescriptor {
             D::Int(200),
             "initial nodes drawn uniformly over free space (reach's choice; not in the code)",
         )];
-        // PO-RGL never grows, so `bridge` (a rule of `grow`) is not one of its parameters
-        po.extend(rgl_params().into_iter().filter(|p| p.name != "bridge"));
+        // PO-RGL never grows, so `bridge` and `travelled` (rules of `grow`) are not its parameters
+        po.extend(rgl_params().into_iter().filter(|p| p.name != "bridge" && p.name != "travelled"));
         component(
             "po_rgl",
             Family::Planner,

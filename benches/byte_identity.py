@@ -17,7 +17,10 @@ the CPU's SIMD features, so another CPU can round differently. The table
 was re-recorded on 2026-12-24 on a 2-core AMD EPYC with AVX-512 (after
 `episodes.csv` gained its `end` column); its `metrics.csv` lines, but for the
 `thin_walls` ones (whose RGL settings changed), equal the
-earlier table's, recorded on a CPU of the same features. On an AVX2-only
+earlier table's, recorded on a CPU of the same features. The
+`rgl_generated` lines were re-recorded the same day when its experiments
+gained the `rgl_travel` agent (an opt-in planner option, no default
+changed), and the new `rgl_generated_long` script's were added. On an AVX2-only
 EPYC the `rgl_point` and `turtle` `metrics.csv` lines differ (8f8f…, 6d96…,
 3132…), for the code before a change and after it alike. `--only SUBSTR`
 checks the scripts whose name contains SUBSTR.

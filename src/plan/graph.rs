@@ -349,7 +349,9 @@ impl ReachGraph {
         let to = [into_to, out_to].concat();
         let mut d = vec![0f32; 2 * n];
         distance.distances(&from, &to, 2 * n, &mut d);
-        let near = (0..n).map(|k| d[k] <= rule.eta_node && d[n + k] <= rule.eta_node).collect();
+        let near = (0..n)
+            .map(|k| d[k] <= rule.eta_node && d[n + k] <= rule.eta_node)
+            .collect();
         (d, near)
     }
 
@@ -450,7 +452,7 @@ mod tests {
                 eta_node: 0.5,
                 eta_edge: 10.0,
                 bridge: false,
-            travelled: None,
+                travelled: None,
             },
             &mut dist,
             &AtomicBool::new(false),
@@ -641,16 +643,30 @@ mod tests {
         let no = AtomicBool::new(false);
         let mut paper = build();
         assert!(
-            paper.grow_trail(Some(&origin), &walk, 2, rule(None), &mut dist, &no).is_empty(),
+            paper
+                .grow_trail(Some(&origin), &walk, 2, rule(None), &mut dist, &no)
+                .is_empty(),
             "the paper's rule: every state of tooth B is near e or a"
         );
         let mut travelled = build();
         let added = travelled.grow_trail(Some(&origin), &walk, 2, rule(Some(0.5)), &mut dist, &no);
         let goals: Vec<&[f32]> = added.iter().map(|&v| &travelled.node(v).goal[..]).collect();
-        assert_eq!(goals, vec![&[3.0, 2.0][..]], "(1, 2) and (2, 2) were walked to from e; (4, 2) and (5, 2) from the new node");
+        assert_eq!(
+            goals,
+            vec![&[3.0, 2.0][..]],
+            "(1, 2) and (2, 2) were walked to from e; (4, 2) and (5, 2) from the new node"
+        );
         // without the origin nothing says the walk began at e, so its first state is new
         let mut no_origin = build();
         let added = no_origin.grow_trail(None, &walk, 2, rule(Some(0.5)), &mut dist, &no);
         assert_eq!(no_origin.node(added[0]).goal, vec![1.0, 2.0]);
+        // the radius: a walk that began one tile beside e passed e within 1.5, not within 0.5
+        let beside = [0.0, 3.0];
+        let mut wide = build();
+        let added = wide.grow_trail(Some(&beside), &walk, 2, rule(Some(1.5)), &mut dist, &no);
+        assert_eq!(wide.node(added[0]).goal, vec![3.0, 2.0]);
+        let mut narrow = build();
+        let added = narrow.grow_trail(Some(&beside), &walk, 2, rule(Some(0.5)), &mut dist, &no);
+        assert_eq!(narrow.node(added[0]).goal, vec![1.0, 2.0]);
     }
 }

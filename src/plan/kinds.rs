@@ -73,10 +73,10 @@ pub(super) fn rgl_params() -> Vec<Param> {
         },
         Param {
             name: "travelled",
-            ty: Ty::Bool,
+            ty: positive(),
             default: None,
             optional: true,
-            doc: "grow calls a candidate near a node (eta_node both ways) redundant only if the agent travelled between them: the exploration trail reached it from within eta_reach of the node without leaving the node's eta_node neighbourhood. d^pi cannot see walls, so parallel 1-wide corridors (comb teeth, spiral rings) otherwise merge and the graph never enters the next one (reach's addition; absent = false, the paper's rule)",
+            doc: "a goal-space radius: grow calls a candidate near a node (eta_node both ways) redundant only if the agent travelled between them, that is the exploration trail reached the candidate from within this radius of the node without leaving the node's eta_node neighbourhood. d^pi cannot see walls, so parallel 1-wide corridors (comb teeth, spiral rings) otherwise merge and the graph never enters the next one. Keep it below the distance between two corridors (2 in a block maze, whose walls are a tile thick; 1 would merge the cells of a thin-wall maze) (reach's addition; absent = the paper's rule)",
         },
     ]
 }
@@ -130,7 +130,11 @@ fn settings(
             0
         },
         bridge: opt("bridge") && p.boolean("bridge")?,
-        travelled: opt("travelled") && p.boolean("travelled")?,
+        travelled: if opt("travelled") {
+            Some(p.float("travelled")? as f32)
+        } else {
+            None
+        },
         nodes: if opt("nodes") { p.size("nodes")? } else { 0 },
         prune: float("prune", 0.0)? as f32,
         max_edge: float("max_edge", 0.0)? as f32,

@@ -99,8 +99,9 @@ pub struct Settings {
     /// path joins ([`GrowRule::bridge`]).
     pub bridge: bool,
     /// RGL: `grow` calls a candidate near a node redundant only if the agent
-    /// travelled between them ([`GrowRule::travelled`], within `eta_reach`).
-    pub travelled: bool,
+    /// travelled between them, passing within this radius of the node
+    /// ([`GrowRule::travelled`]).
+    pub travelled: Option<f32>,
     /// PO-RGL, SoRB, SGM: initial or candidate nodes.
     pub nodes: usize,
     /// SGM: two-way consistency threshold, in steps.
@@ -520,7 +521,7 @@ impl Planner {
                 eta_node: self.shared.s.eta_node,
                 eta_edge: self.shared.s.eta_edge,
                 bridge: self.shared.s.bridge,
-                travelled: self.shared.s.travelled.then_some(self.shared.s.eta_reach),
+                travelled: self.shared.s.travelled,
             };
             let gd = self.shared.goal_dim;
             let halt = self.shared.halt.clone();
@@ -604,7 +605,7 @@ mod tests {
             explore_chain: false,
             explore_patience: 0,
             bridge: false,
-            travelled: false,
+            travelled: None,
             nodes: 2,
             prune: 0.5,
             max_edge: 6.0,

@@ -37,7 +37,11 @@ pub static PO_RGL: PlannerDescriptor = PlannerDescriptor {
             "initial nodes drawn uniformly over free space (reach's choice; not in the code)",
         )];
         // PO-RGL never grows, so `bridge` and `travelled` (rules of `grow`) are not its parameters
-        po.extend(rgl_params().into_iter().filter(|p| p.name != "bridge" && p.name != "travelled"));
+        po.extend(
+            rgl_params()
+                .into_iter()
+                .filter(|p| p.name != "bridge" && p.name != "travelled"),
+        );
         component(
             "po_rgl",
             Family::Planner,

@@ -74,13 +74,14 @@ impl AdamKernel<'_> {
             bail!("optimiser: gradient shape differs from its parameter");
         }
         let (b1, b2) = (self.beta1, self.beta2);
-        for j in 0..p.len() {
-            let gj = g[j] * self.grad_scale;
-            let mj = b1 * m[j] + (1.0 - b1) * gj;
-            let vj = b2 * v[j] + (1.0 - b2) * gj * gj;
-            m[j] = mj;
-            v[j] = vj;
-            p[j] = p[j] * self.decay - self.step * mj / (vj.sqrt() * self.inv_sqrt_bc2 + self.eps);
+        // zipped slices, no indexing: the loop vectorises (sqrt and division included)
+        for (((p, &g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+            let gj = g * self.grad_scale;
+            let mj = b1 * *m + (1.0 - b1) * gj;
+            let vj = b2 * *v + (1.0 - b2) * gj * gj;
+            *m = mj;
+            *v = vj;
+            *p = *p * self.decay - self.step * mj / (vj.sqrt() * self.inv_sqrt_bc2 + self.eps);
         }
         Ok(())
     }
@@ -190,8 +191,11 @@ impl Adam {
 
     /// One step from gradients given as slices, one per parameter in the
     /// order of construction (a fused training step's [`super::net::Tape`]).
-    /// The same arithmetic as [`Adam::step`]; returns the norm before clipping.
-    pub fn step_slices(&mut self, grads: &[&[f32]]) -> Result<f64> {
+    /// The same arithmetic as [`Adam::step`]. The global gradient norm before
+    /// clipping is computed only when clipping is configured (a serial f64
+    /// sum over every gradient is a sixth of a small DQN update otherwise),
+    /// and returned then.
+    pub fn step_slices(&mut self, grads: &[&[f32]]) -> Result<Option<f64>> {
         if grads.len() != self.vars.len() {
             bail!(
                 "optimiser: {} gradients for {} parameters",
@@ -200,11 +204,17 @@ impl Adam {
             );
         }
         self.t += 1;
-        let sq: f64 = grads
-            .iter()
-            .map(|g| g.iter().map(|x| f64::from(*x) * f64::from(*x)).sum::<f64>())
-            .sum();
-        let (norm, grad_scale) = clip(sq, self.config.max_grad_norm);
+        let (norm, grad_scale) = match self.config.max_grad_norm {
+            None => (None, 1.0),
+            Some(_) => {
+                let sq: f64 = grads
+                    .iter()
+                    .map(|g| g.iter().map(|x| f64::from(*x) * f64::from(*x)).sum::<f64>())
+                    .sum();
+                let (norm, scale) = clip(sq, self.config.max_grad_norm);
+                (Some(norm), scale)
+            }
+        };
         for (i, g) in grads.iter().enumerate() {
             let var = self.vars[i].clone();
             let kernel = AdamSliceKernel {
@@ -397,6 +407,37 @@ mod tests {
         opt.step(&g).unwrap();
         let after = w.as_tensor().to_vec1::<f32>().unwrap();
         assert!((after[0] - 3.0).abs() < 1e-5, "clipped step must be tiny: {after:?}");
+    }
+
+    #[test]
+    fn slice_steps_equal_graph_steps_with_and_without_clipping() {
+        for clip in [None, Some(1.0)] {
+            let w0 = Tensor::new(&[3.0f32, -4.0, 0.5], &Device::Cpu).unwrap();
+            let (a, b) = (
+                Var::from_tensor(&w0).unwrap(),
+                Var::from_tensor(&w0.copy().unwrap()).unwrap(),
+            );
+            let mut c = AdamConfig::adam(0.1);
+            c.max_grad_norm = clip;
+            let (mut oa, mut ob) = (Adam::new(vec![a.clone()], c), Adam::new(vec![b.clone()], c));
+            for _ in 0..3 {
+                let g = a.as_tensor().sqr().unwrap().sum_all().unwrap().backward().unwrap();
+                let na = oa.step(&g).unwrap();
+                let gb: Vec<f32> = b
+                    .as_tensor()
+                    .to_vec1::<f32>()
+                    .unwrap()
+                    .iter()
+                    .map(|x| 2.0 * x)
+                    .collect();
+                let nb = ob.step_slices(&[&gb]).unwrap();
+                assert_eq!(nb, clip.map(|_| na), "the norm is reported only when clipping");
+                assert_eq!(
+                    a.as_tensor().to_vec1::<f32>().unwrap(),
+                    b.as_tensor().to_vec1::<f32>().unwrap()
+                );
+            }
+        }
     }
 
     #[test]

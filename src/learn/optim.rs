@@ -207,11 +207,7 @@ impl Adam {
         let (norm, grad_scale) = match self.config.max_grad_norm {
             None => (None, 1.0),
             Some(_) => {
-                let sq: f64 = grads
-                    .iter()
-                    .map(|g| g.iter().map(|x| f64::from(*x) * f64::from(*x)).sum::<f64>())
-                    .sum();
-                let (norm, scale) = clip(sq, self.config.max_grad_norm);
+                let (norm, scale) = clip(squared_norm(grads), self.config.max_grad_norm);
                 (Some(norm), scale)
             }
         };
@@ -275,26 +271,54 @@ struct RmsKernel<'a> {
     grad_scale: f32,
 }
 
+impl RmsKernel<'_> {
+    fn apply(&self, p: &mut [f32], g: &[f32]) -> Result<()> {
+        let mut v = self.v.borrow_mut();
+        if p.len() != g.len() || p.len() != v.len() {
+            bail!("optimiser: gradient shape differs from its parameter");
+        }
+        for ((p, &g), v) in p.iter_mut().zip(g).zip(v.iter_mut()) {
+            let gj = g * self.grad_scale;
+            let vj = self.alpha * *v + (1.0 - self.alpha) * gj * gj;
+            *v = vj;
+            *p -= self.lr * gj / (vj.sqrt() + self.eps);
+        }
+        Ok(())
+    }
+}
+
 impl InplaceOp2 for RmsKernel<'_> {
     fn name(&self) -> &'static str {
         "reach-rmsprop"
     }
 
     fn cpu_fwd(&self, s1: &mut CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<()> {
-        let p = slice_mut(s1, l1)?;
-        let g = slice(s2, l2)?;
-        let mut v = self.v.borrow_mut();
-        if p.len() != g.len() || p.len() != v.len() {
-            bail!("optimiser: gradient shape differs from its parameter");
-        }
-        for j in 0..p.len() {
-            let gj = g[j] * self.grad_scale;
-            let vj = self.alpha * v[j] + (1.0 - self.alpha) * gj * gj;
-            v[j] = vj;
-            p[j] -= self.lr * gj / (vj.sqrt() + self.eps);
-        }
-        Ok(())
+        self.apply(slice_mut(s1, l1)?, slice(s2, l2)?)
     }
+}
+
+/// [`RmsKernel`] with its gradient given as a slice.
+struct RmsSliceKernel<'a, 'g> {
+    kernel: RmsKernel<'a>,
+    g: &'g [f32],
+}
+
+impl InplaceOp1 for RmsSliceKernel<'_, '_> {
+    fn name(&self) -> &'static str {
+        "reach-rmsprop"
+    }
+
+    fn cpu_fwd(&self, s: &mut CpuStorage, l: &Layout) -> Result<()> {
+        self.kernel.apply(slice_mut(s, l)?, self.g)
+    }
+}
+
+/// The squared global norm of gradient slices, summed as [`gradients`] sums.
+fn squared_norm(grads: &[&[f32]]) -> f64 {
+    grads
+        .iter()
+        .map(|g| g.iter().map(|x| f64::from(*x) * f64::from(*x)).sum::<f64>())
+        .sum()
 }
 
 /// RMSprop as PyTorch computes it (not centred, no momentum); Stable-
@@ -335,6 +359,40 @@ impl RmsProp {
                 };
                 var.as_tensor().inplace_op2(g, &k)?;
             }
+        }
+        Ok(norm)
+    }
+
+    /// [`RmsProp::step`] from gradients given as slices, one per parameter
+    /// in the order of construction; the norm only when clipping.
+    pub fn step_slices(&mut self, grads: &[&[f32]]) -> Result<Option<f64>> {
+        if grads.len() != self.vars.len() {
+            bail!(
+                "optimiser: {} gradients for {} parameters",
+                grads.len(),
+                self.vars.len()
+            );
+        }
+        let (norm, grad_scale) = match self.max_grad_norm {
+            None => (None, 1.0),
+            Some(_) => {
+                let (norm, scale) = clip(squared_norm(grads), self.max_grad_norm);
+                (Some(norm), scale)
+            }
+        };
+        for (i, g) in grads.iter().enumerate() {
+            let var = self.vars[i].clone();
+            let kernel = RmsSliceKernel {
+                kernel: RmsKernel {
+                    v: RefCell::new(&mut self.v[i]),
+                    lr: self.lr as f32,
+                    alpha: self.alpha as f32,
+                    eps: self.eps as f32,
+                    grad_scale,
+                },
+                g,
+            };
+            var.as_tensor().inplace_op1(&kernel)?;
         }
         Ok(norm)
     }

@@ -18,7 +18,7 @@ use super::input::GoalInput;
 use super::learner::{
     assign, finite_loss, named, snapshot, ActionBuf, Experience, LearnResult, Learner, Named, Spaces,
 };
-use super::net::{Activation, FastMlp, Init, Mlp};
+use super::net::{Activation, FastMlp, Init, Mlp, Tape};
 use super::optim::{Adam, AdamConfig, RmsProp};
 use crate::rng::Rng;
 use crate::space::ActionSpace;
@@ -71,6 +71,14 @@ struct Rollout {
     len: usize,
 }
 
+/// One minibatch's loss, its inputs, and the networks' outputs as graph
+/// leaves (none when the networks ran through the graph).
+struct Minibatch {
+    loss: Tensor,
+    x: Vec<f32>,
+    leaves: Option<(Var, Var)>,
+}
+
 pub struct Pg {
     cfg: PgConfig,
     spaces: Spaces,
@@ -83,6 +91,8 @@ pub struct Pg {
     pi_fast: FastMlp,
     vf_fast: FastMlp,
     opt: Optimizer,
+    /// The policy's and the value's passes of one minibatch, outside the graph.
+    tapes: [Tape; 2],
     rollout: Rollout,
     /// What the last exploring `act` computed: log-prob and value.
     pending: (f32, f32),
@@ -136,6 +146,7 @@ impl Pg {
             vf,
             log_std,
             opt,
+            tapes: [Tape::default(), Tape::default()],
             rollout: Rollout::default(),
             pending: (0.0, 0.0),
             input_row: vec![0.0; input],
@@ -202,7 +213,22 @@ impl Pg {
     }
 
     /// The loss of the rows `idx` of the rollout.
-    fn loss(&self, idx: &[usize], adv: &[f32], ret: &[f32], normalize: bool) -> candle_core::Result<Tensor> {
+    /// The loss of one minibatch. The two networks run on their tapes; their
+    /// outputs enter candle's graph as leaves, so the graph holds only the
+    /// loss's own ops and gives `∂L/∂outputs`, which `update` takes back
+    /// through the networks with the same kernels (the same bits as the
+    /// whole graph; `taped_networks_match_the_whole_graph` checks it).
+    ///
+    /// With `whole_graph` the networks run through candle's graph instead
+    /// (`LinearAct` ops): the tests' reference.
+    fn loss(
+        &mut self,
+        idx: &[usize],
+        adv: &[f32],
+        ret: &[f32],
+        normalize: bool,
+        whole_graph: bool,
+    ) -> candle_core::Result<Minibatch> {
         let m = idx.len();
         let input = self.input_row.len();
         let r = &self.rollout;
@@ -226,14 +252,22 @@ impl Pg {
             a.iter_mut().for_each(|v| *v = (*v - mean) / sd);
         }
         let dev = &Device::Cpu;
-        let x = Tensor::from_vec(x, (m, input), dev)?;
         let adv = Tensor::from_vec(a, (m, 1), dev)?;
         let ret = Tensor::from_vec(rt, (m, 1), dev)?;
-        let out = self.pi.forward(&x)?;
+        let (out, v, leaves) = if whole_graph {
+            let xt = Tensor::from_slice(&x, (m, input), dev)?;
+            (self.pi.forward(&xt)?, self.vf.forward(&xt)?, None)
+        } else {
+            let [pi_tape, vf_tape] = &mut self.tapes;
+            let out = Var::from_slice(self.pi.forward_taped(&x, m, pi_tape)?, (m, self.width), dev)?;
+            let v = Var::from_slice(self.vf.forward_taped(&x, m, vf_tape)?, (m, 1), dev)?;
+            (out.as_tensor().clone(), v.as_tensor().clone(), Some((out, v)))
+        };
+        let out = &out;
         let (logp, entropy) = if self.discrete {
             let idx: Vec<u32> = act.iter().map(|&v| v as u32).collect();
             let idx = Tensor::from_vec(idx, (m, 1), dev)?;
-            let all = candle_nn::ops::log_softmax(&out, D::Minus1)?;
+            let all = candle_nn::ops::log_softmax(out, D::Minus1)?;
             let logp = all.gather(&idx, 1)?;
             let ent = (all.exp()? * &all)?.sum_keepdim(1)?.neg()?;
             (logp, ent)
@@ -243,7 +277,7 @@ impl Pg {
                 None => candle_core::bail!("continuous policy without log-std"),
             };
             let a = Tensor::from_vec(act, (m, self.width), dev)?;
-            let z = ((a - &out)?.broadcast_div(&log_std.exp()?))?;
+            let z = ((a - out)?.broadcast_div(&log_std.exp()?))?;
             let per = ((z.sqr()? * -0.5)?
                 .broadcast_sub(&log_std)?
                 .affine(1.0, -f64::from(HALF_LN_2PI)))?;
@@ -265,11 +299,10 @@ impl Pg {
             }
             PgKind::A2c => (&logp * &adv)?.mean_all()?.neg()?,
         };
-        let v = self.vf.forward(&x)?;
         let value_loss = candle_nn::loss::mse(&v, &ret)?;
         let loss = ((policy_loss + (value_loss * f64::from(self.cfg.value_coef))?)?
             - (entropy.mean_all()? * f64::from(self.cfg.entropy_coef))?)?;
-        Ok(loss)
+        Ok(Minibatch { loss, x, leaves })
     }
 
     /// Steps collected towards the next update.
@@ -280,6 +313,39 @@ impl Pg {
     /// Run the update on the collected rollout without discarding it
     /// (benches); `train` is this followed by a fresh rollout.
     pub fn update(&mut self, last_value: f32, rng: &mut Rng) -> LearnResult<()> {
+        self.update_with(last_value, rng, false)
+    }
+
+    /// ∂L/∂outputs from the graph taken back through both networks' tapes,
+    /// then one optimiser step over the slices (policy, value, log-std).
+    fn step_taped(
+        &mut self,
+        x: &[f32],
+        grads: &candle_core::backprop::GradStore,
+        out: &Var,
+        v: &Var,
+    ) -> LearnResult<Option<f64>> {
+        let leaf = |v: &Var| -> LearnResult<Vec<f32>> {
+            let g = grads
+                .get(v.as_tensor())
+                .ok_or_else(|| candle_core::Error::Msg("the loss does not reach a network".into()))?;
+            Ok(g.flatten_all()?.to_vec1::<f32>()?)
+        };
+        let (g_out, g_v) = (leaf(out)?, leaf(v)?);
+        let log_std = self.log_std.as_ref().map(leaf).transpose()?;
+        let [pi_tape, vf_tape] = &mut self.tapes;
+        self.pi.backward_taped(x, pi_tape, &g_out, None)?;
+        self.vf.backward_taped(x, vf_tape, &g_v, None)?;
+        let mut slices: Vec<&[f32]> = pi_tape.grad_slices();
+        slices.extend(vf_tape.grad_slices());
+        slices.extend(log_std.as_deref());
+        Ok(match &mut self.opt {
+            Optimizer::Adam(o) => o.step_slices(&slices)?,
+            Optimizer::RmsProp(o) => o.step_slices(&slices)?,
+        })
+    }
+
+    fn update_with(&mut self, last_value: f32, rng: &mut Rng, whole_graph: bool) -> LearnResult<()> {
         let (adv, ret) = self.advantages(last_value);
         let n = self.rollout.len;
         let name = self.name();
@@ -293,12 +359,15 @@ impl Pg {
                 order.shuffle(rng);
             }
             for chunk in order.chunks(mb) {
-                let loss = self.loss(chunk, &adv, &ret, normalize)?;
-                finite_loss(&loss, name, self.updates, "actor-critic")?;
-                let grads = loss.backward()?;
-                match &mut self.opt {
-                    Optimizer::Adam(o) => o.step(&grads)?,
-                    Optimizer::RmsProp(o) => o.step(&grads)?,
+                let batch = self.loss(chunk, &adv, &ret, normalize, whole_graph)?;
+                finite_loss(&batch.loss, name, self.updates, "actor-critic")?;
+                let grads = batch.loss.backward()?;
+                match batch.leaves {
+                    None => match &mut self.opt {
+                        Optimizer::Adam(o) => o.step(&grads).map(Some)?,
+                        Optimizer::RmsProp(o) => o.step(&grads).map(Some)?,
+                    },
+                    Some((out, v)) => self.step_taped(&batch.x, &grads, &out, &v)?,
                 };
                 self.updates += 1;
             }
@@ -558,4 +627,95 @@ fn build(
         input: read_goal_input(&p)?,
     };
     Ok(Box::new(Pg::new(cfg, spaces, rng).map_err(|e| p.fault(e))?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learn::input::Layout;
+    use rand::SeedableRng;
+
+    fn pg(kind: PgKind, action: ActionSpace, entropy_coef: f32) -> Pg {
+        let cfg = PgConfig {
+            kind,
+            hidden: vec![16, 16],
+            activation: Activation::Tanh,
+            lr: 3e-3,
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            clip: 0.2,
+            n_steps: 257,
+            epochs: 3,
+            batch: 64,
+            value_coef: 0.5,
+            entropy_coef,
+            max_grad_norm: 0.5,
+            input: GoalInput::Concat,
+        };
+        let spaces = Spaces {
+            layout: Layout::position(2),
+            action,
+        };
+        let mut p = Pg::new(cfg, spaces, &mut Rng::seed_from_u64(4)).unwrap();
+        let (mut r, mut act) = (Rng::seed_from_u64(8), ActionBuf::new(action));
+        for k in 0..256 {
+            let v = |j: usize| ((k * 7 + j * 13) % 23) as f32 / 4.0 - 3.0;
+            let (o, o2, g) = ([v(0), v(1)], [v(2), v(3)], [v(4), v(5)]);
+            p.act(&o, &g, true, &mut r, &mut act);
+            let a: Vec<f32> = match action {
+                ActionSpace::Discrete(_) => vec![act.discrete as f32],
+                ActionSpace::Continuous(n) => act.continuous[..n].iter().map(|&x| x as f32).collect(),
+            };
+            p.observe(
+                &Experience {
+                    observation: &o,
+                    goal: &g,
+                    action: &a,
+                    reward: if k % 9 == 0 { 1.0 } else { -0.1 },
+                    next_observation: &o2,
+                    achieved_next: &o2,
+                    terminal: k % 40 == 39,
+                    truncated: false,
+                },
+                &mut r,
+            )
+            .unwrap();
+        }
+        assert_eq!(p.rollout_len(), 256);
+        p
+    }
+
+    fn bits(p: &Pg) -> Vec<u32> {
+        p.weights()
+            .iter()
+            .flat_map(|(_, t)| t.flatten_all().unwrap().to_vec1::<f32>().unwrap())
+            .map(f32::to_bits)
+            .collect()
+    }
+
+    #[test]
+    fn taped_networks_match_the_whole_graph() {
+        let cases = [
+            (PgKind::Ppo, ActionSpace::Discrete(4), 0.0),
+            (PgKind::Ppo, ActionSpace::Discrete(3), 0.01),
+            (PgKind::Ppo, ActionSpace::Continuous(2), 0.01),
+            (PgKind::A2c, ActionSpace::Discrete(4), 0.01),
+        ];
+        for (kind, action, entropy) in cases {
+            let (mut taped, mut graph) = (pg(kind, action, entropy), pg(kind, action, entropy));
+            let before = bits(&taped);
+            assert_eq!(before, bits(&graph));
+            for round in 0..2 {
+                taped.update_with(0.5, &mut Rng::seed_from_u64(round), false).unwrap();
+                graph.update_with(0.5, &mut Rng::seed_from_u64(round), true).unwrap();
+                let (t, g) = (bits(&taped), bits(&graph));
+                let differ = t.iter().zip(&g).filter(|(a, b)| a != b).count();
+                assert_eq!(
+                    differ, 0,
+                    "{kind:?} {action:?}: {differ} weights differ after round {round}"
+                );
+            }
+            assert_ne!(bits(&taped), before, "{kind:?}: the updates must move the weights");
+        }
+    }
 }

@@ -3,7 +3,7 @@
 
 use crate::diag::Diagnostic;
 use crate::span::{FileId, Span};
-use crate::spec::{Point, Segment, Tile};
+use crate::spec::{Colour, DoorState, Object, ObjectKind, Point, Segment, Tile};
 use crate::syntax::ast::TextBlock;
 
 /// A validated map in tile coordinates (x right, y down).
@@ -16,12 +16,65 @@ pub struct MapOut {
     /// `S` and `G` tiles with their glyph spans, in reading order.
     pub starts: Vec<(Tile, Span)>,
     pub goals: Vec<(Tile, Span)>,
+    /// Objects drawn as glyphs (block maps), with their glyph spans, in reading order.
+    pub objects: Vec<(Object, Span)>,
 }
 
 /// A line of a thin map: its characters with byte offsets, where it starts, its text.
 type Line<'a> = (Vec<(usize, char)>, u32, &'a str);
 
-const BLOCK_GLYPHS: &str = "`#` (wall), `.` (free), `S` (start) or `G` (goal)";
+const BLOCK_GLYPHS: &str = "`#` (wall), `.` (free), `S` (start), `G` (goal), or an object: `K` key, `D` locked door, \
+     `d` closed door, `_` open door, `O` ball, `$` box, `T` target, `*` box on a target, `L` lava";
+
+/// The objects a block-map glyph draws: keys and doors are yellow and balls
+/// blue (MiniGrid's defaults); other colours are `objects:` entries.
+pub fn glyph_objects(c: char) -> &'static [fn() -> ObjectKind] {
+    fn key() -> ObjectKind {
+        ObjectKind::Key { colour: Colour::Yellow }
+    }
+    fn locked() -> ObjectKind {
+        ObjectKind::Door {
+            colour: Colour::Yellow,
+            state: DoorState::Locked,
+        }
+    }
+    fn closed() -> ObjectKind {
+        ObjectKind::Door {
+            colour: Colour::Yellow,
+            state: DoorState::Closed,
+        }
+    }
+    fn open() -> ObjectKind {
+        ObjectKind::Door {
+            colour: Colour::Yellow,
+            state: DoorState::Open,
+        }
+    }
+    fn ball() -> ObjectKind {
+        ObjectKind::Ball { colour: Colour::Blue }
+    }
+    fn boxed() -> ObjectKind {
+        ObjectKind::Box
+    }
+    fn target() -> ObjectKind {
+        ObjectKind::Target
+    }
+    fn lava() -> ObjectKind {
+        ObjectKind::Lava
+    }
+    match c {
+        'K' => &[key],
+        'D' => &[locked],
+        'd' => &[closed],
+        '_' => &[open],
+        'O' => &[ball],
+        '$' => &[boxed],
+        'T' => &[target],
+        '*' => &[target, boxed],
+        'L' => &[lava],
+        _ => &[],
+    }
+}
 
 fn glyph_span(file: FileId, offset: u32, byte: usize, c: char) -> Span {
     let start = offset as usize + byte;
@@ -67,6 +120,7 @@ pub fn block_map(
     let mut rows = Vec::with_capacity(lines.len());
     let mut starts = Vec::new();
     let mut goals = Vec::new();
+    let mut objects = Vec::new();
     let mut free = 0usize;
     for (r, (text, offset)) in lines.iter().enumerate() {
         let n = text.chars().count();
@@ -101,6 +155,13 @@ pub fn block_map(
                 'G' => {
                     free += 1;
                     goals.push((at, span));
+                    row.push('.');
+                }
+                c if !glyph_objects(c).is_empty() => {
+                    free += 1;
+                    for kind in glyph_objects(c) {
+                        objects.push((Object { kind: kind(), at }, span));
+                    }
                     row.push('.');
                 }
                 other => {
@@ -143,6 +204,7 @@ pub fn block_map(
         segments: Vec::new(),
         starts,
         goals,
+        objects,
     })
 }
 
@@ -353,6 +415,7 @@ pub fn thin_map(name: &str, file: FileId, block: &TextBlock, whole: Span, out: &
         segments: merge(segments),
         starts,
         goals,
+        objects: Vec::new(),
     })
 }
 

@@ -872,6 +872,11 @@ impl Validator<'_> {
                 let first = if shape_fits(a, v) { a } else { b };
                 return self.fits(at, v, first, name);
             }
+            (Ty::List(inner), Value::List(items)) => {
+                for x in items {
+                    self.fits(at, x, inner, name)?;
+                }
+            }
             _ => return wrong(ty.describe()),
         }
         Ok(())
@@ -928,7 +933,9 @@ fn describe(v: &Value) -> String {
 /// Whether `v` has the outward shape of `ty` (for [`Ty::Either`]).
 fn shape_fits(ty: &Ty, v: &Value) -> bool {
     match ty {
-        Ty::Names | Ty::RefList(_) | Ty::Words(_) | Ty::IntList { .. } | Ty::IntSet => matches!(v, Value::List(_)),
+        Ty::Names | Ty::RefList(_) | Ty::Words(_) | Ty::IntList { .. } | Ty::IntSet | Ty::List(_) => {
+            matches!(v, Value::List(_))
+        }
         Ty::Choice(_) | Ty::Component(_) => matches!(v, Value::Call(_) | Value::Word(_)),
         Ty::Ref(_) => matches!(v, Value::Ref(_)),
         Ty::Point | Ty::Size => matches!(v, Value::Point(..)),

@@ -15,6 +15,7 @@
 pub mod corridor;
 pub mod curriculum;
 pub mod grid;
+pub mod grid_world;
 pub mod lidar;
 #[cfg(test)]
 mod lidar_tests;

@@ -20,6 +20,8 @@ fn maze(rows: &[&str]) -> Arc<MazeWorld> {
         starts: vec![],
         goals: vec![],
         generator: None,
+        objects: Vec::new(),
+        passenger: None,
     };
     Arc::new(MazeWorld::new(&m, 0.0))
 }
@@ -422,6 +424,8 @@ fn path_distance_respects_thin_walls() {
         starts: vec![],
         goals: vec![],
         generator: None,
+        objects: Vec::new(),
+        passenger: None,
     };
     let world = Arc::new(MazeWorld::new(&m, 0.0));
     let mut env = GridMaze::new(

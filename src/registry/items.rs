@@ -303,6 +303,57 @@ pub fn light_params() -> Vec<Param> {
     ]
 }
 
+/// A maze's `objects:` — one call per object, each with its tile `(col, row)`.
+pub fn objects_ty() -> Ty {
+    use crate::signature::params::{choice, v};
+    let colour = || {
+        required(
+            "colour",
+            choice(
+                spec::Colour::NAMES
+                    .iter()
+                    .map(|&n| v(n, "a MiniGrid colour", vec![]))
+                    .collect(),
+            ),
+            "its colour",
+        )
+    };
+    let at = || required("at", Ty::Point, "its tile (col, row)");
+    Ty::List(Box::new(choice(vec![
+        v(
+            "key",
+            "a key, carried; it opens the locked doors of its colour",
+            vec![colour(), at()],
+        ),
+        v(
+            "door",
+            "a door in a wall line; `locked` opens only by toggling with the key of its colour",
+            vec![
+                colour(),
+                required(
+                    "state",
+                    choice(vec![
+                        v("locked", "shut until toggled with its key", vec![]),
+                        v("closed", "shut; a toggle opens it", vec![]),
+                        v("open", "passable; a toggle closes it", vec![]),
+                    ]),
+                    "its state",
+                ),
+                at(),
+            ],
+        ),
+        v("ball", "a ball, carried", vec![colour(), at()]),
+        v("box", "a box, pushed (Sokoban)", vec![at()]),
+        v("target", "a box's target (Sokoban)", vec![at()]),
+        v(
+            "depot",
+            "a named Taxi stop",
+            vec![required("name", Ty::Str, "its name (\"R\")"), at()],
+        ),
+        v("lava", "lava: the episode ends on it", vec![at()]),
+    ])))
+}
+
 /// A road's `targets:` — node names, `random(p:, at_least:)` or `pick(n)`.
 pub fn road_targets_ty() -> Ty {
     Ty::Either(
@@ -454,6 +505,17 @@ pub fn all() -> Vec<Syntax> {
                 opt("size", Ty::Size, "the maze's size in tiles, with `wall (x, y) -> (x, y)` lines"),
                 opt("start", Ty::Point, "the start tile (col, row), besides an `S` of the map"),
                 opt("goal", Ty::Point, "the goal tile (col, row), besides a `G` of the map"),
+                opt(
+                    "objects",
+                    objects_ty(),
+                    "objects besides the map's glyphs: `key(red, (1, 2))`, `door(red, locked, (3, 2))`, `ball(purple, (5, 5))`, \
+                     `box((2, 2))`, `target((3, 3))`, `depot(\"R\", (0, 0))`, `lava((4, 4))`",
+                ),
+                opt(
+                    "passenger",
+                    Ty::List(Box::new(Ty::Str)),
+                    "Taxi's passenger as `[from, to]`, two depot names; without it `grid_world` draws both per episode",
+                ),
             ],
             vec![Form::Wall],
             MAZE_HINT,

@@ -32,6 +32,7 @@ use crate::world::maze_generators::{self, MazeGeneratorDescriptor};
 /// Environment kinds: `env NAME = KIND(world) { … }`.
 pub static ENVS: &[&EnvDescriptor] = &[
     &grid::GRID_MAZE,
+    &crate::env::grid_world::GRID_WORLD,
     &point::POINT_MAZE,
     &playground::PLAYGROUND,
     &road::ROAD_ENV,

@@ -142,6 +142,8 @@ mod tests {
             starts: vec![Tile { col: 1, row: 0 }],
             goals: vec![Tile { col: 2, row: 1 }, Tile { col: 9, row: 9 }],
             generator: None,
+            objects: Vec::new(),
+            passenger: None,
         };
         let out = ascii(&maze);
         assert_eq!(out.text, "#S.#\n..G.\n");
@@ -169,6 +171,8 @@ mod tests {
             starts: vec![Tile { col: 0, row: 0 }],
             goals: vec![Tile { col: 0, row: 0 }, Tile { col: 1, row: 1 }],
             generator: None,
+            objects: Vec::new(),
+            passenger: None,
         };
         let out = ascii(&maze);
         assert_eq!(out.text, "+--+--+\n SG   |\n+  +--+\n    G |\n+  +  +\n");

@@ -320,6 +320,8 @@ mod tests {
             starts: vec![spec::Tile { col: 1, row: 1 }],
             goals: vec![spec::Tile { col: 3, row: 1 }],
             generator: None,
+            objects: Vec::new(),
+            passenger: None,
         }
     }
 
@@ -347,6 +349,8 @@ mod tests {
             starts: vec![],
             goals: vec![],
             generator: None,
+            objects: Vec::new(),
+            passenger: None,
         };
         let options = Options::default();
         assert_eq!(image_size(&maze, &options).expect("size"), (4000, 40));
@@ -434,6 +438,8 @@ mod tests {
             starts: vec![spec::Tile { col: 0, row: 0 }],
             goals: vec![spec::Tile { col: 3, row: 2 }],
             generator: None,
+            objects: Vec::new(),
+            passenger: None,
         };
         let mut scene = Scene::new(maze);
         scene.graph = Some(Graph {

@@ -108,6 +108,8 @@ mod tests {
             starts: vec![Tile { col: 1, row: 1 }],
             goals: Vec::new(),
             generator: None,
+            objects: Vec::new(),
+            passenger: None,
         }
     }
 
@@ -145,6 +147,8 @@ mod tests {
             starts: Vec::new(),
             goals: Vec::new(),
             generator: None,
+            objects: Vec::new(),
+            passenger: None,
         };
         assert_eq!(
             overlay(

@@ -141,6 +141,8 @@ pub enum Ty {
     Component(Family),
     /// Either of two types (`targets: [a, b]` or `targets: random(p: 0.1)`).
     Either(Box<Ty>, Box<Ty>),
+    /// `[a, b, …]`: a list of values of one type (a maze's `objects:`).
+    List(Box<Ty>),
 }
 
 impl Ty {
@@ -167,6 +169,7 @@ impl Ty {
             }
             Ty::Component(family) => article(family.describe()),
             Ty::Either(a, b) => format!("{} or {}", a.describe(), b.describe()),
+            Ty::List(inner) => format!("a list, each {}", inner.describe()),
         }
     }
 }

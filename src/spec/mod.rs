@@ -7,12 +7,14 @@
 //! RON (`reach compile`) and reads back to the same value; results folders
 //! keep the spec they ran. Nothing in this module knows the AST or pest.
 
+mod objects;
 mod read;
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+pub use objects::{Colour, DoorState, Object, ObjectKind, Passenger};
 pub use read::{fault, BuildError, Cause, Params};
 
 /// The most tiles a maze may have: the world model keeps per-tile tables.
@@ -121,7 +123,7 @@ pub struct Point {
 }
 
 /// A tile of a maze: column from the left, row from the top, from 0.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Tile {
     pub col: u32,
@@ -154,6 +156,12 @@ pub struct Maze {
     /// any; the layout holds its output, so nothing downstream reruns it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub generator: Option<Component>,
+    /// Objects (map glyphs and `objects:` entries), in reading order, glyphs first.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub objects: Vec<Object>,
+    /// Taxi's passenger, when the maze fixes one (`passenger: (from, to)`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub passenger: Option<Passenger>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

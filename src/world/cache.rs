@@ -111,5 +111,7 @@ pub fn open_field(width: u32, height: u32) -> spec::Maze {
         starts: Vec::new(),
         goals: Vec::new(),
         generator: None,
+        objects: Vec::new(),
+        passenger: None,
     }
 }

@@ -433,6 +433,8 @@ mod tests {
             starts: vec![],
             goals: vec![],
             generator: None,
+            objects: Vec::new(),
+            passenger: None,
         }
     }
 
@@ -481,6 +483,8 @@ mod tests {
             starts: vec![],
             goals: vec![],
             generator: None,
+            objects: Vec::new(),
+            passenger: None,
         };
         for thickness in [0.0, 0.01] {
             let world = MazeWorld::new(&maze, thickness);

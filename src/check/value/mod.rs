@@ -182,6 +182,14 @@ impl Checker<'_> {
                 let first = if shape_fits(a, e) { a } else { b };
                 self.value(m, e, first)
             }
+            Ty::List(inner) => {
+                let ExprKind::List(items) = &e.kind else {
+                    self.mismatch(e, &ty.describe());
+                    return None;
+                };
+                let values: Vec<Option<Value>> = items.iter().map(|x| self.value(m, x, inner)).collect();
+                values.into_iter().collect::<Option<Vec<Value>>>().map(Value::List)
+            }
         }
     }
 
@@ -252,7 +260,7 @@ impl Checker<'_> {
 /// Whether `e` has the outward shape of `ty` (for [`Ty::Either`]).
 fn shape_fits(ty: &Ty, e: &Expr) -> bool {
     match ty {
-        Ty::Names | Ty::RefList(_) | Ty::Words(_) | Ty::IntList { .. } => {
+        Ty::Names | Ty::RefList(_) | Ty::Words(_) | Ty::IntList { .. } | Ty::List(_) => {
             matches!(e.kind, ExprKind::List(_))
         }
         Ty::Choice(_) | Ty::Component(_) => matches!(e.kind, ExprKind::Name(_) | ExprKind::Call(_)),

@@ -147,6 +147,13 @@ impl Checker<'_> {
                 }
             }
         }
+        let (objects, passenger) = match self.maze_objects(m, &name, &map, &fields, &starts) {
+            Some(o) => o,
+            None => {
+                ok = false;
+                (Vec::new(), None)
+            }
+        };
         ok.then_some(spec::Maze {
             doc,
             width: map.width,
@@ -159,6 +166,8 @@ impl Checker<'_> {
             starts,
             goals,
             generator,
+            objects,
+            passenger,
         })
     }
 
@@ -179,6 +188,7 @@ impl Checker<'_> {
                     segments: Vec::new(),
                     starts: vec![(maze.start, call.span)],
                     goals: vec![(maze.goal, call.span)],
+                    objects: Vec::new(),
                 };
                 Some((g, map))
             }
@@ -309,6 +319,7 @@ impl Checker<'_> {
             segments,
             starts: Vec::new(),
             goals: Vec::new(),
+            objects: Vec::new(),
         })
     }
 }

@@ -3,4 +3,5 @@
 
 mod arena;
 mod maze;
+mod objects;
 mod road;

@@ -3,7 +3,35 @@
 //! cell lines. Pasted into `map: """…"""` or `thin: """…"""`, the text checks
 //! back to the same maze.
 
-use crate::spec::{Layout, Maze, Segment, Tile};
+use crate::spec::{Colour, DoorState, Layout, Maze, ObjectKind, Segment, Tile};
+
+/// The block-map glyph of the objects on one tile (a box on a target is `*`),
+/// and whether the glyph says all of it (default colours, no depot).
+fn object_glyph(kinds: &[&ObjectKind]) -> Option<(char, bool)> {
+    let boxed = kinds.iter().any(|k| matches!(k, ObjectKind::Box));
+    let target = kinds.iter().any(|k| matches!(k, ObjectKind::Target));
+    if boxed && target {
+        return Some(('*', kinds.len() == 2));
+    }
+    let k = kinds.iter().find(|k| !k.is_floor_mark()).or(kinds.first())?;
+    let whole = kinds.len() == 1;
+    Some(match k {
+        ObjectKind::Key { colour } => ('K', whole && *colour == Colour::Yellow),
+        ObjectKind::Door { colour, state } => (
+            match state {
+                DoorState::Locked => 'D',
+                DoorState::Closed => 'd',
+                DoorState::Open => '_',
+            },
+            whole && *colour == Colour::Yellow,
+        ),
+        ObjectKind::Ball { colour } => ('O', whole && *colour == Colour::Blue),
+        ObjectKind::Box => ('$', whole),
+        ObjectKind::Target => ('T', whole),
+        ObjectKind::Lava => ('L', whole),
+        ObjectKind::Depot { .. } => ('.', false),
+    })
+}
 
 /// A maze as text, and what the text could not show.
 #[derive(Clone, Debug, PartialEq)]
@@ -29,6 +57,18 @@ pub fn ascii(maze: &Maze) -> Ascii {
             }
         }
     }
+    let mut objects: Vec<Vec<&ObjectKind>> = vec![Vec::new(); w * h];
+    for o in &maze.objects {
+        match tile(&o.at, w, h) {
+            Some((c, r)) => objects[r * w + c].push(&o.kind),
+            None => notes.push(format!(
+                "the {} ({}, {}) is not a tile of the map",
+                o.kind.word(),
+                o.at.col,
+                o.at.row
+            )),
+        }
+    }
     let text = match &maze.layout {
         Layout::Blocks { rows } => {
             let mut text = String::with_capacity((w + 1) * h);
@@ -46,7 +86,18 @@ pub fn ascii(maze: &Maze) -> Ascii {
                         (true, false) => 'S',
                         (false, true) => 'G',
                         (false, false) if row.get(c) == Some(&b'#') => '#',
-                        (false, false) => '.',
+                        (false, false) => match object_glyph(&objects[i]) {
+                            Some((glyph, whole)) => {
+                                if !whole {
+                                    notes.push(format!(
+                                        "tile ({c}, {r}) holds {}; a block map shows `{glyph}`, keep the `objects:` entries",
+                                        objects[i].iter().map(|k| describe(k)).collect::<Vec<_>>().join(" and ")
+                                    ));
+                                }
+                                glyph
+                            }
+                            None => '.',
+                        },
                     };
                     text.push(glyph);
                 }
@@ -57,6 +108,17 @@ pub fn ascii(maze: &Maze) -> Ascii {
         Layout::Walls { segments } => thin(w, h, segments, &starts, &goals, &mut notes),
     };
     Ascii { text, notes }
+}
+
+/// An object as a note names it: `a red key`, `depot "R"`.
+fn describe(k: &ObjectKind) -> String {
+    match k {
+        ObjectKind::Key { colour } => format!("a {} key", colour.name()),
+        ObjectKind::Ball { colour } => format!("a {} ball", colour.name()),
+        ObjectKind::Door { colour, state } => format!("a {} {} door", state.name(), colour.name()),
+        ObjectKind::Depot { name } => format!("depot {name:?}"),
+        other => format!("a {}", other.word()),
+    }
 }
 
 /// The tile `(col, row)` a point names, when it is a whole tile of the map.
@@ -148,6 +210,49 @@ mod tests {
         let out = ascii(&maze);
         assert_eq!(out.text, "#S.#\n..G.\n");
         assert_eq!(out.notes.len(), 1, "{:?}", out.notes);
+    }
+
+    #[test]
+    fn objects_print_as_their_glyphs() {
+        let rows = ["#####", "#...#", "#####"];
+        let mut maze = Maze {
+            doc: None,
+            width: 5,
+            height: 3,
+            layout: Layout::Blocks {
+                rows: rows.iter().map(|r| r.to_string()).collect(),
+            },
+            starts: vec![],
+            goals: vec![],
+            generator: None,
+            objects: Vec::new(),
+            passenger: None,
+        };
+        let at = |col| Tile { col, row: 1 };
+        maze.objects = vec![
+            crate::spec::Object {
+                kind: ObjectKind::Key { colour: Colour::Yellow },
+                at: at(1),
+            },
+            crate::spec::Object {
+                kind: ObjectKind::Target,
+                at: at(2),
+            },
+            crate::spec::Object {
+                kind: ObjectKind::Box,
+                at: at(2),
+            },
+            crate::spec::Object {
+                kind: ObjectKind::Ball { colour: Colour::Red },
+                at: at(3),
+            },
+        ];
+        let a = ascii(&maze);
+        assert_eq!(a.text, "#####\n#K*O#\n#####\n");
+        assert_eq!(
+            a.notes,
+            vec!["tile (3, 1) holds a red ball; a block map shows `O`, keep the `objects:` entries"]
+        );
     }
 
     #[test]

@@ -923,6 +923,11 @@ impl Validator<'_> {
                 let first = if shape_fits(a, v) { a } else { b };
                 return self.fits(at, v, first, name);
             }
+            (Ty::List(inner), Value::List(items)) => {
+                for x in items {
+                    self.fits(at, x, inner, name)?;
+                }
+            }
             _ => return wrong(ty.describe()),
         }
         Ok(())
@@ -985,7 +990,8 @@ fn shape_fits(ty: &Ty, v: &Value) -> bool {
         | Ty::IntList { .. }
         | Ty::IntSet
         | Ty::Disc
-        | Ty::PointList { .. } => {
+        | Ty::PointList { .. }
+        | Ty::List(_) => {
             matches!(v, Value::List(_))
         }
         Ty::Choice(_) | Ty::Component(_) => matches!(v, Value::Call(_) | Value::Word(_)),

@@ -436,6 +436,8 @@ mod tests {
             starts: vec![],
             goals: vec![],
             generator: None,
+            objects: Vec::new(),
+            passenger: None,
         }
     }
 
@@ -484,6 +486,8 @@ mod tests {
             starts: vec![],
             goals: vec![],
             generator: None,
+            objects: Vec::new(),
+            passenger: None,
         };
         for thickness in [0.0, 0.01] {
             let world = MazeWorld::new(&maze, thickness);

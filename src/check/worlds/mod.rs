@@ -3,5 +3,6 @@
 
 mod arena;
 mod maze;
+mod objects;
 mod road;
 mod table;

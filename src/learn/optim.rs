@@ -97,15 +97,28 @@ impl InplaceOp2 for AdamKernel<'_> {
     }
 }
 
-/// [`AdamKernel`] with its gradient given as a slice (fused training steps).
-struct AdamSliceKernel<'a, 'g> {
-    kernel: AdamKernel<'a>,
+/// A per-parameter update (Adam's or RMSprop's), applied in place.
+trait ParamKernel {
+    const NAME: &'static str;
+    fn apply(&self, p: &mut [f32], g: &[f32]) -> Result<()>;
+}
+
+impl ParamKernel for AdamKernel<'_> {
+    const NAME: &'static str = "reach-adam";
+    fn apply(&self, p: &mut [f32], g: &[f32]) -> Result<()> {
+        AdamKernel::apply(self, p, g)
+    }
+}
+
+/// A [`ParamKernel`] with its gradient given as a slice (fused training steps).
+struct SliceKernel<'g, K> {
+    kernel: K,
     g: &'g [f32],
 }
 
-impl InplaceOp1 for AdamSliceKernel<'_, '_> {
+impl<K: ParamKernel> InplaceOp1 for SliceKernel<'_, K> {
     fn name(&self) -> &'static str {
-        "reach-adam"
+        K::NAME
     }
 
     fn cpu_fwd(&self, s: &mut CpuStorage, l: &Layout) -> Result<()> {
@@ -213,7 +226,7 @@ impl Adam {
         };
         for (i, g) in grads.iter().enumerate() {
             let var = self.vars[i].clone();
-            let kernel = AdamSliceKernel {
+            let kernel = SliceKernel {
                 kernel: self.kernel(i, grad_scale),
                 g,
             };
@@ -297,19 +310,10 @@ impl InplaceOp2 for RmsKernel<'_> {
     }
 }
 
-/// [`RmsKernel`] with its gradient given as a slice.
-struct RmsSliceKernel<'a, 'g> {
-    kernel: RmsKernel<'a>,
-    g: &'g [f32],
-}
-
-impl InplaceOp1 for RmsSliceKernel<'_, '_> {
-    fn name(&self) -> &'static str {
-        "reach-rmsprop"
-    }
-
-    fn cpu_fwd(&self, s: &mut CpuStorage, l: &Layout) -> Result<()> {
-        self.kernel.apply(slice_mut(s, l)?, self.g)
+impl ParamKernel for RmsKernel<'_> {
+    const NAME: &'static str = "reach-rmsprop";
+    fn apply(&self, p: &mut [f32], g: &[f32]) -> Result<()> {
+        RmsKernel::apply(self, p, g)
     }
 }
 
@@ -382,7 +386,7 @@ impl RmsProp {
         };
         for (i, g) in grads.iter().enumerate() {
             let var = self.vars[i].clone();
-            let kernel = RmsSliceKernel {
+            let kernel = SliceKernel {
                 kernel: RmsKernel {
                     v: RefCell::new(&mut self.v[i]),
                     lr: self.lr as f32,

@@ -17,6 +17,7 @@ pub mod random;
 pub mod replay;
 pub mod sac;
 pub mod schedule;
+pub(crate) mod simd;
 pub mod tc;
 pub mod threads;
 

@@ -18,6 +18,7 @@
 //! calls split rows across cores when the run has more than one compute
 //! thread (see [`super::threads`]).
 
+use super::simd::widest;
 use super::threads;
 use candle_core::{bail, CpuStorage, CustomOp3, Device, Layout, Result, Shape, Storage, Tensor, Var};
 use rand::Rng as _;
@@ -48,7 +49,23 @@ impl Activation {
         match self {
             Activation::Identity => {}
             Activation::Relu => y.iter_mut().for_each(|v| *v = v.max(0.0)),
-            Activation::Tanh => y.iter_mut().for_each(|v| *v = tanh_fast(*v)),
+            Activation::Tanh => tanh_in_place(y),
+        }
+    }
+}
+
+widest! {
+    /// `y ← tanh(y)`, the hidden layers' activation.
+    pub(crate) fn tanh_in_place / tanh_in_place_at(y: &mut [f32]) {
+        y.iter_mut().for_each(|v| *v = tanh_fast(*v));
+    }
+}
+
+widest! {
+    /// `gz = g ⊙ (1 − y²)`: tanh's backward pass from its output.
+    pub(crate) fn tanh_backward / tanh_backward_at(gz: &mut [f32], g: &[f32], y: &[f32]) {
+        for ((z, &gv), &yv) in gz.iter_mut().zip(g).zip(y) {
+            *z = gv * (1.0 - yv * yv);
         }
     }
 }
@@ -196,11 +213,7 @@ fn linear_backward(
                 *z = if yv > 0.0 { gv } else { 0.0 };
             }
         }
-        Activation::Tanh => {
-            for ((z, &gv), &yv) in gz.iter_mut().zip(g).zip(y) {
-                *z = gv * (1.0 - yv * yv);
-            }
-        }
+        Activation::Tanh => tanh_backward(gz, g, y),
     }
     let par = threads::gemm_parallelism();
     if let Some(db) = db {

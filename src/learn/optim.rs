@@ -11,6 +11,8 @@ use candle_core::backprop::GradStore;
 use candle_core::{bail, CpuStorage, InplaceOp1, InplaceOp2, Layout, Result, Storage, Tensor, Var};
 use std::cell::RefCell;
 
+use super::simd::widest;
+
 fn slice_mut<'a>(s: &'a mut CpuStorage, l: &Layout) -> Result<&'a mut [f32]> {
     let Some((a, b)) = l.contiguous_offsets() else {
         bail!("optimiser: parameter is not contiguous")
@@ -73,17 +75,45 @@ impl AdamKernel<'_> {
         if p.len() != g.len() || p.len() != m.len() {
             bail!("optimiser: gradient shape differs from its parameter");
         }
-        let (b1, b2) = (self.beta1, self.beta2);
-        // zipped slices, no indexing: the loop vectorises (sqrt and division included)
+        let c = AdamStep {
+            grad_scale: self.grad_scale,
+            beta1: self.beta1,
+            beta2: self.beta2,
+            decay: self.decay,
+            step: self.step,
+            inv_sqrt_bc2: self.inv_sqrt_bc2,
+            eps: self.eps,
+        };
+        adam_update(p, g, &mut m, &mut v, c);
+        Ok(())
+    }
+}
+
+/// The scalars of one Adam step.
+#[derive(Clone, Copy)]
+pub(crate) struct AdamStep {
+    pub grad_scale: f32,
+    pub beta1: f32,
+    pub beta2: f32,
+    pub decay: f32,
+    pub step: f32,
+    pub inv_sqrt_bc2: f32,
+    pub eps: f32,
+}
+
+widest! {
+    /// One Adam step over a parameter, in place. Zipped slices, no indexing:
+    /// the loop vectorises (sqrt and division included).
+    pub(crate) fn adam_update / adam_update_at(p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32], c: AdamStep) {
+        let (b1, b2) = (c.beta1, c.beta2);
         for (((p, &g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
-            let gj = g * self.grad_scale;
+            let gj = g * c.grad_scale;
             let mj = b1 * *m + (1.0 - b1) * gj;
             let vj = b2 * *v + (1.0 - b2) * gj * gj;
             *m = mj;
             *v = vj;
-            *p = *p * self.decay - self.step * mj / (vj.sqrt() * self.inv_sqrt_bc2 + self.eps);
+            *p = *p * c.decay - c.step * mj / (vj.sqrt() * c.inv_sqrt_bc2 + c.eps);
         }
-        Ok(())
     }
 }
 
@@ -290,13 +320,22 @@ impl RmsKernel<'_> {
         if p.len() != g.len() || p.len() != v.len() {
             bail!("optimiser: gradient shape differs from its parameter");
         }
-        for ((p, &g), v) in p.iter_mut().zip(g).zip(v.iter_mut()) {
-            let gj = g * self.grad_scale;
-            let vj = self.alpha * *v + (1.0 - self.alpha) * gj * gj;
-            *v = vj;
-            *p -= self.lr * gj / (vj.sqrt() + self.eps);
-        }
+        rms_update(p, g, &mut v, [self.grad_scale, self.alpha, self.lr, self.eps]);
         Ok(())
+    }
+}
+
+widest! {
+    /// One RMSprop step over a parameter, in place; `c` is the gradient's
+    /// scale, alpha, the learning rate and eps.
+    pub(crate) fn rms_update / rms_update_at(p: &mut [f32], g: &[f32], v: &mut [f32], c: [f32; 4]) {
+        let [grad_scale, alpha, lr, eps] = c;
+        for ((p, &g), v) in p.iter_mut().zip(g).zip(v.iter_mut()) {
+            let gj = g * grad_scale;
+            let vj = alpha * *v + (1.0 - alpha) * gj * gj;
+            *v = vj;
+            *p -= lr * gj / (vj.sqrt() + eps);
+        }
     }
 }
 

@@ -16,7 +16,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::input::GoalInput;
 use super::learner::{
-    assign, finite_loss, named, snapshot, ActionBuf, Experience, LearnResult, Learner, Named, Spaces,
+    assign, finite_loss, finite_value, named, snapshot, ActionBuf, Experience, LearnResult, Learner, Named, Spaces,
 };
 use super::net::{Activation, FastMlp, Init, Mlp, Tape};
 use super::optim::{Adam, AdamConfig, RmsProp};
@@ -79,6 +79,21 @@ struct Minibatch {
     leaves: Option<(Var, Var)>,
 }
 
+/// The fused discrete step's buffers, reused across minibatches.
+#[derive(Default)]
+struct Work {
+    x: Vec<f32>,
+    act: Vec<usize>,
+    old: Vec<f32>,
+    adv: Vec<f32>,
+    ret: Vec<f32>,
+    /// ∂L/∂logits (accumulated in place), then ∂L/∂values.
+    g_out: Vec<f32>,
+    g_v: Vec<f32>,
+    /// One row's diff, exp, log-probabilities and their exp.
+    row: Vec<f32>,
+}
+
 pub struct Pg {
     cfg: PgConfig,
     spaces: Spaces,
@@ -93,6 +108,7 @@ pub struct Pg {
     opt: Optimizer,
     /// The policy's and the value's passes of one minibatch, outside the graph.
     tapes: [Tape; 2],
+    work: Work,
     rollout: Rollout,
     /// What the last exploring `act` computed: log-prob and value.
     pending: (f32, f32),
@@ -147,6 +163,7 @@ impl Pg {
             log_std,
             opt,
             tapes: [Tape::default(), Tape::default()],
+            work: Work::default(),
             rollout: Rollout::default(),
             pending: (0.0, 0.0),
             input_row: vec![0.0; input],
@@ -246,10 +263,7 @@ impl Pg {
             rt.push(ret[k]);
         }
         if normalize && m > 1 {
-            let mean = a.iter().sum::<f32>() / m as f32;
-            let var = a.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / (m - 1) as f32;
-            let sd = var.sqrt() + 1e-8;
-            a.iter_mut().for_each(|v| *v = (*v - mean) / sd);
+            normalise(&mut a);
         }
         let dev = &Device::Cpu;
         let adv = Tensor::from_vec(a, (m, 1), dev)?;
@@ -303,6 +317,148 @@ impl Pg {
         let loss = ((policy_loss + (value_loss * f64::from(self.cfg.value_coef))?)?
             - (entropy.mean_all()? * f64::from(self.cfg.entropy_coef))?)?;
         Ok(Minibatch { loss, x, leaves })
+    }
+
+    /// One discrete minibatch step outside candle's graph: the networks on
+    /// their tapes, the loss (PPO's clipped surrogate or A2C's, the value's
+    /// MSE and the entropy) and its gradient by hand, then one optimiser
+    /// step over the slices. Every op is candle's, in the order candle's
+    /// backward pass takes it: the gradient into the log-probabilities
+    /// gathers the entropy's product term, then its `exp` term, then the
+    /// taken action's term; row sums run in `vec_sum`'s order; `minimum` and
+    /// `maximum` (the clip) split ties. So the bits are the graph's
+    /// (`taped_networks_match_the_whole_graph`).
+    fn fused_discrete(&mut self, idx: &[usize], adv: &[f32], ret: &[f32], normalize: bool) -> LearnResult<Option<f64>> {
+        let m = idx.len();
+        let input = self.input_row.len();
+        let a_n = self.width;
+        let name = self.name();
+        let w = &mut self.work;
+        let r = &self.rollout;
+        w.x.clear();
+        w.act.clear();
+        w.old.clear();
+        w.adv.clear();
+        w.ret.clear();
+        for &k in idx {
+            w.x.extend_from_slice(&r.x[k * input..(k + 1) * input]);
+            w.act.push(r.actions[k] as usize);
+            w.old.push(r.logp[k]);
+            w.adv.push(adv[k]);
+            w.ret.push(ret[k]);
+        }
+        if normalize && m > 1 {
+            normalise(&mut w.adv);
+        }
+        let inv_m = (1.0 / m as f64) as f32;
+        let (vc, ec) = (self.cfg.value_coef, self.cfg.entropy_coef);
+        // the loss's seeds: d/d(policy term) = -1/m, d/d(value mean) = vc/m,
+        // d/d(entropy mean) = -ec/m, each through candle's affine ops
+        let g_policy = -inv_m + 0.0;
+        let g_value = (vc + 0.0) * inv_m + 0.0;
+        let g_entropy = (-ec + 0.0) * inv_m + 0.0;
+        let lo = (1.0 - f64::from(self.cfg.clip)) as f32;
+        let hi = (1.0 + f64::from(self.cfg.clip)) as f32;
+
+        let [pi_tape, vf_tape] = &mut self.tapes;
+        let out = self.pi.forward_taped(&w.x, m, pi_tape)?;
+        let v = self.vf.forward_taped(&w.x, m, vf_tape)?;
+        w.g_out.resize(m * a_n, 0.0);
+        w.g_v.resize(m, 0.0);
+        w.row.resize(4 * a_n, 0.0);
+        let (mut policy_sum, mut value_sum, mut entropy_sum) = (0f32, 0f32, 0f32);
+        for k in 0..m {
+            let o = &out[k * a_n..(k + 1) * a_n];
+            let (diff, rest) = w.row.split_at_mut(a_n);
+            let (e, rest) = rest.split_at_mut(a_n);
+            let (all, ea) = rest.split_at_mut(a_n);
+            // log_softmax: max, diff, exp, sum, log, all
+            let max = o.iter().copied().fold(o[0], |a, b| if b > a { b } else { a });
+            for j in 0..a_n {
+                diff[j] = o[j] - max;
+                e[j] = diff[j].exp();
+            }
+            let sum_exp = candle_sum(e);
+            let lse = sum_exp.ln();
+            for j in 0..a_n {
+                all[j] = diff[j] - lse;
+                ea[j] = all[j].exp();
+            }
+            // the entropy's gradient: Neg, Sum, Mul, Exp (all's first two terms)
+            let g_ent_row = 0.0 - g_entropy;
+            let g_all = &mut w.g_out[k * a_n..(k + 1) * a_n];
+            let mut ent = 0f32;
+            for j in 0..a_n {
+                ent += ea[j] * all[j];
+            }
+            entropy_sum += -ent;
+            let g_mul = 0.0 + g_ent_row;
+            for j in 0..a_n {
+                let g_ea = 0.0 + g_mul * all[j];
+                g_all[j] = (0.0 + g_mul * ea[j]) + g_ea * ea[j];
+            }
+            // the policy term
+            let a = w.act[k];
+            let logp = all[a];
+            let adv_k = w.adv[k];
+            let g_logp = match self.cfg.kind {
+                PgKind::Ppo => {
+                    let ratio = (logp - w.old[k]).exp();
+                    let s1 = ratio * adv_k;
+                    let mx = if ratio < lo { lo } else { ratio };
+                    let mn = if mx > hi { hi } else { mx };
+                    let s2 = mn * adv_k;
+                    let node = if s1 > s2 { s2 } else { s1 };
+                    policy_sum += node;
+                    let g_node = 0.0 + g_policy;
+                    let g_s1 = 0.0 + tie(node, s1, s2, g_node);
+                    let g_s2 = 0.0 + tie(node, s2, s1, g_node);
+                    let g_mn = 0.0 + g_s2 * adv_k;
+                    let g_mx = 0.0 + tie(mn, mx, hi, g_mn);
+                    let g_ratio = (0.0 + tie(mx, ratio, lo, g_mx)) + g_s1 * adv_k;
+                    let g_sub = 0.0 + g_ratio * ratio;
+                    0.0 + g_sub
+                }
+                PgKind::A2c => {
+                    policy_sum += logp * adv_k;
+                    let g_mul = 0.0 + g_policy;
+                    0.0 + g_mul * adv_k
+                }
+            };
+            g_all[a] += g_logp;
+            // back through log_softmax: all = diff - lse, lse = log(sum exp diff)
+            for j in 0..a_n {
+                diff[j] = 0.0 - g_all[j]; // the broadcast lse's gradient, per column
+            }
+            let g_lse = 0.0 + candle_sum(diff);
+            let g_sum_exp = 0.0 + g_lse / sum_exp;
+            for j in 0..a_n {
+                // diff's gradient: from all, then from exp; then out's from diff
+                g_all[j] = 0.0 + ((0.0 + g_all[j]) + (0.0 + g_sum_exp) * e[j]);
+            }
+            // the broadcast max's gradient, then max's own (to the argmax ties)
+            for j in 0..a_n {
+                diff[j] = 0.0 - g_all[j];
+            }
+            let g_max = 0.0 + candle_sum(diff);
+            for j in 0..a_n {
+                g_all[j] += f32::from(u8::from(o[j] == max)) * g_max;
+            }
+            // the value: mse(v, ret) = mean((v - ret)²)
+            let err = v[k] - w.ret[k];
+            value_sum += err * err;
+            w.g_v[k] = 0.0 + (err * (0.0 + g_value)) * 2.0 + 0.0;
+        }
+        let loss = -(policy_sum * inv_m) + value_sum * inv_m * vc - entropy_sum * inv_m * ec;
+        finite_value(loss, name, self.updates, "actor-critic")?;
+        self.pi.backward_taped(&w.x, pi_tape, &w.g_out, None)?;
+        self.vf.backward_taped(&w.x, vf_tape, &w.g_v, None)?;
+        let mut slices: Vec<&[f32]> = pi_tape.grad_slices();
+        slices.extend(vf_tape.grad_slices());
+        Ok(match &mut self.opt {
+            Optimizer::Adam(o) => o.step_slices(&slices)?,
+            Optimizer::RmsProp(o) => o.step_slices(&slices)?,
+        })
     }
 
     /// Steps collected towards the next update.
@@ -359,6 +515,11 @@ impl Pg {
                 order.shuffle(rng);
             }
             for chunk in order.chunks(mb) {
+                if self.discrete && !whole_graph {
+                    self.fused_discrete(chunk, &adv, &ret, normalize)?;
+                    self.updates += 1;
+                    continue;
+                }
                 let batch = self.loss(chunk, &adv, &ret, normalize, whole_graph)?;
                 finite_loss(&batch.loss, name, self.updates, "actor-critic")?;
                 let grads = batch.loss.backward()?;
@@ -629,13 +790,69 @@ fn build(
     Ok(Box::new(Pg::new(cfg, spaces, rng).map_err(|e| p.fault(e))?))
 }
 
+/// PPO's per-minibatch advantage normalisation (SB3's: the sample std).
+fn normalise(a: &mut [f32]) {
+    let m = a.len();
+    let mean = a.iter().sum::<f32>() / m as f32;
+    let var = a.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / (m - 1) as f32;
+    let sd = var.sqrt() + 1e-8;
+    a.iter_mut().for_each(|v| *v = (*v - mean) / sd);
+}
+
+/// A row sum in the order candle's CPU reduction takes it (`vec_sum`: with
+/// AVX2, four 8-lane accumulators over each 32-element block, reduced as a
+/// tree, then the tail one by one; without, one by one), so that the fused
+/// step gives the graph's bits.
+fn candle_sum(row: &[f32]) -> f32 {
+    let blocks = if avx2() { row.len() & !31 } else { 0 };
+    let mut s = 0f32;
+    if blocks > 0 {
+        let mut lanes = [[0f32; 8]; 4];
+        for block in row[..blocks].chunks_exact(32) {
+            for (j, lane) in lanes.iter_mut().enumerate() {
+                for (l, v) in lane.iter_mut().enumerate() {
+                    *v += block[j * 8 + l];
+                }
+            }
+        }
+        let mut x = [0f32; 8];
+        for l in 0..8 {
+            x[l] = (lanes[0][l] + lanes[1][l]) + (lanes[2][l] + lanes[3][l]);
+        }
+        let t: [f32; 4] = std::array::from_fn(|l| x[l] + x[l + 4]);
+        s = (t[0] + t[1]) + (t[2] + t[3]);
+    }
+    for v in &row[blocks..] {
+        s += v;
+    }
+    s
+}
+
+fn avx2() -> bool {
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+    {
+        false
+    }
+}
+
+/// Candle's `minimum`/`maximum` gradient: to the side the result equals,
+/// halved where both do.
+fn tie(node: f32, this: f32, other: f32, grad: f32) -> f32 {
+    let (a, b) = (f32::from(u8::from(node == this)), f32::from(u8::from(node == other)));
+    (a * grad) / (b * 1.0 + 1.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::learn::input::Layout;
     use rand::SeedableRng;
 
-    fn pg(kind: PgKind, action: ActionSpace, entropy_coef: f32) -> Pg {
+    fn pg(kind: PgKind, action: ActionSpace, entropy_coef: f32, batch: usize) -> Pg {
         let cfg = PgConfig {
             kind,
             hidden: vec![16, 16],
@@ -646,7 +863,7 @@ mod tests {
             clip: 0.2,
             n_steps: 257,
             epochs: 3,
-            batch: 64,
+            batch,
             value_coef: 0.5,
             entropy_coef,
             max_grad_norm: 0.5,
@@ -696,13 +913,18 @@ mod tests {
     #[test]
     fn taped_networks_match_the_whole_graph() {
         let cases = [
-            (PgKind::Ppo, ActionSpace::Discrete(4), 0.0),
-            (PgKind::Ppo, ActionSpace::Discrete(3), 0.01),
-            (PgKind::Ppo, ActionSpace::Continuous(2), 0.01),
-            (PgKind::A2c, ActionSpace::Discrete(4), 0.01),
+            (PgKind::Ppo, ActionSpace::Discrete(4), 0.0, 64),
+            (PgKind::Ppo, ActionSpace::Discrete(3), 0.01, 64),
+            // minibatches of 60 and a last one of 16: 1/m is not a power of 2
+            (PgKind::Ppo, ActionSpace::Discrete(4), 0.01, 60),
+            (PgKind::Ppo, ActionSpace::Continuous(2), 0.01, 64),
+            (PgKind::A2c, ActionSpace::Discrete(4), 0.01, 64),
+            (PgKind::A2c, ActionSpace::Discrete(5), 0.0, 64),
+            // ≥ 32 actions: the row sums take candle's 8-lane order
+            (PgKind::Ppo, ActionSpace::Discrete(37), 0.01, 64),
         ];
-        for (kind, action, entropy) in cases {
-            let (mut taped, mut graph) = (pg(kind, action, entropy), pg(kind, action, entropy));
+        for (kind, action, entropy, batch) in cases {
+            let (mut taped, mut graph) = (pg(kind, action, entropy, batch), pg(kind, action, entropy, batch));
             let before = bits(&taped);
             assert_eq!(before, bits(&graph));
             for round in 0..2 {

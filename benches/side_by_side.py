@@ -51,7 +51,8 @@ def train_bench():
         sys.exit(out.stdout + out.stderr)
     rates = {a: float(r) for a, r in re.findall(r"^\s*(\w+): median\s+([0-9.]+) env steps/s", out.stdout, re.M)}
     rgl = re.search(r"rgl: median ([0-9.]+) s per seed.*", out.stdout)
-    return rates, rgl.group(0) if rgl else "rgl: not run"
+    turtle = re.search(r"turtle: median ([0-9.]+) env steps/s a job.*", out.stdout)
+    return rates, (rgl.group(0) if rgl else "rgl: not run") + "\n" + (turtle.group(0) if turtle else "turtle: not run")
 
 def main():
     print(f"host: {host()}")

@@ -16,10 +16,17 @@
 //! time per seed on one core, median of 5 seeds. The anchor is the issue's:
 //! the authors' Python code takes 40–156 s per seed with the same budget and
 //! evaluation on this machine kind (not re-measured here).
+//!
+//! Last, the TurtleBot study as a user runs it: `experiments/turtle.reach`'s
+//! `turtle_goal_seeking` (`std::agents::turtle_ppo`: 366-256-256-4 networks,
+//! 500-step rollouts, 50 epochs), cut to 20,000 steps, `turtle_ppo` only, its
+//! goal-rate evaluation at the end (20 episodes), seeds 0 and 1 as two jobs
+//! at once on two cores (`reach run --jobs 2`): env steps per second a job,
+//! wall time, median of 3 runs. The issue's goal is ≥ 400 a job.
 
 use std::time::Instant;
 
-use reach::check::{check_source, MemoryLoader};
+use reach::check::{check_source, DiskLoader, MemoryLoader};
 use reach::run::{self, RunOptions};
 
 const SCRIPT: &str = r#"
@@ -105,6 +112,9 @@ fn main() {
             median / anchor
         );
     }
+    if filter.as_ref().is_none_or(|f| "turtle".contains(f.as_str())) {
+        turtle();
+    }
     if filter.as_ref().is_some_and(|f| !"rgl".contains(f.as_str())) {
         return;
     }
@@ -128,5 +138,43 @@ fn main() {
             .map(|a| format!("{a:.2}"))
             .collect::<Vec<_>>()
             .join(", ")
+    );
+}
+
+/// `turtle_goal_seeking` cut to 20,000 steps of `turtle_ppo`, two seeds as two
+/// jobs at once.
+fn turtle() {
+    const STEPS: u64 = 20_000;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/experiments/turtle.reach");
+    let text = std::fs::read_to_string(path).expect("experiments/turtle.reach");
+    let cut = text
+        .replace("agents: [turtle_ppo, random_agent]", "agents: [turtle_ppo]")
+        .replace("budget: 300_000 steps", &format!("budget: {STEPS} steps"))
+        .replace(
+            "every 25_000 steps: evaluate goal_rate(episodes: 20)",
+            &format!("every {STEPS} steps: evaluate goal_rate(episodes: 20)"),
+        )
+        .replace("  every 25_000 steps: evaluate mean_reward(episodes: 10)\n", "");
+    assert_ne!(cut, text, "the cuts apply to experiments/turtle.reach");
+    let checked = check_source(path, &cut, &DiskLoader);
+    let spec = checked.spec.expect("turtle.reach checks");
+    let opts = RunOptions {
+        jobs: 2,
+        seeds: Some(vec![0, 1]),
+        ..RunOptions::new(concat!(env!("CARGO_MANIFEST_DIR"), "/experiments"))
+    };
+    let mut rates = Vec::new();
+    for _ in 0..3 {
+        let t = Instant::now();
+        let report = run::run(&spec, "turtle_goal_seeking", &opts).expect("the TurtleBot study runs");
+        let secs = t.elapsed().as_secs_f64();
+        assert_eq!(report.jobs.len(), 2, "two jobs");
+        rates.push(STEPS as f64 / secs);
+    }
+    rates.sort_by(f64::total_cmp);
+    println!(
+        "  turtle: median {:.0} env steps/s a job, 2 jobs on 2 cores (runs: {}); the issue's goal: 400",
+        rates[1],
+        rates.iter().map(|r| format!("{r:.0}")).collect::<Vec<_>>().join(", ")
     );
 }

@@ -48,8 +48,28 @@ impl Activation {
     fn apply(self, y: &mut [f32]) {
         match self {
             Activation::Identity => {}
-            Activation::Relu => y.iter_mut().for_each(|v| *v = v.max(0.0)),
+            Activation::Relu => relu_in_place(y),
             Activation::Tanh => tanh_in_place(y),
+        }
+    }
+}
+
+widest! {
+    /// `y ← max(y, 0)`.
+    pub(crate) fn relu_in_place / relu_in_place_at(y: &mut [f32]) {
+        y.iter_mut().for_each(|v| *v = v.max(0.0));
+    }
+}
+
+widest! {
+    /// `y += x · Wᵀ` for one input row `x` (`Wt` is `x.len() × y.len()`,
+    /// row-major): a single input's layer, row by row of `Wt`.
+    pub(crate) fn add_row_product / add_row_product_at(y: &mut [f32], x: &[f32], wt: &[f32]) {
+        let o = y.len();
+        for (xr, row) in x.iter().zip(wt.chunks_exact(o)) {
+            for (yy, ww) in y.iter_mut().zip(row) {
+                *yy += xr * ww;
+            }
         }
     }
 }
@@ -726,12 +746,7 @@ impl FastMlp {
             for (li, l) in self.layers.iter().enumerate() {
                 let y = &mut b[..l.o];
                 y.copy_from_slice(&l.b);
-                for (r, &xr) in a[..l.i].iter().enumerate() {
-                    let row = &l.wt[r * l.o..(r + 1) * l.o];
-                    for (yy, ww) in y.iter_mut().zip(row) {
-                        *yy += xr * ww;
-                    }
-                }
+                add_row_product(y, &a[..l.i], &l.wt);
                 if li + 1 < n {
                     self.act.apply(y);
                 }

@@ -78,7 +78,7 @@ fn detect() -> u8 {
 
 #[cfg(test)]
 mod tests {
-    use crate::learn::net::{tanh_backward_at, tanh_in_place_at};
+    use crate::learn::net::{add_row_product_at, relu_in_place_at, tanh_backward_at, tanh_in_place_at};
     use crate::learn::optim::{adam_update_at, rms_update_at, AdamStep};
     use rand::{Rng as _, SeedableRng};
 
@@ -123,7 +123,22 @@ mod tests {
             adam_update_at(level, &mut p, &g, &mut m, &mut v, c);
             let (mut p2, mut v2) = (values(6), values(7).iter().map(|x| x.abs()).collect::<Vec<_>>());
             rms_update_at(level, &mut p2, &g, &mut v2, [0.5, 0.99, 7e-4, 1e-5]);
-            seen.push([bits(&y), bits(&gz), bits(&p), bits(&m), bits(&v), bits(&p2), bits(&v2)]);
+            let mut r = values(8);
+            relu_in_place_at(level, &mut r);
+            // a 7-input, 67-output layer on one row
+            let mut row = values(9)[..67].to_vec();
+            add_row_product_at(level, &mut row, &g[..7], &values(10)[..7 * 67]);
+            seen.push([
+                bits(&y),
+                bits(&gz),
+                bits(&p),
+                bits(&m),
+                bits(&v),
+                bits(&p2),
+                bits(&v2),
+                bits(&r),
+                bits(&row),
+            ]);
         }
         assert!(
             seen[0][0].iter().zip(&bits(&y0)).any(|(a, b)| a != b),

@@ -29,6 +29,9 @@ mod worlds;
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
+/// The most points a sweep may have (each is a series on every seed).
+pub const MAX_SWEEP_POINTS: u64 = 10_000;
+
 pub use inspect::Shown;
 pub use resources::{parse_size, resources, Limits, DEFAULT_MEMORY_LIMIT};
 pub use spec_file::{check_spec_path, check_spec_text};

@@ -636,6 +636,106 @@ impl Validator<'_> {
                 self.error("E0204", &at.field("publish").field("every_steps"), msg, "zero");
             }
         }
+        if let Some(sweep) = &exp.sweep {
+            self.sweep(&at.field("sweep"), exp, sweep);
+        }
+    }
+
+    /// A sweep's axes: each names a component of an agent of the
+    /// experiment or of its env, a parameter of it, and values of its type;
+    /// `zip` axes are as long; every point keeps the cross-parameter rules.
+    fn sweep(&mut self, at: &Needles, exp: &spec::Experiment, sweep: &spec::Sweep) {
+        if sweep.axes.is_empty() {
+            self.error("E0610", at, "a `sweep` needs at least one parameter", "empty sweep");
+            return;
+        }
+        let mut spec = self.spec.clone();
+        for (k, axis) in sweep.axes.iter().enumerate() {
+            let here = at.nth("name", k);
+            let known = match &axis.field {
+                Some(_) => exp.agents.contains(&axis.item),
+                None => axis.item == exp.env,
+            };
+            if !known || axis.field.as_deref().is_some_and(|f| !spec::SWEEP_FIELDS.contains(&f)) {
+                let msg = format!(
+                    "sweep axis `{}` names neither a component of an agent of this experiment nor its env",
+                    axis.name
+                );
+                self.error("E0611", &here, msg, "not swept here");
+                continue;
+            }
+            let family = match axis.field.as_deref() {
+                None => Family::Env,
+                Some("planner") => Family::Planner,
+                Some("order") => Family::Orderer,
+                Some("curriculum") => Family::Curriculum,
+                Some(_) => Family::Learner,
+            };
+            let Some(c) = spec.swept_component(axis) else {
+                let msg = format!("sweep axis `{}`: the item has no such component", axis.name);
+                self.error("E0612", &here, msg, "nothing to sweep");
+                continue;
+            };
+            let Some(signature) = self.registry.find(family, &c.name) else {
+                continue; // the component's own check reports it
+            };
+            let Some(param) = signature.params.iter().find(|p| p.name == axis.param) else {
+                let msg = format!("`{}` has no parameter `{}`", signature.name, axis.param);
+                self.error("E0611", &here.field("param"), msg, "not a parameter");
+                continue;
+            };
+            if axis.values.is_empty() {
+                self.error(
+                    "E0610",
+                    &here.field("values"),
+                    "a swept parameter needs at least one value",
+                    "empty",
+                );
+            }
+            for v in &axis.values {
+                self.value(&here.field("values"), v, &param.ty, param.name);
+            }
+            if sweep.zip && axis.values.len() != sweep.axes[0].values.len() {
+                let msg = "a `sweep zip` needs lists of one length";
+                self.error("E0614", &here.field("values"), msg, "another length");
+            }
+        }
+        if sweep.len() > crate::check::MAX_SWEEP_POINTS {
+            let msg = format!(
+                "this sweep has {} points; at most {} are allowed",
+                sweep.len(),
+                crate::check::MAX_SWEEP_POINTS
+            );
+            self.error("E0615", at, msg, "too many points");
+            return;
+        }
+        if !self.diags.is_empty() {
+            return;
+        }
+        for point in sweep.points() {
+            for (axis, &k) in sweep.axes.iter().zip(&point) {
+                if let Some(c) = spec.swept_component(axis) {
+                    c.params.insert(axis.param.clone(), axis.values[k].clone());
+                }
+            }
+            for axis in &sweep.axes {
+                let family = match axis.field.as_deref() {
+                    None => Family::Env,
+                    Some("planner") => Family::Planner,
+                    Some("order") => Family::Orderer,
+                    Some("curriculum") => Family::Curriculum,
+                    Some(_) => Family::Learner,
+                };
+                if let Some(c) = spec.swept_component(axis).cloned() {
+                    let before = self.diags.len();
+                    let item = axis.item.clone();
+                    self.component(at, &c, family, &item);
+                    if self.diags.len() > before {
+                        return;
+                    }
+                }
+            }
+        }
     }
 
     /// Whether `id` is an item of the kind `r`; an error at `at` if not.

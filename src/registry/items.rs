@@ -1,7 +1,7 @@
 //! The item syntax: every item a script holds (`use`, `let`, `maze`, `road`,
 //! `arena`, `table`, `env`, `rewards`, `agent`, `experiment`), the statement lines of
 //! their bodies (`wall`, `box`, `cylinder`, `polygon`, `node`, `a -> b`, `each step`,
-//! `on EVENT`, `pretrain`, `every N steps`, `publish`) and the value forms of
+//! `on EVENT`, `pretrain`, `every N steps`, `publish`, `sweep`) and the value forms of
 //! an arena's fields (`diff_drive`, `beams`), each with its fields, what it
 //! means and an example.
 //!
@@ -29,6 +29,7 @@ pub enum Form {
     Every,
     Pretrain,
     Publish,
+    Sweep,
 }
 
 impl Form {
@@ -46,6 +47,7 @@ impl Form {
             Form::Every => "every",
             Form::Pretrain => "pretrain",
             Form::Publish => "publish",
+            Form::Sweep => "sweep",
         }
     }
 }
@@ -430,7 +432,7 @@ const TABLE_HINT: &str =
 const ENV_HINT: &str = "an env block holds the kind's parameters as `name: value`";
 const REWARDS_HINT: &str = "a rewards block holds `each step: EXPR` and `on EVENT: EXPR[, end [with p P]]` rules";
 const AGENT_HINT: &str = "an agent has the stages `policy:` or `navigator:`, `pretrain:` (with `curriculum:`), `planner:`, `order:`, and `load:`, `freeze:`";
-const EXPERIMENT_HINT: &str = "an experiment has `env:`, `rewards:`, `agents:`, `seeds:`, `budget:`, `every N steps: …`, `output:` and `publish:`";
+const EXPERIMENT_HINT: &str = "an experiment has `env:`, `rewards:`, `agents:`, `seeds:`, `budget:`, `every N steps: …`, `output:`, `publish:` and `sweep { … }`";
 
 fn item(
     names: &'static [&'static str],
@@ -627,7 +629,7 @@ pub fn all() -> Vec<Syntax> {
                 required("budget", Ty::Count(Unit::Steps), "env steps per job, pretraining counted"),
                 opt("output", Ty::Str, "the directory of `metrics.csv`, `episodes.csv`, `spec.ron` and plots (`--out` replaces it; without either nothing is written)"),
             ],
-            vec![Form::Every, Form::Publish],
+            vec![Form::Every, Form::Publish, Form::Sweep],
             EXPERIMENT_HINT,
             "use std::mazes::{four_rooms}\nuse std::agents::dqn_her\nuse std::rewards::sparse\n\nenv grid = grid_maze(four_rooms)\n\nexperiment quick {\n  env: grid\n  rewards: sparse\n  agents: [dqn_her]\n  seeds: 0..2\n  budget: 10_000 steps\n  every 1_000 steps: evaluate accuracy(goals: 30)\n  output: \"results/quick\"\n  publish: \"reach/quick\" every 100 steps\n}",
         ),
@@ -738,6 +740,20 @@ pub fn all() -> Vec<Syntax> {
             "`experiment`",
             Vec::new(),
             "use std::mazes::{four_rooms}\nuse std::agents::dqn_her\n\nenv grid = grid_maze(four_rooms)\n\nexperiment live {\n  env: grid\n  agents: [dqn_her]\n  budget: 5_000 steps\n  publish: \"reach/live\" every 100 steps\n}",
+        ),
+        line(
+            &["sweep"],
+            SyntaxKind::Statement,
+            "sweep [zip | product] { AGENT.FIELD.PARAM: [v, …]  ENV.PARAM: [v, …] … }",
+            "vary parameters of the experiment's agents (`AGENT.policy.lr`, `AGENT.planner.eta_node`; the fields \
+             are `policy`, `navigator`, `planner`, `order` and `curriculum`) or of its env (`ENV.max_steps`): \
+             `product` (the default) runs every combination, `zip` the first values together, then the second, … \
+             (the lists must be as long). Each point is its own series on every seed: a column per swept \
+             parameter in `metrics.csv` and `episodes.csv`, and `sensitivity.png` draws each final metric \
+             against each swept value; an agent no axis names runs once",
+            "`experiment`",
+            Vec::new(),
+            "use std::mazes::{four_rooms}\n\nenv grid = grid_maze(four_rooms)\n\nagent dqn {\n  policy: dqn(lr: 1e-3)\n}\n\nexperiment sensitivity {\n  env: grid\n  agents: [dqn]\n  budget: 5_000 steps\n  every 1_000 steps: evaluate accuracy(goals: 30)\n  sweep {\n    dqn.policy.lr: [1e-4, 1e-3]\n    grid.max_steps: [50, 100]\n  }\n}",
         ),
         // ------------------------------------------------------------ values
         line(

@@ -175,6 +175,7 @@ impl Session {
                 schedules: Vec::new(),
                 output: None,
                 publish: None,
+                sweep: None,
             },
         );
         let opts = RunOptions {

@@ -42,13 +42,42 @@ pub fn kept(job: &JobOutput) -> bool {
 /// SIGTERM) ends with a `cancelled` row at the step it stopped (value = that
 /// step); its last episode row is the episode it was in, cut short there
 /// (end `cancelled`).
+/// An experiment with a `sweep` has a column per swept parameter
+/// (`columns`, named by its path) after `agent` in both: the job's value,
+/// empty where the parameter is not the job's.
 /// Both files are staged before either replaces its old version, so they
 /// always hold the same jobs.
-pub fn write_all(dir: &Path, jobs: &[&JobOutput]) -> Result<Vec<PathBuf>, RunError> {
-    let mut metrics = String::from("experiment,env,agent,seed,step,metric,value\n");
-    let mut episodes = String::from("agent,seed,phase,episode,step,length,reward,reached,end\n");
+pub fn write_all(dir: &Path, columns: &[String], jobs: &[&JobOutput]) -> Result<Vec<PathBuf>, RunError> {
+    let (metrics, episodes) = tables(columns, jobs);
+    let a = dir.join("metrics.csv");
+    let b = dir.join("episodes.csv");
+    crate::durable::write_all_atomic(&[(&a, metrics.as_bytes()), (&b, episodes.as_bytes())])
+        .map_err(|e| RunError(e.to_string()))?;
+    Ok(vec![a, b])
+}
+
+/// The sweep columns of experiment `id`: its axes' names.
+pub fn sweep_columns(spec: &Spec, id: &str) -> Vec<String> {
+    spec.experiments
+        .get(id)
+        .and_then(|e| e.sweep.as_ref())
+        .map(|s| s.axes.iter().map(|a| a.name.clone()).collect())
+        .unwrap_or_default()
+}
+
+/// The text of `metrics.csv` and `episodes.csv` ([`write_all`]).
+pub fn tables(columns: &[String], jobs: &[&JobOutput]) -> (String, String) {
+    let extra: String = columns.iter().map(|c| format!(",{}", field(c))).collect();
+    let mut metrics = format!("experiment,env,agent{extra},seed,step,metric,value\n");
+    let mut episodes = format!("agent{extra},seed,phase,episode,step,length,reward,reached,end\n");
     for j in jobs.iter().filter(|j| kept(j)) {
-        let agent = field(&j.agent);
+        let mut agent = field(&j.agent);
+        for c in columns {
+            agent.push(',');
+            if let Some((_, Some(v))) = j.sweep.iter().find(|(n, _)| n == c) {
+                agent.push_str(&field(v));
+            }
+        }
         let head = format!("{},{},{agent},{}", field(&j.experiment), field(&j.env), j.seed);
         for (phase, step) in &j.phases {
             let _ = writeln!(metrics, "{head},{step},phase_{phase},{step}");
@@ -74,11 +103,7 @@ pub fn write_all(dir: &Path, jobs: &[&JobOutput]) -> Result<Vec<PathBuf>, RunErr
             );
         }
     }
-    let a = dir.join("metrics.csv");
-    let b = dir.join("episodes.csv");
-    crate::durable::write_all_atomic(&[(&a, metrics.as_bytes()), (&b, episodes.as_bytes())])
-        .map_err(|e| RunError(e.to_string()))?;
-    Ok(vec![a, b])
+    (metrics, episodes)
 }
 
 /// `spec.ron`: the spec that was run.
@@ -95,15 +120,31 @@ pub fn write_spec(dir: &Path, spec: &Spec) -> Result<PathBuf, RunError> {
 /// every job ([`Event::Finished`]), keeping the first fault.
 pub struct Tables {
     dir: PathBuf,
+    columns: Vec<String>,
+    /// Jobs finished before this process (`--resume`), with the job order:
+    /// each rewrite holds them too, in their places.
+    prior: Vec<JobOutput>,
+    order: Vec<String>,
     fault: Mutex<Option<RunError>>,
 }
 
 impl Tables {
-    pub fn new(dir: impl Into<PathBuf>) -> Tables {
+    pub fn new(dir: impl Into<PathBuf>, columns: Vec<String>) -> Tables {
         Tables {
             dir: dir.into(),
+            columns,
+            prior: Vec::new(),
+            order: Vec::new(),
             fault: Mutex::new(None),
         }
+    }
+
+    /// Also keep `prior` (jobs of an earlier process), placed by `order`
+    /// (every job id of the run, in job order).
+    pub fn with_prior(mut self, prior: Vec<JobOutput>, order: Vec<String>) -> Tables {
+        self.prior = prior;
+        self.order = order;
+        self
     }
 
     /// The first write that failed, if one did.
@@ -115,7 +156,13 @@ impl Tables {
 impl Sink for Tables {
     fn event(&self, _: &JobId<'_>, event: &Event<'_>) {
         if let Event::Finished(jobs) = event {
-            if let Err(e) = write_all(&self.dir, jobs) {
+            let mut all: Vec<&JobOutput> = jobs.to_vec();
+            if !self.prior.is_empty() {
+                all.extend(self.prior.iter());
+                let place = |j: &&JobOutput| self.order.iter().position(|id| *id == j.id);
+                all.sort_by_key(place);
+            }
+            if let Err(e) = write_all(&self.dir, &self.columns, &all) {
                 if let Ok(mut f) = self.fault.lock() {
                     f.get_or_insert(e);
                 }

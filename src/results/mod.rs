@@ -227,7 +227,8 @@ pub fn run_claimed(
         files.push(csv::write_spec(dir, &ran)?);
     }
     let display = progress::Show::new(opts.progress);
-    let tables = output.as_ref().map(csv::Tables::new);
+    let columns = csv::sweep_columns(spec, id);
+    let tables = output.as_ref().map(|d| csv::Tables::new(d, columns.clone()));
     let checkpoints = opts.save.as_ref().map(checkpoints::Checkpoints::new);
     let mut sinks: Vec<&dyn Sink> = vec![display.sink()];
     if display.shown() {
@@ -250,7 +251,7 @@ pub fn run_claimed(
     };
     if let Some(dir) = &output {
         let outs: Vec<&JobOutput> = report.jobs.iter().collect();
-        report.files.extend(csv::write_all(dir, &outs)?);
+        report.files.extend(csv::write_all(dir, &columns, &outs)?);
         if let Some(e) = tables.and_then(csv::Tables::fault) {
             // the last write succeeded, so the files are complete; say what failed before
             report.errors.push(Diagnostic::error(

@@ -26,10 +26,10 @@ fn pretraining_marks(jobs: &[JobOutput]) -> Vec<(String, u64)> {
             continue;
         }
         if let Some((_, step)) = j.phases.iter().find(|(p, _)| *p != "pretrain") {
-            if !order.contains(&j.agent.as_str()) {
-                order.push(&j.agent);
+            if !order.contains(&j.name()) {
+                order.push(j.name());
             }
-            ends.entry(&j.agent).or_default().push(*step);
+            ends.entry(j.name()).or_default().push(*step);
         }
     }
     order
@@ -53,7 +53,7 @@ fn series(jobs: &[JobOutput], metric: &str, label: impl Fn(&str) -> String) -> V
             .iter()
             .filter(|e| e.metric == metric)
             .map(|e| (j.seed, e.step, e.value));
-        let name = label(&j.agent);
+        let name = label(j.name());
         match out.iter_mut().find(|s| s.label == name) {
             Some(s) => s.points.extend(points),
             None => out.push(Series {
@@ -156,7 +156,7 @@ pub fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec
                     edges,
                     plan: snap.plan.clone(),
                 });
-                let title = format!("{id}: {} seed {}, graph at step {}", j.agent, j.seed, snap.step);
+                let title = format!("{id}: {} seed {}, graph at step {}", j.name(), j.seed, snap.step);
                 let picture = render::layout(&scene, &options).map_err(drawn)?;
                 let picture = captioned(picture, Some(&title), &graph_keys(snap, &maze), &[]).map_err(drawn)?;
                 put("graphs", &snapshot_name(j, snap.step), &picture)?;
@@ -192,11 +192,11 @@ pub fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec
     }
     for j in jobs {
         if let Some(route) = &j.route {
-            let scene = road_scene(route, id, &j.agent, j.seed);
+            let scene = road_scene(route, id, j.name(), j.seed);
             let picture = render::road::road_picture(&scene).map_err(drawn)?;
             let (keys, notes) = route_keys(route);
             let picture = captioned(picture, None, &keys, &notes).map_err(drawn)?;
-            put("routes", &format!("{}-seed{}", j.agent, j.seed), &picture)?;
+            put("routes", &format!("{}-seed{}", j.name(), j.seed), &picture)?;
         }
     }
     Ok(files)
@@ -274,7 +274,7 @@ fn graph_keys(snap: &GraphSnapshot, maze: &spec::Maze) -> Vec<Key> {
 
 /// A snapshot picture's file name: `AGENT-seedK-stepN`.
 fn snapshot_name(j: &JobOutput, step: u64) -> String {
-    format!("{}-seed{}-step{}", j.agent, j.seed, step)
+    format!("{}-seed{}-step{}", j.name(), j.seed, step)
 }
 
 /// A snapshot's test paths as drawn trajectories, every point (and goal)
@@ -293,7 +293,7 @@ fn trajectory_title(id: &str, j: &JobOutput, snap: &TrajectorySnapshot) -> Strin
     let reached = snap.episodes.iter().filter(|p| p.reached).count();
     format!(
         "{id}: {} seed {}, test episodes at step {} ({reached} of {} reached the goal)",
-        j.agent,
+        j.name(),
         j.seed,
         snap.step,
         snap.episodes.len()

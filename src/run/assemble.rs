@@ -57,7 +57,7 @@ pub(super) fn assemble<'a>(
     let exp = &spec.experiments[&job.experiment];
     let agent = &spec.agents[&job.agent];
     let id = JobId {
-        agent: &job.label,
+        agent: &job.series,
         seed: job.seed,
     };
     let main = envs.build(&exp.env)?;

@@ -25,6 +25,40 @@ pub(crate) struct Job {
     /// The agent's name in results (its id without the module path when unique).
     pub label: String,
     pub seed: u64,
+    /// The job's stable id ([`super::job_id`]).
+    pub id: String,
+    /// The label and the sweep point's values (`rgl[planner.eta_node=0.1]`):
+    /// what progress, checkpoints and the live publisher call the job.
+    pub series: String,
+    /// Per axis of the experiment's sweep: its name and this job's value
+    /// (`None`: the axis does not touch the job's agent or env).
+    pub sweep: Vec<(String, Option<crate::spec::Value>)>,
+}
+
+impl Job {
+    /// The sweep point as the tables write it.
+    pub fn shown_sweep(&self) -> Vec<(String, Option<String>)> {
+        self.sweep
+            .iter()
+            .map(|(name, v)| (name.clone(), v.as_ref().map(crate::spec::Value::show)))
+            .collect()
+    }
+
+    /// `spec` with this job's sweep point applied to its agent and env
+    /// (`None`: the job has no point, so `spec` is run as it is).
+    pub fn point_spec(&self, spec: &Spec) -> Option<Spec> {
+        let sweep = spec.experiments.get(&self.experiment)?.sweep.as_ref()?;
+        if self.sweep.iter().all(|(_, v)| v.is_none()) {
+            return None;
+        }
+        let mut owned = spec.clone();
+        for (axis, (_, value)) in sweep.axes.iter().zip(&self.sweep) {
+            if let (Some(v), Some(c)) = (value, owned.swept_component(axis)) {
+                c.params.insert(axis.param.clone(), v.clone());
+            }
+        }
+        Some(owned)
+    }
 }
 
 /// The state of one running job.
@@ -194,10 +228,13 @@ pub(crate) fn run_job(
         env: job.env.clone(),
         agent: job.label.clone(),
         seed: job.seed,
+        id: job.id.clone(),
+        series: job.series.clone(),
+        sweep: job.shown_sweep(),
         ..JobOutput::default()
     };
     let id = JobId {
-        agent: &job.label,
+        agent: &job.series,
         seed: job.seed,
     };
     let budget = spec.experiments.get(&job.experiment).map_or(0, |e| e.budget_steps);

@@ -140,20 +140,47 @@ impl Plan {
                     "experiment `{id}` names agent `{agent}`, which the spec lacks"
                 )));
             }
-            for &seed in opts.seeds.as_ref().unwrap_or(&exp.seeds) {
-                jobs.push(job::Job {
-                    experiment: id.to_string(),
-                    env: exp.env.clone(),
-                    agent: agent.clone(),
-                    label: label(&exp.agents, agent),
-                    seed,
-                });
+            let label = label(&exp.agents, agent);
+            for point in agent_points(exp, agent) {
+                let series = series_label(&label, &exp.agents, &point);
+                for &seed in opts.seeds.as_ref().unwrap_or(&exp.seeds) {
+                    jobs.push(job::Job {
+                        experiment: id.to_string(),
+                        env: exp.env.clone(),
+                        agent: agent.clone(),
+                        label: label.clone(),
+                        seed,
+                        id: job_id(id, agent, &point, seed),
+                        series: series.clone(),
+                        sweep: point.clone(),
+                    });
+                }
             }
         }
         Ok(Plan {
             experiment: id.to_string(),
             jobs,
         })
+    }
+
+    /// What each job is, in job order (`reach jobs`).
+    pub fn jobs(&self) -> Vec<JobInfo> {
+        self.jobs
+            .iter()
+            .map(|j| JobInfo {
+                id: j.id.clone(),
+                experiment: j.experiment.clone(),
+                agent: j.label.clone(),
+                series: j.series.clone(),
+                sweep: j.shown_sweep(),
+                seed: j.seed,
+            })
+            .collect()
+    }
+
+    /// Keep only the jobs `keep` accepts (by id), in order.
+    pub fn retain(&mut self, mut keep: impl FnMut(&str) -> bool) {
+        self.jobs.retain(|j| keep(&j.id));
     }
 
     /// The experiment run.
@@ -169,6 +196,85 @@ impl Plan {
     pub fn is_empty(&self) -> bool {
         self.jobs.is_empty()
     }
+}
+
+/// One job of a [`Plan`], as `reach jobs` lists it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JobInfo {
+    pub id: String,
+    pub experiment: String,
+    /// The agent's label in the tables.
+    pub agent: String,
+    /// The label with the sweep point.
+    pub series: String,
+    /// Per sweep axis: its name and this job's value (`None`: not touched).
+    pub sweep: Vec<(String, Option<String>)>,
+    pub seed: u64,
+}
+
+/// A sweep point of one agent: per axis of the experiment's sweep, its
+/// value for this agent (`None` where the axis does not touch it).
+type Point = Vec<(String, Option<crate::spec::Value>)>;
+
+/// The points agent `agent` runs in `exp`: the distinct values of the axes
+/// that touch it (its own parameters and the env's), in the order of the
+/// sweep's points; one empty point when no axis does.
+fn agent_points(exp: &crate::spec::Experiment, agent: &str) -> Vec<Point> {
+    let Some(sweep) = &exp.sweep else {
+        return vec![Vec::new()];
+    };
+    let touches: Vec<bool> = sweep.axes.iter().map(|a| a.touches(agent, &exp.env)).collect();
+    let mut points: Vec<Point> = Vec::new();
+    for p in sweep.points() {
+        let point: Point = sweep
+            .axes
+            .iter()
+            .zip(&p)
+            .zip(&touches)
+            .map(|((axis, &k), &t)| (axis.name.clone(), t.then(|| axis.values[k].clone())))
+            .collect();
+        if !points.contains(&point) {
+            points.push(point);
+        }
+    }
+    points
+}
+
+/// `rgl[planner.eta_node=0.1,grid.max_steps=50]`: an agent's label with the
+/// values of its point, each axis named without the agent's own name.
+fn series_label(label: &str, agents: &[String], point: &Point) -> String {
+    let shown: Vec<String> = point
+        .iter()
+        .filter_map(|(name, v)| {
+            let v = v.as_ref()?;
+            let short = agents
+                .iter()
+                .find_map(|a| {
+                    let head = a.rsplit("::").next().unwrap_or(a);
+                    name.strip_prefix(head).and_then(|r| r.strip_prefix('.'))
+                })
+                .unwrap_or(name);
+            Some(format!("{short}={}", v.show()))
+        })
+        .collect();
+    if shown.is_empty() {
+        label.to_string()
+    } else {
+        format!("{label}[{}]", shown.join(","))
+    }
+}
+
+/// A job's stable id: 12 hex digits of the FNV-1a hash of its experiment,
+/// agent, sweep point and seed, so it stays the same when other jobs are
+/// added or reordered.
+pub fn job_id(experiment: &str, agent: &str, point: &Point, seed: u64) -> String {
+    let mut text = format!("{experiment}\0{agent}\0{seed}");
+    for (name, v) in point {
+        if let Some(v) = v {
+            text.push_str(&format!("\0{name}={}", v.show()));
+        }
+    }
+    crate::learn::checkpoint::fnv1a(&text)[..12].to_string()
 }
 
 /// Run experiment `id` of `spec`.
@@ -208,6 +314,9 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
                             env: j.env.clone(),
                             agent: j.label.clone(),
                             seed: j.seed,
+                            id: j.id.clone(),
+                            series: j.series.clone(),
+                            sweep: j.shown_sweep(),
                             cancelled: true,
                             ..JobOutput::default()
                         };
@@ -221,7 +330,9 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
                     }
                     // a panic (a bug) fails its job, not the run and its results
                     let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                        job::run_job(spec, j, opts, sink, &beats[k]).0
+                        // a sweep point runs on the spec with its values put in
+                        let owned = j.point_spec(spec);
+                        job::run_job(owned.as_ref().unwrap_or(spec), j, opts, sink, &beats[k]).0
                     }))
                     .unwrap_or_else(|p| {
                         let what = p
@@ -232,7 +343,7 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
                         let error = format!("internal error (please report it): {what}");
                         // the job's own end was never told
                         let id = JobId {
-                            agent: &j.label,
+                            agent: &j.series,
                             seed: j.seed,
                         };
                         sink.event(
@@ -248,6 +359,9 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
                             env: j.env.clone(),
                             agent: j.label.clone(),
                             seed: j.seed,
+                            id: j.id.clone(),
+                            series: j.series.clone(),
+                            sweep: j.shown_sweep(),
                             error: Some(Diagnostic::error(codes::INTERNAL, error)),
                             ..JobOutput::default()
                         }
@@ -259,7 +373,7 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
                         done.sort_by_key(|(k, _)| *k);
                         let outs: Vec<&JobOutput> = done.iter().map(|(_, o)| o).collect();
                         let id = JobId {
-                            agent: &j.label,
+                            agent: &j.series,
                             seed: j.seed,
                         };
                         sink.event(&id, &Event::Finished(&outs));
@@ -275,7 +389,7 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
     let mut not_started = Vec::new();
     for (k, out) in results {
         if unstarted.contains(&k) {
-            not_started.push(format!("`{}` seed {}", out.agent, out.seed));
+            not_started.push(format!("`{}` seed {}", out.series, out.seed));
             report.jobs.push(out);
             continue;
         }
@@ -284,7 +398,7 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
         let located = |d: &Diagnostic| {
             let mut d = d
                 .clone()
-                .context(format_args!("agent `{}` seed {}", out.agent, out.seed));
+                .context(format_args!("agent `{}` seed {}", out.series, out.seed));
             if let Some(span) = jobs.get(k).and_then(|j| spec.origins.0.get(&j.agent)) {
                 if d.primary_span().is_none() {
                     d = d.at(*span, format!("the job of this agent, seed {}", out.seed));
@@ -300,7 +414,7 @@ pub fn run_plan(spec: &Spec, plan: &Plan, opts: &RunOptions, sink: &dyn Sink) ->
                 codes::CANCELLED,
                 format!(
                     "agent `{}` seed {}: cancelled after {} steps",
-                    out.agent, out.seed, out.steps
+                    out.series, out.seed, out.steps
                 ),
             ));
         }
@@ -375,12 +489,16 @@ pub fn train_with(
     if !spec.agents.contains_key(agent) {
         return Err(RunError(format!("the spec has no agent `{agent}`")));
     }
+    let label = label(&exp.agents, agent);
     let j = job::Job {
         experiment: id.to_string(),
         env: exp.env.clone(),
         agent: agent.to_string(),
-        label: label(&exp.agents, agent),
+        id: job_id(id, agent, &Vec::new(), seed),
+        series: label.clone(),
+        label,
         seed,
+        sweep: Vec::new(),
     };
     let beat = Arc::new(stall::Beat::default());
     let ran = stall::guarded(std::slice::from_ref(&beat), opts.stall_limit, || {

@@ -155,6 +155,13 @@ pub struct JobOutput {
     pub env: String,
     pub agent: String,
     pub seed: u64,
+    /// The job's stable id ([`super::job_id`]).
+    pub id: String,
+    /// The agent's label with its sweep point: one series in the plots.
+    pub series: String,
+    /// Per axis of the experiment's sweep: its name and this job's value as
+    /// the tables write it (`None`: the axis does not touch the job).
+    pub sweep: Vec<(String, Option<String>)>,
     pub evals: Vec<EvalRow>,
     pub episodes: Vec<EpisodeRow>,
     /// Steps at which a phase began (`pretrain`, `train`, `plan`).
@@ -175,6 +182,18 @@ pub struct JobOutput {
     /// What the job noticed that makes its results suspect, though it ran
     /// (a policy frozen untrained, a graph that does not grow).
     pub warnings: Vec<crate::diag::Diagnostic>,
+}
+
+impl JobOutput {
+    /// The job's series: its label with its sweep point (the agent's label
+    /// for a job built without one).
+    pub fn name(&self) -> &str {
+        if self.series.is_empty() {
+            &self.agent
+        } else {
+            &self.series
+        }
+    }
 }
 
 /// What a job trained: its learner and, for an agent with a `planner:`,

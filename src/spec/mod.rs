@@ -559,6 +559,144 @@ pub struct Experiment {
     pub schedules: Vec<Schedule>,
     pub output: Option<String>,
     pub publish: Option<Publish>,
+    /// `sweep { … }`: parameters varied over points; left out of a spec
+    /// that has none, so specs without sweeps read and write as before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<Sweep>,
+}
+
+/// An experiment's sweep: the axes and how they combine into points.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sweep {
+    /// `zip`: the k-th values of every axis together (all as long);
+    /// otherwise every combination, the first axis slowest.
+    pub zip: bool,
+    pub axes: Vec<SweepAxis>,
+}
+
+/// One swept parameter with its checked values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepAxis {
+    /// The path as the script writes it (`rgl.planner.eta_node`): the
+    /// column name in the tables.
+    pub name: String,
+    /// The item id of the agent or env whose parameter varies.
+    pub item: String,
+    /// For an agent: which component (`policy`, `navigator`, `planner`,
+    /// `order`, `curriculum`); `None` for the env's kind.
+    pub field: Option<String>,
+    pub param: String,
+    pub values: Vec<Value>,
+}
+
+/// The agent fields a sweep can reach into.
+pub const SWEEP_FIELDS: [&str; 5] = ["policy", "navigator", "planner", "order", "curriculum"];
+
+impl Sweep {
+    /// The points: per point, one value index per axis.
+    pub fn points(&self) -> Vec<Vec<usize>> {
+        if self.zip {
+            let n = self.axes.iter().map(|a| a.values.len()).min().unwrap_or(0);
+            return (0..n).map(|k| vec![k; self.axes.len()]).collect();
+        }
+        let mut points: Vec<Vec<usize>> = vec![Vec::new()];
+        for axis in &self.axes {
+            points = points
+                .into_iter()
+                .flat_map(|p| {
+                    (0..axis.values.len()).map(move |k| {
+                        let mut q = p.clone();
+                        q.push(k);
+                        q
+                    })
+                })
+                .collect();
+        }
+        points
+    }
+
+    /// How many points, without listing them (saturating).
+    pub fn len(&self) -> u64 {
+        if self.zip {
+            return self.axes.iter().map(|a| a.values.len() as u64).min().unwrap_or(0);
+        }
+        self.axes
+            .iter()
+            .fold(1u64, |n, a| n.saturating_mul(a.values.len() as u64))
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl SweepAxis {
+    /// Whether the axis varies something the job of `agent` in `env` uses.
+    pub fn touches(&self, agent: &str, env: &str) -> bool {
+        match self.field {
+            Some(_) => self.item == agent,
+            None => self.item == env,
+        }
+    }
+}
+
+impl Spec {
+    /// The component an axis varies, to read or replace its parameter.
+    pub fn swept_component(&mut self, axis: &SweepAxis) -> Option<&mut Component> {
+        match axis.field.as_deref() {
+            None => self.envs.get_mut(&axis.item).map(|e| &mut e.kind),
+            Some(field) => {
+                let agent = self.agents.get_mut(&axis.item)?;
+                match field {
+                    "policy" => agent.policy.as_mut(),
+                    "navigator" => agent.navigator.as_mut(),
+                    "planner" => agent.planner.as_mut(),
+                    "order" => agent.order.as_mut(),
+                    "curriculum" => agent.pretrain.as_mut().and_then(|p| p.curriculum.as_mut()),
+                    _ => None,
+                }
+            }
+        }
+    }
+}
+
+impl Value {
+    /// How a value is written in the tables' sweep columns and series
+    /// labels: numbers as Rust prints them (shortest round trip), words,
+    /// strings and ids bare, calls as the script writes them.
+    pub fn show(&self) -> String {
+        match self {
+            Value::Int(n) => n.to_string(),
+            Value::Float(x) => x.to_string(),
+            Value::Bool(b) => b.to_string(),
+            Value::Str(s) | Value::Word(s) | Value::Ref(s) => s.clone(),
+            Value::Point(x, y) => format!("({x}, {y})"),
+            Value::List(items) => format!("[{}]", items.iter().map(Value::show).collect::<Vec<_>>().join(", ")),
+            Value::Range(a, b) => format!("{a}..{b}"),
+            Value::Count(n, unit) => format!("{n} {}", unit.as_str()),
+            Value::Call(c) => format!(
+                "{}({})",
+                c.name,
+                c.params
+                    .iter()
+                    .map(|(k, v)| format!("{k}: {}", v.show()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }
+    }
+
+    /// The value as a number, for plotting it (`None`: not a number).
+    pub fn as_number(&self) -> Option<f64> {
+        match self {
+            Value::Int(n) => Some(*n as f64),
+            Value::Float(x) => Some(*x),
+            Value::Count(n, _) => Some(*n as f64),
+            _ => None,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -153,6 +153,34 @@ pub enum EntryKind {
     Pretrain { amount: Expr, env: Expr },
     /// `publish: "key" [every N steps]`
     Publish { key: Expr, every: Option<Expr> },
+    /// `sweep [zip|product] { path.to.param: [values], … }`
+    Sweep { zip: bool, axes: Vec<SweepAxis> },
+}
+
+/// One swept parameter: `rgl.planner.eta_node: [0.05, 0.1]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepAxis {
+    /// The dotted path, one name per segment (at least two).
+    pub path: Vec<Ident>,
+    /// The values (a list, or a let holding one).
+    pub values: Expr,
+    /// The whole axis line.
+    pub span: Span,
+}
+
+impl SweepAxis {
+    /// The path as written: `rgl.planner.eta_node`.
+    pub fn name(&self) -> String {
+        self.path.iter().map(|i| i.name.as_str()).collect::<Vec<_>>().join(".")
+    }
+
+    /// The span of the whole path.
+    pub fn path_span(&self) -> Span {
+        match (self.path.first(), self.path.last()) {
+            (Some(a), Some(b)) => a.span.to(b.span),
+            _ => self.span,
+        }
+    }
 }
 
 impl EntryKind {
@@ -171,6 +199,7 @@ impl EntryKind {
             EntryKind::Every { .. } => "`every` schedule".into(),
             EntryKind::Pretrain { .. } => "field `pretrain`".into(),
             EntryKind::Publish { .. } => "field `publish`".into(),
+            EntryKind::Sweep { .. } => "`sweep` block".into(),
         }
     }
 }

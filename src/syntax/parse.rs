@@ -124,6 +124,7 @@ fn is_keyword_token(rule: Rule) -> bool {
             | Rule::kw_with
             | Rule::kw_step
             | Rule::kw_table
+            | Rule::kw_sweep
     )
 }
 
@@ -397,6 +398,32 @@ impl Builder {
                     None => None,
                 };
                 EntryKind::Publish { key, every }
+            }
+            Rule::sweep_entry => {
+                let mut zip = false;
+                let mut axes = Vec::new();
+                for child in c.pairs.by_ref() {
+                    match child.as_rule() {
+                        Rule::sweep_mode => zip = child.as_str().trim() == "zip",
+                        Rule::sweep_axis => {
+                            let axis_span = self.span(&child);
+                            let mut ac = self.cursor(child);
+                            while ac.opt(Rule::doc).is_some() {}
+                            let path_pair = ac.next(self, Rule::param_path)?;
+                            let path = children(path_pair).into_iter().map(|p| self.ident(p)).collect();
+                            let values = self.expr(ac.next(self, Rule::expr)?)?;
+                            axes.push(SweepAxis {
+                                path,
+                                values,
+                                span: axis_span,
+                            });
+                        }
+                        other => {
+                            return Err(self.internal(self.span(&child), &format!("unexpected {other:?} in sweep")))
+                        }
+                    }
+                }
+                EntryKind::Sweep { zip, axes }
             }
             other => return Err(self.internal(span, &format!("unexpected {other:?} as entry"))),
         };
@@ -816,6 +843,8 @@ fn friendly(rule: Rule) -> Option<&'static str> {
         Rule::kw_at => "`at`",
         Rule::kw_end => "`end`",
         Rule::kw_step => "`step`",
+        Rule::sweep_axis | Rule::param_path => "a parameter path (`agent.planner.param` or `env.param`)",
+        Rule::sweep_mode => "`zip` or `product`",
         Rule::EOI => "the end of the file",
         Rule::ident | Rule::path => "a name",
         Rule::key => "a field name",

@@ -77,6 +77,7 @@ impl Checker<'_> {
         // where `snapshot trajectories` is asked for: the env must be drawable
         let mut drawn: Vec<Span> = Vec::new();
         let mut publish = None;
+        let mut sweep_entry: Option<(bool, &[ast::SweepAxis], Span)> = None;
         for entry in &def.body {
             match &entry.kind {
                 EntryKind::Every { period, action } => {
@@ -142,9 +143,29 @@ impl Checker<'_> {
                         _ => ok = false,
                     }
                 }
+                EntryKind::Sweep { zip, axes } => {
+                    if sweep_entry.is_some() {
+                        self.report(
+                            Diagnostic::error("E0215", "`sweep` is given twice")
+                                .at(entry.span, "given again here")
+                                .help("put every swept parameter in one `sweep { … }`"),
+                        );
+                        ok = false;
+                        continue;
+                    }
+                    sweep_entry = Some((*zip, axes, entry.span));
+                }
                 _ => {}
             }
         }
+        let sweep = match (sweep_entry, env) {
+            (Some((zip, axes, span)), Some(env)) => {
+                let s = self.sweep(m, zip, axes, span, env, &agents);
+                ok &= s.is_some();
+                s
+            }
+            _ => None,
+        };
         // Cross-item checks against the env's kind.
         if let Some(env) = env {
             let env_field = fields.key_span("env").unwrap_or(def.name.span);
@@ -178,6 +199,7 @@ impl Checker<'_> {
             schedules,
             output,
             publish,
+            sweep,
         })
     }
 

@@ -42,6 +42,7 @@ fn form_of(kind: &EntryKind) -> Option<Form> {
         EntryKind::Every { .. } => Form::Every,
         EntryKind::Pretrain { .. } => Form::Pretrain,
         EntryKind::Publish { .. } => Form::Publish,
+        EntryKind::Sweep { .. } => Form::Sweep,
     })
 }
 

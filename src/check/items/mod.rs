@@ -10,6 +10,7 @@ mod experiment;
 mod fields;
 mod fit;
 mod lets;
+mod sweep;
 
 pub(super) use experiment::publish_key_fault;
 pub(super) use fields::Fields;

@@ -98,8 +98,46 @@ enum Command {
         /// was, and its results so far are kept. 0 turns the guard off.
         #[arg(long, value_name = "SECS", default_value_t = reach::run::STALL_LIMIT.as_secs_f64())]
         stall_limit: f64,
+        /// Run only these jobs (ids from `reach jobs`), each writing its own file under
+        /// `OUT/jobs/`; `reach merge` gathers them into the tables and plots.
+        #[arg(long = "job", value_name = "ID", num_args = 1.., conflicts_with = "shard")]
+        job: Vec<String>,
+        /// Run shard K of N (1 ≤ K ≤ N): the jobs whose place in the run, counted from 0,
+        /// is K-1 modulo N. Like --job, it leaves the tables to `reach merge`.
+        #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+        shard: Option<(usize, usize)>,
+        /// Keep the jobs whose files under `OUT/jobs/` are complete for this very spec and
+        /// run the rest; results of another spec are refused, naming both hashes.
+        #[arg(long)]
+        resume: bool,
         #[command(flatten)]
         zenoh: ZenohArgs,
+    },
+    /// List the jobs of a script's experiments — (experiment, agent, sweep point, seed) —
+    /// with the stable ids `reach run --job` takes.
+    Jobs {
+        file: PathBuf,
+        /// Only this experiment.
+        experiment: Option<String>,
+        /// List these seeds instead of the experiment's (as `reach run --seeds`).
+        #[arg(long, value_parser = parse_seeds)]
+        seeds: Option<Seeds>,
+    },
+    /// Gather the job files of results directories (shards run apart, or a run cut
+    /// short) into the tidy CSVs and plots, the same bytes as a run in one process.
+    Merge {
+        /// Results directories, each with the run's `spec.ron` and its `jobs/`.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Write the tables and plots here (default: the first directory).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write CSV only, no plots.
+        #[arg(long)]
+        no_plots: bool,
+        /// Print nothing on success.
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// Watch runs that publish on zenoh: a terminal dashboard, or the raw messages.
     Watch {
@@ -349,6 +387,9 @@ fn run(cli: &Cli) -> Outcome {
             publish,
             linger,
             stall_limit,
+            job,
+            shard,
+            resume,
             zenoh,
         } => run_experiments(
             cli,
@@ -364,9 +405,26 @@ fn run(cli: &Cli) -> Outcome {
                 publish: publish.clone(),
                 linger: *linger,
                 stall_limit: *stall_limit,
+                select: match (shard, job.is_empty()) {
+                    (Some((k, n)), _) => Some(reach::results::Select::Shard { k: *k, n: *n }),
+                    (None, false) => Some(reach::results::Select::Jobs(job.clone())),
+                    (None, true) => None,
+                },
+                resume: *resume,
                 zenoh: zenoh.options(),
             },
         ),
+        Command::Jobs {
+            file,
+            experiment,
+            seeds,
+        } => list_jobs(cli, file, experiment.as_deref(), seeds.as_ref().map(|s| s.0.clone())),
+        Command::Merge {
+            dirs,
+            out,
+            no_plots,
+            quiet,
+        } => merge(cli, dirs, out.as_deref(), !*no_plots, *quiet),
         Command::Watch {
             keyexpr,
             format,
@@ -441,7 +499,118 @@ struct RunArgs {
     publish: Option<String>,
     linger: f64,
     stall_limit: f64,
+    select: Option<reach::results::Select>,
+    resume: bool,
     zenoh: reach::live::ZenohOptions,
+}
+
+/// `reach jobs`: one line per job — id, experiment, series, seed.
+fn list_jobs(cli: &Cli, file: &Path, only: Option<&str>, seeds: Option<Vec<u64>>) -> Outcome {
+    let checked = check_file(cli, file).map_err(unreadable)?;
+    report(cli, &checked);
+    let Some(spec) = &checked.spec else {
+        return Ok(ExitCode::from(1));
+    };
+    let chosen = reach::app::select::experiments(spec, file, only).map_err(Diagnostic::from)?;
+    let mut text = String::from("id\texperiment\tagent\tseed\tpoint\n");
+    for id in &chosen {
+        let opts = RunOptions {
+            seeds: seeds.clone(),
+            ..RunOptions::new(".")
+        };
+        let plan = reach::run::Plan::new(spec, id, &opts).map_err(Diagnostic::from)?;
+        for j in plan.jobs() {
+            let point: Vec<String> = j
+                .sweep
+                .iter()
+                .filter_map(|(n, v)| Some(format!("{n}={}", v.as_ref()?)))
+                .collect();
+            text.push_str(&format!(
+                "{}\t{}\t{}\t{}\t{}\n",
+                j.id,
+                j.experiment,
+                j.agent,
+                j.seed,
+                point.join(" ")
+            ));
+        }
+    }
+    print(text.as_bytes())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `reach merge DIR…`.
+fn merge(cli: &Cli, dirs: &[PathBuf], out: Option<&Path>, plots: bool, quiet: bool) -> Outcome {
+    let first = dirs
+        .first()
+        .ok_or_else(|| Diagnostic::error(codes::BAD_ARGUMENT, "name a results directory"))?;
+    let spec_path = first.join("spec.ron");
+    if !spec_path.is_file() {
+        return Err(Diagnostic::error(
+            codes::CANNOT_READ,
+            format!("{} has no spec.ron: it is not a results directory", first.display()),
+        )
+        .help("merge the directories `reach run --job` or `--shard` wrote into (its --out or `output:`)"));
+    }
+    let checked = check_file(cli, &spec_path).map_err(unreadable)?;
+    report(cli, &checked);
+    let Some(spec) = &checked.spec else {
+        return Ok(ExitCode::from(1));
+    };
+    let text = std::fs::read_to_string(&spec_path)
+        .map_err(|e| Diagnostic::error(codes::CANNOT_READ, format!("{}: {e}", spec_path.display())))?;
+    let out = out.unwrap_or(first);
+    let merged = reach::results::merge(spec, &text, dirs, out, plots)?;
+    emit(cli, &merged.errors);
+    let missing = !merged.missing.is_empty();
+    if missing {
+        let n = merged.missing.len();
+        emit(
+            cli,
+            &[Diagnostic::error(
+                codes::MISSING_JOBS,
+                format!(
+                    "{n} job{} of the run {} no complete file in {}: {}",
+                    if n == 1 { "" } else { "s" },
+                    if n == 1 { "has" } else { "have" },
+                    dirs.iter()
+                        .map(|d| d.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    merged.missing.join(", ")
+                ),
+            )
+            .help("run them (`reach run FILE --job ID…`, or `--resume` into one directory), then merge again")],
+        );
+    }
+    if !quiet {
+        reach::outln!("merged {} job{}", merged.jobs, if merged.jobs == 1 { "" } else { "s" });
+        for f in &merged.files {
+            reach::outln!("  wrote {}", f.display());
+        }
+    }
+    Ok(if missing || !merged.errors.is_empty() {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// `--shard K/N` with 1 ≤ K ≤ N.
+fn parse_shard(text: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("`{text}` is not a shard: write K/N with 1 ≤ K ≤ N, e.g. `--shard 1/3`");
+    let (k, n) = text.split_once('/').ok_or_else(bad)?;
+    let k: usize = k.trim().parse().map_err(|_| bad())?;
+    let n: usize = n.trim().parse().map_err(|_| bad())?;
+    if n == 0 {
+        return Err(format!("`{text}`: a run cannot be cut into 0 shards (N is at least 1)"));
+    }
+    if k == 0 || k > n {
+        return Err(format!(
+            "`{text}`: shards are counted from 1 to {n}, so K must be between 1 and {n}"
+        ));
+    }
+    Ok((k, n))
 }
 
 fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) -> Outcome {
@@ -455,6 +624,8 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         publish,
         linger,
         stall_limit,
+        select,
+        resume,
         zenoh,
     } = args;
     if !(linger.is_finite() && (0.0..=86_400.0).contains(&linger)) {
@@ -509,8 +680,30 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
     let Some(spec) = &checked.spec else {
         return Ok(ExitCode::from(1));
     };
-    let chosen = reach::app::select::experiments(spec, file, only).map_err(Diagnostic::from)?;
+    let mut chosen = reach::app::select::experiments(spec, file, only).map_err(Diagnostic::from)?;
     let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+    // --job: the ids of each experiment; an id of none of them is refused
+    let mut own: std::collections::BTreeMap<String, Vec<String>> = std::collections::BTreeMap::new();
+    if let Some(reach::results::Select::Jobs(ids)) = &select {
+        for id in &chosen {
+            let opts = RunOptions {
+                seeds: seeds.clone(),
+                ..RunOptions::new(base_dir.clone())
+            };
+            let plan = reach::run::Plan::new(spec, id, &opts).map_err(Diagnostic::from)?;
+            own.insert(id.clone(), plan.jobs().into_iter().map(|j| j.id).collect());
+        }
+        let known: Vec<&str> = own.values().flatten().map(String::as_str).collect();
+        if let Some(bad) = ids.iter().find(|i| !known.contains(&i.as_str())) {
+            return Err(Diagnostic::error(
+                codes::BAD_ARGUMENT,
+                format!("--job {bad}: no experiment run here has such a job"),
+            )
+            .maybe_help(reach::diag::did_you_mean(bad, known.iter().copied()))
+            .note("`reach jobs FILE` lists the jobs with their ids"));
+        }
+        chosen.retain(|id| own.get(id).is_some_and(|o| ids.iter().any(|i| o.contains(i))));
+    }
     let options = |id: &str| Options {
         run: RunOptions {
             jobs: jobs.unwrap_or_else(reach::learn::threads::cores),
@@ -524,6 +717,17 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         save: save.as_ref().map(|d| dir_for(d, id, chosen.len())),
         progress: !quiet,
         plots,
+        select: match &select {
+            // each experiment runs the ids that are its own
+            Some(reach::results::Select::Jobs(ids)) => Some(reach::results::Select::Jobs(
+                ids.iter()
+                    .filter(|i| own.get(id).is_some_and(|o| o.contains(*i)))
+                    .cloned()
+                    .collect(),
+            )),
+            other => other.clone(),
+        },
+        resume,
     };
     // Every output and --save directory is checked, and every output
     // directory held from now until its experiment has written its last
@@ -640,8 +844,22 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
                 reach::outln!("    saved {}", c.display());
             }
         }
+        if report.resumed > 0 {
+            reach::outln!(
+                "  kept {} finished job{} from an earlier run (--resume)",
+                report.resumed,
+                if report.resumed == 1 { "" } else { "s" }
+            );
+        }
         for f in &report.files {
             reach::outln!("  wrote {}", f.display());
+        }
+        if let (Some(dir), Some(_)) = (&report.output, &opts.select) {
+            reach::outln!(
+                "  job files in {}; `reach merge {}` gathers them into the tables and plots",
+                dir.join(reach::results::jobs::JOBS_DIR).display(),
+                dir.display()
+            );
         }
         if report.output.is_none() {
             reach::outln!("  (no `output:` and no --out: results were not written)");

@@ -154,6 +154,12 @@ fn check_files(dir: &Path, pid: u32) -> (Rows, Rows) {
             parse_csv(f, METRICS, 2);
         } else if real == "episodes.csv" {
             parse_csv(f, EPISODES, 0);
+        } else if real.ends_with(".ron") && f.parent().is_some_and(|p| p.ends_with("jobs")) {
+            // a job file (issue 22): a whole record, named by its job's id
+            let text = std::fs::read_to_string(f).unwrap();
+            let record: reach::results::jobs::JobRecord =
+                ron::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            assert_eq!(format!("{}.ron", record.id), real, "{}", f.display());
         } else if real == "spec.ron" {
             let text = std::fs::read_to_string(f).unwrap();
             reach::spec::Spec::from_ron(&text).unwrap_or_else(|e| panic!("{}: {e:?}", f.display()));

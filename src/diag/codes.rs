@@ -61,6 +61,10 @@ pub const INTERRUPTED: &str = "W1001";
 pub const OUT_OF_MEMORY: &str = "E1008";
 /// A job took no env step for the stall limit: stopped, saying where, its results kept.
 pub const STALLED: &str = "E1009";
+/// `--resume` or `reach merge` over results of another spec (both hashes named).
+pub const OTHER_RUN: &str = "E1010";
+/// `reach merge`: jobs of the run with no job file in any directory given.
+pub const MISSING_JOBS: &str = "E1011";
 /// Warning: a job's estimated memory is above `--memory-limit`.
 pub const MEMORY_ESTIMATE: &str = "W1002";
 /// Warning: a job's estimated work is very large (hours of compute, a huge evaluation).

@@ -38,6 +38,7 @@ mod picture;
 pub mod plot;
 pub mod road;
 pub mod scene;
+pub mod sensitivity;
 pub mod table;
 
 pub use arena::{arena_rgb, arena_size, arena_svg, write_arena, ArenaScene};

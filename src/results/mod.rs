@@ -12,9 +12,11 @@
 
 pub mod checkpoints;
 pub mod csv;
+pub mod jobs;
 pub mod lock;
 pub mod plots;
 pub mod progress;
+pub mod sensitivity;
 
 use std::path::{Path, PathBuf};
 
@@ -36,6 +38,31 @@ pub struct Options {
     pub progress: bool,
     /// Draw the plots (PNG and SVG) next to the CSV files.
     pub plots: bool,
+    /// Run only these jobs (`--job`, `--shard`): each writes its job file,
+    /// and the tables wait for `reach merge`.
+    pub select: Option<Select>,
+    /// Keep the jobs whose files are complete for this spec and run the
+    /// rest (`--resume`).
+    pub resume: bool,
+}
+
+/// A subset of a run's jobs.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Select {
+    /// These job ids (`reach jobs` lists them).
+    Jobs(Vec<String>),
+    /// `--shard K/N`: the jobs whose place in the run, from 0, is K-1 modulo N.
+    Shard { k: usize, n: usize },
+}
+
+impl Select {
+    /// Whether the job at `place` (from 0) with id `id` is selected.
+    pub fn holds(&self, place: usize, id: &str) -> bool {
+        match self {
+            Select::Jobs(ids) => ids.iter().any(|i| i == id),
+            Select::Shard { k, n } => place % n == k - 1,
+        }
+    }
 }
 
 impl Options {
@@ -48,6 +75,8 @@ impl Options {
             save: None,
             progress: false,
             plots: true,
+            select: None,
+            resume: false,
         }
     }
 }
@@ -65,6 +94,8 @@ pub struct Report {
     pub errors: Vec<Diagnostic>,
     /// What jobs that ran noticed about their results, in job order.
     pub warnings: Vec<Diagnostic>,
+    /// Of `jobs`, how many were kept from an earlier process (`--resume`).
+    pub resumed: usize,
 }
 
 /// Run experiment `id` of `spec` and keep its results.
@@ -164,7 +195,18 @@ impl Claim {
 /// run may hold the output directory, and no experiment claimed before
 /// (`held`, in this run) may write to the same one.
 pub fn claim(spec: &Spec, id: &str, opts: &Options, held: &[Claim]) -> Result<Claim, Diagnostic> {
-    Plan::new(spec, id, &opts.run)?;
+    let plan = Plan::new(spec, id, &opts.run)?;
+    if let Some(Select::Jobs(ids)) = &opts.select {
+        let known: Vec<String> = plan.jobs().into_iter().map(|j| j.id).collect();
+        if let Some(bad) = ids.iter().find(|i| !known.contains(i)) {
+            return Err(Diagnostic::error(
+                codes::BAD_ARGUMENT,
+                format!("--job {bad}: experiment `{id}` has no such job"),
+            )
+            .maybe_help(crate::diag::did_you_mean(bad, known.iter().map(String::as_str)))
+            .note("`reach jobs FILE` lists the jobs with their ids"));
+        }
+    }
     let mut claimed = Claim {
         experiment: id.to_string(),
         dir: None,
@@ -184,7 +226,11 @@ pub fn claim(spec: &Spec, id: &str, opts: &Options, held: &[Claim]) -> Result<Cl
             )
             .help("give each experiment its own `output:`, or run one at a time (`reach run FILE EXPERIMENT`)"));
         }
-        claimed.lock = Some(lock::DirLock::acquire(&dir)?);
+        // a subset writes only its own job files (and the same spec.ron),
+        // so shards may share a directory; whole runs hold it
+        if opts.select.is_none() {
+            claimed.lock = Some(lock::DirLock::acquire(&dir)?);
+        }
         claimed.dir = Some((dir, real));
     }
     if let Some(dir) = &opts.save {
@@ -211,7 +257,17 @@ pub fn run_claimed(
     claimed: Claim,
     listener: &dyn Sink,
 ) -> Result<Report, Diagnostic> {
-    let plan = Plan::new(spec, id, &opts.run)?;
+    let mut plan = Plan::new(spec, id, &opts.run)?;
+    let order: Vec<String> = plan.jobs().into_iter().map(|j| j.id).collect();
+    if let Some(select) = &opts.select {
+        let chosen: Vec<&String> = order
+            .iter()
+            .enumerate()
+            .filter(|(k, i)| select.holds(*k, i))
+            .map(|(_, i)| i)
+            .collect();
+        plan.retain(|i| chosen.iter().any(|c| *c == i));
+    }
     let output = output_dir(spec, id, opts);
     let held = if claimed.experiment == id && output.as_deref() == claimed.dir() {
         claimed
@@ -220,15 +276,43 @@ pub fn run_claimed(
         drop(claimed);
         preflight(spec, id, opts)?
     };
+    let (spec_text, hash) = jobs::spec_text(spec, id, opts.run.seeds.as_deref())?;
     let mut files = Vec::new();
+    // jobs finished by an earlier process, kept (`--resume`)
+    let mut prior: Vec<JobOutput> = Vec::new();
     if let Some(dir) = &output {
+        if opts.resume || opts.select.is_some() {
+            // another spec's results are never mixed with these
+            let records = jobs::load(dir, &hash)?;
+            if opts.resume {
+                for r in records {
+                    if r.error.is_none() && order.contains(&r.id) {
+                        if let Some(out) = r.output() {
+                            prior.push(out);
+                        }
+                    }
+                }
+                in_order(&mut prior, &order);
+                prior.dedup_by(|a, b| a.id == b.id);
+                plan.retain(|i| !prior.iter().any(|p| p.id == i));
+            }
+        } else {
+            // a fresh run replaces every job file
+            jobs::clear(dir);
+        }
         // the exact spec run, so that `reach run DIR/spec.ron` repeats it
-        let ran = spec_in_results(spec, id, opts.run.seeds.as_deref());
-        files.push(csv::write_spec(dir, &ran)?);
+        let path = dir.join("spec.ron");
+        csv::write_atomic(&path, spec_text.as_bytes())?;
+        files.push(path);
     }
     let display = progress::Show::new(opts.progress);
     let columns = csv::sweep_columns(spec, id);
-    let tables = output.as_ref().map(|d| csv::Tables::new(d, columns.clone()));
+    // a subset leaves the tables to `reach merge`
+    let tables = match (&output, &opts.select) {
+        (Some(d), None) => Some(csv::Tables::new(d, columns.clone()).with_prior(prior.clone(), order.clone())),
+        _ => None,
+    };
+    let job_files = output.as_ref().map(|d| jobs::JobFiles::new(d, hash.clone()));
     let checkpoints = opts.save.as_ref().map(checkpoints::Checkpoints::new);
     let mut sinks: Vec<&dyn Sink> = vec![display.sink()];
     if display.shown() {
@@ -240,16 +324,30 @@ pub fn run_claimed(
     if let Some(c) = &checkpoints {
         sinks.push(c);
     }
+    if let Some(j) = &job_files {
+        sinks.push(j);
+    }
     sinks.push(listener);
     let ran = run::run_plan(spec, &plan, &opts.run, &Fanout(sinks));
+    let kept = prior.len();
+    let mut all = prior;
+    all.extend(ran.jobs);
+    in_order(&mut all, &order);
     let mut report = Report {
         output: output.clone(),
         files,
-        jobs: ran.jobs,
+        jobs: all,
         errors: ran.errors,
         warnings: ran.warnings,
+        resumed: kept,
     };
-    if let Some(dir) = &output {
+    if let Some(e) = job_files.and_then(jobs::JobFiles::fault) {
+        report.errors.push(Diagnostic::error(
+            codes::INTERMEDIATE_WRITE,
+            format!("a job file could not be written: {e}"),
+        ));
+    }
+    if let Some(dir) = output.as_ref().filter(|_| opts.select.is_none()) {
         let outs: Vec<&JobOutput> = report.jobs.iter().collect();
         report.files.extend(csv::write_all(dir, &columns, &outs)?);
         if let Some(e) = tables.and_then(csv::Tables::fault) {
@@ -260,24 +358,122 @@ pub fn run_claimed(
             ));
         }
         if opts.plots {
-            // the jobs the tables keep, and no others
-            let kept: Vec<JobOutput>;
-            let drawn_jobs = if report.jobs.iter().all(csv::kept) {
-                &report.jobs[..]
-            } else {
-                kept = report.jobs.iter().filter(|j| csv::kept(j)).cloned().collect();
-                &kept[..]
-            };
-            match plots::draw(spec, id, dir, drawn_jobs) {
-                Ok(mut drawn) => report.files.append(&mut drawn),
-                Err(e) => report
-                    .errors
-                    .push(Diagnostic::error(codes::PLOTS, format!("plots: {e}"))),
-            }
+            let (mut drawn, faults) = draw_plots(spec, id, dir, &report.jobs);
+            report.files.append(&mut drawn);
+            report.errors.extend(faults);
         }
     }
     drop(held);
     Ok(report)
+}
+
+/// The plots of the jobs the tables keep, and no others.
+fn draw_plots(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> (Vec<PathBuf>, Vec<Diagnostic>) {
+    let kept: Vec<JobOutput>;
+    let drawn_jobs = if jobs.iter().all(csv::kept) {
+        jobs
+    } else {
+        kept = jobs.iter().filter(|j| csv::kept(j)).cloned().collect();
+        &kept[..]
+    };
+    let mut files = Vec::new();
+    let mut errors = Vec::new();
+    match plots::draw(spec, id, dir, drawn_jobs) {
+        Ok(mut drawn) => files.append(&mut drawn),
+        Err(e) => errors.push(Diagnostic::error(codes::PLOTS, format!("plots: {e}"))),
+    }
+    match sensitivity::draw(spec, id, dir, drawn_jobs) {
+        Ok(mut drawn) => files.append(&mut drawn),
+        Err(e) => errors.push(Diagnostic::error(codes::PLOTS, format!("sensitivity plot: {e}"))),
+    }
+    (files, errors)
+}
+
+/// Sort `jobs` into the order of the ids in `order` (unknown ids last).
+fn in_order(jobs: &mut [JobOutput], order: &[String]) {
+    let place: std::collections::HashMap<&str, usize> =
+        order.iter().enumerate().map(|(k, i)| (i.as_str(), k)).collect();
+    jobs.sort_by_key(|j| place.get(j.id.as_str()).copied().unwrap_or(usize::MAX));
+}
+
+/// What [`merge`] gathered.
+#[derive(Debug, Default)]
+pub struct Merged {
+    /// Every file written.
+    pub files: Vec<PathBuf>,
+    /// The jobs gathered, in job order.
+    pub jobs: usize,
+    /// Ids of the run's jobs that no directory had a complete file for.
+    pub missing: Vec<String>,
+    /// Faults of the merged jobs and of drawing.
+    pub errors: Vec<Diagnostic>,
+}
+
+/// `reach merge`: gather the job files of results directories `dirs` (each
+/// holding the `spec.ron` of one run, `spec`, and its `jobs/`) into the
+/// tables and plots of `out`, in job order: the same bytes as a run in one
+/// process. Files of another spec are refused, naming both hashes.
+pub fn merge(spec: &Spec, spec_text: &str, dirs: &[PathBuf], out: &Path, plots: bool) -> Result<Merged, Diagnostic> {
+    let id = spec
+        .experiments
+        .keys()
+        .next()
+        .cloned()
+        .ok_or_else(|| Diagnostic::error(codes::NO_EXPERIMENT, "the spec.ron has no experiment to merge"))?;
+    let hash = jobs::spec_hash(spec_text);
+    let plan = Plan::new(spec, &id, &RunOptions::new(out))?;
+    let order: Vec<String> = plan.jobs().into_iter().map(|j| j.id).collect();
+    let mut gathered: Vec<JobOutput> = Vec::new();
+    for dir in dirs {
+        for r in jobs::load(dir, &hash)? {
+            if order.contains(&r.id) && !gathered.iter().any(|g| g.id == r.id) {
+                if let Some(o) = r.output() {
+                    gathered.push(o);
+                }
+            }
+        }
+    }
+    in_order(&mut gathered, &order);
+    writable(out).map_err(|e| output_unwritable(out, e))?;
+    let lock = lock::DirLock::acquire(out)?;
+    let mut merged = Merged {
+        missing: order
+            .iter()
+            .filter(|i| !gathered.iter().any(|g| g.id == **i))
+            .cloned()
+            .collect(),
+        jobs: gathered.len(),
+        ..Merged::default()
+    };
+    for j in &gathered {
+        if let Some(e) = &j.error {
+            merged
+                .errors
+                .push(e.clone().context(format_args!("agent `{}` seed {}", j.name(), j.seed)));
+        }
+    }
+    let spec_path = out.join("spec.ron");
+    if std::fs::read_to_string(&spec_path).ok().as_deref() != Some(spec_text) {
+        csv::write_atomic(&spec_path, spec_text.as_bytes())?;
+        merged.files.push(spec_path);
+    }
+    // every job file into `out` too, so it can be resumed or merged again
+    for j in &gathered {
+        if !jobs::path_of(out, &j.id).exists() {
+            jobs::write(out, j, &hash).map_err(|e| Diagnostic::error(codes::CANNOT_WRITE, e))?;
+        }
+    }
+    let outs: Vec<&JobOutput> = gathered.iter().collect();
+    merged
+        .files
+        .extend(csv::write_all(out, &csv::sweep_columns(spec, &id), &outs)?);
+    if plots {
+        let (mut drawn, faults) = draw_plots(spec, &id, out, &gathered);
+        merged.files.append(&mut drawn);
+        merged.errors.extend(faults);
+    }
+    drop(lock);
+    Ok(merged)
 }
 
 /// Train one (agent, seed) job of experiment `id` on the calling thread,

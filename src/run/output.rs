@@ -8,7 +8,7 @@ use crate::plan::graph::ReachGraph;
 use crate::plan::Planner;
 
 /// One evaluation result.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EvalRow {
     /// Environment steps taken when it was measured (pretraining included).
     pub step: u64,
@@ -17,7 +17,7 @@ pub struct EvalRow {
 }
 
 /// Why an episode ended: the `end` column of `episodes.csv`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum EpisodeEnd {
     /// It ended on a step that reached the env's goal (a `reach` event
     /// with an `end` rule, or the env's own end: a road's last target).
@@ -49,6 +49,10 @@ impl EpisodeEnd {
         }
     }
 
+    /// The phases a job goes through, as [`EpisodeRow::phase`] and
+    /// [`JobOutput::phases`] name them.
+    pub const PHASES: [&'static str; 3] = ["pretrain", "train", "plan"];
+
     /// Every cause, in the order of [`EpisodeEnd::name`]'s table.
     pub const ALL: [EpisodeEnd; 6] = [
         EpisodeEnd::Goal,
@@ -74,7 +78,7 @@ pub struct EpisodeRow {
 }
 
 /// A planner's graph at one step, in the env's goal coordinates.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GraphSnapshot {
     pub step: u64,
     /// Node goals, by node index.
@@ -106,7 +110,7 @@ impl GraphSnapshot {
 }
 
 /// Road envs: one test episode over the network, in road coordinates.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Route {
     /// Node positions (x right, y down), names and directed edges.
     pub positions: Vec<(f64, f64)>,
@@ -133,14 +137,14 @@ pub struct Route {
 
 /// `snapshot trajectories`: test episodes at one step, in the env's goal
 /// coordinates (a maze env's frame, an arena's metres).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrajectorySnapshot {
     pub step: u64,
     pub episodes: Vec<TestPath>,
 }
 
 /// One test episode's path: P(s) at its start and after every step.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TestPath {
     pub points: Vec<(f64, f64)>,
     /// The goal it was given.

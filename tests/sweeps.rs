@@ -401,3 +401,56 @@ fn a_run_killed_at_five_random_moments_resumes_to_the_same_bytes() {
         "no kill fell between the first and the last job: the moments test nothing"
     );
 }
+
+#[test]
+fn zip_pairs_values_and_an_env_axis_reaches_every_agent() {
+    let dir = temp_dir("zip");
+    let script = format!(
+        r#"{HEAD}
+agent quick {{
+  policy: dqn(batch: 16, her: future(4), input: tilo)
+}}
+experiment small {{
+  env: field
+  rewards: sparse
+  agents: [quick, coin]
+  seeds: [3]
+  budget: 200 steps
+  every 100 steps: evaluate accuracy(goals: 3)
+  output: "out"
+  sweep zip {{
+    quick.policy.lr: [1e-3, 3e-3]
+    field.max_steps: [10, 30]
+  }}
+}}
+"#
+    );
+    std::fs::write(dir.join("s.reach"), script).unwrap();
+    let listed = String::from_utf8(run_in(&dir, &["jobs", "s.reach"]).stdout).unwrap();
+    let points: Vec<&str> = listed.lines().skip(1).map(|l| l.split('\t').nth(4).unwrap()).collect();
+    // zip: two points for quick; coin is touched by the env axis alone
+    assert_eq!(
+        points,
+        [
+            "quick.policy.lr=0.001 field.max_steps=10",
+            "quick.policy.lr=0.003 field.max_steps=30",
+            "field.max_steps=10",
+            "field.max_steps=30",
+        ],
+        "{listed}"
+    );
+    run_in(&dir, &["run", "s.reach", "-q"]);
+    let episodes = read(dir.join("out/episodes.csv"));
+    // the env's max_steps took effect: no episode of a max_steps 10 point is longer
+    for line in episodes.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let length: u32 = f[7].parse().unwrap();
+        assert!(length <= f[2].parse().unwrap(), "{line}");
+    }
+    assert!(
+        episodes
+            .lines()
+            .any(|l| l.split(',').nth(2) == Some("30") && l.split(',').nth(7).unwrap().parse::<u32>().unwrap() > 10),
+        "a max_steps 30 point has an episode longer than 10 steps:\n{episodes}"
+    );
+}

@@ -20,6 +20,7 @@
 //! the episode, as it does on lava.
 
 pub mod generators;
+pub mod goal;
 pub mod layout;
 pub mod observe;
 #[cfg(test)]
@@ -32,8 +33,10 @@ use rand::Rng as _;
 use super::{Action, ActionSpace, Events, GoalEnv, Rng, StepOut};
 use crate::spec::{BuildError, DoorState, Params, Spec, Value};
 use generators::Generator;
+pub use goal::GoalKind;
 use layout::{Cell, Layout, Task, DIR_MOVE_BIT};
 pub use observe::Observation;
+use observe::{Cache, State};
 
 /// Event bits of `grid_world`, in the order of [`GRID_WORLD_EVENTS`].
 pub mod event {
@@ -133,6 +136,12 @@ pub struct GridWorld {
     boxes: u32,
     on_target: u32,
     steps: u32,
+    /// The observation, kept current by every change of state.
+    cache: Cache,
+    goal_kind: GoalKind,
+    /// A goal observation `set_goal` gave (`goal: observation`); `None`:
+    /// the task's goal state.
+    target: Option<Vec<f64>>,
 }
 
 impl GridWorld {
@@ -162,9 +171,23 @@ impl GridWorld {
             boxes: 0,
             on_target: 0,
             steps: 0,
+            cache: Cache::new(0),
+            goal_kind: GoalKind::Position,
+            target: None,
         };
+        world.cache = Cache::new(world.observation_dim());
         world.begin(&mut probe);
         world
+    }
+
+    /// Goals as observations (`goal: observation`) rather than positions.
+    pub fn with_goal(mut self, kind: GoalKind) -> GridWorld {
+        self.goal_kind = kind;
+        self
+    }
+
+    pub fn goal_kind(&self) -> GoalKind {
+        self.goal_kind
     }
 
     pub fn layout(&self) -> &Layout {
@@ -211,12 +234,47 @@ impl GridWorld {
     pub fn place(&mut self, tile: (usize, usize), dir: u8) {
         self.pos = self.layout.index(tile.0, tile.1);
         self.dir = dir % 4;
+        self.refresh();
     }
 
     /// Set the passenger and its destination (tests).
     pub fn set_passenger(&mut self, rider: Rider, destination: usize) {
         self.rider = rider;
         self.destination = destination;
+        self.cache.invalidate();
+        self.refresh();
+    }
+
+    /// The state observations are drawn from.
+    pub(crate) fn state(&self) -> State<'_> {
+        State {
+            layout: &self.layout,
+            cells: &self.cells,
+            slots: self.slots,
+            pos: self.pos,
+            dir: self.dir,
+            carrying: self.carrying,
+            rider: self.rider,
+            destination: self.destination,
+            goal: self.goal,
+        }
+    }
+
+    /// Bring the kept observation up to date.
+    #[inline]
+    fn refresh(&mut self) {
+        let s = State {
+            layout: &self.layout,
+            cells: &self.cells,
+            slots: self.slots,
+            pos: self.pos,
+            dir: self.dir,
+            carrying: self.carrying,
+            rider: self.rider,
+            destination: self.destination,
+            goal: self.goal,
+        };
+        self.cache.refresh(self.observation, &s);
     }
 
     /// Start the episode on `self.layout`.
@@ -271,6 +329,9 @@ impl GridWorld {
             .filter(|&i| self.cells[i] == Cell::Box && self.layout.target[i])
             .count() as u32;
         self.steps = 0;
+        self.target = None;
+        self.cache.invalidate();
+        self.refresh();
     }
 
     /// The tile in direction `dir` of tile `from`, if no wall side closes it.
@@ -300,6 +361,8 @@ impl GridWorld {
                 if self.cells[beyond] == Cell::Empty {
                     self.cells[beyond] = Cell::Box;
                     self.cells[to] = Cell::Empty;
+                    self.cache.touch(to);
+                    self.cache.touch(beyond);
                     self.pos = to;
                     *events = events.with(event::PUSH_BOX);
                     let (was, now) = (self.layout.target[to], self.layout.target[beyond]);
@@ -331,12 +394,14 @@ impl GridWorld {
             c @ Cell::Key(_) => {
                 self.carrying = Some(c);
                 self.cells[front] = Cell::Empty;
+                self.cache.touch(front);
                 *events = events.with(event::PICKUP_KEY);
                 true
             }
             c @ Cell::Ball(colour) => {
                 self.carrying = Some(c);
                 self.cells[front] = Cell::Empty;
+                self.cache.touch(front);
                 *events = events.with(event::PICKUP_BALL);
                 if self.layout.task == Task::PickupBall(colour) {
                     *events = events.with(event::REACH_GOAL);
@@ -361,6 +426,7 @@ impl GridWorld {
         }
         self.cells[front] = c;
         self.carrying = None;
+        self.cache.touch(front);
         *events = events.with(if matches!(c, Cell::Key(_)) {
             event::DROP_KEY
         } else {
@@ -385,6 +451,7 @@ impl GridWorld {
             DoorState::Open => DoorState::Closed,
         };
         self.cells[front] = Cell::Door(colour, next);
+        self.cache.touch(front);
         *events = events.with(if next == DoorState::Open {
             event::OPEN_DOOR
         } else {
@@ -478,11 +545,19 @@ impl GridWorld {
             }
             _ => {}
         }
-        done |= events.has(event::REACH_GOAL);
         let truncated = self.steps >= self.max_steps;
         if truncated {
             events = events.with(event::TIMEOUT);
         }
+        self.refresh();
+        if let Some(target) = &self.target {
+            // A goal observation of `set_goal`: reached when the observation is it.
+            events = Events(events.0 & !(1 << event::REACH_GOAL));
+            if goal::within(&self.cache.obs, target, self.reach_threshold()) {
+                events = events.with(event::REACH_GOAL);
+            }
+        }
+        done |= events.has(event::REACH_GOAL);
         StepOut {
             events,
             truncated,
@@ -520,7 +595,10 @@ impl GoalEnv for GridWorld {
     }
 
     fn goal_dim(&self) -> usize {
-        2
+        match self.goal_kind {
+            GoalKind::Position => 2,
+            GoalKind::Observation => self.observation_dim(),
+        }
     }
 
     fn reset(&mut self, rng: &mut Rng) {
@@ -540,29 +618,56 @@ impl GoalEnv for GridWorld {
     }
 
     fn observe(&self, out: &mut [f64]) {
-        observe::write(self, out);
+        let n = self.cache.obs.len();
+        out[..n].copy_from_slice(&self.cache.obs);
     }
 
     fn goal(&self, out: &mut [f64]) {
-        out[..2].copy_from_slice(&self.centre(self.goal));
+        match (self.goal_kind, &self.target) {
+            (GoalKind::Position, _) => out[..2].copy_from_slice(&self.centre(self.goal)),
+            (GoalKind::Observation, Some(t)) => out[..t.len()].copy_from_slice(t),
+            (GoalKind::Observation, None) => goal::task_goal(self, out),
+        }
     }
 
     fn achieved(&self, out: &mut [f64]) {
-        out[..2].copy_from_slice(&self.centre(self.pos));
+        match self.goal_kind {
+            GoalKind::Position => out[..2].copy_from_slice(&self.centre(self.pos)),
+            GoalKind::Observation => self.observe(out),
+        }
     }
 
     fn set_goal(&mut self, goal: &[f64]) {
+        if self.goal_kind == GoalKind::Observation {
+            let n = self.observation_dim();
+            let t = self.target.get_or_insert_with(Vec::new);
+            t.clear();
+            t.extend(goal.iter().copied().chain(std::iter::repeat(0.0)).take(n));
+            return;
+        }
         let (w, h) = (self.layout.width, self.layout.height);
         let c = ((goal[0] * w as f64).floor().max(0.0) as usize).min(w - 1);
         let r = ((goal[1] * h as f64).floor().max(0.0) as usize).min(h - 1);
         self.goal = r * w + c;
+        if self.observation == Observation::Symbolic {
+            self.cache.invalidate();
+            self.refresh();
+        }
     }
 
     fn reach_threshold(&self) -> f64 {
-        0.5 / self.layout.width.max(self.layout.height) as f64
+        match self.goal_kind {
+            GoalKind::Position => 0.5 / self.layout.width.max(self.layout.height) as f64,
+            GoalKind::Observation => goal::threshold(self.observation, self.layout.width, self.layout.height),
+        }
     }
 
+    /// Observation goals are not drawn from free space (a curriculum's
+    /// discs of goals around the agent do not apply to them).
     fn goal_is_free(&self, goal: &[f64]) -> bool {
+        if self.goal_kind == GoalKind::Observation {
+            return false;
+        }
         let (w, h) = (self.layout.width as f64, self.layout.height as f64);
         let (x, y) = (goal[0] * w, goal[1] * h);
         x >= 0.0
@@ -573,6 +678,9 @@ impl GoalEnv for GridWorld {
     }
 
     fn goal_dims(&self) -> Vec<usize> {
+        if self.goal_kind == GoalKind::Observation {
+            return (0..self.observation_dim()).collect();
+        }
         match self.observation {
             Observation::Symbolic => vec![0, 1],
             _ => (0..2).collect(),
@@ -708,7 +816,7 @@ fn signature() -> crate::signature::Signature {
                     ),
                     v(
                         "pixels",
-                        "an RGB image of the whole world, values in [0, 1], width × height × 3",
+                        "an RGB image of the whole world, values in [0, 1], width × height × 3: each tile its contents' colour, the agent a red triangle pointing its way (white while Taxi's passenger rides), a waiting passenger a yellow square on its depot",
                         vec![
                             p("width", int(8, 512), D::Int(64), "pixels across"),
                             p("height", int(8, 512), D::Int(64), "pixels down"),
@@ -722,6 +830,23 @@ fn signature() -> crate::signature::Signature {
                 "max_steps",
                 positive_int(),
                 "episode length (`timeout`); the generator's MiniGrid default when not given, 100 for a maze",
+            ),
+            p(
+                "goal",
+                choice(vec![
+                    v(
+                        "position",
+                        "the task's tile as (x, y) in [0, 1], its centre; reached on that tile",
+                        vec![],
+                    ),
+                    v(
+                        "observation",
+                        "an observation of the `observation:` kind (so a subgoal can be an image): the goal is that observation of the task's goal state, the current state changed by the fewest changes that do the task (the agent on the goal tile; the ball in its hands; the taxi on the destination with the passenger set down; a box on every target), and `achieved` is the observation itself; reached when they are equal; `set_goal` takes any such vector (HER, planners)",
+                        vec![],
+                    ),
+                ]),
+                D::Word("position"),
+                "what goals and `achieved` are, for goal-conditioned agents",
             ),
         ],
     );
@@ -815,5 +940,21 @@ fn build(spec: &Spec, p: Params<'_>, worlds: &mut crate::world::Worlds) -> Resul
     } else {
         None
     };
-    Ok(Box::new(GridWorld::new(source, motion, observation, max_steps)))
+    let goal = match p.word("goal").or_else(|_| p.call("goal").map(|c| c.name.as_str()))? {
+        "position" => GoalKind::Position,
+        "observation" => GoalKind::Observation,
+        other => return Err(p.fault(format!("unknown goal `{other}`"))),
+    };
+    if let (GoalKind::Observation, Source::Fixed(l)) = (goal, &source) {
+        let targets = l.target.iter().filter(|&&t| t).count();
+        let boxes = l.counts()[3];
+        if l.task == Task::Solve && targets != boxes {
+            return Err(p.fault(format!(
+                "`goal: observation` on a Sokoban level needs a target per box and no more: this one has {boxes} boxes and {targets} targets, so its solved state is not one state"
+            )));
+        }
+    }
+    Ok(Box::new(
+        GridWorld::new(source, motion, observation, max_steps).with_goal(goal),
+    ))
 }

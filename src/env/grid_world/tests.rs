@@ -531,3 +531,224 @@ fn pixels_draw_the_agent_and_the_walls() {
     );
     assert_eq!(px(35, 35), [0.0, 1.0, 0.0], "the goal");
 }
+
+#[test]
+fn kept_observations_equal_the_reference_drawn_from_scratch() {
+    use rand::Rng as _;
+    let kinds = [
+        Observation::Symbolic,
+        Observation::Egocentric { size: 7 },
+        Observation::Egocentric { size: 5 },
+        Observation::Pixels { width: 64, height: 64 },
+        // tiles of unequal pixel sizes
+        Observation::Pixels { width: 45, height: 31 },
+    ];
+    let layouts = [
+        (Generator::DoorKey { size: 8 }, Motion::Egocentric),
+        (Generator::KeyCorridor { room: 3, rows: 2 }, Motion::Egocentric),
+        (Generator::Taxi, Motion::Compass),
+        (
+            Generator::Sokoban {
+                width: 7,
+                height: 7,
+                boxes: 2,
+            },
+            Motion::Compass,
+        ),
+    ];
+    for (g, motion) in layouts {
+        for kind in kinds {
+            let mut env = GridWorld::new(Source::Generated(g), motion, kind, Some(300));
+            let mut rng = crate::rng::stream(11, 0);
+            env.reset(&mut rng);
+            let (mut kept, mut fresh) = (vec![0.0; env.observation_dim()], vec![0.0; env.observation_dim()]);
+            for step in 0..10_000 {
+                let out = env.step_action(rng.random_range(0..7));
+                env.observe(&mut kept);
+                observe::write(&env, &mut fresh);
+                assert!(
+                    kept.iter().zip(&fresh).all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "{g:?} {kind:?}: step {step} differs from the reference"
+                );
+                if out.done || out.truncated {
+                    env.reset(&mut rng);
+                    env.observe(&mut kept);
+                    observe::write(&env, &mut fresh);
+                    assert_eq!(kept, fresh, "{g:?} {kind:?}: after the reset at step {step}");
+                }
+            }
+        }
+    }
+}
+
+/// The scripted solutions above, each as an env at its start and its actions.
+fn solutions(kind: Observation) -> Vec<(&'static str, GridWorld, Vec<usize>)> {
+    let make = |layout: Layout, motion, start, dir| {
+        let mut env = GridWorld::new(Source::Fixed(Arc::new(layout)), motion, kind, Some(250))
+            .with_goal(super::GoalKind::Observation);
+        env.place(start, dir);
+        env
+    };
+    let door_key = make(door_key_5(), Motion::Egocentric, (1, 1), 1);
+    let corridor = make(
+        generators::key_corridor(3, 1, &mut crate::rng::stream(7, 0)),
+        Motion::Egocentric,
+        (3, 1),
+        3,
+    );
+    let mut taxi = make(generators::taxi(), Motion::Compass, (0, 0), 0);
+    taxi.set_passenger(Rider::At(0), 1);
+    let sokoban = make(sokoban_level(), Motion::Compass, (1, 2), 0);
+    vec![
+        (
+            "door_key",
+            door_key,
+            vec![FORWARD, PICKUP, LEFT, TOGGLE, FORWARD, FORWARD, RIGHT, FORWARD],
+        ),
+        (
+            "key_corridor",
+            corridor,
+            vec![
+                RIGHT, TOGGLE, LEFT, LEFT, TOGGLE, FORWARD, FORWARD, PICKUP, RIGHT, RIGHT, FORWARD, TOGGLE, FORWARD,
+                PICKUP, LEFT, DROP, LEFT, DROP, RIGHT, RIGHT, PICKUP,
+            ],
+        ),
+        (
+            "taxi",
+            taxi,
+            vec![C_PICKUP, DOWN, DOWN, EAST, EAST, EAST, EAST, UP, UP, C_DROP],
+        ),
+        (
+            "sokoban",
+            sokoban,
+            vec![UP, EAST, DOWN, EAST, WEST, WEST, DOWN, EAST, EAST, EAST],
+        ),
+    ]
+}
+
+/// Whether `env`'s observation reaches its goal.
+fn at_goal(env: &GridWorld) -> bool {
+    let (mut g, mut a) = (vec![0.0; env.goal_dim()], vec![0.0; env.goal_dim()]);
+    env.goal(&mut g);
+    env.achieved(&mut a);
+    super::goal::within(&a, &g, env.reach_threshold())
+}
+
+#[test]
+fn observation_goals_are_reached_exactly_when_the_task_is_done() {
+    use rand::Rng as _;
+    let kinds = [
+        Observation::Symbolic,
+        Observation::Pixels { width: 64, height: 64 },
+        Observation::Egocentric { size: 7 },
+    ];
+    for kind in kinds {
+        // Every symbolic vector and (at 64 × 64) every image tells states
+        // apart; a view only shows what the agent sees, so only one way holds.
+        let exact = !matches!(kind, Observation::Egocentric { .. });
+        for (name, mut env, actions) in solutions(kind) {
+            assert_eq!(env.goal_dim(), env.observation_dim());
+            assert!(!at_goal(&env), "{name} {kind:?}: at the goal before the first step");
+            for (k, &a) in actions.iter().enumerate() {
+                let out = env.step_action(a);
+                let last = k == actions.len() - 1;
+                assert_eq!(out.events.has(ev::REACH_GOAL), last, "{name} {kind:?} step {k}");
+                if exact || last {
+                    assert_eq!(at_goal(&env), last, "{name} {kind:?}: step {k}");
+                }
+            }
+        }
+        // Random play on the generators: the goal observation is reached
+        // exactly on the steps that do the task.
+        let layouts = [
+            (Generator::DoorKey { size: 5 }, Motion::Egocentric),
+            (Generator::KeyCorridor { room: 3, rows: 1 }, Motion::Egocentric),
+            (Generator::Taxi, Motion::Compass),
+            (
+                Generator::Sokoban {
+                    width: 6,
+                    height: 6,
+                    boxes: 1,
+                },
+                Motion::Compass,
+            ),
+        ];
+        for (g, motion) in layouts {
+            let mut env =
+                GridWorld::new(Source::Generated(g), motion, kind, None).with_goal(super::GoalKind::Observation);
+            let mut rng = crate::rng::stream(21, 0);
+            env.reset(&mut rng);
+            let mut reached = 0;
+            for step in 0..20_000 {
+                let out = env.step_action(rng.random_range(0..7));
+                let done = out.events.has(ev::REACH_GOAL);
+                reached += usize::from(done);
+                if exact || done {
+                    assert_eq!(at_goal(&env), done, "{g:?} {kind:?}: step {step}");
+                }
+                if out.done || out.truncated {
+                    env.reset(&mut rng);
+                }
+            }
+            assert!(reached > 0, "{g:?} {kind:?}: random play never did the task");
+        }
+    }
+}
+
+#[test]
+fn set_goal_takes_any_observation() {
+    for kind in [
+        Observation::Symbolic,
+        Observation::Pixels { width: 20, height: 20 },
+        Observation::Egocentric { size: 5 },
+    ] {
+        let (_, start, actions) = solutions(kind).swap_remove(0);
+        // The state after `forward, pickup`: below the start, the key in hand.
+        let mut ahead = start.clone();
+        ahead.step_action(actions[0]);
+        ahead.step_action(actions[1]);
+        let mut want = vec![0.0; ahead.observation_dim()];
+        ahead.observe(&mut want);
+        let mut env = start.clone();
+        env.set_goal(&want);
+        let mut goal = vec![0.0; env.goal_dim()];
+        env.goal(&mut goal);
+        assert_eq!(goal, want, "{kind:?}: the goal is the vector given");
+        assert!(!at_goal(&env));
+        let out = env.step_action(actions[0]);
+        assert!(!out.events.has(ev::REACH_GOAL) && !out.done, "{kind:?}");
+        let out = env.step_action(actions[1]);
+        assert!(out.events.has(ev::PICKUP_KEY), "{kind:?}");
+        assert!(
+            out.events.has(ev::REACH_GOAL) && out.done,
+            "{kind:?}: the observation is the goal"
+        );
+        assert!(at_goal(&env));
+        // The task alone no longer counts: the set goal is elsewhere.
+        let mut env = start.clone();
+        env.set_goal(&vec![0.5; env.goal_dim()]);
+        for (k, &a) in actions.iter().enumerate() {
+            assert!(!env.step_action(a).events.has(ev::REACH_GOAL), "{kind:?}: step {k}");
+        }
+        // A reset restores the task's goal.
+        env.reset(&mut crate::rng::stream(0, 0));
+        env.goal(&mut goal);
+        let mut task = vec![0.0; env.goal_dim()];
+        super::goal::task_goal(&env, &mut task);
+        assert_eq!(goal, task);
+    }
+}
+
+#[test]
+fn position_goals_are_unchanged() {
+    let mut env = world(door_key_5(), Motion::Egocentric, (1, 1), 1);
+    assert_eq!(env.goal_dim(), 2);
+    let (mut g, mut a) = ([0.0; 2], [0.0; 2]);
+    env.goal(&mut g);
+    env.achieved(&mut a);
+    assert_eq!((g, a), ([0.7, 0.7], [0.3, 0.3]));
+    assert_eq!(env.reach_threshold(), 0.1);
+    env.set_goal(&[0.5, 0.3]);
+    env.goal(&mut g);
+    assert_eq!(g, [0.5, 0.3]);
+}

@@ -82,3 +82,30 @@ fn image_goals_give_the_same_csv_bytes_for_a_seed() {
     }
     assert_eq!(bytes[0], bytes[1]);
 }
+
+#[test]
+fn a_sokoban_level_with_spare_targets_has_no_observation_goal() {
+    let script = r#"
+maze spare {
+  map: """
+    #######
+    #S$.T.#
+    #...T.#
+    #######
+  """
+}
+env push = grid_world(spare) { motion: compass, goal: observation }
+env push_to = grid_world(spare) { motion: compass }
+"#;
+    let checked = check_source("spare.reach", script, &MemoryLoader::default());
+    assert!(checked.diagnostics.is_empty(), "{:#?}", checked.diagnostics);
+    let spec = checked.spec.expect("the script checks");
+    let Err(e) = build::env(&spec, "push", &mut Worlds::default()) else {
+        panic!("an observation goal on a level with more targets than boxes was built");
+    };
+    assert!(e.to_string().contains("1 boxes and 2 targets"), "{e}");
+    assert!(
+        build::env(&spec, "push_to", &mut Worlds::default()).is_ok(),
+        "position goals need no such match"
+    );
+}

@@ -403,11 +403,7 @@ fn egocentric_codes(s: &State<'_>, size: usize, codes: &Codes, shown: &mut [u32;
         for (vy, row) in mask[..n].iter().enumerate() {
             let k = vx * n + vy;
             // the codes alone, without the see-past byte
-            let c = if row >> vx & 1 != 0 {
-                cells[k] & 0xff_ffff
-            } else {
-                0
-            };
+            let c = if row >> vx & 1 != 0 { cells[k] & 0xff_ffff } else { 0 };
             if c != shown[k] || all {
                 shown[k] = c;
                 let o = &mut out[3 * k..3 * k + 3];

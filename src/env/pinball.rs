@@ -148,17 +148,33 @@ pub fn advance(
     let mut moved = Moved::default();
     vel[0] = clip(vel[0] + dx / 5.0);
     vel[1] = clip(vel[1] + dy / 5.0);
+    // The step's broad phase. Bounces keep the speed (up to rounding), so
+    // the ball moves at most 21 substeps of `speed · r / 20` along an axis:
+    // only the polygons and edges near that box can be hit, and the goal
+    // test can only pass when the goal disc comes that near. Both are
+    // conservative, so the substeps below compute what testing everything
+    // at every substep would, bit for bit.
+    let speed = (vel[0] * vel[0] + vel[1] * vel[1]).sqrt();
+    let reach = speed * r * (21.0 / 20.0) * (1.0 + 1e-6) + 1e-12;
+    let near = world.near(*pos, reach);
+    let free = near.is_empty();
+    let (gx, gy) = (pos[0] - goal[0], pos[1] - goal[1]);
+    let goal_near = (gx * gx + gy * gy).sqrt() <= goal_radius * (1.0 + 1e-9) + std::f64::consts::SQRT_2 * reach + 1e-9;
     for i in 0..SUBSTEPS {
         pos[0] += vel[0] * r / 20.0;
         pos[1] += vel[1] * r / 20.0;
         let v = *vel;
         let mut effect = [0.0, 0.0];
-        let n = world.hits(*pos, v, |h| {
-            effect = match h {
-                Hit::Edge(e) => reflect(v, e),
-                Hit::Corner => [-v[0], -v[1]],
-            }
-        });
+        let n = if free {
+            0
+        } else {
+            world.hits_near(&near, *pos, v, |h| {
+                effect = match h {
+                    Hit::Edge(e) => reflect(v, e),
+                    Hit::Corner => [-v[0], -v[1]],
+                }
+            })
+        };
         if n == 1 {
             *vel = effect;
             if i == SUBSTEPS - 1 {
@@ -170,7 +186,7 @@ pub fn advance(
         }
         moved.bounced |= n > 0;
         let (gx, gy) = (pos[0] - goal[0], pos[1] - goal[1]);
-        if (gx * gx + gy * gy).sqrt() < goal_radius {
+        if goal_near && (gx * gx + gy * gy).sqrt() < goal_radius {
             moved.reached = true;
             break;
         }

@@ -26,6 +26,26 @@ type P = Point2<f64>;
 /// Buckets per side of the table's grid.
 const CELLS: usize = 32;
 
+/// Buckets per side of the grid a step's candidates come from.
+const WIDE_CELLS: usize = 16;
+
+/// The farthest a step moves the ball along an axis, in ball radii, that
+/// the wide grid serves: 21 substeps (the extra move after a hit at the
+/// last) of at most `2√2 · radius / 20` each, the speed being at most
+/// `2√2` after the clip, with room to spare for rounding.
+const WIDE_REACH: f64 = 3.0;
+
+/// At most this many polygons are a step's candidates; a step near more
+/// tests every polygon near the ball at each substep instead.
+const NEAR_POLYGONS: usize = 24;
+
+/// A margin that covers rounding in the conservative box tests: a box test
+/// grown by it never refuses what the exact tests could accept.
+#[inline]
+fn slack(r: f64) -> f64 {
+    r * 1e-6 + 1e-12
+}
+
 /// One rule a table breaks, with the part of the table it concerns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TableFault {
@@ -262,6 +282,9 @@ pub struct Edge {
     pub segment: Segment,
     /// The edge direction with a non-negative x (`b − a`, or `a − b`).
     pub direction: [f64; 2],
+    /// The edge's bounding box.
+    pub min: [f64; 2],
+    pub max: [f64; 2],
 }
 
 /// One obstacle: its edges in order and its bounding box.
@@ -289,17 +312,46 @@ pub struct PinballWorld {
     /// Per cell (row-major, [`CELLS`] a side), the obstacles whose box grown
     /// by the ball's radius meets it.
     buckets: Vec<Vec<u16>>,
+    /// Per cell of a coarser grid ([`WIDE_CELLS`] a side), the obstacles
+    /// whose box grown by the radius and the farthest a step can move the
+    /// ball ([`WIDE_REACH`] radii) meets it: a step's candidates.
+    wide: Vec<Vec<u16>>,
+}
+
+/// The polygons, and of each the edges, that the ball can hit during one
+/// step ([`PinballWorld::near`]): every polygon and edge whose bounding box
+/// the ball's swept box can reach. Testing only these at each substep finds
+/// exactly the hits that testing every polygon finds.
+#[derive(Clone, Copy, Debug)]
+pub struct Near {
+    /// Candidate polygons with a bit per edge (bit `i`: edge `i`; a polygon
+    /// of more than 64 edges has every bit set and tests all its edges).
+    polygons: [(u16, u64); NEAR_POLYGONS],
+    len: usize,
+    /// More candidates than fit: test every polygon near the ball instead.
+    overflow: bool,
+}
+
+impl Near {
+    /// No polygon can be hit during the step: the ball flies free.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0 && !self.overflow
+    }
 }
 
 /// The grid cell of a coordinate, clamped to the table.
 #[inline]
 fn cell(x: f64) -> usize {
-    let c = (x * CELLS as f64).floor();
-    if c >= 0.0 {
-        (c as usize).min(CELLS - 1)
-    } else {
-        0
-    }
+    cell_of(x, CELLS)
+}
+
+/// The cell of a coordinate on a grid of `cells` a side, clamped to the
+/// table (a float-to-integer cast truncates, which for a non-negative value
+/// is its floor, and saturates: NaN and negatives give 0).
+#[inline]
+fn cell_of(x: f64, cells: usize) -> usize {
+    ((x * cells as f64) as usize).min(cells - 1)
 }
 
 impl PinballWorld {
@@ -326,6 +378,8 @@ impl PinballWorld {
                         Edge {
                             segment: Segment::new(a, b),
                             direction,
+                            min: [a.x.min(b.x), a.y.min(b.y)],
+                            max: [a.x.max(b.x), a.y.max(b.y)],
                         }
                     })
                     .collect();
@@ -353,11 +407,126 @@ impl PinballWorld {
                 }
             }
         }
+        let mut wide = vec![Vec::new(); WIDE_CELLS * WIDE_CELLS];
+        let wide_cell = |x: f64| cell_of(x, WIDE_CELLS);
+        for (k, o) in obstacles.iter().enumerate() {
+            let grow = r * (1.0 + WIDE_REACH) + 2.0 * slack(r);
+            let (c0, c1) = (wide_cell(o.min[0] - grow), wide_cell(o.max[0] + grow));
+            let (r0, r1) = (wide_cell(o.min[1] - grow), wide_cell(o.max[1] + grow));
+            for row in r0..=r1 {
+                for col in c0..=c1 {
+                    wide[row * WIDE_CELLS + col].push(k as u16);
+                }
+            }
+        }
         Ok(PinballWorld {
             radius: r,
             obstacles,
             buckets,
+            wide,
         })
+    }
+
+    /// The polygons and edges the ball at `pos` can hit during a step in
+    /// which it moves at most `reach` along each axis: those whose bounding
+    /// box, grown by the radius, meets the box of half-side `reach` around
+    /// `pos` (every box test with a little [`slack`], so rounding never
+    /// drops a polygon or an edge the exact tests could accept).
+    #[inline]
+    pub fn near(&self, pos: [f64; 2], reach: f64) -> Near {
+        let mut near = Near {
+            polygons: [(0, 0); NEAR_POLYGONS],
+            len: 0,
+            overflow: false,
+        };
+        let r = self.radius;
+        let on_table = (0.0..=1.0).contains(&pos[0]) && (0.0..=1.0).contains(&pos[1]);
+        let list: &[u16] = if on_table && reach <= WIDE_REACH * r {
+            &self.wide[cell_of(pos[1], WIDE_CELLS) * WIDE_CELLS + cell_of(pos[0], WIDE_CELLS)]
+        } else {
+            near.overflow = true;
+            return near;
+        };
+        let g = reach + r + 2.0 * slack(r);
+        let (lo, hi) = ([pos[0] - g, pos[1] - g], [pos[0] + g, pos[1] + g]);
+        let meets =
+            |min: &[f64; 2], max: &[f64; 2]| lo[0] <= max[0] && hi[0] >= min[0] && lo[1] <= max[1] && hi[1] >= min[1];
+        for &k in list {
+            let o = &self.obstacles[usize::from(k)];
+            if !meets(&o.min, &o.max) {
+                continue;
+            }
+            let mask = if o.edges.len() > 64 {
+                u64::MAX
+            } else {
+                o.edges
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, e)| meets(&e.min, &e.max))
+                    .fold(0u64, |m, (i, _)| m | 1 << i)
+            };
+            if mask == 0 {
+                continue;
+            }
+            if near.len == NEAR_POLYGONS {
+                near.overflow = true;
+                return near;
+            }
+            near.polygons[near.len] = (k, mask);
+            near.len += 1;
+        }
+        near
+    }
+
+    /// [`PinballWorld::hits`] for a ball whose step's candidates are `near`
+    /// (from [`PinballWorld::near`]): the same polygons, the same [`Hit`]s,
+    /// testing only the candidates.
+    #[inline]
+    pub fn hits_near(&self, near: &Near, pos: [f64; 2], vel: [f64; 2], mut f: impl FnMut(Hit)) -> usize {
+        if near.overflow {
+            return self.hits(pos, vel, f);
+        }
+        let r = self.radius;
+        let s = slack(r);
+        let mut count = 0;
+        for &(k, mask) in &near.polygons[..near.len] {
+            let o = &self.obstacles[usize::from(k)];
+            // the reference's box test, as `hits` makes it
+            if pos[0] - r > o.max[0] || pos[0] + r < o.min[0] || pos[1] - r > o.max[1] || pos[1] + r < o.min[1] {
+                continue;
+            }
+            let mut found: Option<[f64; 2]> = None;
+            let mut corner = false;
+            let mut test = |e: &Edge| {
+                // an edge whose box the ball's (grown by the slack) misses
+                // has no point within the radius
+                let far = pos[0] - r - s > e.max[0]
+                    || pos[0] + r + s < e.min[0]
+                    || pos[1] - r - s > e.max[1]
+                    || pos[1] + r + s < e.min[1];
+                if !far && intercepts(e, pos, vel, r) {
+                    if found.is_some() {
+                        corner = true;
+                    } else {
+                        found = Some(e.direction);
+                    }
+                }
+            };
+            if mask == u64::MAX && o.edges.len() > 64 {
+                o.edges.iter().for_each(&mut test);
+            } else {
+                let mut m = mask;
+                while m != 0 {
+                    test(&o.edges[m.trailing_zeros() as usize]);
+                    m &= m - 1;
+                }
+            }
+            if let Some(direction) = found {
+                count += 1;
+                f(if corner { Hit::Corner } else { Hit::Edge(direction) });
+            }
+        }
+        count
     }
 
     /// The polygons the ball at `pos` moving with `vel` hits, as the
@@ -524,5 +693,53 @@ mod tests {
         assert_eq!(seen, [Hit::Corner]);
         assert!(w.inside([0.5, 0.5], 0.0));
         assert!(!w.inside([0.1, 0.1], 0.0));
+    }
+
+    /// The step's broad phase finds what testing every polygon finds: for
+    /// random balls near the polygons of a table of many small ones, moved
+    /// up to the farthest a step can, `hits_near` from the step's start
+    /// reports the same hits as `hits`, and a ball far from everything has
+    /// no candidates.
+    #[test]
+    fn the_broad_phase_keeps_every_hit() {
+        use rand::{Rng as _, SeedableRng};
+        let mut polygons = vec![
+            vec![pt(0.0, 0.0), pt(0.0, 0.01), pt(1.0, 0.01), pt(1.0, 0.0)],
+            vec![pt(0.0, 0.99), pt(0.0, 1.0), pt(1.0, 1.0), pt(1.0, 0.99)],
+        ];
+        for k in 0..6 {
+            let (x, y) = (0.1 + 0.13 * k as f64, 0.2 + 0.1 * (k % 3) as f64);
+            polygons.push(vec![pt(x, y), pt(x + 0.08, y + 0.01), pt(x + 0.03, y + 0.07)]);
+            polygons.push(square(x, y + 0.35, 0.05));
+        }
+        let t = table(polygons, pt(0.5, 0.9), pt(0.5, 0.15));
+        let w = PinballWorld::new(&t).expect("a table");
+        let r = w.radius;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut hit, mut free) = (0, 0);
+        for _ in 0..200_000 {
+            let start = [rng.random_range(0.0..1.0), rng.random_range(0.0..1.0)];
+            let speed = rng.random_range(0.0..2.0 * std::f64::consts::SQRT_2);
+            let reach = speed * r * (21.0 / 20.0) * (1.0 + 1e-6) + 1e-12;
+            let near = w.near(start, reach);
+            free += usize::from(near.is_empty());
+            let a = rng.random_range(0.0..std::f64::consts::TAU);
+            let d = speed * r * 21.0 / 20.0 * rng.random_range(0.0..1.0f64);
+            let pos = [start[0] + d * a.cos(), start[1] + d * a.sin()];
+            let vel = [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)];
+            let (mut all, mut some) = (Vec::new(), Vec::new());
+            let n = w.hits(pos, vel, |h| all.push(h));
+            assert_eq!(
+                w.hits_near(&near, pos, vel, |h| some.push(h)),
+                n,
+                "{start:?} -> {pos:?}"
+            );
+            assert_eq!(all, some, "{start:?} -> {pos:?}");
+            if near.is_empty() {
+                assert_eq!(n, 0, "no candidates, yet {pos:?} hits");
+            }
+            hit += usize::from(n > 0);
+        }
+        assert!(hit > 5_000 && free > 20_000, "{hit} hitting, {free} free");
     }
 }

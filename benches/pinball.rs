@@ -5,7 +5,8 @@
 //! target or truncation (1,000 steps), observing `(x, y, ẋ, ẏ)` every
 //! step; once through the `GoalEnv` trait object the runtime uses, once
 //! through `PinballEnv::step_index`. The simple and box tables are stepped
-//! the same way through the trait.
+//! the same way through the trait, and the hard table once more observing a
+//! 64 × 64 RGB image (`observation: pixels(64, 64)`) every step.
 //!
 //! Run with `cargo bench --bench pinball`.
 
@@ -22,7 +23,8 @@ fn spec() -> Spec {
     let text = "use std::tables::{pinball_hard_single, pinball_simple_single, pinball_box}\n\
                 env hard = pinball(pinball_hard_single)\n\
                 env simple = pinball(pinball_simple_single)\n\
-                env boxed = pinball(pinball_box)\n";
+                env boxed = pinball(pinball_box)\n\
+                env seen = pinball(pinball_hard_single, observation: pixels(64, 64))\n";
     check_source("bench.reach", text, &MemoryLoader::new())
         .spec
         .expect("the stdlib tables check")
@@ -46,10 +48,15 @@ fn through_the_trait(c: &mut Criterion) {
     let acts = actions(1 << 14, 1);
     let mut group = c.benchmark_group("pinball");
     group.throughput(Throughput::Elements(STEPS as u64));
-    for id in ["hard", "simple", "boxed"] {
+    for (id, name) in [
+        ("hard", "hard (GoalEnv)"),
+        ("simple", "simple (GoalEnv)"),
+        ("boxed", "boxed (GoalEnv)"),
+        ("seen", "hard pixels 64x64 (GoalEnv)"),
+    ] {
         let mut env = reach::build::env(&spec, id, &mut reach::build::Worlds::default()).expect("builds");
-        let mut obs = [0.0; 4];
-        group.bench_function(format!("{id} (GoalEnv)"), |b| {
+        let mut obs = vec![0.0; env.observation_dim()];
+        group.bench_function(name, |b| {
             let mut rng = Rng::seed_from_u64(2);
             env.reset(&mut rng);
             b.iter(|| {
@@ -80,6 +87,8 @@ fn direct(c: &mut Criterion) {
         goals: reach::env::pinball::GoalRule::Target,
         noise: 0.1,
         max_steps: 1000,
+        observation: reach::env::pinball::Observation::State,
+        goal: reach::env::pinball::GoalKind::Position,
     };
     let mut env = PinballEnv::new(world, settings).expect("an env");
     let acts = actions(1 << 14, 3);

@@ -21,6 +21,7 @@ pub mod lidar;
 mod lidar_tests;
 pub mod params;
 pub mod pinball;
+pub mod pinball_pixels;
 pub mod playground;
 pub mod point;
 pub mod road;

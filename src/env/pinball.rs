@@ -19,11 +19,22 @@
 //! The goal is a disc: its centre is the goal (the table's target unless a
 //! planner or evaluation sets another) and its radius the table's target
 //! radius.
+//!
+//! `observation: state` is `(x, y, ẋ, ẏ)`; `observation: pixels(w, h)` an
+//! RGB image of the table and the ball ([`super::pinball_pixels`]).
+//! `goal: position` makes goals and P(s) the ball's `(x, y)`; `goal: pixels`
+//! (with pixel observations) makes them images: the goal the table with the
+//! ball drawn at the goal's centre, P(s) the current observation. The
+//! `reach goal` test stays on positions either way (the ball's centre
+//! within the disc); an image handed to [`GoalEnv::set_goal`] is kept as
+//! the goal the agent sees, and the disc is centred where the ball is drawn
+//! in it ([`Raster::decode`]).
 
 use std::sync::Arc;
 
 use rand::Rng as _;
 
+use super::pinball_pixels::{Raster, SAME_IMAGE};
 use super::{Action, ActionSpace, Events, GoalEnv, Rng, StepOut};
 use crate::spec::{BuildError, Params, Spec};
 use crate::world::pinball::{angle_between, Hit};
@@ -66,6 +77,24 @@ pub enum GoalRule {
     UniformFree,
 }
 
+/// What a `pinball` agent sees (`observation:`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Observation {
+    /// `(x, y, ẋ, ẏ)`.
+    State,
+    /// An RGB image of the table, `width × height × 3`.
+    Pixels { width: usize, height: usize },
+}
+
+/// What a `pinball` goal is (`goal:`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GoalKind {
+    /// The goal disc's centre `(x, y)`.
+    Position,
+    /// The pixel observation of the ball at the goal's centre.
+    Pixels,
+}
+
 /// The settings of a `pinball` env.
 #[derive(Clone, Debug)]
 pub struct PinballSettings {
@@ -75,6 +104,8 @@ pub struct PinballSettings {
     pub goals: GoalRule,
     pub noise: f64,
     pub max_steps: u32,
+    pub observation: Observation,
+    pub goal: GoalKind,
 }
 
 /// The ball on a table.
@@ -86,6 +117,10 @@ pub struct PinballEnv {
     pub vel: [f64; 2],
     goal: [f64; 2],
     t: u32,
+    /// The table rasterised, for pixel observations.
+    raster: Option<Arc<Raster>>,
+    /// The goal as the agent sees it, for `goal: pixels`.
+    goal_image: Vec<f64>,
 }
 
 /// The reference's `collision_effect` for one edge: the velocity reflected
@@ -208,16 +243,48 @@ impl PinballEnv {
         if !(0.0..=1.0).contains(&s.noise) {
             return Err(format!("noise {} is not a probability", s.noise));
         }
+        let raster = match s.observation {
+            Observation::State => {
+                if s.goal == GoalKind::Pixels {
+                    return Err("`goal: pixels` needs `observation: pixels(width, height)`".into());
+                }
+                None
+            }
+            Observation::Pixels { width, height } => {
+                if width == 0 || height == 0 {
+                    return Err(format!("a {width} x {height} image has no pixels"));
+                }
+                Some(Arc::new(Raster::new(&world, s.target, s.target_radius, width, height)))
+            }
+        };
         let pos = s.starts[0];
         let goal = s.target;
-        Ok(PinballEnv {
+        let mut env = PinballEnv {
             world,
             s,
             pos,
             vel: [0.0, 0.0],
             goal,
             t: 0,
-        })
+            raster,
+            goal_image: Vec::new(),
+        };
+        env.place_goal(goal);
+        Ok(env)
+    }
+
+    /// Centre the goal disc at `goal` (and draw the goal image).
+    fn place_goal(&mut self, goal: [f64; 2]) {
+        self.goal = goal;
+        if let (GoalKind::Pixels, Some(raster)) = (self.s.goal, &self.raster) {
+            self.goal_image.resize(raster.len(), 0.0);
+            raster.draw(goal, &mut self.goal_image);
+        }
+    }
+
+    /// The goal disc's centre, whatever the goal's kind.
+    pub fn goal_position(&self) -> [f64; 2] {
+        self.goal
     }
 
     pub fn world(&self) -> &Arc<PinballWorld> {
@@ -292,11 +359,24 @@ impl GoalEnv for PinballEnv {
     }
 
     fn observation_dim(&self) -> usize {
-        4
+        match &self.raster {
+            Some(raster) => raster.len(),
+            None => 4,
+        }
     }
 
     fn goal_dim(&self) -> usize {
-        2
+        match (self.s.goal, &self.raster) {
+            (GoalKind::Pixels, Some(raster)) => raster.len(),
+            _ => 2,
+        }
+    }
+
+    fn goal_dims(&self) -> Vec<usize> {
+        // a pixel goal is the observation itself; a position is the state's
+        // first two entries (with pixel observations it is in none of them,
+        // see `goal:`'s help)
+        (0..self.goal_dim()).collect()
     }
 
     fn reset(&mut self, rng: &mut Rng) {
@@ -307,10 +387,11 @@ impl GoalEnv for PinballEnv {
         };
         self.pos = self.s.starts[k];
         self.vel = [0.0, 0.0];
-        self.goal = match self.s.goals {
+        let goal = match self.s.goals {
             GoalRule::Target => self.s.target,
             GoalRule::UniformFree => self.free_point(rng),
         };
+        self.place_goal(goal);
         self.t = 0;
     }
 
@@ -326,35 +407,73 @@ impl GoalEnv for PinballEnv {
     }
 
     fn observe(&self, out: &mut [f64]) {
-        out[0] = self.pos[0];
-        out[1] = self.pos[1];
-        out[2] = self.vel[0];
-        out[3] = self.vel[1];
-    }
-
-    fn goal(&self, out: &mut [f64]) {
-        out[0] = self.goal[0];
-        out[1] = self.goal[1];
-    }
-
-    fn achieved(&self, out: &mut [f64]) {
-        out[0] = self.pos[0];
-        out[1] = self.pos[1];
-    }
-
-    fn set_goal(&mut self, goal: &[f64]) {
-        if let [x, y, ..] = goal {
-            self.goal = [*x, *y];
+        match &self.raster {
+            Some(raster) => raster.draw(self.pos, out),
+            None => {
+                out[0] = self.pos[0];
+                out[1] = self.pos[1];
+                out[2] = self.vel[0];
+                out[3] = self.vel[1];
+            }
         }
     }
 
+    fn goal(&self, out: &mut [f64]) {
+        match self.s.goal {
+            GoalKind::Pixels => out.copy_from_slice(&self.goal_image),
+            GoalKind::Position => {
+                out[0] = self.goal[0];
+                out[1] = self.goal[1];
+            }
+        }
+    }
+
+    fn achieved(&self, out: &mut [f64]) {
+        match (self.s.goal, &self.raster) {
+            (GoalKind::Pixels, Some(raster)) => raster.draw(self.pos, out),
+            _ => {
+                out[0] = self.pos[0];
+                out[1] = self.pos[1];
+            }
+        }
+    }
+
+    /// A position `(x, y)` centres the goal disc there (with `goal: pixels`
+    /// the goal image is drawn from it). An image of the goal's size is kept
+    /// as the goal as it is, the disc centred where it shows the ball
+    /// ([`Raster::decode`]); an image with no ball in it, or a vector of any
+    /// other length, leaves the goal as it was.
+    fn set_goal(&mut self, goal: &[f64]) {
+        match (goal, self.s.goal, &self.raster) {
+            ([x, y], _, _) => self.place_goal([*x, *y]),
+            (_, GoalKind::Pixels, Some(raster)) if goal.len() == raster.len() => {
+                if let Some(centre) = raster.decode(goal) {
+                    self.goal = centre;
+                    self.goal_image.copy_from_slice(goal);
+                }
+            }
+            ([x, y, ..], GoalKind::Position, _) => self.place_goal([*x, *y]),
+            _ => {}
+        }
+    }
+
+    /// The goal disc's radius for positions; for images, the distance
+    /// below which two images show the ball on the same pixels (HER and the
+    /// planners compare goals by distance, and the ball is a few pixels).
     fn reach_threshold(&self) -> f64 {
-        self.s.target_radius
+        match self.s.goal {
+            GoalKind::Position => self.s.target_radius,
+            GoalKind::Pixels => SAME_IMAGE,
+        }
     }
 
     fn goal_is_free(&self, goal: &[f64]) -> bool {
-        match goal {
-            [x, y, ..] => (0.0..=1.0).contains(x) && (0.0..=1.0).contains(y) && !self.world.inside([*x, *y], 0.0),
+        let free =
+            |x: f64, y: f64| (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y) && !self.world.inside([x, y], 0.0);
+        match (goal, self.s.goal, &self.raster) {
+            ([x, y], _, _) => free(*x, *y),
+            (_, GoalKind::Pixels, Some(raster)) => raster.decode(goal).is_some_and(|[x, y]| free(x, y)),
+            ([x, y, ..], GoalKind::Position, _) => free(*x, *y),
             _ => false,
         }
     }
@@ -397,14 +516,15 @@ pub static PINBALL: super::EnvDescriptor = super::EnvDescriptor {
 
 fn signature() -> crate::signature::Signature {
     use super::params::max_steps;
-    use crate::signature::params::{choice, component, event, event_on, p, required, signal, unit_interval, v};
+    use crate::signature::params::{choice, component, event, event_on, int, p, required, signal, unit_interval, v};
     use crate::signature::{Default as D, Family, ItemRef, Ty};
     let mut pinball = component(
         "pinball",
         Family::Env,
         "the Pinball domain (Konidaris & Barto 2009): a ball on a table of polygons, 5 impulse actions, \
          RLPy's dynamics (20 substeps, reflection about the hit edge, corners reverse, drag 0.995, velocity \
-         clipped to [-2, 2]); observations (x, y, xdot, ydot), goals a position disc of the target's radius",
+         clipped to [-2, 2]); observations (x, y, xdot, ydot) or an RGB image of the table, goals a position disc of \
+         the target's radius, given to the agent as a position or as an image of the ball there",
         vec![
             required("world", Ty::Ref(ItemRef::Table), "the table"),
             p(
@@ -425,6 +545,52 @@ fn signature() -> crate::signature::Signature {
                 ]),
                 D::Word("target"),
                 "where goals lie; the goal disc has the target's radius",
+            ),
+            p(
+                "observation",
+                choice(vec![
+                    v(
+                        "state",
+                        "the ball's position and velocity (x, y, xdot, ydot), y down",
+                        vec![],
+                    ),
+                    v(
+                        "pixels",
+                        "an RGB image of the table, values in [0, 1], width × height × 3, rows from the top: \
+                         each pixel what lies under its centre (polygons #263238, the table's target disc \
+                         #F57C00, the free table white), the ball #1E88E5 over them (every pixel whose centre \
+                         is within its radius, and the pixel of its centre)",
+                        vec![
+                            p("width", int(8, 512), D::Int(64), "pixels across"),
+                            p("height", int(8, 512), D::Int(64), "pixels down"),
+                        ],
+                    ),
+                ]),
+                D::Word("state"),
+                "what the agent sees",
+            ),
+            p(
+                "goal",
+                choice(vec![
+                    v(
+                        "position",
+                        "the goal disc's centre (x, y); P(s) is the ball's (x, y), HER and planners count a goal \
+                         reached within the target's radius (with `observation: pixels` the position is in no \
+                         entry of the image: give the learner `input: concat`)",
+                        vec![],
+                    ),
+                    v(
+                        "pixels",
+                        "the table with the ball drawn at the goal's centre, as `observation: pixels` draws it \
+                         (which it needs); P(s) is the current image, HER and planners count two images the same \
+                         goal below distance 0.5 (the ball on the same pixels); `reach goal` stays the position \
+                         disc; an image set as a goal is kept as it is, its disc centred at the mean of its ball \
+                         pixels",
+                        vec![],
+                    ),
+                ]),
+                D::Word("position"),
+                "what a goal and P(s) are",
             ),
             max_steps(1000),
         ],
@@ -462,6 +628,23 @@ fn build(spec: &Spec, p: Params<'_>, worlds: &mut crate::world::Worlds) -> Resul
         "uniform_free" => GoalRule::UniformFree,
         other => return Err(p.fault(format!("unknown `goals` rule `{other}`"))),
     };
+    let observation = {
+        let c = p.call("observation")?;
+        let q = p.of(c);
+        match c.name.as_str() {
+            "state" => Observation::State,
+            "pixels" => Observation::Pixels {
+                width: q.uint("width")? as usize,
+                height: q.uint("height")? as usize,
+            },
+            other => return Err(p.fault(format!("unknown `observation` `{other}`"))),
+        }
+    };
+    let goal = match p.call("goal")?.name.as_str() {
+        "position" => GoalKind::Position,
+        "pixels" => GoalKind::Pixels,
+        other => return Err(p.fault(format!("unknown `goal` kind `{other}`"))),
+    };
     let settings = PinballSettings {
         starts: table.starts.iter().map(|s| [s.x, s.y]).collect(),
         target: [table.target.x, table.target.y],
@@ -469,6 +652,8 @@ fn build(spec: &Spec, p: Params<'_>, worlds: &mut crate::world::Worlds) -> Resul
         goals,
         noise: p.float("noise")?,
         max_steps: p.uint("max_steps")?,
+        observation,
+        goal,
     };
     let env = PinballEnv::new(world, settings).map_err(|e| p.fault(format!("(in table `{id}`) {e}")))?;
     Ok(Box::new(env))
@@ -504,6 +689,8 @@ mod tests {
             goals: GoalRule::Target,
             noise,
             max_steps: 1000,
+            observation: Observation::State,
+            goal: GoalKind::Position,
         };
         PinballEnv::new(table(), s).expect("an env")
     }
@@ -548,6 +735,136 @@ mod tests {
         let out = e.step_index(NONE, &mut rng);
         assert!(out.events.has(pinball_event::BOUNCE));
         assert!(e.vel[1] > 0.0 && e.vel[0].abs() < 1e-12, "{:?}", e.vel);
+    }
+
+    fn pixel_env(goal: GoalKind) -> PinballEnv {
+        let s = PinballSettings {
+            starts: vec![[0.2, 0.9]],
+            target: [0.9, 0.2],
+            target_radius: 0.04,
+            goals: GoalRule::UniformFree,
+            noise: 0.1,
+            max_steps: 1000,
+            observation: Observation::Pixels { width: 50, height: 40 },
+            goal,
+        };
+        PinballEnv::new(table(), s).expect("an env")
+    }
+
+    fn rgb(image: &[f64], width: usize, x: f64, y: f64, height: usize) -> [f64; 3] {
+        let (col, row) = ((x * width as f64) as usize, (y * height as f64) as usize);
+        let o = (row * width + col) * 3;
+        [image[o], image[o + 1], image[o + 2]]
+    }
+
+    #[test]
+    fn pixels_show_the_polygons_the_target_and_the_ball() {
+        use super::super::pinball_pixels::{BALL, FREE, POLYGON, TARGET};
+        let mut e = pixel_env(GoalKind::Position);
+        assert_eq!(e.observation_dim(), 50 * 40 * 3);
+        let mut rng = Rng::seed_from_u64(3);
+        e.reset(&mut rng);
+        for _ in 0..37 {
+            e.step_index(rng.random_range(0..5), &mut rng);
+        }
+        let mut image = vec![0.0; e.observation_dim()];
+        e.observe(&mut image);
+        assert!(image.iter().all(|v| (0.0..=1.0).contains(v)));
+        let [x, y] = e.pos;
+        assert_eq!(rgb(&image, 50, x, y, 40), BALL, "the ball's centre at {:?}", e.pos);
+        // the middle square (the top border, 0.01 deep, lies above the first
+        // row's centres), the target and the free table
+        assert_eq!(rgb(&image, 50, 0.5, 0.5, 40), POLYGON);
+        assert_eq!(rgb(&image, 50, 0.46, 0.54, 40), POLYGON);
+        assert_eq!(rgb(&image, 50, 0.3, 0.005, 40), FREE);
+        assert_eq!(rgb(&image, 50, 0.9, 0.2, 40), TARGET);
+        let far = if x < 0.5 { 0.8 } else { 0.2 };
+        assert_eq!(rgb(&image, 50, far, 0.8, 40), FREE);
+        // the ball is the only thing of its colour, a few pixels of it
+        let ball = image.chunks_exact(3).filter(|p| *p == BALL).count();
+        assert!((1..=6).contains(&ball), "{ball} ball pixels");
+        // the same seed and actions give the same bytes
+        let mut again = pixel_env(GoalKind::Position);
+        let mut rng = Rng::seed_from_u64(3);
+        again.reset(&mut rng);
+        for _ in 0..37 {
+            again.step_index(rng.random_range(0..5), &mut rng);
+        }
+        let mut second = vec![1.0; again.observation_dim()];
+        again.observe(&mut second);
+        let bytes = |v: &[f64]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+        assert_eq!(bytes(&image), bytes(&second));
+        // a position goal stays a position
+        assert_eq!((e.goal_dim(), e.reach_threshold()), (2, 0.04));
+    }
+
+    #[test]
+    fn pixel_goals_are_images_reached_on_the_position_disc() {
+        let mut e = pixel_env(GoalKind::Pixels);
+        let n = e.observation_dim();
+        assert_eq!((e.goal_dim(), e.goal_dims().len(), e.reach_threshold()), (n, n, 0.5));
+        let mut rng = Rng::seed_from_u64(8);
+        e.reset(&mut rng);
+        let centre = e.goal_position();
+        let (mut goal, mut now) = (vec![0.0; n], vec![0.0; n]);
+        e.goal(&mut goal);
+        // the goal image is the observation of the ball at the goal
+        e.place(centre, [0.0, 0.0]);
+        e.achieved(&mut now);
+        assert_eq!(goal, now);
+        let mut seen = vec![0.0; n];
+        e.observe(&mut seen);
+        assert_eq!(seen, now, "P(s) is the observation");
+        // the ball elsewhere: the images differ by more than the threshold
+        e.place([0.2, 0.9], [0.0, 0.0]);
+        e.achieved(&mut now);
+        let d: f64 = goal
+            .iter()
+            .zip(&now)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        assert!(d > e.reach_threshold(), "{d}");
+        // an image handed over is kept, its disc centred where it shows the ball
+        e.set_goal(&now);
+        e.goal(&mut goal);
+        assert_eq!(goal, now);
+        let [gx, gy] = e.goal_position();
+        assert!(
+            (gx - 0.2).abs() <= 1.0 / 50.0 && (gy - 0.9).abs() <= 1.0 / 40.0,
+            "{gx}, {gy}"
+        );
+        assert!(e.goal_is_free(&now));
+        // reaching is on positions: a step into the disc is `reach goal`
+        e.place([gx - 0.05, gy], [1.0, 0.0]);
+        let out = e.step_index(NONE, &mut Rng::seed_from_u64(0));
+        assert!(out.events.has(pinball_event::REACH_GOAL), "{:?}", e.pos);
+        // an image without the ball leaves the goal alone; a position moves it
+        let blank = vec![1.0; n];
+        e.set_goal(&blank);
+        assert!(!e.goal_is_free(&blank));
+        assert_eq!(e.goal_position(), [gx, gy]);
+        e.set_goal(&[0.7, 0.3]);
+        assert_eq!(e.goal_position(), [0.7, 0.3]);
+        e.goal(&mut goal);
+        e.place([0.7, 0.3], [0.0, 0.0]);
+        e.achieved(&mut now);
+        assert_eq!(goal, now, "a position goal is drawn as the image");
+    }
+
+    #[test]
+    fn a_pixel_goal_needs_pixel_observations() {
+        let s = PinballSettings {
+            starts: vec![[0.2, 0.9]],
+            target: [0.9, 0.2],
+            target_radius: 0.04,
+            goals: GoalRule::Target,
+            noise: 0.0,
+            max_steps: 10,
+            observation: Observation::State,
+            goal: GoalKind::Pixels,
+        };
+        assert!(PinballEnv::new(table(), s).unwrap_err().contains("observation: pixels"));
     }
 
     #[test]

@@ -38,7 +38,40 @@ impl Checker<'_> {
         }
         let kind = self.component_call(m, &call.callee, &args, call.span, Family::Env)?;
         let env = spec::Env { doc, kind };
-        self.env_needs(def, &args, &env).then_some(env)
+        let fits = self.goal_fits(def, &args, &env);
+        (self.env_needs(def, &args, &env) && fits).then_some(env)
+    }
+
+    /// A goal given as an observation kind needs that observation:
+    /// `pinball`'s `goal: pixels` is the image `observation: pixels(…)` draws.
+    fn goal_fits(&mut self, def: &Def, args: &[ast::Arg], env: &spec::Env) -> bool {
+        let word = |key: &str| match env.kind.params.get(key) {
+            Some(Value::Call(c)) => Some(c.name.as_str()),
+            _ => None,
+        };
+        if env.kind.name != "pinball" || word("goal") != Some("pixels") || word("observation") == Some("pixels") {
+            return true;
+        }
+        let span_of = |key: &str| {
+            args.iter()
+                .find(|a| a.name.as_ref().is_some_and(|n| n.name == key))
+                .map(|a| a.span())
+        };
+        let goal = span_of("goal").unwrap_or(def.name.span);
+        let mut d = Diagnostic::error(
+            "E0219",
+            format!(
+                "env `{}` has `goal: pixels` but observes `{}`: a pixel goal is an image of the ball, drawn as the pixel observation is",
+                def.name.name,
+                word("observation").unwrap_or("state")
+            ),
+        )
+        .at(goal, "an image goal");
+        if let Some(obs) = span_of("observation") {
+            d = d.also(obs, "not an image");
+        }
+        self.report(d.help("add `observation: pixels(64, 64)`, or use `goal: position`"));
+        false
     }
 
     /// Map-dependent env checks: `from_map` needs S/G tiles; `fixed` tiles

@@ -253,3 +253,78 @@ fn the_ball_never_ends_a_step_inside_a_polygon() {
         assert!(seen[0], "{name}: the ball bounced");
     }
 }
+
+/// A goal-conditioned agent on pixels (issue 18, items 3 and 5): DQN with
+/// hindsight relabelling on 16 × 16 images of the table, its goals images
+/// of the ball at the target, from a `.reach` script through `reach run`.
+/// The start lies near the target, so episodes reach it; reaching is the
+/// position disc's test, whatever the goal looks like to the agent.
+const PIXEL_RUN: &str = r#"
+table near {
+  ball: 0.03
+  target: (0.5, 0.5, 0.12)
+  start: [(0.3, 0.5)]
+  polygon [(0.0, 0.0), (0.0, 0.05), (1.0, 0.05), (1.0, 0.0)]
+  polygon [(0.0, 1.0), (0.0, 0.95), (1.0, 0.95), (1.0, 1.0)]
+  polygon [(0.7, 0.2), (0.9, 0.2), (0.8, 0.4)]
+}
+
+env seen = pinball(near, observation: pixels(16, 16), goal: pixels, noise: 0.1, max_steps: 60)
+
+agent looker {
+  policy: dqn(hidden: [32], buffer: 2_000, batch: 32, epsilon_delay: 200, epsilon_period: 1_000,
+              her: future(4), input: concat)
+}
+
+experiment pictures {
+  env: seen
+  agents: [looker]
+  budget: 1_500 steps
+  every 500 steps: evaluate goal_rate(episodes: 5)
+  output: "out"
+}
+"#;
+
+fn pixel_run(name: &str) -> (String, String) {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("pinball-pixels-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch directory");
+    std::fs::write(dir.join("pixels.reach"), PIXEL_RUN).expect("script written");
+    let out = Command::new(env!("CARGO_BIN_EXE_reach"))
+        .current_dir(&dir)
+        .args(["run", "pixels.reach", "-q", "--no-plots"])
+        .output()
+        .expect("reach runs");
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let read = |f: &str| std::fs::read_to_string(dir.join("out").join(f)).expect("a table written");
+    (read("metrics.csv"), read("episodes.csv"))
+}
+
+#[test]
+fn a_goal_conditioned_agent_runs_on_pixel_observations_and_pixel_goals() {
+    let spec = spec_of(PIXEL_RUN);
+    let env = env_of(&spec, "seen");
+    assert_eq!((env.observation_dim(), env.goal_dim()), (16 * 16 * 3, 16 * 16 * 3));
+    let (metrics, episodes) = pixel_run("a");
+    let rates: Vec<&str> = metrics.lines().filter(|l| l.contains(",goal_rate,")).collect();
+    assert_eq!(rates.len(), 4, "{metrics}");
+    let header: Vec<&str> = episodes.lines().next().expect("a header").split(',').collect();
+    let end = header.iter().position(|c| *c == "end").expect("an `end` column");
+    let ends: Vec<&str> = episodes.lines().skip(1).filter_map(|l| l.split(',').nth(end)).collect();
+    let goals = ends.iter().filter(|e| **e == "goal").count();
+    assert!(
+        goals >= 5,
+        "{goals} of {} training episodes reached the disc",
+        ends.len()
+    );
+    assert_eq!(
+        pixel_run("b"),
+        (metrics, episodes),
+        "the same script and seed, other bytes"
+    );
+}

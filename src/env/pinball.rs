@@ -184,17 +184,18 @@ pub fn advance(
     vel[0] = clip(vel[0] + dx / 5.0);
     vel[1] = clip(vel[1] + dy / 5.0);
     // The step's broad phase. Bounces keep the speed (up to rounding), so
-    // the ball moves at most 21 substeps of `speed · r / 20` along an axis:
-    // only the polygons and edges near that box can be hit, and the goal
-    // test can only pass when the goal disc comes that near. Both are
+    // a substep moves the ball at most `speed · r / 20`, and a step at most
+    // 21 of those: only the polygons and edges that near can be hit (each
+    // from the substep that can first bring it within the radius), and the
+    // goal test can only pass when the goal disc comes that near. Both are
     // conservative, so the substeps below compute what testing everything
     // at every substep would, bit for bit.
     let speed = (vel[0] * vel[0] + vel[1] * vel[1]).sqrt();
-    let reach = speed * r * (21.0 / 20.0) * (1.0 + 1e-6) + 1e-12;
-    let near = world.near(*pos, reach);
+    let step = speed * r / 20.0 * (1.0 + 1e-6) + 1e-15;
+    let near = world.near(*pos, step);
     let free = near.is_empty();
     let (gx, gy) = (pos[0] - goal[0], pos[1] - goal[1]);
-    let goal_near = (gx * gx + gy * gy).sqrt() <= goal_radius * (1.0 + 1e-9) + std::f64::consts::SQRT_2 * reach + 1e-9;
+    let goal_near = (gx * gx + gy * gy).sqrt() <= goal_radius * (1.0 + 1e-9) + 21.0 * step + 1e-9;
     for i in 0..SUBSTEPS {
         pos[0] += vel[0] * r / 20.0;
         pos[1] += vel[1] * r / 20.0;
@@ -203,7 +204,7 @@ pub fn advance(
         let n = if free {
             0
         } else {
-            world.hits_near(&near, *pos, v, |h| {
+            world.hits_near(&near, i, *pos, v, |h| {
                 effect = match h {
                     Hit::Edge(e) => reflect(v, e),
                     Hit::Corner => [-v[0], -v[1]],
@@ -645,6 +646,10 @@ fn build(spec: &Spec, p: Params<'_>, worlds: &mut crate::world::Worlds) -> Resul
         "pixels" => GoalKind::Pixels,
         other => return Err(p.fault(format!("unknown `goal` kind `{other}`"))),
     };
+    if goal == GoalKind::Pixels && observation == Observation::State {
+        // the checker's E0219, for a hand-edited spec
+        return Err(p.fault("`goal: pixels` needs `observation: pixels(width, height)` [E0219]"));
+    }
     let settings = PinballSettings {
         starts: table.starts.iter().map(|s| [s.x, s.y]).collect(),
         target: [table.target.x, table.target.y],

@@ -35,9 +35,10 @@ const WIDE_CELLS: usize = 16;
 /// `2√2` after the clip, with room to spare for rounding.
 const WIDE_REACH: f64 = 3.0;
 
-/// At most this many polygons are a step's candidates; a step near more
-/// tests every polygon near the ball at each substep instead.
+/// At most this many polygons, and edges, are a step's candidates; a step
+/// near more tests every polygon near the ball at each substep instead.
 const NEAR_POLYGONS: usize = 24;
+const NEAR_EDGES: usize = 64;
 
 /// A margin that covers rounding in the conservative box tests: a box test
 /// grown by it never refuses what the exact tests could accept.
@@ -319,14 +320,18 @@ pub struct PinballWorld {
 }
 
 /// The polygons, and of each the edges, that the ball can hit during one
-/// step ([`PinballWorld::near`]): every polygon and edge whose bounding box
-/// the ball's swept box can reach. Testing only these at each substep finds
-/// exactly the hits that testing every polygon finds.
+/// step ([`PinballWorld::near`]), each with the first substep at which it
+/// can: an edge whose distance from the step's start is more than the
+/// radius plus what the substeps so far can have moved the ball cannot be
+/// hit yet. Testing only these, from their substeps on, finds exactly the
+/// hits that testing every polygon at every substep finds.
 #[derive(Clone, Copy, Debug)]
 pub struct Near {
-    /// Candidate polygons with a bit per edge (bit `i`: edge `i`; a polygon
-    /// of more than 64 edges has every bit set and tests all its edges).
-    polygons: [(u16, u64); NEAR_POLYGONS],
+    /// Candidate polygons: the polygon, its candidates' range in `edges`,
+    /// and the first substep any of them can be hit at.
+    polygons: [(u16, u8, u8, u8); NEAR_POLYGONS],
+    /// Candidate edges: the edge's index in its polygon and its first substep.
+    edges: [(u16, u8); NEAR_EDGES],
     len: usize,
     /// More candidates than fit: test every polygon near the ball instead.
     overflow: bool,
@@ -428,68 +433,95 @@ impl PinballWorld {
     }
 
     /// The polygons and edges the ball at `pos` can hit during a step in
-    /// which it moves at most `reach` along each axis: those whose bounding
-    /// box, grown by the radius, meets the box of half-side `reach` around
-    /// `pos` (every box test with a little [`slack`], so rounding never
-    /// drops a polygon or an edge the exact tests could accept).
+    /// which no substep moves it farther than `step`: those whose
+    /// bounding box, grown by the radius, meets the box of half-side 21
+    /// steps around `pos` (20 substeps and the extra move after a hit at the
+    /// last), and of their edges those nearer to `pos` (parry's distance)
+    /// than the radius and 20 steps, each from the first substep `i` at
+    /// which `i + 1` steps can bring it within the radius. Every bound has a
+    /// little [`slack`], so rounding never drops a polygon or an edge the
+    /// exact tests could accept.
     #[inline]
-    pub fn near(&self, pos: [f64; 2], reach: f64) -> Near {
+    pub fn near(&self, pos: [f64; 2], step: f64) -> Near {
         let mut near = Near {
-            polygons: [(0, 0); NEAR_POLYGONS],
+            polygons: [(0, 0, 0, 0); NEAR_POLYGONS],
+            edges: [(0, 0); NEAR_EDGES],
             len: 0,
             overflow: false,
         };
         let r = self.radius;
+        let reach = 21.0 * step;
         let on_table = (0.0..=1.0).contains(&pos[0]) && (0.0..=1.0).contains(&pos[1]);
-        let list: &[u16] = if on_table && reach <= WIDE_REACH * r {
-            &self.wide[cell_of(pos[1], WIDE_CELLS) * WIDE_CELLS + cell_of(pos[0], WIDE_CELLS)]
-        } else {
+        if !(on_table && reach <= WIDE_REACH * r) {
             near.overflow = true;
             return near;
-        };
+        }
+        let list = &self.wide[cell_of(pos[1], WIDE_CELLS) * WIDE_CELLS + cell_of(pos[0], WIDE_CELLS)];
         let g = reach + r + 2.0 * slack(r);
         let (lo, hi) = ([pos[0] - g, pos[1] - g], [pos[0] + g, pos[1] + g]);
-        let meets =
-            |min: &[f64; 2], max: &[f64; 2]| lo[0] <= max[0] && hi[0] >= min[0] && lo[1] <= max[1] && hi[1] >= min[1];
+        let q = P::new(pos[0], pos[1]);
+        let mut used = 0;
         for &k in list {
             let o = &self.obstacles[usize::from(k)];
-            if !meets(&o.min, &o.max) {
+            if lo[0] > o.max[0] || hi[0] < o.min[0] || lo[1] > o.max[1] || hi[1] < o.min[1] {
                 continue;
             }
-            let mask = if o.edges.len() > 64 {
-                u64::MAX
-            } else {
-                o.edges
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, e)| meets(&e.min, &e.max))
-                    .fold(0u64, |m, (i, _)| m | 1 << i)
-            };
-            if mask == 0 {
+            let start = used;
+            let mut first = u8::MAX;
+            for (i, e) in o.edges.iter().enumerate() {
+                if lo[0] > e.max[0] || hi[0] < e.min[0] || lo[1] > e.max[1] || hi[1] < e.min[1] {
+                    continue;
+                }
+                // how far the ball must move before this edge is within reach
+                let excess = e.segment.distance_to_local_point(&q, true) - r - 2.0 * slack(r);
+                let at = if excess <= 0.0 {
+                    0.0
+                } else if step > 0.0 {
+                    ((excess / step) * (1.0 - 1e-9)).ceil() - 1.0
+                } else {
+                    f64::INFINITY
+                };
+                if at >= 20.0 {
+                    continue;
+                }
+                if used == NEAR_EDGES || i > usize::from(u16::MAX) {
+                    near.overflow = true;
+                    return near;
+                }
+                let at = at.max(0.0) as u8;
+                near.edges[used] = (i as u16, at);
+                used += 1;
+                first = first.min(at);
+            }
+            if used == start {
                 continue;
             }
-            if near.len == NEAR_POLYGONS {
+            if near.len == NEAR_POLYGONS || used - start > usize::from(u8::MAX) {
                 near.overflow = true;
                 return near;
             }
-            near.polygons[near.len] = (k, mask);
+            near.polygons[near.len] = (k, start as u8, (used - start) as u8, first);
             near.len += 1;
         }
         near
     }
 
-    /// [`PinballWorld::hits`] for a ball whose step's candidates are `near`
-    /// (from [`PinballWorld::near`]): the same polygons, the same [`Hit`]s,
-    /// testing only the candidates.
+    /// [`PinballWorld::hits`] at substep `substep` (from 0) of a step whose
+    /// candidates are `near` (from [`PinballWorld::near`]): the same
+    /// polygons, the same [`Hit`]s, testing only the candidates that can be
+    /// hit by then.
     #[inline]
-    pub fn hits_near(&self, near: &Near, pos: [f64; 2], vel: [f64; 2], mut f: impl FnMut(Hit)) -> usize {
+    pub fn hits_near(&self, near: &Near, substep: u32, pos: [f64; 2], vel: [f64; 2], mut f: impl FnMut(Hit)) -> usize {
         if near.overflow {
             return self.hits(pos, vel, f);
         }
         let r = self.radius;
         let s = slack(r);
         let mut count = 0;
-        for &(k, mask) in &near.polygons[..near.len] {
+        for &(k, start, len, first) in &near.polygons[..near.len] {
+            if u32::from(first) > substep {
+                continue;
+            }
             let o = &self.obstacles[usize::from(k)];
             // the reference's box test, as `hits` makes it
             if pos[0] - r > o.max[0] || pos[0] + r < o.min[0] || pos[1] - r > o.max[1] || pos[1] + r < o.min[1] {
@@ -497,7 +529,12 @@ impl PinballWorld {
             }
             let mut found: Option<[f64; 2]> = None;
             let mut corner = false;
-            let mut test = |e: &Edge| {
+            let (start, len) = (usize::from(start), usize::from(len));
+            for &(i, at) in &near.edges[start..start + len] {
+                if u32::from(at) > substep {
+                    continue;
+                }
+                let e = &o.edges[usize::from(i)];
                 // an edge whose box the ball's (grown by the slack) misses
                 // has no point within the radius
                 let far = pos[0] - r - s > e.max[0]
@@ -510,15 +547,6 @@ impl PinballWorld {
                     } else {
                         found = Some(e.direction);
                     }
-                }
-            };
-            if mask == u64::MAX && o.edges.len() > 64 {
-                o.edges.iter().for_each(&mut test);
-            } else {
-                let mut m = mask;
-                while m != 0 {
-                    test(&o.edges[m.trailing_zeros() as usize]);
-                    m &= m - 1;
                 }
             }
             if let Some(direction) = found {
@@ -696,8 +724,8 @@ mod tests {
     }
 
     /// The step's broad phase finds what testing every polygon finds: for
-    /// random balls near the polygons of a table of many small ones, moved
-    /// up to the farthest a step can, `hits_near` from the step's start
+    /// random balls on a table of many small polygons, moved at substep `i`
+    /// up to `i + 1` substeps' length from the step's start, `hits_near`
     /// reports the same hits as `hits`, and a ball far from everything has
     /// no candidates.
     #[test]
@@ -720,17 +748,18 @@ mod tests {
         for _ in 0..200_000 {
             let start = [rng.random_range(0.0..1.0), rng.random_range(0.0..1.0)];
             let speed = rng.random_range(0.0..2.0 * std::f64::consts::SQRT_2);
-            let reach = speed * r * (21.0 / 20.0) * (1.0 + 1e-6) + 1e-12;
-            let near = w.near(start, reach);
+            let step = speed * r / 20.0;
+            let near = w.near(start, step * (1.0 + 1e-6) + 1e-15);
+            let substep = rng.random_range(0..20u32);
             free += usize::from(near.is_empty());
             let a = rng.random_range(0.0..std::f64::consts::TAU);
-            let d = speed * r * 21.0 / 20.0 * rng.random_range(0.0..1.0f64);
+            let d = step * f64::from(substep + 1) * rng.random_range(0.0..=1.0f64);
             let pos = [start[0] + d * a.cos(), start[1] + d * a.sin()];
             let vel = [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)];
             let (mut all, mut some) = (Vec::new(), Vec::new());
             let n = w.hits(pos, vel, |h| all.push(h));
             assert_eq!(
-                w.hits_near(&near, pos, vel, |h| some.push(h)),
+                w.hits_near(&near, substep, pos, vel, |h| some.push(h)),
                 n,
                 "{start:?} -> {pos:?}"
             );

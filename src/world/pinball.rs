@@ -26,6 +26,27 @@ type P = Point2<f64>;
 /// Buckets per side of the table's grid.
 const CELLS: usize = 32;
 
+/// Buckets per side of the grid a step's candidates come from.
+const WIDE_CELLS: usize = 16;
+
+/// The farthest a step moves the ball along an axis, in ball radii, that
+/// the wide grid serves: 21 substeps (the extra move after a hit at the
+/// last) of at most `2√2 · radius / 20` each, the speed being at most
+/// `2√2` after the clip, with room to spare for rounding.
+const WIDE_REACH: f64 = 3.0;
+
+/// At most this many polygons, and edges, are a step's candidates; a step
+/// near more tests every polygon near the ball at each substep instead.
+const NEAR_POLYGONS: usize = 24;
+const NEAR_EDGES: usize = 64;
+
+/// A margin that covers rounding in the conservative box tests: a box test
+/// grown by it never refuses what the exact tests could accept.
+#[inline]
+fn slack(r: f64) -> f64 {
+    r * 1e-6 + 1e-12
+}
+
 /// One rule a table breaks, with the part of the table it concerns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TableFault {
@@ -262,6 +283,9 @@ pub struct Edge {
     pub segment: Segment,
     /// The edge direction with a non-negative x (`b − a`, or `a − b`).
     pub direction: [f64; 2],
+    /// The edge's bounding box.
+    pub min: [f64; 2],
+    pub max: [f64; 2],
 }
 
 /// One obstacle: its edges in order and its bounding box.
@@ -289,17 +313,50 @@ pub struct PinballWorld {
     /// Per cell (row-major, [`CELLS`] a side), the obstacles whose box grown
     /// by the ball's radius meets it.
     buckets: Vec<Vec<u16>>,
+    /// Per cell of a coarser grid ([`WIDE_CELLS`] a side), the obstacles
+    /// whose box grown by the radius and the farthest a step can move the
+    /// ball ([`WIDE_REACH`] radii) meets it: a step's candidates.
+    wide: Vec<Vec<u16>>,
+}
+
+/// The polygons, and of each the edges, that the ball can hit during one
+/// step ([`PinballWorld::near`]), each with the first substep at which it
+/// can: an edge whose distance from the step's start is more than the
+/// radius plus what the substeps so far can have moved the ball cannot be
+/// hit yet. Testing only these, from their substeps on, finds exactly the
+/// hits that testing every polygon at every substep finds.
+#[derive(Clone, Copy, Debug)]
+pub struct Near {
+    /// Candidate polygons: the polygon, its candidates' range in `edges`,
+    /// and the first substep any of them can be hit at.
+    polygons: [(u16, u8, u8, u8); NEAR_POLYGONS],
+    /// Candidate edges: the edge's index in its polygon and its first substep.
+    edges: [(u16, u8); NEAR_EDGES],
+    len: usize,
+    /// More candidates than fit: test every polygon near the ball instead.
+    overflow: bool,
+}
+
+impl Near {
+    /// No polygon can be hit during the step: the ball flies free.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0 && !self.overflow
+    }
 }
 
 /// The grid cell of a coordinate, clamped to the table.
 #[inline]
 fn cell(x: f64) -> usize {
-    let c = (x * CELLS as f64).floor();
-    if c >= 0.0 {
-        (c as usize).min(CELLS - 1)
-    } else {
-        0
-    }
+    cell_of(x, CELLS)
+}
+
+/// The cell of a coordinate on a grid of `cells` a side, clamped to the
+/// table (a float-to-integer cast truncates, which for a non-negative value
+/// is its floor, and saturates: NaN and negatives give 0).
+#[inline]
+fn cell_of(x: f64, cells: usize) -> usize {
+    ((x * cells as f64) as usize).min(cells - 1)
 }
 
 impl PinballWorld {
@@ -326,6 +383,8 @@ impl PinballWorld {
                         Edge {
                             segment: Segment::new(a, b),
                             direction,
+                            min: [a.x.min(b.x), a.y.min(b.y)],
+                            max: [a.x.max(b.x), a.y.max(b.y)],
                         }
                     })
                     .collect();
@@ -353,11 +412,149 @@ impl PinballWorld {
                 }
             }
         }
+        let mut wide = vec![Vec::new(); WIDE_CELLS * WIDE_CELLS];
+        let wide_cell = |x: f64| cell_of(x, WIDE_CELLS);
+        for (k, o) in obstacles.iter().enumerate() {
+            let grow = r * (1.0 + WIDE_REACH) + 2.0 * slack(r);
+            let (c0, c1) = (wide_cell(o.min[0] - grow), wide_cell(o.max[0] + grow));
+            let (r0, r1) = (wide_cell(o.min[1] - grow), wide_cell(o.max[1] + grow));
+            for row in r0..=r1 {
+                for col in c0..=c1 {
+                    wide[row * WIDE_CELLS + col].push(k as u16);
+                }
+            }
+        }
         Ok(PinballWorld {
             radius: r,
             obstacles,
             buckets,
+            wide,
         })
+    }
+
+    /// The polygons and edges the ball at `pos` can hit during a step in
+    /// which no substep moves it farther than `step`: those whose
+    /// bounding box, grown by the radius, meets the box of half-side 21
+    /// steps around `pos` (20 substeps and the extra move after a hit at the
+    /// last), and of their edges those nearer to `pos` (parry's distance)
+    /// than the radius and 20 steps, each from the first substep `i` at
+    /// which `i + 1` steps can bring it within the radius. Every bound has a
+    /// little [`slack`], so rounding never drops a polygon or an edge the
+    /// exact tests could accept.
+    #[inline]
+    pub fn near(&self, pos: [f64; 2], step: f64) -> Near {
+        let mut near = Near {
+            polygons: [(0, 0, 0, 0); NEAR_POLYGONS],
+            edges: [(0, 0); NEAR_EDGES],
+            len: 0,
+            overflow: false,
+        };
+        let r = self.radius;
+        let reach = 21.0 * step;
+        let on_table = (0.0..=1.0).contains(&pos[0]) && (0.0..=1.0).contains(&pos[1]);
+        if !(on_table && reach <= WIDE_REACH * r) {
+            near.overflow = true;
+            return near;
+        }
+        let list = &self.wide[cell_of(pos[1], WIDE_CELLS) * WIDE_CELLS + cell_of(pos[0], WIDE_CELLS)];
+        let g = reach + r + 2.0 * slack(r);
+        let (lo, hi) = ([pos[0] - g, pos[1] - g], [pos[0] + g, pos[1] + g]);
+        let q = P::new(pos[0], pos[1]);
+        let mut used = 0;
+        for &k in list {
+            let o = &self.obstacles[usize::from(k)];
+            if lo[0] > o.max[0] || hi[0] < o.min[0] || lo[1] > o.max[1] || hi[1] < o.min[1] {
+                continue;
+            }
+            let start = used;
+            let mut first = u8::MAX;
+            for (i, e) in o.edges.iter().enumerate() {
+                if lo[0] > e.max[0] || hi[0] < e.min[0] || lo[1] > e.max[1] || hi[1] < e.min[1] {
+                    continue;
+                }
+                // how far the ball must move before this edge is within reach
+                let excess = e.segment.distance_to_local_point(&q, true) - r - 2.0 * slack(r);
+                let at = if excess <= 0.0 {
+                    0.0
+                } else if step > 0.0 {
+                    ((excess / step) * (1.0 - 1e-9)).ceil() - 1.0
+                } else {
+                    f64::INFINITY
+                };
+                if at >= 20.0 {
+                    continue;
+                }
+                if used == NEAR_EDGES || i > usize::from(u16::MAX) {
+                    near.overflow = true;
+                    return near;
+                }
+                let at = at.max(0.0) as u8;
+                near.edges[used] = (i as u16, at);
+                used += 1;
+                first = first.min(at);
+            }
+            if used == start {
+                continue;
+            }
+            if near.len == NEAR_POLYGONS || used - start > usize::from(u8::MAX) {
+                near.overflow = true;
+                return near;
+            }
+            near.polygons[near.len] = (k, start as u8, (used - start) as u8, first);
+            near.len += 1;
+        }
+        near
+    }
+
+    /// [`PinballWorld::hits`] at substep `substep` (from 0) of a step whose
+    /// candidates are `near` (from [`PinballWorld::near`]): the same
+    /// polygons, the same [`Hit`]s, testing only the candidates that can be
+    /// hit by then.
+    #[inline]
+    pub fn hits_near(&self, near: &Near, substep: u32, pos: [f64; 2], vel: [f64; 2], mut f: impl FnMut(Hit)) -> usize {
+        if near.overflow {
+            return self.hits(pos, vel, f);
+        }
+        let r = self.radius;
+        let s = slack(r);
+        let mut count = 0;
+        for &(k, start, len, first) in &near.polygons[..near.len] {
+            if u32::from(first) > substep {
+                continue;
+            }
+            let o = &self.obstacles[usize::from(k)];
+            // the reference's box test, as `hits` makes it
+            if pos[0] - r > o.max[0] || pos[0] + r < o.min[0] || pos[1] - r > o.max[1] || pos[1] + r < o.min[1] {
+                continue;
+            }
+            let mut found: Option<[f64; 2]> = None;
+            let mut corner = false;
+            let (start, len) = (usize::from(start), usize::from(len));
+            for &(i, at) in &near.edges[start..start + len] {
+                if u32::from(at) > substep {
+                    continue;
+                }
+                let e = &o.edges[usize::from(i)];
+                // an edge whose box the ball's (grown by the slack) misses
+                // has no point within the radius
+                let far = pos[0] - r - s > e.max[0]
+                    || pos[0] + r + s < e.min[0]
+                    || pos[1] - r - s > e.max[1]
+                    || pos[1] + r + s < e.min[1];
+                if !far && intercepts(e, pos, vel, r) {
+                    if found.is_some() {
+                        corner = true;
+                    } else {
+                        found = Some(e.direction);
+                    }
+                }
+            }
+            if let Some(direction) = found {
+                count += 1;
+                f(if corner { Hit::Corner } else { Hit::Edge(direction) });
+            }
+        }
+        count
     }
 
     /// The polygons the ball at `pos` moving with `vel` hits, as the
@@ -524,5 +721,54 @@ mod tests {
         assert_eq!(seen, [Hit::Corner]);
         assert!(w.inside([0.5, 0.5], 0.0));
         assert!(!w.inside([0.1, 0.1], 0.0));
+    }
+
+    /// The step's broad phase finds what testing every polygon finds: for
+    /// random balls on a table of many small polygons, moved at substep `i`
+    /// up to `i + 1` substeps' length from the step's start, `hits_near`
+    /// reports the same hits as `hits`, and a ball far from everything has
+    /// no candidates.
+    #[test]
+    fn the_broad_phase_keeps_every_hit() {
+        use rand::{Rng as _, SeedableRng};
+        let mut polygons = vec![
+            vec![pt(0.0, 0.0), pt(0.0, 0.01), pt(1.0, 0.01), pt(1.0, 0.0)],
+            vec![pt(0.0, 0.99), pt(0.0, 1.0), pt(1.0, 1.0), pt(1.0, 0.99)],
+        ];
+        for k in 0..6 {
+            let (x, y) = (0.1 + 0.13 * k as f64, 0.2 + 0.1 * (k % 3) as f64);
+            polygons.push(vec![pt(x, y), pt(x + 0.08, y + 0.01), pt(x + 0.03, y + 0.07)]);
+            polygons.push(square(x, y + 0.35, 0.05));
+        }
+        let t = table(polygons, pt(0.5, 0.9), pt(0.5, 0.15));
+        let w = PinballWorld::new(&t).expect("a table");
+        let r = w.radius;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut hit, mut free) = (0, 0);
+        for _ in 0..200_000 {
+            let start = [rng.random_range(0.0..1.0), rng.random_range(0.0..1.0)];
+            let speed = rng.random_range(0.0..2.0 * std::f64::consts::SQRT_2);
+            let step = speed * r / 20.0;
+            let near = w.near(start, step * (1.0 + 1e-6) + 1e-15);
+            let substep = rng.random_range(0..20u32);
+            free += usize::from(near.is_empty());
+            let a = rng.random_range(0.0..std::f64::consts::TAU);
+            let d = step * f64::from(substep + 1) * rng.random_range(0.0..=1.0f64);
+            let pos = [start[0] + d * a.cos(), start[1] + d * a.sin()];
+            let vel = [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)];
+            let (mut all, mut some) = (Vec::new(), Vec::new());
+            let n = w.hits(pos, vel, |h| all.push(h));
+            assert_eq!(
+                w.hits_near(&near, substep, pos, vel, |h| some.push(h)),
+                n,
+                "{start:?} -> {pos:?}"
+            );
+            assert_eq!(all, some, "{start:?} -> {pos:?}");
+            if near.is_empty() {
+                assert_eq!(n, 0, "no candidates, yet {pos:?} hits");
+            }
+            hit += usize::from(n > 0);
+        }
+        assert!(hit > 5_000 && free > 20_000, "{hit} hitting, {free} free");
     }
 }

@@ -138,6 +138,10 @@ enum Command {
         /// Default: 12 px a tile; arenas and roads fitted to 800 and 640 px, tables 600 px a side.
         #[arg(long, value_name = "PX", conflicts_with = "ascii")]
         scale: Option<u32>,
+        /// Draw an env as the first episode of this seed starts it: a `grid_world`'s layout
+        /// (drawn from the seed when generated), objects and agent (seed 0 without it), a `pinball` env's ball.
+        #[arg(long)]
+        seed: Option<u64>,
     },
     /// Explore worlds, agents and planners interactively (`:help` inside).
     Repl {
@@ -411,7 +415,8 @@ fn run(cli: &Cli) -> Outcome {
             output,
             ascii,
             scale,
-        } => render(cli, file, item, output.as_deref(), *ascii, *scale),
+            seed,
+        } => render(cli, file, item, output.as_deref(), *ascii, *scale, *seed),
         Command::Repl { file, script } => {
             let style = reach::repl::terminal::Style {
                 json: matches!(cli.message_format, MessageFormat::Json),
@@ -656,7 +661,15 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
     })
 }
 
-fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool, scale: Option<u32>) -> Outcome {
+fn render(
+    cli: &Cli,
+    file: &Path,
+    item: &str,
+    output: Option<&Path>,
+    ascii: bool,
+    scale: Option<u32>,
+    seed: Option<u64>,
+) -> Outcome {
     if let Some(path) = output {
         if Format::from_path(path).is_none() {
             return Err(RenderError::UnknownFormat(path.to_path_buf()).into());
@@ -670,14 +683,14 @@ fn render(cli: &Cli, file: &Path, item: &str, output: Option<&Path>, ascii: bool
     if checked.spec.is_none() {
         return Ok(ExitCode::from(1));
     }
-    let found = reach::app::named::find(&checked, item, &DiskLoader)?;
+    let found = reach::app::named::find_seeded(&checked, item, &DiskLoader, seed)?;
     match output {
         Some(path) if !ascii => reach::outln!("wrote `{}`: {}", path.display(), found.write_scaled(path, scale)?),
         _ => {
             let maze = found
                 .as_text()
                 .map_err(|e| Diagnostic::error(codes::NOTHING_TO_DRAW, e).help("use `-o FILE.png` or `-o FILE.svg`"))?;
-            let text = reach::render::ascii(maze);
+            let text = reach::render::ascii(&maze);
             let notes: Vec<Diagnostic> = text
                 .notes
                 .iter()

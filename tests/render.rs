@@ -458,3 +458,123 @@ fn generated_mazes_draw_a_fixed_ascii_per_seed_and_check_back() {
         assert_eq!(w, h, "{name}: a square maze draws square");
     }
 }
+
+const GRIDS: &str = r#"
+maze rooms {
+  map: """
+    #######
+    #S.#..#
+    #.K#..#
+    #..D.G#
+    #######
+  """
+}
+env doors = grid_world(rooms)
+env dk8 = grid_world(door_key(8))
+env cab = grid_world(taxi()) { motion: compass }
+env crates = grid_world(sokoban(7, 7, 2)) { motion: compass }
+"#;
+
+/// The tile of the first `glyph` in a block map's text.
+fn tile_of(ascii: &str, glyph: char) -> (u32, u32) {
+    ascii
+        .lines()
+        .enumerate()
+        .find_map(|(r, l)| l.chars().position(|c| c == glyph).map(|c| (c as u32, r as u32)))
+        .unwrap_or_else(|| panic!("no `{glyph}` in\n{ascii}"))
+}
+
+/// `reach render` of a generated `grid_world` draws the layout its seed
+/// draws, with the key, the locked door and the agent in their colours at
+/// 32 px a tile, under a title band and centred in the captioned picture.
+#[test]
+fn grid_world_envs_draw_the_layout_of_their_seed_with_its_objects() {
+    let dir = scratch("grid_world");
+    let file = dir.join("grids.reach");
+    std::fs::write(&file, GRIDS).expect("write script");
+    let out = render(&file, "dk8", &["--ascii", "--seed", "3"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let ascii = stdout(&out);
+    insta::assert_snapshot!("door_key_8_seed_3_ascii", ascii);
+    let (key, door, agent) = (tile_of(&ascii, 'K'), tile_of(&ascii, 'D'), tile_of(&ascii, 'S'));
+    // another seed draws another layout
+    let others: Vec<String> = (4..8)
+        .map(|s| stdout(&render(&file, "dk8", &["--ascii", "--seed", &s.to_string()])))
+        .collect();
+    assert!(others.iter().any(|o| *o != ascii), "seeds 3 to 7 all draw one layout");
+    let png = dir.join("dk8.png");
+    let out = render(&file, "dk8", &["-o", png.to_str().expect("utf-8"), "--seed", "3"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stdout(&out).contains("env `dk8` (door_key(size: 8), seed 3), 8 x 8 tiles"),
+        "{}",
+        stdout(&out)
+    );
+    let (w, h, pixels) = decode(&png);
+    let side = 8 * 32;
+    assert_eq!(w, 420, "the legend's minimum width");
+    assert!(h > 30 + side, "title band, drawing, legend: {h}");
+    let (dx, dy) = ((w - side) / 2, 30);
+    let at = |(c, r): (u32, u32), fx: f64, fy: f64| {
+        let x = dx + c * 32 + (fx * 32.0) as u32;
+        let y = dy + r * 32 + (fy * 32.0) as u32;
+        let i = 3 * (y * w + x) as usize;
+        (pixels[i], pixels[i + 1], pixels[i + 2])
+    };
+    assert_eq!(at(key, 0.56, 0.6), (255, 255, 0), "the yellow key's shaft");
+    assert_eq!(at(key, 0.2, 0.2), (255, 255, 255), "floor around the key");
+    assert_eq!(at(door, 0.02, 0.5), (255, 255, 0), "the locked door's yellow frame");
+    assert_eq!(at(door, 0.25, 0.25), (115, 115, 0), "the locked door's dark panel");
+    assert_eq!(at(agent, 0.5, 0.5), (0xE5, 0x39, 0x35), "the agent");
+    // the same seed, the same bytes
+    let again = dir.join("again.png");
+    let out = render(&file, "dk8", &["-o", again.to_str().expect("utf-8"), "--seed", "3"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(std::fs::read(&png).ok(), std::fs::read(&again).ok());
+}
+
+/// Fixed mazes with objects, Taxi and Sokoban: the SVG names each object's
+/// colour and the legend says what is there; a seed for a maze is refused.
+#[test]
+fn grid_world_svgs_carry_their_objects_and_legends() {
+    let dir = scratch("grid_world_svg");
+    let file = dir.join("grids.reach");
+    std::fs::write(&file, GRIDS).expect("write script");
+    let read = |item: &str, rest: &[&str]| {
+        let svg = dir.join(format!("{item}.svg"));
+        let mut args = vec!["-o", svg.to_str().expect("utf-8")];
+        args.extend_from_slice(rest);
+        let out = render(&file, item, &args);
+        assert!(out.status.success(), "{item}: {}", stderr(&out));
+        std::fs::read_to_string(&svg).expect("written")
+    };
+    let doors = read("doors", &[]);
+    for text in [
+        "yellow key",
+        "locked yellow door",
+        "agent, facing the way it points",
+        "goal",
+    ] {
+        assert!(doors.contains(text), "doors: no `{text}`");
+    }
+    assert!(doors.contains("#FFFF00"), "MiniGrid's yellow");
+    let cab = read("cab", &["--seed", "1"]);
+    for text in ["passenger", "its destination", "passenger waiting at depot"] {
+        assert!(cab.contains(text), "cab: no `{text}`");
+    }
+    let crates = read("crates", &["--seed", "2"]);
+    assert!(
+        crates.contains("boxes on targets") && crates.contains("\ntarget\n"),
+        "crates"
+    );
+    // the maze itself, with a legend of its objects and its start
+    let rooms = read("rooms", &[]);
+    assert!(rooms.contains("yellow key") && rooms.contains("\nstart\n"), "rooms");
+    let out = render(&file, "rooms", &["--ascii", "--seed", "1"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("E0803") && stderr(&out).contains("draw `rooms` without `--seed`"),
+        "{}",
+        stderr(&out)
+    );
+}

@@ -15,6 +15,10 @@ use crate::render::table::TableScene;
 use crate::render::{Options, RenderError, Scene};
 use crate::spec::{self, Spec, Value};
 
+/// Pixels a tile of a grid world's state gets when no `--scale` is given
+/// (MiniGrid's tile size).
+pub const GRID_TILE_PX: u32 = 32;
+
 /// A world to draw and what it was found as.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NamedWorld {
@@ -32,8 +36,16 @@ pub enum Drawing {
     Road(RoadScene),
     /// A robot arena ([`ArenaScene::from_spec`]).
     Arena(ArenaScene),
-    /// A pinball table ([`TableScene::from_spec`]).
+    /// A pinball table ([`TableScene::from_spec`]); an env's with `--seed`,
+    /// the ball where that seed's first episode starts it.
     Table(TableScene),
+    /// A `grid_world` env's state at the start of a seed's first episode:
+    /// its layout (drawn from the seed when generated), objects and agent.
+    Grid {
+        state: Box<spec::GridState>,
+        /// "env `dk` (door_key(8)), seed 3"
+        title: String,
+    },
 }
 
 impl NamedWorld {
@@ -72,7 +84,18 @@ impl NamedWorld {
                     None => Options::default(),
                 };
                 let size = fits(crate::render::image_size(maze, &options)?)?;
-                crate::render::write(&Scene::new(maze.clone()), &options, path)?;
+                let size = if maze.objects.is_empty() {
+                    crate::render::write(&Scene::new(maze.clone()), &options, path)?;
+                    size
+                } else {
+                    // a maze with objects gets a legend of them
+                    crate::render::Format::from_path(path)
+                        .ok_or_else(|| RenderError::UnknownFormat(path.to_path_buf()))?;
+                    let title = self.what.replace('`', "");
+                    let p = crate::render::objects::picture(&Scene::new(maze.clone()), Some(&title), &[], &options)?;
+                    crate::render::write_picture(&p, path)?;
+                    (p.width, p.height)
+                };
                 (format!("{} x {} tiles", maze.width, maze.height), size)
             }
             Drawing::Road(scene) => {
@@ -107,15 +130,37 @@ impl NamedWorld {
                 let t = &scene.table;
                 (format!("{} polygons, ball radius {}", t.polygons.len(), t.ball), size)
             }
+            Drawing::Grid { state, title } => {
+                // objects need room: MiniGrid's 32 px a tile unless told
+                let options = Options {
+                    tile_px: scale.unwrap_or(GRID_TILE_PX),
+                    max_px: match scale {
+                        Some(_) => u32::MAX,
+                        None => Options::default().max_px,
+                    },
+                };
+                fits(crate::render::image_size(&state.maze, &options)?)?;
+                let size = crate::render::objects::write_state(state, title, &options, path)?;
+                let m = &state.maze;
+                let n = m.objects.len();
+                let s = if n == 1 { "" } else { "s" };
+                (format!("{} x {} tiles, {n} object{s}", m.width, m.height), size)
+            }
         };
         Ok(format!("{}, {detail}, {w} x {h} px", self.what))
     }
 
     /// The maze to print as text, or why there is none: road networks and
-    /// arenas are drawn only as pictures.
-    pub fn as_text(&self) -> Result<&spec::Maze, String> {
+    /// arenas are drawn only as pictures. A grid world's state prints as its
+    /// maze as it stands, the agent's tile as the start.
+    pub fn as_text(&self) -> Result<spec::Maze, String> {
         let kind = match &self.drawing {
-            Drawing::Maze(maze) => return Ok(maze),
+            Drawing::Maze(maze) => return Ok(maze.clone()),
+            Drawing::Grid { state, .. } => {
+                let mut maze = state.maze.clone();
+                maze.starts = vec![state.agent.at];
+                return Ok(maze);
+            }
             Drawing::Road(_) => "road networks",
             Drawing::Arena(_) => "arenas",
             Drawing::Table(_) => "pinball tables",
@@ -130,7 +175,7 @@ impl NamedWorld {
     pub fn maze(&self) -> Option<&spec::Maze> {
         match &self.drawing {
             Drawing::Maze(maze) => Some(maze),
-            Drawing::Road(_) | Drawing::Arena(_) | Drawing::Table(_) => None,
+            Drawing::Road(_) | Drawing::Arena(_) | Drawing::Table(_) | Drawing::Grid { .. } => None,
         }
     }
 }
@@ -146,6 +191,8 @@ pub enum FindError {
     },
     /// The item exists but has no maze or road network to draw.
     NotAMaze { item: String, reason: String },
+    /// `--seed` for an item that draws nothing from a seed.
+    NoSeed { item: String, what: String },
 }
 
 /// The names `reach render` could have been given.
@@ -205,6 +252,10 @@ impl std::fmt::Display for FindError {
                 Ok(())
             }
             FindError::NotAMaze { item, reason } => write!(f, "cannot draw `{item}`: {reason}"),
+            FindError::NoSeed { item, what } => write!(
+                f,
+                "`{item}` is {what}, which a seed does not change: `--seed` picks the first episode of a `grid_world` or `pinball` env"
+            ),
         }
     }
 }
@@ -220,6 +271,9 @@ impl From<FindError> for crate::diag::Diagnostic {
                 Diagnostic::note,
             ),
             FindError::NotAMaze { .. } => Diagnostic::error(codes::NOTHING_TO_DRAW, e.to_string()),
+            FindError::NoSeed { item, .. } => {
+                Diagnostic::error(codes::BAD_ARGUMENT, e.to_string()).help(format!("draw `{item}` without `--seed`"))
+            }
         }
     }
 }
@@ -228,6 +282,35 @@ impl std::error::Error for FindError {}
 
 /// Find the maze or road network `item` names in a checked script.
 pub fn find(checked: &Checked, item: &str, loader: &dyn Loader) -> Result<NamedWorld, FindError> {
+    find_seeded(checked, item, loader, None)
+}
+
+/// [`find`], an env drawn at the start of seed `seed`'s first episode (the
+/// env's stream of a job of that seed): a `grid_world` always (seed 0 when
+/// `None`), a `pinball` env with its ball when a seed is given. A seed for
+/// anything else is refused.
+pub fn find_seeded(
+    checked: &Checked,
+    item: &str,
+    loader: &dyn Loader,
+    seed: Option<u64>,
+) -> Result<NamedWorld, FindError> {
+    let found = find_world(checked, item, loader, seed)?;
+    let seeded = match &found.drawing {
+        Drawing::Grid { .. } => true,
+        Drawing::Table(t) => t.ball.is_some(),
+        _ => false,
+    };
+    match seed {
+        Some(_) if !seeded => Err(FindError::NoSeed {
+            item: item.to_string(),
+            what: found.what.replace("` (", "`, in ").trim_end_matches(')').to_string(),
+        }),
+        _ => Ok(found),
+    }
+}
+
+fn find_world(checked: &Checked, item: &str, loader: &dyn Loader, seed: Option<u64>) -> Result<NamedWorld, FindError> {
     let Some(spec) = checked.spec.as_ref() else {
         return Err(FindError::NotAMaze {
             item: item.to_string(),
@@ -235,17 +318,17 @@ pub fn find(checked: &Checked, item: &str, loader: &dyn Loader) -> Result<NamedW
         });
     };
     if let Some(id) = checked.names.get(item) {
-        return lookup(spec, item, id);
+        return lookup(spec, item, id, seed);
     }
     if spec.mazes.contains_key(item) || spec.roads.contains_key(item) || spec.envs.contains_key(item) {
-        return lookup(spec, item, item);
+        return lookup(spec, item, item, seed);
     }
     // A stdlib id the script does not import: import it on its own.
     if let Some((module, name)) = item.rsplit_once("::") {
         if crate::stdlib::module(module).is_some() && !name.is_empty() {
             let probe = check_source("<render>", &format!("use {module}::{{{name}}}\n"), loader);
             if let (Some(spec), Some(id)) = (&probe.spec, probe.names.get(name)) {
-                return lookup(spec, item, id);
+                return lookup(spec, item, id, seed);
             }
         }
     }
@@ -270,9 +353,50 @@ fn road_scene(road: &spec::Road, id: &str) -> Drawing {
     Drawing::Road(scene)
 }
 
+/// The env `id` built and reset on seed `seed`'s env stream (a job's).
+fn reset_env(spec: &Spec, name: &str, id: &str, seed: u64) -> Result<Box<dyn crate::env::GoalEnv + Send>, FindError> {
+    use rand::SeedableRng;
+    let mut env =
+        crate::build::env(spec, id, &mut crate::build::Worlds::default()).map_err(|e| FindError::NotAMaze {
+            item: name.to_string(),
+            reason: format!("the env cannot be built: {e}"),
+        })?;
+    let mut rng = crate::env::Rng::seed_from_u64(seed);
+    rng.set_stream(2);
+    env.reset(&mut rng);
+    Ok(env)
+}
+
+/// The world's words for a grid_world's `world:` parameter: `maze `m``,
+/// `door_key(8)`.
+fn world_words(value: Option<&Value>) -> String {
+    match value {
+        Some(Value::Ref(id)) => format!("maze `{id}`"),
+        Some(Value::Call(c)) => {
+            let args: Vec<String> = c
+                .params
+                .iter()
+                .map(|(k, v)| format!("{k}: {}", value_text(v)))
+                .collect();
+            format!("{}({})", c.name, args.join(", "))
+        }
+        Some(Value::Word(w)) => format!("{w}()"),
+        _ => "a generated layout".into(),
+    }
+}
+
+fn value_text(v: &Value) -> String {
+    match v {
+        Value::Int(n) => n.to_string(),
+        Value::Float(x) => x.to_string(),
+        Value::Word(w) | Value::Ref(w) => w.clone(),
+        other => format!("{other:?}"),
+    }
+}
+
 /// The item `id` of `spec` as a maze or road to draw; `name` is how messages
 /// call it.
-fn lookup(spec: &Spec, name: &str, id: &str) -> Result<NamedWorld, FindError> {
+fn lookup(spec: &Spec, name: &str, id: &str, seed: Option<u64>) -> Result<NamedWorld, FindError> {
     if let Some(maze) = spec.mazes.get(id) {
         return Ok(NamedWorld {
             drawing: Drawing::Maze(maze.clone()),
@@ -308,6 +432,21 @@ fn lookup(spec: &Spec, name: &str, id: &str) -> Result<NamedWorld, FindError> {
         return Err(not_a_maze(name, format!("it is {kind}")));
     };
     let kind = &env.kind;
+    if kind.name == "grid_world" {
+        let seed = seed.unwrap_or(0);
+        let built = reset_env(spec, name, id, seed)?;
+        let Some(state) = built.grid_state() else {
+            return Err(not_a_maze(name, format!("env `{name}` has no grid state")));
+        };
+        let world = world_words(kind.params.get("world"));
+        return Ok(NamedWorld {
+            drawing: Drawing::Grid {
+                state: Box::new(state),
+                title: format!("env {name} ({}), seed {seed}", world.replace('`', "")),
+            },
+            what: format!("env `{name}` ({world}, seed {seed})"),
+        });
+    }
     match kind.params.get("world") {
         Some(Value::Ref(world)) => match (spec.mazes.get(world), spec.roads.get(world)) {
             (Some(maze), _) => Ok(NamedWorld {
@@ -323,10 +462,23 @@ fn lookup(spec: &Spec, name: &str, id: &str) -> Result<NamedWorld, FindError> {
                     drawing: Drawing::Arena(ArenaScene::from_spec(arena)),
                     what: format!("env `{name}` (arena `{world}`)"),
                 }),
-                (None, Some(table)) => Ok(NamedWorld {
-                    drawing: Drawing::Table(TableScene::from_spec(table)),
-                    what: format!("env `{name}` (table `{world}`)"),
-                }),
+                (None, Some(table)) => {
+                    let mut scene = TableScene::from_spec(table);
+                    let mut what = format!("env `{name}` (table `{world}`)");
+                    if let Some(seed) = seed {
+                        let built = reset_env(spec, name, id, seed)?;
+                        let mut at = vec![0.0; built.goal_dim()];
+                        built.achieved(&mut at);
+                        if let [x, y, ..] = at[..] {
+                            scene.ball = Some((x, y));
+                            what = format!("env `{name}` (table `{world}`, seed {seed})");
+                        }
+                    }
+                    Ok(NamedWorld {
+                        drawing: Drawing::Table(scene),
+                        what,
+                    })
+                }
                 (None, None) => Err(not_a_maze(
                     name,
                     format!("env `{name}` ({}) runs in the world `{world}`", kind.name),

@@ -196,4 +196,9 @@ pub trait GoalEnv {
     fn as_road_mut(&mut self) -> Option<&mut RoadEnv> {
         None
     }
+    /// The world with its objects as it stands now (`grid_world`), for
+    /// drawing and live state; `None` for envs without objects.
+    fn grid_state(&self) -> Option<crate::spec::GridState> {
+        None
+    }
 }

@@ -105,7 +105,16 @@ pub fn ascii(maze: &Maze) -> Ascii {
             }
             text
         }
-        Layout::Walls { segments } => thin(w, h, segments, &starts, &goals, &mut notes),
+        Layout::Walls { segments } => {
+            if !maze.objects.is_empty() {
+                let n = maze.objects.len();
+                notes.push(format!(
+                    "a thin-wall map shows no objects: its {n} object{} are not shown, keep the `objects:` entries",
+                    if n == 1 { "" } else { "s" }
+                ));
+            }
+            thin(w, h, segments, &starts, &goals, &mut notes)
+        }
     };
     Ascii { text, notes }
 }

@@ -161,6 +161,10 @@ pub fn layout(scene: &Scene, options: &Options) -> Result<Picture, RenderError> 
             }
         }
     }
+    if !maze.objects.is_empty() || scene.agent.is_some() {
+        let tile = |c: u32, r: u32| (f64::from(px.at(f64::from(c))), f64::from(px.at(f64::from(r))));
+        shapes.extend(super::objects::shapes(maze, scene.agent.as_ref(), tile, px.scale));
+    }
     if let Some(graph) = &scene.graph {
         let width = px.len(1.0 / 8.0, 1);
         // Kept edges first, so a failed edge is never hidden under a kept one.

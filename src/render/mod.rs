@@ -34,6 +34,7 @@ pub mod arena;
 mod ascii;
 pub mod caption;
 mod maze;
+pub mod objects;
 mod picture;
 pub mod plot;
 pub mod road;

@@ -1,5 +1,5 @@
 //! What a maze picture shows, as plain data: the maze and its overlays
-//! (trajectories, a planner's graph) in map coordinates.
+//! (trajectories, a planner's graph, a grid world's agent) in map coordinates.
 
 use serde::{Deserialize, Serialize};
 
@@ -13,6 +13,9 @@ pub struct Scene {
     pub trajectories: Vec<Trajectory>,
     /// A planner's graph (RGL's reachability graph, SGM's, SoRB's).
     pub graph: Option<Graph>,
+    /// A grid world's agent (issue 18), drawn over the maze's objects.
+    #[serde(default)]
+    pub agent: Option<spec::GridAgent>,
 }
 
 impl Scene {
@@ -22,6 +25,15 @@ impl Scene {
             maze,
             trajectories: Vec::new(),
             graph: None,
+            agent: None,
+        }
+    }
+
+    /// A grid world's state: its maze as it stands and the agent.
+    pub fn of_state(state: &spec::GridState) -> Scene {
+        Scene {
+            agent: Some(state.agent.clone()),
+            ..Scene::new(state.maze.clone())
         }
     }
 }

@@ -221,7 +221,7 @@ impl Session {
         }
         match found.as_text() {
             Ok(maze) => {
-                let text = render::ascii(maze);
+                let text = render::ascii(&maze);
                 let mut s = format!("{}, {} x {} tiles:\n{}", found.what, maze.width, maze.height, text.text);
                 for note in text.notes {
                     s.push_str(&format!("warning: {note}\n"));

@@ -141,3 +141,86 @@ pub struct Passenger {
     pub from: String,
     pub to: String,
 }
+
+/// A grid world's agent at one moment: where it stands, where it faces
+/// and what it holds (drawn by `reach render`, the REPL and `reach watch`).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridAgent {
+    pub at: Tile,
+    /// MiniGrid's direction (0 east, 1 south, 2 west, 3 north) under
+    /// egocentric motion; `None` under compass motion, where the facing
+    /// does not change what an action does.
+    pub dir: Option<u8>,
+    /// The carried key or ball.
+    pub carrying: Option<ObjectKind>,
+    /// Taxi: the passenger rides, to this depot.
+    pub riding_to: Option<String>,
+}
+
+/// A grid world's whole state at one moment: the world as it stands now
+/// (walls, goals, and each object where it is and in its state: doors
+/// open or shut, boxes where they were pushed, a carried key no longer on
+/// the floor; a waiting passenger as `maze.passenger`) and the agent.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridState {
+    pub maze: super::Maze,
+    pub agent: GridAgent,
+}
+
+impl ObjectKind {
+    /// An object as a person names it: `yellow key`, `locked red door`,
+    /// `box`, `depot R`.
+    pub fn describe(&self) -> String {
+        match self {
+            ObjectKind::Key { colour } => format!("{} key", colour.name()),
+            ObjectKind::Ball { colour } => format!("{} ball", colour.name()),
+            ObjectKind::Door { colour, state } => format!("{} {} door", state.name(), colour.name()),
+            ObjectKind::Depot { name } => format!("depot {name}"),
+            other => other.word().to_string(),
+        }
+    }
+}
+
+impl GridState {
+    /// One line per thing a picture shows: what the agent carries, the
+    /// passenger, each door's state, and how many boxes stand on targets.
+    pub fn summary(&self) -> Vec<String> {
+        let maze = &self.maze;
+        let mut lines = Vec::new();
+        let a = &self.agent;
+        let facing = match a.dir {
+            Some(d) => format!(", facing {}", ["east", "south", "west", "north"][usize::from(d % 4)]),
+            None => String::new(),
+        };
+        let carrying = match &a.carrying {
+            Some(k) => format!("carrying a {}", k.describe()),
+            None => "carrying nothing".to_string(),
+        };
+        lines.push(format!("agent at ({}, {}){facing}, {carrying}", a.at.col, a.at.row));
+        match (&a.riding_to, &maze.passenger) {
+            (Some(to), _) => lines.push(format!("passenger in the taxi, to depot {to}")),
+            (None, Some(p)) if p.from == p.to => lines.push(format!("passenger delivered at depot {}", p.to)),
+            (None, Some(p)) => lines.push(format!("passenger waiting at depot {}, to depot {}", p.from, p.to)),
+            (None, None) => {}
+        }
+        for o in &maze.objects {
+            if let ObjectKind::Door { .. } = o.kind {
+                lines.push(format!("{} at ({}, {})", o.kind.describe(), o.at.col, o.at.row));
+            }
+        }
+        let on = |t: &Tile| maze.objects.iter().any(|o| o.kind == ObjectKind::Target && o.at == *t);
+        let boxes: Vec<&Tile> = maze
+            .objects
+            .iter()
+            .filter(|o| o.kind == ObjectKind::Box)
+            .map(|o| &o.at)
+            .collect();
+        if !boxes.is_empty() {
+            let placed = boxes.iter().filter(|t| on(t)).count();
+            lines.push(format!("{placed} of {} boxes on targets", boxes.len()));
+        }
+        lines
+    }
+}

@@ -24,6 +24,7 @@ pub mod layout;
 pub mod observe;
 #[cfg(test)]
 mod tests;
+pub mod view;
 
 use std::sync::Arc;
 
@@ -610,6 +611,10 @@ impl GoalEnv for GridWorld {
 
     fn steps(&self) -> u32 {
         self.steps
+    }
+
+    fn grid_state(&self) -> Option<crate::spec::GridState> {
+        Some(view::state(self))
     }
 }
 

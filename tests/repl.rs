@@ -801,3 +801,112 @@ fn run_writes_a_loaded_experiments_output_next_to_its_file() {
     ok(&mut s, ":run typed");
     assert!(dir.join("typed/metrics.csv").is_file());
 }
+
+const ROOMS: &str = r#"maze rooms {
+  map: """
+    #######
+    #S.#..#
+    #.K#..#
+    #..D.G#
+    #######
+  """
+}
+env doors = grid_world(rooms) { motion: compass }
+env cab = grid_world(taxi()) { motion: compass }
+env dk = grid_world(door_key(6))"#;
+
+/// `:step` and `:state` on grid worlds show the objects changing: the key
+/// picked up and carried, the locked door opened with it, the goal reached;
+/// Taxi's passenger boarding; `:render` draws the live env as text and as
+/// a picture.
+#[test]
+fn grid_worlds_show_their_objects_after_each_step() {
+    let dir = scratch("grid_world");
+    let mut s = session(&dir);
+    let script = format!(
+        "{ROOMS}\n:env doors\n:step down right pickup\n:step down right right toggle\n:step right*3\n\
+         :env cab\n:step down down left left up up pickup\n:state\n:env dk\n:render\n"
+    );
+    let (text, all_ok) = transcript(&mut s, &script);
+    assert!(all_ok, "{text}");
+    insta::assert_snapshot!("grid_world_step", text);
+
+    // the same, asserted directly
+    let mut s = session(&dir);
+    ok(&mut s, ROOMS);
+    let opened = ok(&mut s, ":env doors");
+    assert!(
+        opened.contains("carrying nothing") && opened.contains("locked yellow door at (3, 3)"),
+        "{opened}"
+    );
+    assert!(
+        opened.contains("#.K#..#\n#..D.G#"),
+        "the key and the door on the map:\n{opened}"
+    );
+    let picked = ok(&mut s, ":step down right pickup");
+    assert!(
+        picked.contains("[pickup key]") && picked.contains("carrying a yellow key"),
+        "{picked}"
+    );
+    assert!(picked.contains("#..#..#\n#@.#..#"), "the key left the floor:\n{picked}");
+    let opened = ok(&mut s, ":step down right right toggle");
+    assert!(
+        opened.contains("[open door]") && opened.contains("open yellow door at (3, 3)"),
+        "{opened}"
+    );
+    assert!(
+        opened.contains("#.@_.G#"),
+        "the open door's glyph and the agent:\n{opened}"
+    );
+    let done = ok(&mut s, ":step right*3");
+    assert!(done.contains("[reach goal]") && done.contains("episode over"), "{done}");
+    ok(&mut s, ":env cab");
+    let boarded = ok(&mut s, ":step down down left left up up pickup");
+    assert!(boarded.contains("[pickup passenger]"), "{boarded}");
+    assert!(boarded.contains("passenger in the taxi, to depot B"), "{boarded}");
+    assert!(ok(&mut s, ":state").contains("|@ "), "the taxi on depot R");
+    // egocentric: the agent's glyph says where it faces, and turning changes it
+    ok(&mut s, ":env dk");
+    let before = ok(&mut s, ":render");
+    let after = ok(&mut s, ":step left");
+    let glyph = |t: &str| {
+        t.lines()
+            .find_map(|l| l.chars().find(|c| "<>^v".contains(*c) && l.starts_with('#')))
+    };
+    let turn = |g: char| match g {
+        '>' => '^',
+        '^' => '<',
+        '<' => 'v',
+        _ => '>',
+    };
+    let g = glyph(&before).expect("the agent is drawn");
+    assert_eq!(
+        glyph(&after),
+        Some(turn(g)),
+        "left turns anticlockwise:\n{before}\n{after}"
+    );
+    // and to a picture, its objects in their colours
+    let out = ok(&mut s, ":render -o live.png");
+    assert!(out.starts_with("wrote `live.png`: env dk, seed 0, step 1"), "{out}");
+    assert!(dir.join("live.png").is_file());
+    let no_env = fails(&mut session(&dir), ":render");
+    assert!(no_env.contains("no live env to render"), "{no_env}");
+}
+
+/// A pinball env: `:render` refuses text and draws the ball to a picture.
+#[test]
+fn a_pinball_env_renders_its_ball_to_a_picture() {
+    let dir = scratch("pinball");
+    let mut s = session(&dir);
+    ok(
+        &mut s,
+        "use std::tables::{pinball_box}\nuse std::rewards::{pinball}\nenv ball = pinball(pinball_box)",
+    );
+    ok(&mut s, ":env ball rewards pinball");
+    let text = fails(&mut s, ":render");
+    assert!(text.contains("drawn only as a picture"), "{text}");
+    let out = ok(&mut s, ":render -o ball.svg");
+    assert!(out.contains("the ball at ("), "{out}");
+    let svg = std::fs::read_to_string(dir.join("ball.svg")).expect("written");
+    assert!(svg.contains("#1E88E5"), "the ball's colour");
+}

@@ -118,6 +118,7 @@ impl Session {
                 };
                 match args.as_slice() {
                     [item] => self.render_item(item, out.as_deref()),
+                    [] => self.render_live(out.as_deref()),
                     _ => usage(":render"),
                 }
             }

@@ -40,8 +40,9 @@ pub const COMMANDS: &[CommandDoc] = &[
     },
     CommandDoc {
         name: ":render",
-        syntax: ":render NAME [-o FILE.png|FILE.svg]",
-        doc: "print a maze (or an env's maze) as text, or draw a maze, road network or arena to a picture",
+        syntax: ":render [NAME] [-o FILE.png|FILE.svg]",
+        doc: "print a maze (or an env's maze) as text, or draw a maze, road network, arena or table to a picture; \
+              with no NAME, the live env as it stands (a grid world's objects and agent, a pinball table's ball)",
     },
     CommandDoc {
         name: ":env",
@@ -57,12 +58,12 @@ pub const COMMANDS: &[CommandDoc] = &[
         name: ":step",
         syntax: ":step ACTION…",
         doc: "step the live env: grid moves `up` `down` `left` `right` (or an action index; `right*3` repeats), \
-              point moves `(dx, dy)`",
+              point moves `(dx, dy)`, grid_world's `forward` `pickup` `toggle` …; a grid world's objects are shown after",
     },
     CommandDoc {
         name: ":state",
         syntax: ":state",
-        doc: "the live env: position, goal, last events, signals, reward so far, and the map",
+        doc: "the live env: position, goal, last events, signals, reward so far, and the map (a grid world's with its objects)",
     },
     CommandDoc {
         name: ":train",

@@ -24,6 +24,8 @@ pub(super) struct Live {
     env: Box<dyn GoalEnv + Send>,
     rewards: RewardProgram,
     maze: Option<(spec::Maze, Frame)>,
+    /// A pinball env's table.
+    table: Option<spec::Table>,
     rng: Rng,
     seed: u64,
     signals: Vec<f64>,
@@ -50,6 +52,14 @@ pub(super) fn footprint(spec: &Spec, env_id: &str, rewards: Option<&str>) -> Str
         parts.push(format!("{:?}", spec.rewards.get(r)));
     }
     parts.join("\n")
+}
+
+/// The pinball table env `env_id` moves on, if it is one.
+fn table_of(spec: &Spec, env_id: &str) -> Option<spec::Table> {
+    match spec.envs.get(env_id)?.kind.params.get("world")? {
+        spec::Value::Ref(world) => spec.tables.get(world).cloned(),
+        _ => None,
+    }
 }
 
 /// The env's stream of seed `seed`, as a job's env stream.
@@ -105,6 +115,14 @@ impl Live {
     }
 
     fn where_text(&self, (x, y, raw): (f64, f64, Vec<f64>)) -> String {
+        // a grid world's goal space is its tiles' centres over the unit square
+        if let Some(g) = self.env.grid_state() {
+            let (w, h) = (f64::from(g.maze.width), f64::from(g.maze.height));
+            let tile = |v: f64, n: f64| (v * n).floor().clamp(0.0, n - 1.0) as u32;
+            if let [gx, gy, ..] = raw[..] {
+                return format!("({}, {})", tile(gx, w), tile(gy, h));
+            }
+        }
         match &self.maze {
             Some((maze, _)) => draw::position_text(maze, (x, y)),
             None => format!("({})", raw.iter().map(|v| round(*v)).collect::<Vec<_>>().join(", ")),
@@ -181,7 +199,22 @@ impl Live {
         if let Some(why) = self.over {
             out.push_str(&format!("  the episode is over: {why}\n"));
         }
-        if let Some((maze, _)) = &self.maze {
+        if let Some(map) = self.map_text() {
+            out.push_str(&map);
+        }
+        out
+    }
+
+    /// The live env's world as text: a grid world's objects and map, or a
+    /// maze with the agent and its goal; `None` for worlds drawn only as
+    /// pictures (pinball tables, arenas, roads).
+    pub(super) fn map_text(&self) -> Option<String> {
+        if let Some(view) = self.grid_view() {
+            return Some(view);
+        }
+        let mut out = String::new();
+        let (maze, _) = self.maze.as_ref()?;
+        {
             let mut marks = Vec::new();
             let (gx, gy, _) = self.goal();
             if let Some((col, row)) = draw::tile_of(maze, (gx, gy)) {
@@ -194,7 +227,65 @@ impl Live {
             out.push_str("  (@ the agent, * its goal)\n");
             out.push_str(&draw::overlay(maze, &marks));
         }
-        out
+        Some(out)
+    }
+
+    /// A grid world as it stands: its map with the agent on it, what each
+    /// glyph means, then what it carries, the passenger, the doors and the
+    /// boxes (`None` for envs without objects).
+    pub(super) fn grid_view(&self) -> Option<String> {
+        let state = self.env.grid_state()?;
+        let mut out = String::new();
+        for line in state.summary() {
+            out.push_str(&format!("  {line}\n"));
+        }
+        out.push_str(&grid_text(&state));
+        Some(out)
+    }
+
+    /// The live env as a picture: a grid world's state, a pinball table
+    /// with the ball, a maze with the agent's tile as the start.
+    pub(super) fn write(&self, path: &std::path::Path, title: &str) -> Result<String, crate::render::RenderError> {
+        if let Some(state) = self.env.grid_state() {
+            let options = crate::render::Options {
+                tile_px: crate::app::named::GRID_TILE_PX,
+                ..crate::render::Options::default()
+            };
+            let (w, h) = crate::render::objects::write_state(&state, title, &options, path)?;
+            return Ok(format!("{title}, {w} x {h} px"));
+        }
+        let (x, y, _) = self.position();
+        if let Some(table) = &self.table {
+            let scene = crate::render::TableScene {
+                ball: Some((x, y)),
+                ..crate::render::TableScene::from_spec(table)
+            };
+            crate::render::write_table(&scene, path)?;
+            let (w, h) = crate::render::table_size(&scene)?;
+            return Ok(format!(
+                "{title}, the ball at ({}, {}), {w} x {h} px",
+                round(x),
+                round(y)
+            ));
+        }
+        let Some((maze, _)) = &self.maze else {
+            return Err(crate::render::RenderError::Draw(format!(
+                "env `{}` has no world to draw",
+                self.name
+            )));
+        };
+        let mut scene = crate::render::Scene::new(maze.clone());
+        scene.trajectories.push(crate::render::Trajectory {
+            points: vec![spec::Point { x, y }],
+            goal: {
+                let (gx, gy, _) = self.goal();
+                Some(spec::Point { x: gx, y: gy })
+            },
+        });
+        let options = crate::render::Options::default();
+        crate::render::write(&scene, &options, path)?;
+        let (w, h) = crate::render::image_size(maze, &options)?;
+        Ok(format!("{title}, {w} x {h} px"))
     }
 
     fn env_kind(&self) -> &'static str {
@@ -203,6 +294,64 @@ impl Live {
             ActionSpace::Continuous(_) => "continuous actions",
         }
     }
+}
+
+/// A grid world's map with the agent (`>` `v` `<` `^` facing east, south,
+/// west, north; `@` under compass motion) and, on thin-wall maps, the
+/// depots' names; a line saying what the glyphs mean.
+fn grid_text(state: &spec::GridState) -> String {
+    let maze = &state.maze;
+    let thin = matches!(maze.layout, spec::Layout::Walls { .. });
+    let mut marks: Vec<Mark> = Vec::new();
+    if thin {
+        for o in &maze.objects {
+            if let spec::ObjectKind::Depot { name } = &o.kind {
+                if let Some(glyph) = name.chars().next() {
+                    marks.push(Mark {
+                        col: o.at.col,
+                        row: o.at.row,
+                        glyph,
+                    });
+                }
+            }
+        }
+    }
+    let (agent, meaning) = match state.agent.dir {
+        Some(d) => (
+            ['>', 'v', '<', '^'][usize::from(d % 4)],
+            "> v < ^ the agent facing east, south, west, north",
+        ),
+        None => ('@', "@ the agent"),
+    };
+    marks.push(Mark {
+        col: state.agent.at.col,
+        row: state.agent.at.row,
+        glyph: agent,
+    });
+    let glyphs = if thin {
+        "depots by their names".to_string()
+    } else {
+        let text = crate::render::ascii(maze).text;
+        [
+            ('K', "K key"),
+            ('D', "D locked door"),
+            ('d', "d closed door"),
+            ('_', "_ open door"),
+            ('O', "O ball"),
+            ('$', "$ box"),
+            ('*', "* box on a target"),
+            ('T', "T target"),
+            ('L', "L lava"),
+            ('G', "G goal"),
+        ]
+        .iter()
+        .filter(|(g, _)| text.contains(*g))
+        .map(|(_, m)| *m)
+        .collect::<Vec<_>>()
+        .join(", ")
+    };
+    let sep = if glyphs.is_empty() { "" } else { "; " };
+    format!("  ({meaning}{sep}{glyphs})\n{}", draw::overlay(maze, &marks))
 }
 
 /// Four decimals at most, without trailing zeros.
@@ -290,6 +439,7 @@ impl Session {
             name: name.clone(),
             footprint: footprint(&self.spec, &env_id, rewards_id.as_deref()),
             maze: build::maze_of(&self.spec, &env_id),
+            table: table_of(&self.spec, &env_id),
             env_id,
             rewards_id,
             env,
@@ -443,7 +593,42 @@ impl Session {
             super::plural(live.steps as usize),
             round(live.total)
         ));
+        // a grid world's objects change as it is stepped: show them
+        if let Some(view) = live.grid_view() {
+            out.push('\n');
+            out.push_str(view.trim_end_matches('\n'));
+        }
         Reply::ok(out)
+    }
+
+    /// `:render` with no name: the live env as it stands, as text or to a picture.
+    pub(super) fn render_live(&self, out: Option<&str>) -> Reply {
+        let Some(live) = self.live.as_ref() else {
+            return Reply::fault(
+                Diagnostic::error(codes::NOT_READY, "no live env to render")
+                    .help("`:env ENV` opens one; `:render NAME` draws an item"),
+            );
+        };
+        if let Some(file) = out {
+            let title = format!("env {}, seed {}, step {}", live.name, live.seed, live.steps);
+            return match live.write(&self.resolve(std::path::Path::new(file)), &title) {
+                Ok(what) => Reply::ok(format!("wrote `{file}`: {what}")),
+                Err(e) => Reply::fault(e.into()),
+            };
+        }
+        match live.map_text() {
+            Some(text) => Reply::ok(format!(
+                "env `{}`, seed {}, step {} of the episode:\n{text}",
+                live.name, live.seed, live.steps
+            )),
+            None => Reply::fault(
+                Diagnostic::error(
+                    codes::NOTHING_TO_DRAW,
+                    format!("env `{}` is drawn only as a picture", live.name),
+                )
+                .help("use `:render -o FILE.png`"),
+            ),
+        }
     }
 
     pub(super) fn state(&self) -> Reply {

@@ -195,7 +195,7 @@ fn check_object(doc: &Doc, name: &str, v: &Value, at: &str) {
 
 fn check_message(doc: &Doc, line: &str) -> Value {
     let v: Value = serde_json::from_str(line).unwrap_or_else(|e| panic!("not JSON ({e}): {line}"));
-    assert_eq!(v["schema"], "reach/v2", "{line}");
+    assert_eq!(v["schema"], "reach/v3", "{line}");
     let kind = v["kind"]
         .as_str()
         .unwrap_or_else(|| panic!("no kind: {line}"))
@@ -617,4 +617,96 @@ fn bad_zenoh_settings_stop_the_run_before_it_starts() {
         );
         assert!(!dir.join("out").exists(), "{args:?}: nothing ran");
     }
+}
+
+/// A `grid_world` run publishes its objects: every state message of a
+/// DoorKey-5x5 run carries the episode's layout, the agent, the locked,
+/// closed or open door, and the one key either on the floor or carried,
+/// as `docs/zenoh-schema.md` documents them; a subscriber in another
+/// process receives them.
+#[test]
+fn a_grid_world_run_publishes_its_objects() {
+    let dir = temp_dir("grid");
+    std::fs::write(
+        dir.join("grid.reach"),
+        r#"use std::rewards::{minigrid}
+env dk = grid_world(door_key(5))
+agent walker { policy: random }
+experiment doors {
+  env: dk
+  rewards: minigrid
+  agents: [walker]
+  seeds: [0]
+  budget: 3000 steps
+  output: "out"
+  publish: "reach/test" every 10 steps
+}
+"#,
+    )
+    .unwrap();
+    std::fs::write(dir.join("z.json5"), NO_SCOUTING).unwrap();
+    let port = free_ports(1)[0];
+    let mut sub = watch(
+        &dir,
+        &[
+            "--listen",
+            &format!("tcp/127.0.0.1:{port}"),
+            "--until-end",
+            "--timeout",
+            "120",
+        ],
+    );
+    let lines = lines_of(&mut sub.0);
+    wait_listening(port);
+    let status = reach()
+        .current_dir(&dir)
+        .args(["run", "grid.reach", "-q", "--zenoh-config", "z.json5"])
+        .args(["--connect", &format!("tcp/127.0.0.1:{port}")])
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let doc = schema_doc();
+    let mut states = Vec::new();
+    let until = Instant::now() + Duration::from_secs(60);
+    let mut ended = false;
+    while !ended {
+        assert!(Instant::now() < until, "no run_end; {} states", states.len());
+        if let Ok(line) = lines.recv_timeout(Duration::from_millis(200)) {
+            let m = check_message(&doc, &line);
+            ended = m["event"] == "run_end";
+            if m["kind"] == "state" {
+                states.push(m);
+            }
+        }
+    }
+    assert!(states.len() > 10, "only {} states", states.len());
+    let mut carried = 0;
+    for s in &states {
+        let g = &s["grid"];
+        assert_eq!(g["layout"]["kind"], "blocks", "{s}");
+        assert_eq!(
+            (g["layout"]["width"].as_u64(), g["layout"]["height"].as_u64()),
+            (Some(5), Some(5))
+        );
+        let (x, y) = (g["agent"][0].as_u64().unwrap(), g["agent"][1].as_u64().unwrap());
+        let row = g["layout"]["rows"][y as usize].as_str().unwrap();
+        assert_eq!(&row[x as usize..x as usize + 1], ".", "the agent stands on floor: {s}");
+        assert!(g["direction"].as_u64().is_some_and(|d| d < 4), "egocentric: {s}");
+        let objects = g["objects"].as_array().unwrap();
+        let doors: Vec<&Value> = objects.iter().filter(|o| o["kind"] == "door").collect();
+        assert_eq!(doors.len(), 1, "{s}");
+        assert_eq!(doors[0]["colour"], "yellow");
+        assert!(
+            ["locked", "closed", "open"].contains(&doors[0]["state"].as_str().unwrap()),
+            "{s}"
+        );
+        let keys = objects.iter().filter(|o| o["kind"] == "key").count();
+        let carrying = g["carrying"]["kind"] == "key";
+        assert_eq!(keys + usize::from(carrying), 1, "one key, on the floor or carried: {s}");
+        carried += usize::from(carrying);
+        assert!(g["passenger"].is_null());
+    }
+    // a random walk of 3,000 steps picks the key up now and then
+    assert!(carried > 0, "the key was never carried in {} states", states.len());
 }

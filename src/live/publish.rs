@@ -364,6 +364,7 @@ impl Publisher {
             episode_return: finite(s.episode_return),
             last_return: None,
             seq: 0,
+            grid: s.objects.map(schema::Grid::from),
         };
         let payload = self.with_job(job, |j| {
             let msg = State {
@@ -655,18 +656,7 @@ fn snapshots(shared: &Shared, query: &zenoh::query::Query) -> Vec<(zenoh::key_ex
 /// The static world of env `env`, for drawing.
 fn world(spec: &Spec, env: &str) -> Option<World> {
     if let Some((maze, _)) = crate::build::maze_of(spec, env) {
-        return Some(match maze.layout {
-            spec::Layout::Blocks { rows } => World::Blocks {
-                width: maze.width,
-                height: maze.height,
-                rows,
-            },
-            spec::Layout::Walls { segments } => World::Walls {
-                width: maze.width,
-                height: maze.height,
-                segments: segments.iter().map(|s| [s.from.x, s.from.y, s.to.x, s.to.y]).collect(),
-            },
-        });
+        return Some(World::of_maze(&maze));
     }
     if let Some(arena) = crate::build::arena_of(spec, env) {
         let (mut boxes, mut segments, mut cylinders) = (Vec::new(), Vec::new(), Vec::new());

@@ -1,6 +1,7 @@
-//! The messages reach publishes, schema `reach/v2`.
+//! The messages reach publishes, schema `reach/v3` (v3 added the state
+//! messages' `grid`: a grid world's objects and agent).
 //!
-//! Every payload is one JSON object with `"schema": "reach/v2"` and a
+//! Every payload is one JSON object with `"schema": "reach/v3"` and a
 //! `"kind"`; `docs/zenoh-schema.md` documents each field, and a test checks
 //! that the document and these types agree. The types are both written by
 //! the publisher and read by `reach watch`, so the two cannot drift apart.
@@ -9,7 +10,7 @@
 use serde::{Deserialize, Serialize};
 
 /// The schema every message names.
-pub const SCHEMA: &str = "reach/v2";
+pub const SCHEMA: &str = "reach/v3";
 
 /// Where the agent is: published every `publish: … every N steps`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -36,6 +37,158 @@ pub struct State {
     /// How many of this job's reliable messages (graph, metric, event) were
     /// published before this one: a reader that has fewer missed some.
     pub seq: u64,
+    /// A grid world's objects and agent as they stand (`grid_world` envs
+    /// only; schema v3).
+    pub grid: Option<Grid>,
+}
+
+/// A `grid_world`'s state: this episode's layout (generated layouts change
+/// every episode), the agent's tile and direction, what it carries, Taxi's
+/// passenger, and every object with its state. Tiles are map coordinates.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Grid {
+    pub layout: World,
+    /// The agent's tile `[x, y]`.
+    pub agent: [u32; 2],
+    /// MiniGrid's direction (0 east, 1 south, 2 west, 3 north) under
+    /// egocentric motion; `None` under compass motion.
+    pub direction: Option<u8>,
+    /// The carried key or ball, at the agent's tile.
+    pub carrying: Option<GridObject>,
+    pub passenger: Option<GridPassenger>,
+    pub objects: Vec<GridObject>,
+    /// Goal tiles `[x, y]`.
+    pub goals: Vec<[u32; 2]>,
+}
+
+/// One object on a tile.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridObject {
+    /// `key`, `door`, `ball`, `box`, `target`, `depot`, `lava`.
+    pub kind: String,
+    /// Keys, doors and balls: MiniGrid's colour name.
+    pub colour: Option<String>,
+    pub x: u32,
+    pub y: u32,
+    /// Doors: `locked`, `closed` or `open`; boxes: `on_target` or `loose`.
+    pub state: Option<String>,
+    /// Depots: the depot's name.
+    pub name: Option<String>,
+}
+
+/// Taxi's passenger: at a depot, or in the taxi, and where it goes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridPassenger {
+    /// The depot it waits at (or was set down at); `None` in the taxi.
+    pub at: Option<String>,
+    pub in_taxi: bool,
+    /// Its destination depot.
+    pub to: String,
+}
+
+impl World {
+    /// A maze's walls: a block map's rows, or thin-wall segments.
+    pub fn of_maze(maze: &crate::spec::Maze) -> World {
+        match &maze.layout {
+            crate::spec::Layout::Blocks { rows } => World::Blocks {
+                width: maze.width,
+                height: maze.height,
+                rows: rows.clone(),
+            },
+            crate::spec::Layout::Walls { segments } => World::Walls {
+                width: maze.width,
+                height: maze.height,
+                segments: segments.iter().map(|s| [s.from.x, s.from.y, s.to.x, s.to.y]).collect(),
+            },
+        }
+    }
+}
+
+impl GridObject {
+    /// What a dashboard prints on its tile: the glyph of the language's maps.
+    pub fn glyph(&self) -> char {
+        match (self.kind.as_str(), self.state.as_deref()) {
+            ("key", _) => 'K',
+            ("door", Some("locked")) => 'D',
+            ("door", Some("closed")) => 'd',
+            ("door", _) => '_',
+            ("ball", _) => 'O',
+            ("box", Some("on_target")) => '*',
+            ("box", _) => '$',
+            ("target", _) => 'T',
+            ("lava", _) => 'L',
+            ("depot", _) => self.name.as_deref().and_then(|n| n.chars().next()).unwrap_or('?'),
+            _ => '?',
+        }
+    }
+
+    /// `yellow key`, `box`.
+    pub fn describe(&self) -> String {
+        match &self.colour {
+            Some(c) => format!("{c} {}", self.kind),
+            None => self.kind.clone(),
+        }
+    }
+
+    fn of(kind: &crate::spec::ObjectKind, at: crate::spec::Tile, on_target: bool) -> GridObject {
+        use crate::spec::ObjectKind as K;
+        let (colour, state, name) = match kind {
+            K::Key { colour } | K::Ball { colour } => (Some(colour.name().to_string()), None, None),
+            K::Door { colour, state } => (Some(colour.name().to_string()), Some(state.name().to_string()), None),
+            K::Box => (
+                None,
+                Some(if on_target { "on_target" } else { "loose" }.to_string()),
+                None,
+            ),
+            K::Depot { name } => (None, None, Some(name.clone())),
+            K::Target | K::Lava => (None, None, None),
+        };
+        GridObject {
+            kind: kind.word().to_string(),
+            colour,
+            x: at.col,
+            y: at.row,
+            state,
+            name,
+        }
+    }
+}
+
+impl From<&crate::spec::GridState> for Grid {
+    fn from(g: &crate::spec::GridState) -> Grid {
+        use crate::spec::ObjectKind;
+        let maze = &g.maze;
+        let target_at = |t: &crate::spec::Tile| maze.objects.iter().any(|o| o.kind == ObjectKind::Target && o.at == *t);
+        let passenger = match (&g.agent.riding_to, &maze.passenger) {
+            (Some(to), _) => Some(GridPassenger {
+                at: None,
+                in_taxi: true,
+                to: to.clone(),
+            }),
+            (None, Some(p)) => Some(GridPassenger {
+                at: Some(p.from.clone()),
+                in_taxi: false,
+                to: p.to.clone(),
+            }),
+            (None, None) => None,
+        };
+        Grid {
+            layout: World::of_maze(maze),
+            agent: [g.agent.at.col, g.agent.at.row],
+            direction: g.agent.dir,
+            carrying: g.agent.carrying.as_ref().map(|k| GridObject::of(k, g.agent.at, false)),
+            passenger,
+            objects: maze
+                .objects
+                .iter()
+                .map(|o| GridObject::of(&o.kind, o.at, target_at(&o.at)))
+                .collect(),
+            goals: maze.goals.iter().map(|t| [t.col, t.row]).collect(),
+        }
+    }
 }
 
 /// A planner's graph, whole (`full`) or as the change since the previous

@@ -85,7 +85,8 @@ impl JobState<'_> {
             self.step += 1;
             self.sink.event(&self.id, &Event::Step { step: self.step });
             if self.step % self.state_every == 0 {
-                self.live(&stage.env_id, phase, length, o.reward, total, None);
+                let objects = stage.env.grid_state();
+                self.live(&stage.env_id, phase, length, (o.reward, total), None, objects.as_ref());
             }
             self.evaluate_due()?;
             let end = if o.end && (hit || out.done) {
@@ -186,7 +187,15 @@ impl JobState<'_> {
             self.sink.event(&self.id, &Event::Step { step: self.step });
             if self.step % self.state_every == 0 {
                 // the goal buffer holds the env's goal; the planner's waypoint is `target`
-                self.live(&stage.env_id, "plan", length, o.reward, total, Some(&target));
+                let objects = stage.env.grid_state();
+                self.live(
+                    &stage.env_id,
+                    "plan",
+                    length,
+                    (o.reward, total),
+                    Some(&target),
+                    objects.as_ref(),
+                );
             }
             self.evaluate_due()?;
             let cut = if hit && !grows {
@@ -245,9 +254,9 @@ impl JobState<'_> {
         env: &str,
         phase: &str,
         episode_step: u32,
-        reward: f64,
-        episode_return: f64,
+        (reward, episode_return): (f64, f64),
         subgoal: Option<&[f32]>,
+        objects: Option<&crate::spec::GridState>,
     ) {
         let state = State {
             env,
@@ -260,6 +269,7 @@ impl JobState<'_> {
             subgoal,
             reward,
             episode_return,
+            objects,
         };
         self.sink.event(&self.id, &Event::State(&state));
     }

@@ -103,6 +103,8 @@ pub struct State<'a> {
     /// The step's reward and the episode's return so far.
     pub reward: f64,
     pub episode_return: f64,
+    /// A grid world's objects and agent as they stand (`None` for other envs).
+    pub objects: Option<&'a crate::spec::GridState>,
 }
 
 impl Event<'_> {

@@ -88,13 +88,19 @@ impl Dashboard {
             (Some(r), Some(s)) if s.env != r.env => Some(s.env.clone()),
             _ => None,
         };
-        let world = run.and_then(|r| r.world.as_ref()).filter(|_| elsewhere.is_none());
+        // a grid world's state carries its episode's layout (generated ones change)
+        let grid = job.and_then(|j| j.state.as_ref()).and_then(|s| s.grid.as_ref());
+        let world = match grid {
+            Some(g) => Some(&g.layout),
+            None => run.and_then(|r| r.world.as_ref()).filter(|_| elsewhere.is_none()),
+        };
         let (w, h, m) = extent(world, job);
         let ax = Axis {
             h,
             down: world.is_none_or(World::y_down),
         };
         let title = match job.and_then(|j| j.state.as_ref()) {
+            Some(s) if s.grid.is_some() => grid_title(s),
             Some(s) => format!(
                 " agent ({:.1}, {:.1})  goal ({:.1}, {:.1})  return {:.1}{}{} ",
                 s.position.first().unwrap_or(&0.0),
@@ -462,8 +468,103 @@ fn paint_graph(ctx: &mut Context<'_>, j: &JobView, ax: Axis) {
     }
 }
 
+/// The canvas title of a grid world's state: the agent, what it carries,
+/// the passenger, the return.
+fn grid_title(s: &crate::live::schema::State) -> String {
+    let Some(g) = &s.grid else {
+        return String::new();
+    };
+    let carrying = match &g.carrying {
+        Some(o) => format!("carrying {}", o.describe()),
+        None => "carrying nothing".into(),
+    };
+    let passenger = match &g.passenger {
+        Some(p) if p.in_taxi => format!("  passenger in the taxi to {}", p.to),
+        Some(p) => format!("  passenger at {} to {}", p.at.as_deref().unwrap_or("?"), p.to),
+        None => String::new(),
+    };
+    let placed = g
+        .objects
+        .iter()
+        .filter(|o| o.kind == "box")
+        .map(|o| o.state.as_deref() == Some("on_target"))
+        .fold((0, 0), |(on, all), p| (on + usize::from(p), all + 1));
+    let boxes = if placed.1 > 0 {
+        format!("  boxes on targets {}/{}", placed.0, placed.1)
+    } else {
+        String::new()
+    };
+    format!(
+        " agent ({}, {})  {carrying}{passenger}{boxes}  return {:.1} ",
+        g.agent[0], g.agent[1], s.episode_return
+    )
+}
+
+/// A grid world's objects at their tiles (the maps' glyphs, in their
+/// colours), its goals, and the agent facing its way (`>` `v` `<` `^`).
+fn paint_grid(ctx: &mut Context<'_>, g: &crate::live::schema::Grid, ax: Axis) {
+    let colour = |c: Option<&str>| match c {
+        Some("red") => Color::Red,
+        Some("green") => Color::Green,
+        Some("blue") => Color::Blue,
+        Some("purple") => Color::Magenta,
+        Some("yellow") => Color::Yellow,
+        Some("grey") => Color::Gray,
+        _ => Color::White,
+    };
+    let centre = |x: u32, y: u32| (f64::from(x) + 0.5, ax.y(f64::from(y) + 0.5));
+    for o in &g.objects {
+        let fg = match o.kind.as_str() {
+            "box" if o.state.as_deref() == Some("on_target") => Color::Green,
+            "box" => Color::Rgb(0x8D, 0x5B, 0x2B),
+            "target" => Color::LightMagenta,
+            "lava" => Color::LightRed,
+            "depot" => Color::Cyan,
+            _ => colour(o.colour.as_deref()),
+        };
+        let (x, y) = centre(o.x, o.y);
+        ctx.print(x, y, Span::styled(o.glyph().to_string(), Style::default().fg(fg)));
+    }
+    for [x, y] in &g.goals {
+        let (x, y) = centre(*x, *y);
+        ctx.print(
+            x,
+            y,
+            Span::styled("G", Style::default().fg(Color::Green).add_modifier(Modifier::BOLD)),
+        );
+    }
+    if let Some(p) = g.passenger.as_ref().filter(|p| !p.in_taxi) {
+        if let Some(d) = g
+            .objects
+            .iter()
+            .find(|o| o.kind == "depot" && o.name.as_ref() == p.at.as_ref())
+        {
+            let (x, y) = centre(d.x, d.y);
+            ctx.print(
+                x,
+                y,
+                Span::styled("P", Style::default().fg(Color::LightCyan).add_modifier(Modifier::BOLD)),
+            );
+        }
+    }
+    let glyph = match g.direction {
+        Some(d) => [">", "v", "<", "^"][usize::from(d % 4)],
+        None => "@",
+    };
+    let (x, y) = centre(g.agent[0], g.agent[1]);
+    ctx.print(
+        x,
+        y,
+        Span::styled(glyph, Style::default().fg(Color::Cyan).add_modifier(Modifier::BOLD)),
+    );
+}
+
 fn paint_agent(ctx: &mut Context<'_>, j: &JobView, ax: Axis) {
     let Some(s) = &j.state else { return };
+    if let Some(g) = &s.grid {
+        paint_grid(ctx, g, ax);
+        return;
+    }
     if let Some((x, y)) = at(&s.goal, ax) {
         ctx.print(
             x,

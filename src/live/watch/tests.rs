@@ -55,6 +55,7 @@ fn state(seed: u64, step: u64, episode: u64, last: Option<f64>) -> State {
         episode_return: -3.0,
         last_return: last,
         seq: 0,
+        grid: None,
     }
 }
 
@@ -410,4 +411,47 @@ fn a_small_maze_has_solid_walls_and_a_large_one_braille() {
     );
     let braille = text.chars().filter(|c| ('\u{2801}'..='\u{28ff}').contains(c)).count();
     assert!(braille > 100, "its walls are braille:\n{text}");
+}
+
+/// A grid world's state message: the dashboard draws its episode's layout
+/// (no world in the run summary: the layout is generated), the key and the
+/// locked door by their glyphs, the goal, the agent facing its way, and
+/// what it carries in the title.
+#[test]
+fn a_grid_worlds_objects_are_drawn_from_its_state() {
+    use crate::env::grid_world::{generators::Generator, GridWorld, Motion, Observation, Source};
+    use crate::env::GoalEnv;
+    let mut world = GridWorld::new(
+        Source::Generated(Generator::DoorKey { size: 5 }),
+        Motion::Egocentric,
+        Observation::Symbolic,
+        None,
+    );
+    world.reset(&mut crate::rng::stream(4, 2));
+    let g = world.grid_state().expect("a grid world has a state");
+    let (at, facing) = (g.agent.at, g.agent.dir.expect("egocentric"));
+    let mut b = Dashboard::new("reach/**");
+    let mut start = run_start();
+    if let Some(run) = start.run.as_mut() {
+        run.world = None;
+    }
+    b.apply("reach/t", Message::Event(start));
+    let mut s = state(0, 200, 2, None);
+    s.grid = Some((&g).into());
+    let json = serde_json::to_vec(&s).expect("serialises");
+    assert!(
+        matches!(Message::parse(&json), Ok(Message::State(back)) if back == s),
+        "round trip"
+    );
+    b.apply("reach/t", Message::State(s));
+    let screen = screen(&b);
+    assert!(
+        screen.contains(&format!("agent ({}, {})  carrying nothing", at.col, at.row)),
+        "{screen}"
+    );
+    let arrow = ['>', 'v', '<', '^'][usize::from(facing)];
+    for glyph in ['K', 'D', 'G', arrow, '█'] {
+        assert!(screen.contains(glyph), "`{glyph}` is drawn:\n{screen}");
+    }
+    assert!(!screen.contains('@'), "the agent faces its way:\n{screen}");
 }

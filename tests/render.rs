@@ -316,6 +316,21 @@ fn the_readme_pictures_are_up_to_date() {
              `cargo run -- render stdlib/mazes.reach {name} -o docs/mazes/{name}.png`"
         );
     }
+    for name in ["door_key_5", "taxi"] {
+        let path = dir.join(format!("{name}.png"));
+        let out = render(
+            Path::new("experiments/grid_worlds.reach"),
+            name,
+            &["--seed", "0", "-o", path.to_str().expect("utf-8 path")],
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+        let committed = std::fs::read(format!("docs/mazes/{name}.png")).expect("docs/mazes has the picture");
+        assert!(
+            std::fs::read(&path).expect("written") == committed,
+            "docs/mazes/{name}.png is stale: redraw it with \
+             `cargo run -- render experiments/grid_worlds.reach {name} --seed 0 -o docs/mazes/{name}.png`"
+        );
+    }
 }
 
 #[test]

@@ -379,7 +379,7 @@ pub enum Message {
     Snapshot(Box<Snapshot>),
 }
 
-/// Why a payload is not a `reach/v2` message.
+/// Why a payload is not a `reach/v3` message.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SchemaError(pub String);
 
@@ -392,7 +392,7 @@ impl std::fmt::Display for SchemaError {
 impl std::error::Error for SchemaError {}
 
 impl Message {
-    /// Read one payload: its schema must be `reach/v2`, its kind known and
+    /// Read one payload: its schema must be `reach/v3`, its kind known and
     /// its fields exactly the documented ones.
     pub fn parse(payload: &[u8]) -> Result<Message, SchemaError> {
         let value: serde_json::Value =

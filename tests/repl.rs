@@ -893,18 +893,35 @@ fn grid_worlds_show_their_objects_after_each_step() {
     assert!(no_env.contains("no live env to render"), "{no_env}");
 }
 
-/// A pinball env: `:render` refuses text and draws the ball to a picture.
+/// A pinball env: `:state` and `:render` show the table as text with the
+/// ball, which moves as it is stepped; `:render -o` draws it to a picture.
 #[test]
-fn a_pinball_env_renders_its_ball_to_a_picture() {
+fn a_pinball_env_renders_its_ball_as_text_and_to_a_picture() {
     let dir = scratch("pinball");
     let mut s = session(&dir);
     ok(
         &mut s,
         "use std::tables::{pinball_box}\nuse std::rewards::{pinball}\nenv ball = pinball(pinball_box)",
     );
-    ok(&mut s, ":env ball rewards pinball");
-    let text = fails(&mut s, ":render");
-    assert!(text.contains("drawn only as a picture"), "{text}");
+    let opened = ok(&mut s, ":env ball rewards pinball");
+    let table = |t: &str| -> Vec<String> { t.lines().filter(|l| l.starts_with('|')).map(String::from).collect() };
+    let ball = |t: &str| {
+        table(t)
+            .iter()
+            .enumerate()
+            .find_map(|(r, l)| l.chars().position(|c| c == 'o').map(|c| (c, r)))
+    };
+    assert_eq!(table(&opened).len(), 24, "{opened}");
+    assert!(opened.contains('G') && opened.contains('#'), "{opened}");
+    let before = ball(&opened).expect("the ball is drawn");
+    let text = ok(&mut s, ":render");
+    assert_eq!(ball(&text), Some(before), "{text}");
+    ok(&mut s, ":step right*10");
+    let after = ball(&ok(&mut s, ":render")).expect("the ball is drawn");
+    assert!(
+        after.0 > before.0,
+        "pushed right, the ball moves right: {before:?} -> {after:?}"
+    );
     let out = ok(&mut s, ":render -o ball.svg");
     assert!(out.contains("the ball at ("), "{out}");
     let svg = std::fs::read_to_string(dir.join("ball.svg")).expect("written");

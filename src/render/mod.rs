@@ -49,7 +49,7 @@ pub(crate) use picture::{picture_rgb, picture_svg, write_picture};
 pub use picture::{Picture, Shape};
 pub use road::{road_rgb, road_size, road_svg, write_road, RoadError, RoadScene};
 pub use scene::{Edge, Graph, Scene, Trajectory};
-pub use table::{table_rgb, table_size, table_svg, write_table, TableScene};
+pub use table::{table_rgb, table_size, table_svg, table_text, write_table, TableScene};
 
 use std::path::{Path, PathBuf};
 

@@ -128,6 +128,78 @@ pub fn write_table(scene: &TableScene, path: &Path) -> Result<(), RenderError> {
     write_picture(&table_layout(scene)?, path)
 }
 
+/// The table as text for a terminal, `cols` characters across and `rows`
+/// down inside a `+--+` frame (a terminal cell is about twice as tall as
+/// wide, so `cols = 2 · rows` keeps the square): a cell is `#` where the
+/// picture has a polygon pixel inside it, else `*` on the target disc; a start's
+/// cell is `s`, the target's centre `G` and the ball, when the scene has
+/// one, `o`. It samples the picture [`table_layout`] draws, so text and picture
+/// cannot disagree.
+pub fn table_text(scene: &TableScene, cols: usize, rows: usize) -> Result<String, RenderError> {
+    let (cols, rows) = (cols.clamp(4, 400), rows.clamp(2, 200));
+    // 4 pixels a character across, 8 down
+    let scale = (4 * cols) as f64;
+    let sampled = TableScene {
+        scale: Some(scale),
+        ball: None,
+        ..scene.clone()
+    };
+    let (pixels, w, _) = table_rgb(&sampled)?;
+    let mut grid = vec![vec![' '; cols]; rows];
+    let m = MARGIN as usize;
+    let side = m + (scale as usize);
+    let px = |x: usize, y: usize| {
+        // the table's outline is drawn in the walls' colour: not a polygon
+        if x <= m || y <= m || x >= side || y >= side {
+            return None;
+        }
+        let i = 3 * (y * w as usize + x);
+        pixels.get(i..i + 3).map(|p| (p[0], p[1], p[2]))
+    };
+    for (r, line) in grid.iter_mut().enumerate() {
+        let (y0, y1) = (
+            m + (r as f64 * scale / rows as f64).ceil() as usize,
+            m + ((r + 1) as f64 * scale / rows as f64).floor() as usize,
+        );
+        for (c, ch) in line.iter_mut().enumerate() {
+            // a wall anywhere inside the cell shows (thin polygons too), then the target's disc
+            let inside = || (y0..y1.max(y0 + 1)).flat_map(|y| (m + 4 * c..m + 4 * c + 4).map(move |x| (x, y)));
+            *ch = if inside().any(|(x, y)| px(x, y) == Some(WALL)) {
+                '#'
+            } else if inside().any(|(x, y)| px(x, y) == Some(GOAL)) {
+                '*'
+            } else {
+                ' '
+            };
+        }
+    }
+    let cell = |x: f64, y: f64| {
+        let inside = x.is_finite() && y.is_finite() && (0.0..1.0).contains(&x) && (0.0..1.0).contains(&y);
+        inside.then_some(((x * cols as f64) as usize, (y * rows as f64) as usize))
+    };
+    let t = &scene.table;
+    for p in &t.starts {
+        if let Some((c, r)) = cell(p.x, p.y) {
+            grid[r][c] = 's';
+        }
+    }
+    if let Some((c, r)) = cell(t.target.x, t.target.y) {
+        grid[r][c] = 'G';
+    }
+    if let Some((c, r)) = scene.ball.and_then(|(x, y)| cell(x, y)) {
+        grid[r][c] = 'o';
+    }
+    let edge = format!("+{}+\n", "-".repeat(cols));
+    let mut out = edge.clone();
+    for line in grid {
+        out.push('|');
+        out.extend(line);
+        out.push_str("|\n");
+    }
+    out.push_str(&edge);
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -173,5 +245,41 @@ mod tests {
             &svg[..200.min(svg.len())]
         );
         assert_eq!(table_svg(&scene).expect("again"), svg, "the same bytes");
+    }
+
+    #[test]
+    fn the_text_table_shows_the_polygons_target_start_and_ball() {
+        let mut scene = TableScene::from_spec(&table());
+        scene.ball = Some((0.3, 0.3));
+        let text = table_text(&scene, 40, 20).expect("drawn");
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 22, "{text}");
+        assert_eq!(lines[0], format!("+{}+", "-".repeat(40)));
+        let at = |c: usize, r: usize| lines[r + 1].chars().nth(c + 1).expect("in the frame");
+        // the square from 0.45 to 0.55, its edges' pixels included
+        assert_eq!((at(18, 9), at(22, 10)), ('#', '#'), "the square\n{text}");
+        assert_eq!(
+            (at(17, 9), at(23, 10), at(19, 8), at(19, 11)),
+            (' ', ' ', ' ', ' '),
+            "around it\n{text}"
+        );
+        assert_eq!(at(36, 4), 'G', "the target's centre\n{text}");
+        assert_eq!(at(35, 4), '*', "its disc\n{text}");
+        assert_eq!(at(8, 18), 's', "the start\n{text}");
+        assert_eq!(at(12, 6), 'o', "the ball\n{text}");
+        assert_eq!(
+            text.matches('#').count(),
+            10,
+            "5 x 2 cells of polygon, no outline\n{text}"
+        );
+        // a polygon thinner than a cell still shows
+        let mut thin = table();
+        thin.polygons.push(vec![
+            spec::Point { x: 0.1, y: 0.31 },
+            spec::Point { x: 0.3, y: 0.31 },
+            spec::Point { x: 0.3, y: 0.315 },
+        ]);
+        let text = table_text(&TableScene::from_spec(&thin), 40, 20).expect("drawn");
+        assert!(text.lines().nth(7).is_some_and(|l| l.contains("###")), "{text}");
     }
 }

@@ -42,7 +42,7 @@ pub const COMMANDS: &[CommandDoc] = &[
         name: ":render",
         syntax: ":render [NAME] [-o FILE.png|FILE.svg]",
         doc: "print a maze (or an env's maze) as text, or draw a maze, road network, arena or table to a picture; \
-              with no NAME, the live env as it stands (a grid world's objects and agent, a pinball table's ball)",
+              with no NAME, the live env as it stands (a grid world's objects and agent, a pinball table with its ball)",
     },
     CommandDoc {
         name: ":env",
@@ -63,7 +63,7 @@ pub const COMMANDS: &[CommandDoc] = &[
     CommandDoc {
         name: ":state",
         syntax: ":state",
-        doc: "the live env: position, goal, last events, signals, reward so far, and the map (a grid world's with its objects)",
+        doc: "the live env: position, goal, last events, signals, reward so far, and the map (a grid world's with its objects, a pinball table with the ball)",
     },
     CommandDoc {
         name: ":train",

@@ -205,12 +205,23 @@ impl Live {
         out
     }
 
-    /// The live env's world as text: a grid world's objects and map, or a
-    /// maze with the agent and its goal; `None` for worlds drawn only as
-    /// pictures (pinball tables, arenas, roads).
+    /// The live env's world as text: a grid world's objects and map, a
+    /// pinball table with the ball, or a maze with the agent and its goal;
+    /// `None` for worlds drawn only as pictures (arenas, roads).
     pub(super) fn map_text(&self) -> Option<String> {
         if let Some(view) = self.grid_view() {
             return Some(view);
+        }
+        if let Some(table) = &self.table {
+            let (x, y, _) = self.position();
+            let scene = crate::render::TableScene {
+                ball: Some((x, y)),
+                ..crate::render::TableScene::from_spec(table)
+            };
+            let text = crate::render::table_text(&scene, 48, 24).ok()?;
+            return Some(format!(
+                "  (o the ball, G the target's centre on its disc *, s a start, # the polygons)\n{text}"
+            ));
         }
         let mut out = String::new();
         let (maze, _) = self.maze.as_ref()?;

@@ -118,6 +118,7 @@ impl Session {
                 };
                 match args.as_slice() {
                     [item] => self.render_item(item, out.as_deref()),
+                    [] => self.render_live(out.as_deref()),
                     _ => usage(":render"),
                 }
             }
@@ -221,7 +222,7 @@ impl Session {
         }
         match found.as_text() {
             Ok(maze) => {
-                let text = render::ascii(maze);
+                let text = render::ascii(&maze);
                 let mut s = format!("{}, {} x {} tiles:\n{}", found.what, maze.width, maze.height, text.text);
                 for note in text.notes {
                     s.push_str(&format!("warning: {note}\n"));

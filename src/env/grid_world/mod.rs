@@ -25,6 +25,7 @@ pub mod layout;
 pub mod observe;
 #[cfg(test)]
 mod tests;
+pub mod view;
 
 use std::sync::Arc;
 
@@ -718,6 +719,10 @@ impl GoalEnv for GridWorld {
 
     fn steps(&self) -> u32 {
         self.steps
+    }
+
+    fn grid_state(&self) -> Option<crate::spec::GridState> {
+        Some(view::state(self))
     }
 }
 

@@ -21,14 +21,15 @@
 //! egocentric stepping timed the same way; without the venv it says it
 //! skipped and how to install it.
 //!
-//! Run with `cargo bench --bench grid_world`. Measured on 2 cores shared
-//! with other builds (load average 7–9 throughout, so every figure here is
-//! low and noisy), criterion medians (`--warm-up-time 1 --measurement-time
-//! 4`), before → after this design, the same load: step only 39.1 M →
-//! 13.7–15.9 M steps/s (the step now keeps the observation current),
-//! symbolic 4.4 M → 11.9–13.5 M, egocentric_view(7) 2.1 M → 3.0–3.2 M,
-//! pixels(64, 64) 17 k → 206–330 k. MiniGrid: 3.2–5.1 k steps/s; reach's
-//! egocentric loop beside it 3.3–5.0 M (about 1,000×).
+//! Run with `cargo bench --bench grid_world`. In a quiet sitting (every
+//! other process stopped, 2026-12-24, `benches/side_by_side.txt` sitting F),
+//! criterion medians: step only 34.5 M steps/s, symbolic 31.3 M,
+//! egocentric_view(7) 7.7 M, pixels(64, 64) 559 k; MiniGrid in the same run
+//! 6.6 k steps/s, reach's egocentric loop beside it 7.5 M (1,129×). On the
+//! same 2 cores shared with other builds (load 7–9), before → after keeping
+//! the observation current: step only 39.1 M → 13.7–15.9 M (the step now
+//! keeps the observation current), symbolic 4.4 M → 11.9–13.5 M,
+//! egocentric 2.1 M → 3.0–3.2 M, pixels 17 k → 206–330 k.
 
 use std::hint::black_box;
 

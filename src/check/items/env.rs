@@ -38,7 +38,7 @@ impl Checker<'_> {
         }
         let kind = self.component_call(m, &call.callee, &args, call.span, Family::Env)?;
         let env = spec::Env { doc, kind };
-        let fits = self.goal_fits(def, &args, &env);
+        let fits = self.goal_fits(def, &args, &env) & self.view_is_odd(def, &args, &env);
         (self.env_needs(def, &args, &env) && fits).then_some(env)
     }
 
@@ -71,6 +71,41 @@ impl Checker<'_> {
             d = d.also(obs, "not an image");
         }
         self.report(d.help("add `observation: pixels(64, 64)`, or use `goal: position`"));
+        false
+    }
+
+    /// `grid_world`'s `egocentric_view(size)` is centred on the agent's
+    /// column, so its side is odd (MiniGrid's rule).
+    fn view_is_odd(&mut self, def: &Def, args: &[ast::Arg], env: &spec::Env) -> bool {
+        let Some(Value::Call(view)) = env.kind.params.get("observation") else {
+            return true;
+        };
+        let size = match view.params.get("size") {
+            Some(Value::Int(n)) => *n,
+            _ => return true,
+        };
+        if env.kind.name != "grid_world" || view.name != "egocentric_view" || size % 2 == 1 {
+            return true;
+        }
+        let at = args
+            .iter()
+            .find(|a| a.name.as_ref().is_some_and(|n| n.name == "observation"))
+            .map_or(def.name.span, |a| a.span());
+        self.report(
+            Diagnostic::error(
+                "E0220",
+                format!(
+                    "env `{}` has `egocentric_view({size})`: the view's side must be odd",
+                    def.name.name
+                ),
+            )
+            .at(at, "an even side")
+            .help(format!(
+                "the view is centred on the agent's column; use `egocentric_view({})` or `egocentric_view({})`",
+                size - 1,
+                size + 1
+            )),
+        );
         false
     }
 

@@ -20,7 +20,10 @@ was re-recorded on 2026-12-24 on a 2-core AMD EPYC with AVX-512 (after
 earlier table's, recorded on a CPU of the same features. The
 `rgl_generated` lines were re-recorded the same day when its experiments
 gained the `rgl_travel` agent (an opt-in planner option, no default
-changed), and the new `rgl_generated_long` script's were added. On an AVX2-only
+changed), and the new `rgl_generated_long` script's were added. On
+2026-12-24 (evening) all 112 earlier hashes were found unchanged after PPO's
+fused step, the AVX-512 element-wise kernels and issue 18's merges, and the
+`grid_worlds`, `pinball` and `sweep_small` scripts' 8 were added. On an AVX2-only
 EPYC the `rgl_point` and `turtle` `metrics.csv` lines differ (8f8f…, 6d96…,
 3132…), for the code before a change and after it alike. `--only SUBSTR`
 checks the scripts whose name contains SUBSTR.

@@ -151,7 +151,8 @@ impl Publisher {
                 Some((env.clone(), (f, m.width as f64, m.height as f64)))
             })
             .collect();
-        let agents: Vec<String> = exp.agents.iter().map(|a| label(&exp.agents, a)).collect();
+        // a sweep's jobs publish under their series' names, so those are announced
+        let agents = crate::run::series_labels(exp);
         let shared = Arc::new(Shared {
             prefix: options.prefix.clone(),
             experiment: id.to_string(),
@@ -683,10 +684,6 @@ fn world(spec: &Spec, env: &str) -> Option<World> {
 }
 
 /// An agent's name in results (as `run` labels it).
-fn label(agents: &[String], id: &str) -> String {
-    crate::run::label(agents, id)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -712,5 +709,23 @@ mod tests {
         assert!(!world.y_down());
         let json = serde_json::to_value(&world).expect("serialises");
         assert_eq!(json["kind"], "arena");
+    }
+
+    #[test]
+    fn a_sweep_announces_its_series() {
+        let script = "env field = playground(6, 6) { motion: grid  max_steps: 20 }\n\
+                      agent dqn { policy: dqn(batch: 8) }\n\
+                      agent coin { policy: random }\n\
+                      experiment e { env: field  agents: [dqn, coin]  seeds: 0..1  budget: 100 steps\n\
+                      sweep { dqn.policy.lr: [1e-3, 3e-3]  field.max_steps: [10, 20] } }\n";
+        let checked = check_source("a.reach", script, &MemoryLoader::default());
+        let spec = checked.spec.expect("the script checks");
+        let series = crate::run::series_labels(&spec.experiments["e"]);
+        assert_eq!(series.len(), 6, "{series:?}");
+        assert_eq!(series[0], "dqn[policy.lr=0.001,field.max_steps=10]");
+        assert!(series.iter().any(|s| s == "coin[field.max_steps=20]"), "{series:?}");
+        let plan = crate::run::Plan::new(&spec, "e", &crate::run::RunOptions::new(".")).expect("a plan");
+        let jobs: Vec<String> = plan.jobs().iter().map(|j| j.series.clone()).collect();
+        assert_eq!(jobs, series, "the summary names what the jobs publish under");
     }
 }

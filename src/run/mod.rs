@@ -240,6 +240,21 @@ fn agent_points(exp: &crate::spec::Experiment, agent: &str) -> Vec<Point> {
     points
 }
 
+/// Every series `exp` runs, in job order: each agent's label, with its
+/// sweep points (`rgl[planner.eta_node=0.1]`, …) when a sweep touches it.
+/// The live run summary announces these, the names its jobs publish under.
+pub fn series_labels(exp: &crate::spec::Experiment) -> Vec<String> {
+    exp.agents
+        .iter()
+        .flat_map(|a| {
+            let l = label(&exp.agents, a);
+            agent_points(exp, a)
+                .into_iter()
+                .map(move |p| series_label(&l, &exp.agents, &p))
+        })
+        .collect()
+}
+
 /// `rgl[planner.eta_node=0.1,grid.max_steps=50]`: an agent's label with the
 /// values of its point, each axis named without the agent's own name.
 fn series_label(label: &str, agents: &[String], point: &Point) -> String {

@@ -146,8 +146,14 @@ fn check_files(dir: &Path, pid: u32) -> (Rows, Rows) {
         let name = f.file_name().unwrap().to_str().unwrap();
         let real = real_name(name);
         if real == ".reach.lock" {
-            // a SIGKILLed run's lock file: complete, naming it
+            // a SIGKILLed run's lock file: complete, naming it; or empty, when
+            // the kill fell between creating the file and writing its holder
+            // (`DirLock::acquire` flocks the file it opened, then writes) — a
+            // stale lock the next run takes over, like any other
             let text = std::fs::read_to_string(f).unwrap();
+            if text.is_empty() {
+                continue;
+            }
             assert!(text.starts_with(&format!("pid: {pid}\nhost: ")), "{text}");
             assert!(text.ends_with('\n') && text.contains("\ncommand: "), "{text}");
         } else if real == "metrics.csv" {
@@ -264,13 +270,40 @@ fn kills_at_random_moments_leave_complete_agreeing_files() {
             let status = wait_for(&mut child, Duration::from_secs(60));
             let stderr = stderr_of(&mut child);
             let what = format!("{sig_name} at {moment:?} ({fraction:.2}): {status:?}\n{stderr}");
-            let (metrics, episodes) = check_files(&dir.join("out"), pid);
-            // both tables hold the same jobs
-            assert_eq!(
-                metrics.keys().collect::<Vec<_>>(),
-                episodes.keys().collect::<Vec<_>>(),
-                "{what}"
-            );
+            let (mut metrics, mut episodes) = check_files(&dir.join("out"), pid);
+            // both tables hold the same jobs; or a kill fell between the two
+            // renames of one rewrite (`durable::write_all_atomic` renames
+            // its staged files one after another), and the lagging table's
+            // newer version is still staged beside it, holding the other's jobs
+            let (m, e): (Vec<_>, Vec<_>) = (metrics.keys().collect(), episodes.keys().collect());
+            if m != e {
+                let lagging = if m.len() > e.len() {
+                    "episodes.csv"
+                } else {
+                    "metrics.csv"
+                };
+                let (header, agent, ahead) = if lagging == "episodes.csv" {
+                    (EPISODES, 0, &m)
+                } else {
+                    (METRICS, 2, &e)
+                };
+                let mut staged = Vec::new();
+                files_under(&dir.join("out"), &mut staged);
+                let newer = staged.iter().find(|f| {
+                    let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                    name.ends_with(".reach-tmp") && real_name(name) == lagging
+                });
+                let newer = newer
+                    .unwrap_or_else(|| panic!("{what}: the tables disagree ({m:?} / {e:?}) and no staged {lagging}"));
+                let rows = parse_csv(newer, header, agent);
+                assert_eq!(rows.keys().collect::<Vec<_>>(), *ahead, "{what}: the staged {lagging}");
+                // the rows checked below are the rewrite's
+                if lagging == "episodes.csv" {
+                    episodes = rows;
+                } else {
+                    metrics = rows;
+                }
+            }
             if dir.join("out/spec.ron").exists() {
                 assert_eq!(
                     std::fs::read_to_string(dir.join("out/spec.ron")).unwrap(),
@@ -339,7 +372,11 @@ fn kills_at_random_moments_leave_complete_agreeing_files() {
                     assert!(kept == 5 || cancelled == 1 || cut_at_0, "{what}");
                 }
                 Some(0) => assert_eq!(metrics.len(), 5, "{what}: a run that ended first is whole"),
-                _ => panic!("{what}: neither 130 nor a run that ended first"),
+                // the signal fell in the process's start-up, before `reach run`
+                // installed its handler: the default action, and nothing written
+                None if std::os::unix::process::ExitStatusExt::signal(&status) == Some(sig)
+                    && !dir.join("out").exists() => {}
+                _ => panic!("{what}: neither 130, nor a run that ended first, nor a kill before the handler"),
             }
         }
     }

@@ -126,6 +126,7 @@ pub struct Tables {
     prior: Vec<JobOutput>,
     order: Vec<String>,
     fault: Mutex<Option<RunError>>,
+    writing: Mutex<()>,
 }
 
 impl Tables {
@@ -136,6 +137,7 @@ impl Tables {
             prior: Vec::new(),
             order: Vec::new(),
             fault: Mutex::new(None),
+            writing: Mutex::new(()),
         }
     }
 
@@ -156,6 +158,10 @@ impl Tables {
 impl Sink for Tables {
     fn event(&self, _: &JobId<'_>, event: &Event<'_>) {
         if let Event::Finished(jobs) = event {
+            // one rewrite at a time: two jobs finishing at once on two
+            // threads must not interleave their renames (the tables would
+            // then come from different rewrites)
+            let _one = self.writing.lock();
             let mut all: Vec<&JobOutput> = jobs.to_vec();
             if !self.prior.is_empty() {
                 all.extend(self.prior.iter());

@@ -247,6 +247,13 @@ mod tests {
         assert!(text.starts_with(&format!("pid: {}\n", std::process::id())), "{text}");
         assert!(!dir.join(".metrics.csv.1-0.reach-tmp").exists(), "swept");
         assert_eq!(lock.dir(), dir.as_path());
+        drop(lock);
+        // a run killed between creating the file and writing its holder
+        std::fs::write(dir.join(LOCK_FILE), "").expect("empty stale file");
+        let lock = DirLock::acquire(&dir).expect("an empty stale lock does not block");
+        let text = std::fs::read_to_string(dir.join(LOCK_FILE)).expect("lock text");
+        assert!(text.starts_with(&format!("pid: {}\n", std::process::id())), "{text}");
+        drop(lock);
     }
 
     #[test]

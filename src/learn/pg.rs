@@ -804,7 +804,7 @@ fn normalise(a: &mut [f32]) {
 /// tree, then the tail one by one; without, one by one), so that the fused
 /// step gives the graph's bits.
 fn candle_sum(row: &[f32]) -> f32 {
-    let blocks = if avx2() { row.len() & !31 } else { 0 };
+    let blocks = if super::simd::avx2() { row.len() & !31 } else { 0 };
     let mut s = 0f32;
     if blocks > 0 {
         let mut lanes = [[0f32; 8]; 4];
@@ -826,17 +826,6 @@ fn candle_sum(row: &[f32]) -> f32 {
         s += v;
     }
     s
-}
-
-fn avx2() -> bool {
-    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
-    {
-        false
-    }
 }
 
 /// Candle's `minimum`/`maximum` gradient: to the side the result equals,

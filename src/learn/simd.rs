@@ -65,15 +65,23 @@ pub fn level() -> u8 {
 
 fn detect() -> u8 {
     #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            return 2;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            return 1;
-        }
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        return 2;
     }
-    0
+    u8::from(avx2())
+}
+
+/// Whether the CPU reports AVX2 (what candle's CPU kernels test, so the
+/// fused steps can sum in the order candle does).
+pub fn avx2() -> bool {
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+    {
+        false
+    }
 }
 
 #[cfg(test)]

@@ -52,12 +52,7 @@ impl Checker<'_> {
         if env.kind.name != "pinball" || word("goal") != Some("pixels") || word("observation") == Some("pixels") {
             return true;
         }
-        let span_of = |key: &str| {
-            args.iter()
-                .find(|a| a.name.as_ref().is_some_and(|n| n.name == key))
-                .map(|a| a.span())
-        };
-        let goal = span_of("goal").unwrap_or(def.name.span);
+        let goal = arg_span(args, "goal").unwrap_or(def.name.span);
         let mut d = Diagnostic::error(
             "E0219",
             format!(
@@ -67,7 +62,7 @@ impl Checker<'_> {
             ),
         )
         .at(goal, "an image goal");
-        if let Some(obs) = span_of("observation") {
+        if let Some(obs) = arg_span(args, "observation") {
             d = d.also(obs, "not an image");
         }
         self.report(d.help("add `observation: pixels(64, 64)`, or use `goal: position`"));
@@ -87,10 +82,7 @@ impl Checker<'_> {
         if env.kind.name != "grid_world" || view.name != "egocentric_view" || size % 2 == 1 {
             return true;
         }
-        let at = args
-            .iter()
-            .find(|a| a.name.as_ref().is_some_and(|n| n.name == "observation"))
-            .map_or(def.name.span, |a| a.span());
+        let at = arg_span(args, "observation").unwrap_or(def.name.span);
         self.report(
             Diagnostic::error(
                 "E0220",
@@ -122,12 +114,7 @@ impl Checker<'_> {
             return true;
         };
         let world = self.item(b).name().map(|n| n.name.clone()).unwrap_or_default();
-        let span_of = |key: &str| -> Span {
-            args.iter()
-                .find(|a| a.name.as_ref().is_some_and(|n| n.name == key))
-                .map(|a| a.span())
-                .unwrap_or(def.name.span)
-        };
+        let span_of = |key: &str| -> Span { arg_span(args, key).unwrap_or(def.name.span) };
         let frame = match env.kind.params.get("frame") {
             Some(Value::Call(c)) => c.name.clone(),
             _ => "centered".to_string(),
@@ -245,4 +232,11 @@ fn on_segment(x: f64, y: f64, s: &spec::Segment) -> bool {
     };
     let (px, py) = (ax + t * dx - x, ay + t * dy - y);
     px * px + py * py < 1e-18
+}
+
+/// The span of the named argument `key` among an env's arguments.
+fn arg_span(args: &[ast::Arg], key: &str) -> Option<Span> {
+    args.iter()
+        .find(|a| a.name.as_ref().is_some_and(|n| n.name == key))
+        .map(|a| a.span())
 }

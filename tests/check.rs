@@ -485,6 +485,11 @@ fn a_planner_on_a_policy_never_trained_is_a_warning() {
     assert!(warnings(&script("dqn\n  load: \"ckpt/a\"")).is_empty());
     assert!(warnings(&script("random")).is_empty());
     // a flat agent that freezes a policy it never trains
+    // a planner agent that asks not to freeze: its planner freezes it anyway
+    let w = warnings(&script("dqn\n  pretrain: 10 episodes in field\n  freeze: false"));
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert_eq!(w[0].0, "W0506");
+    assert!(warnings(&script("dqn\n  pretrain: 10 episodes in field\n  freeze: true")).is_empty());
     let frozen = script("dqn\n  freeze: true").replace("  planner: rgl\n", "");
     let w = warnings(&frozen);
     assert_eq!(w.len(), 1, "{w:?}");

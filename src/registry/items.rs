@@ -609,7 +609,7 @@ pub fn all() -> Vec<Syntax> {
                 opt("planner", Ty::Component(crate::signature::Family::Planner), "a graph planner over the policy, which it keeps fixed"),
                 opt("order", Ty::Component(crate::signature::Family::Orderer), "orders a road env's remaining targets for the navigator"),
                 opt("load", Ty::Str, "a checkpoint (`.safetensors`) to start from"),
-                p("freeze", Ty::Bool, D::Bool(false), "stop learning after the pretraining"),
+                p("freeze", Ty::Bool, D::Bool(false), "stop learning after the pretraining (a planner agent always does)"),
                 opt("curriculum", Ty::Component(crate::signature::Family::Curriculum), "how pretraining goals are drawn (needs `pretrain:`)"),
             ],
             vec![Form::Pretrain],

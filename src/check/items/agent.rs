@@ -29,7 +29,8 @@ impl Checker<'_> {
             }
             None => None,
         };
-        let freeze = match fields.get("freeze").cloned() {
+        let freeze_given = fields.get("freeze").cloned();
+        let freeze = match freeze_given.clone() {
             Some(e) => match self.value(m, &e, &Ty::Bool) {
                 Some(Value::Bool(b)) => b,
                 _ => {
@@ -151,6 +152,18 @@ impl Checker<'_> {
                 .help(
                     "pretrain it (`pretrain: 100 episodes in field`), `load:` a trained checkpoint, or drop `freeze:`",
                 ),
+            );
+        }
+        // A planner always fixes its policy after pretraining: `freeze: false`
+        // would read as fine-tuning while it plans, which no planner does.
+        if planner.is_some() && freeze_given.is_some() && !freeze {
+            self.report(
+                Diagnostic::warning(
+                    "W0506",
+                    format!("agent `{name}` says `freeze: false`, but its planner fixes the policy anyway"),
+                )
+                .at(key("freeze"), "has no effect: planners use the policy as pretraining left it")
+                .help("drop `freeze: false` (or write `freeze: true`); to keep learning in the env, use a flat agent without `planner:`"),
             );
         }
         ok.then(|| spec::Agent {

@@ -111,6 +111,8 @@ enum Command {
         #[arg(long)]
         resume: bool,
         #[command(flatten)]
+        slurm: SlurmArgs,
+        #[command(flatten)]
         zenoh: ZenohArgs,
     },
     /// List the jobs of a script's experiments — (experiment, agent, sweep point, seed) —
@@ -189,6 +191,45 @@ enum Command {
         #[arg(long)]
         script: Option<PathBuf>,
     },
+}
+
+/// `reach run --slurm`: the jobs as a Slurm job array.
+#[derive(clap::Args, Clone, Debug, Default)]
+struct SlurmArgs {
+    /// Submit the jobs to Slurm as a job array instead of running them here: an sbatch
+    /// script under `OUT/slurm/` whose task K runs `reach run FILE --job ID…` (this binary,
+    /// the same --out and options); prints the array's id. With --resume, only the jobs
+    /// whose results are missing or invalid are submitted.
+    #[arg(long, conflicts_with_all = ["job", "shard", "jobs"])]
+    slurm: bool,
+    /// The Slurm partition to run in (`#SBATCH --partition`).
+    #[arg(long, value_name = "P", requires = "slurm")]
+    partition: Option<String>,
+    /// Each task's time limit, as sbatch takes it: `30`, `1:00:00`, `2-00:00:00`.
+    #[arg(long, value_name = "T", requires = "slurm")]
+    time: Option<String>,
+    /// CPUs per array task; a task with several jobs runs this many at once (default 1).
+    #[arg(long, value_name = "C", requires = "slurm", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    cpus_per_task: Option<u32>,
+    /// One more `#SBATCH` line, e.g. `--sbatch-arg=--account=proj` or `--sbatch-arg=--mem=4G`; repeatable.
+    #[arg(
+        long = "sbatch-arg",
+        value_name = "ARG",
+        requires = "slurm",
+        allow_hyphen_values = true
+    )]
+    sbatch_arg: Vec<String>,
+    /// A shell line each task runs before reach, e.g. `--prelude 'module load gcc'`; repeatable.
+    #[arg(long, value_name = "LINE", requires = "slurm")]
+    prelude: Vec<String>,
+    /// At most N array tasks, the jobs dealt to them round-robin as `--shard K/N` deals
+    /// them (default: one task per job).
+    #[arg(long, value_name = "N", requires = "slurm", value_parser = clap::value_parser!(u32).range(1..))]
+    tasks: Option<u32>,
+    /// Wait until the array has ended (polling squeue, then sacct), list the tasks that
+    /// failed with their logs, and merge the job files into the tables and plots.
+    #[arg(long, requires = "slurm")]
+    wait: bool,
 }
 
 /// How to reach other zenoh nodes (default: zenoh's peer mode, which finds
@@ -394,6 +435,7 @@ fn run(cli: &Cli) -> Outcome {
             job,
             shard,
             resume,
+            slurm,
             zenoh,
         } => run_experiments(
             cli,
@@ -416,6 +458,7 @@ fn run(cli: &Cli) -> Outcome {
                 },
                 resume: *resume,
                 zenoh: zenoh.options(),
+                slurm: slurm.slurm.then(|| slurm.clone()),
             },
         ),
         Command::Jobs {
@@ -507,6 +550,8 @@ struct RunArgs {
     select: Option<reach::results::Select>,
     resume: bool,
     zenoh: reach::live::ZenohOptions,
+    /// `--slurm`: submit instead of running here.
+    slurm: Option<SlurmArgs>,
 }
 
 /// `reach jobs`: one line per job — id, experiment, series, seed.
@@ -619,6 +664,9 @@ fn parse_shard(text: &str) -> Result<(usize, usize), String> {
 }
 
 fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) -> Outcome {
+    if let Some(slurm) = args.slurm.clone() {
+        return run_on_slurm(cli, file, only, &args, &slurm);
+    }
     let RunArgs {
         seeds,
         plots,
@@ -632,6 +680,7 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
         select,
         resume,
         zenoh,
+        slurm: _,
     } = args;
     if !(linger.is_finite() && (0.0..=86_400.0).contains(&linger)) {
         return Err(Diagnostic::error(
@@ -877,6 +926,181 @@ fn run_experiments(cli: &Cli, file: &Path, only: Option<&str>, args: RunArgs) ->
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// `reach run --slurm`: each chosen experiment's jobs (with `--resume`, those
+/// without a complete file) as one Slurm job array; with `--wait`, the
+/// arrays waited for, failed tasks listed with their logs, and the job files
+/// merged as `reach merge` does.
+fn run_on_slurm(cli: &Cli, file: &Path, only: Option<&str>, args: &RunArgs, slurm: &SlurmArgs) -> Outcome {
+    use reach::app::slurm;
+    let absolute = |p: &Path| {
+        std::path::absolute(p).map_err(|e| Diagnostic::error(codes::BAD_ARGUMENT, format!("{}: {e}", p.display())))
+    };
+    if !args.zenoh.listen.is_empty() {
+        return Err(Diagnostic::error(
+            codes::BAD_ARGUMENT,
+            "--listen with --slurm: every array task would listen on the same endpoint",
+        )
+        .help("listen in one place (`reach watch --listen ENDPOINT`, or a zenoh router) and give the tasks --connect ENDPOINT"));
+    }
+    if let Some(key) = &args.publish {
+        reach::live::check_prefix(key)
+            .map_err(|e| Diagnostic::error(codes::BAD_ARGUMENT, format!("--publish: {e}")))?;
+    }
+    reach::live::config(&args.zenoh).map_err(|e| Diagnostic::error(codes::LIVE, e.to_string()))?;
+    slurm::check_commands(slurm.wait)?;
+    let checked = check_file(cli, file).map_err(unreadable)?;
+    report(cli, &checked);
+    let Some(spec) = &checked.spec else {
+        return Ok(ExitCode::from(1));
+    };
+    let chosen = reach::app::select::experiments(spec, file, only).map_err(Diagnostic::from)?;
+    let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+    let cpus = slurm.cpus_per_task.unwrap_or(1);
+    let opts = slurm::Options {
+        partition: slurm.partition.clone(),
+        time: slurm.time.clone(),
+        cpus_per_task: slurm.cpus_per_task.map(|c| c as usize),
+        sbatch_args: slurm.sbatch_arg.clone(),
+        prelude: slurm.prelude.clone(),
+        tasks: slurm.tasks.map(|t| t as usize),
+        resume: args.resume,
+    };
+    // what every task is told besides its experiment, directory and jobs
+    let mut forward: Vec<String> = vec![
+        "--jobs".into(),
+        cpus.to_string(),
+        "--memory-limit".into(),
+        cli.memory_limit.to_string(),
+        "--stall-limit".into(),
+        args.stall_limit.to_string(),
+    ];
+    if matches!(cli.message_format, MessageFormat::Json) {
+        forward.extend(["--message-format".into(), "json".into()]);
+    }
+    if let Some(seeds) = &args.seeds {
+        let list: Vec<String> = seeds.iter().map(u64::to_string).collect();
+        forward.extend(["--seeds".into(), list.join(",")]);
+    }
+    if let Some(key) = &args.publish {
+        forward.extend(["--publish".into(), key.clone()]);
+    }
+    if args.linger > 0.0 {
+        forward.extend(["--linger".into(), args.linger.to_string()]);
+    }
+    for c in &args.zenoh.connect {
+        forward.extend(["--connect".into(), c.clone()]);
+    }
+    if let Some(c) = &args.zenoh.config {
+        forward.extend(["--zenoh-config".into(), absolute(c)?.display().to_string()]);
+    }
+    let exe = std::env::current_exe()
+        .map_err(|e| Diagnostic::error(codes::INTERNAL, format!("cannot tell where this reach binary is: {e}")))?;
+    let workdir = std::env::current_dir()
+        .map_err(|e| Diagnostic::error(codes::BAD_ARGUMENT, format!("cannot tell the current directory: {e}")))?;
+    let mut arrays = Vec::new();
+    for id in &chosen {
+        let options = Options {
+            output: args.out.as_ref().map(|o| dir_for(o, id, chosen.len())),
+            ..Options::new(base_dir.clone())
+        };
+        let dir = reach::results::output_dir(spec, id, &options).ok_or_else(|| {
+            Diagnostic::error(
+                codes::RUN,
+                format!("experiment `{id}` has no `output:` and no --out was given: --slurm's tasks write their results into a directory"),
+            )
+            .help("give --out DIR, on a file system every node sees")
+        })?;
+        let dir = absolute(&dir)?;
+        let mut task_forward = forward.clone();
+        if let Some(save) = &args.save {
+            task_forward.extend([
+                "--save".into(),
+                absolute(&dir_for(save, id, chosen.len()))?.display().to_string(),
+            ]);
+        }
+        let array = slurm::prepare(spec, id, args.seeds.as_deref(), &dir, &opts)
+            .map_err(|e| e.context(format_args!("experiment `{id}`")))?;
+        if array.tasks.is_empty() {
+            if !args.quiet {
+                reach::outln!(
+                    "experiment `{id}`: all {} jobs have complete results in {}; nothing to submit",
+                    array.total,
+                    dir.display()
+                );
+            }
+            arrays.push((array, None));
+            continue;
+        }
+        let command = slurm::TaskCommand {
+            exe: exe.clone(),
+            workdir: workdir.clone(),
+            file: file.to_path_buf(),
+            forward: task_forward,
+        };
+        let text = slurm::script(&array, &command, &opts)?;
+        let submitted = slurm::submit(&array, &text).map_err(|e| e.context(format_args!("experiment `{id}`")))?;
+        if args.quiet {
+            reach::outln!("{}", submitted.id);
+        } else {
+            let n = array.submitted();
+            let t = array.tasks.len();
+            reach::outln!(
+                "experiment `{id}`: submitted {n} job{} as Slurm array {} ({t} task{})",
+                if n == 1 { "" } else { "s" },
+                submitted.id,
+                if t == 1 { "" } else { "s" }
+            );
+            if array.kept > 0 {
+                reach::outln!(
+                    "  kept {} finished job{} from an earlier run (--resume)",
+                    array.kept,
+                    if array.kept == 1 { "" } else { "s" }
+                );
+            }
+            reach::outln!("  script {}", submitted.script.display());
+            reach::outln!(
+                "  logs {}",
+                dir.join(slurm::SLURM_DIR)
+                    .join("logs")
+                    .join(format!("{}_*.out", submitted.id))
+                    .display()
+            );
+            if !slurm.wait {
+                reach::outln!(
+                    "  `reach merge {}` gathers the results once the array has ended (or run with --wait)",
+                    dir.display()
+                );
+            }
+        }
+        arrays.push((array, Some(submitted)));
+    }
+    if !slurm.wait {
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut failed = false;
+    for (array, submitted) in &arrays {
+        if let Some(sub) = submitted {
+            let ends = slurm::wait(&sub.id, array.tasks.len(), !args.quiet)?;
+            if let (Some(ends), false) = (&ends, args.quiet) {
+                let mut counts: std::collections::BTreeMap<&str, usize> = std::collections::BTreeMap::new();
+                for e in ends {
+                    *counts.entry(e.state.as_str()).or_default() += 1;
+                }
+                let said: Vec<String> = counts.iter().map(|(s, n)| format!("{n} {s}")).collect();
+                reach::outln!("array {} ended: {}", sub.id, said.join(", "));
+            }
+            let bad = slurm::failed(array, &sub.id, ends.as_deref());
+            if !bad.is_empty() {
+                emit(cli, &[slurm::failed_diagnostic(array, &sub.id, &bad)]);
+                failed = true;
+            }
+        }
+        let merged = merge(cli, std::slice::from_ref(&array.dir), None, args.plots, args.quiet)?;
+        failed |= merged != ExitCode::SUCCESS;
+    }
+    Ok(if failed { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }
 
 fn render(

@@ -3,3 +3,4 @@
 
 pub mod named;
 pub mod select;
+pub mod slurm;

@@ -65,6 +65,12 @@ pub const STALLED: &str = "E1009";
 pub const OTHER_RUN: &str = "E1010";
 /// `reach merge`: jobs of the run with no job file in any directory given.
 pub const MISSING_JOBS: &str = "E1011";
+/// `reach run --slurm`: a Slurm command (`sbatch`, `squeue`) is not installed.
+pub const SLURM_MISSING: &str = "E1012";
+/// `reach run --slurm`: a Slurm command failed (its stderr shown) or said something unreadable.
+pub const SLURM_FAILED: &str = "E1013";
+/// `reach run --slurm --wait`: tasks of the array failed (each with its state and log).
+pub const SLURM_TASKS_FAILED: &str = "E1014";
 /// Warning: a job's estimated memory is above `--memory-limit`.
 pub const MEMORY_ESTIMATE: &str = "W1002";
 /// Warning: a job's estimated work is very large (hours of compute, a huge evaluation).

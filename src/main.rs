@@ -111,9 +111,9 @@ enum Command {
         #[arg(long)]
         resume: bool,
         #[command(flatten)]
-        slurm: SlurmArgs,
+        slurm: Box<SlurmArgs>,
         #[command(flatten)]
-        zenoh: ZenohArgs,
+        zenoh: Box<ZenohArgs>,
     },
     /// List the jobs of a script's experiments — (experiment, agent, sweep point, seed) —
     /// with the stable ids `reach run --job` takes.
@@ -458,7 +458,7 @@ fn run(cli: &Cli) -> Outcome {
                 },
                 resume: *resume,
                 zenoh: zenoh.options(),
-                slurm: slurm.slurm.then(|| slurm.clone()),
+                slurm: slurm.slurm.then(|| (**slurm).clone()),
             },
         ),
         Command::Jobs {

@@ -5,7 +5,7 @@
 //! the variable they say they were skipped.
 
 use std::collections::BTreeSet;
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Write};
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -166,6 +166,26 @@ fn slurm_options_that_mean_nothing_are_refused() {
         assert!(err.contains(said), "{args:?}: expected {said:?} in\n{err}");
         assert!(!marker.exists(), "{args:?}: sbatch was called");
     }
+
+    // the tasks need a directory to write into
+    let script = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(SCRIPT)).unwrap();
+    let nowhere = dir.join("nowhere.reach");
+    std::fs::write(&nowhere, script.replace("output: \"results/sweep_small\"", "")).unwrap();
+    let run = reach()
+        .env("PATH", &bin)
+        .args(["run", "--slurm"])
+        .arg(&nowhere)
+        .output()
+        .unwrap();
+    let (_, err) = text(&run);
+    assert_eq!(run.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("error[E1002]")
+            && err.contains("has no `output:` and no --out was given")
+            && err.contains("give --out DIR"),
+        "{err}"
+    );
+    assert!(!marker.exists(), "sbatch was called with nowhere to write");
 }
 
 // ---- against a real Slurm ----
@@ -174,8 +194,11 @@ fn slurm_options_that_mean_nothing_are_refused() {
 /// then Slurm must answer.
 fn slurm_here() -> bool {
     if std::env::var_os("REACH_SLURM_TEST").is_none() {
-        eprintln!(
-            "SKIPPED: no real Slurm asked for (REACH_SLURM_TEST is unset); .ci/run starts one with .ci/slurm.sh and sets it"
+        // straight to stderr, past the test harness's capture, so a plain
+        // `cargo test` shows that this test did not run
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED tests/slurm.rs against a real Slurm: REACH_SLURM_TEST is unset (.ci/run starts one with .ci/slurm.sh and sets it)"
         );
         return false;
     }
@@ -276,7 +299,7 @@ fn a_sweep_through_slurm_equals_the_local_run_and_resumes_only_the_failed_task()
     assert!(
         err.contains("error[E1014]")
             && err.contains(&format!(
-                "task 2: FAILED (exit 3:0), no result for jobs {}, {}, {}; log {}",
+                "task 2: FAILED (exit 3:0), no complete fault-free result for jobs {}, {}, {}; log {}",
                 ids[2],
                 ids[6],
                 ids[10],

@@ -325,6 +325,10 @@ pub fn submit(array: &Array, text: &str) -> Result<Submitted, Diagnostic> {
     let said = match said {
         Ok(s) => s,
         Err(e) => {
+            let e = e.help(
+                "sbatch refused the script: check --partition, --time and --sbatch-arg against the cluster (`sinfo`); \
+                 an array larger than its MaxArraySize needs --tasks N",
+            );
             // kept for a look at what sbatch refused
             let kept = dir.join("rejected.sbatch");
             let _ = std::fs::rename(&staged, &kept);
@@ -372,8 +376,35 @@ const ENDED: [&str; 10] = [
     "REVOKED",
 ];
 
+/// The task numbers a `sacct` job id of array `array` names: `ARRAY_3`, or
+/// tasks that never started, `ARRAY_[0-2,5]` (a throttle `%N` ignored).
+fn tasks_named(array: &str, job: &str) -> Vec<usize> {
+    let Some(rest) = job.strip_prefix(array).and_then(|t| t.strip_prefix('_')) else {
+        return Vec::new();
+    };
+    if let Ok(task) = rest.parse::<usize>() {
+        return vec![task];
+    }
+    let Some(inner) = rest.strip_prefix('[').and_then(|r| r.split(']').next()) else {
+        return Vec::new();
+    };
+    let inner = inner.split('%').next().unwrap_or_default();
+    let mut tasks = Vec::new();
+    for part in inner.split(',') {
+        let bounds = match part.split_once('-') {
+            Some((a, b)) => a.parse::<usize>().ok().zip(b.parse::<usize>().ok()),
+            None => part.parse::<usize>().ok().map(|a| (a, a)),
+        };
+        // a range no array of ours can have is not read
+        if let Some((a, b)) = bounds.filter(|(a, b)| a <= b && b - a < 1 << 20) {
+            tasks.extend(a..=b);
+        }
+    }
+    tasks
+}
+
 /// The array's tasks in `sacct -X -n -P -o JobID,State,ExitCode` lines
-/// (`ARRAY_TASK|STATE|EXIT`; a pending range `ARRAY_[0-5]` is skipped).
+/// (`ARRAY_TASK|STATE|EXIT`, or `ARRAY_[0-5]|…` for tasks that never started).
 pub fn parse_sacct(array: &str, text: &str) -> Vec<TaskEnd> {
     let mut found = BTreeMap::new();
     for line in text.lines() {
@@ -381,23 +412,18 @@ pub fn parse_sacct(array: &str, text: &str) -> Vec<TaskEnd> {
         let (Some(job), Some(state), Some(exit)) = (fields.next(), fields.next(), fields.next()) else {
             continue;
         };
-        let Some(task) = job
-            .strip_prefix(array)
-            .and_then(|t| t.strip_prefix('_'))
-            .and_then(|t| t.parse::<usize>().ok())
-        else {
-            continue;
-        };
         // `CANCELLED by 0`
         let state = state.split_whitespace().next().unwrap_or_default().to_string();
-        found.insert(
-            task,
-            TaskEnd {
+        for task in tasks_named(array, job) {
+            found.insert(
                 task,
-                state,
-                exit: exit.to_string(),
-            },
-        );
+                TaskEnd {
+                    task,
+                    state: state.clone(),
+                    exit: exit.to_string(),
+                },
+            );
+        }
     }
     found.into_values().collect()
 }
@@ -537,7 +563,7 @@ pub fn failed_diagnostic(array: &Array, id: &str, failed: &[Failed]) -> Diagnost
             String::new()
         } else {
             format!(
-                ", no result for job{} {}",
+                ", no complete fault-free result for job{} {}",
                 if f.jobs.len() == 1 { "" } else { "s" },
                 f.jobs.join(", ")
             )
@@ -565,8 +591,8 @@ mod tests {
     }
 
     #[test]
-    fn sacct_lines_are_read_per_task_and_pending_ranges_skipped() {
-        let text = "41_0|COMPLETED|0:0\n41_1|FAILED|3:0\n41_2|CANCELLED by 0|0:15\n41_[3-5]|PENDING|0:0\n410_0|COMPLETED|0:0\n";
+    fn sacct_lines_are_read_per_task_and_ranges_of_tasks_that_never_started() {
+        let text = "41_0|COMPLETED|0:0\n41_1|FAILED|3:0\n41_2|CANCELLED by 0|0:15\n410_0|COMPLETED|0:0\n";
         let ends = parse_sacct("41", text);
         assert_eq!(
             ends,
@@ -588,6 +614,10 @@ mod tests {
                 },
             ]
         );
+        let pending = parse_sacct("41", "41_[3-5,7%2]|CANCELLED by 0|0:0\n41_x|FAILED|1:0\n");
+        let tasks: Vec<usize> = pending.iter().map(|e| e.task).collect();
+        assert_eq!(tasks, [3, 4, 5, 7]);
+        assert!(pending.iter().all(|e| e.state == "CANCELLED"));
     }
 
     #[test]

@@ -86,7 +86,8 @@ impl Array {
 /// Deal `ids` to at most `tasks` tasks: job k to task k mod n, as
 /// `--shard K/N` deals a run's jobs.
 pub fn deal(ids: &[String], tasks: Option<usize>) -> Vec<Vec<String>> {
-    let n = tasks.unwrap_or(ids.len()).clamp(1, ids.len().max(1)).min(ids.len());
+    // at least one task for any job, never more tasks than jobs
+    let n = tasks.unwrap_or(ids.len()).max(1).min(ids.len());
     let mut dealt = vec![Vec::new(); n];
     for (k, id) in ids.iter().enumerate() {
         dealt[k % n].push(id.clone());

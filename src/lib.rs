@@ -44,6 +44,7 @@ pub mod build;
 pub mod check;
 pub mod diag;
 pub mod durable;
+pub mod embed;
 pub mod env;
 pub mod learn;
 pub mod live;

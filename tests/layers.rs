@@ -266,6 +266,13 @@ const ALLOWED: &[(&str, &[&str])] = &[
         ],
     ),
     (
+        "embed",
+        &[
+            "app", "check", "run", "results", "render", "spec", "diag", "registry", "build", "env", "reward", "rng",
+            "span", "learn", "world",
+        ],
+    ),
+    (
         "repl",
         &[
             "app",

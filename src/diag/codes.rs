@@ -100,5 +100,11 @@ pub const NOT_READY: &str = "E1204";
 /// A command given a thing of the wrong kind (a let, an agent without a planner).
 pub const WRONG_KIND: &str = "E1205";
 
+// ------------------------------------------------ embedding (E13xx): the Python package
+
+/// `reach.make` / `reach.make_vec`: the script has no env, or no rewards
+/// block, of the name given.
+pub const UNKNOWN_EMBEDDED: &str = "E1301";
+
 /// A bug in reach (a panic caught in a job): please report it.
 pub const INTERNAL: &str = "E0999";

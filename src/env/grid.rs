@@ -328,16 +328,27 @@ fn build(
     p: crate::spec::Params<'_>,
     worlds: &mut crate::world::Worlds,
 ) -> Result<Box<dyn GoalEnv + Send>, crate::spec::BuildError> {
+    Ok(Box::new(build_grid(spec, p, worlds)?))
+}
+
+/// A `grid_maze` from its checked parameters, as its own type (for callers
+/// that step many copies without the trait's dispatch: the batches the
+/// Python package steps); the registry's builder boxes it.
+pub fn build_grid(
+    spec: &crate::spec::Spec,
+    p: crate::spec::Params<'_>,
+    worlds: &mut crate::world::Worlds,
+) -> Result<GridMaze, crate::spec::BuildError> {
     let world = worlds.maze(spec, p.reference("world")?)?;
     let start = tile_rule(&p, "start", &world)?;
     let goals = tile_rule(&p, "goals", &world)?;
-    Ok(Box::new(GridMaze::new(
+    Ok(GridMaze::new(
         world,
         super::params::read_frame(&p)?,
         start,
         goals,
         p.uint("max_steps")?,
-    )))
+    ))
 }
 
 fn tile_rule(p: &crate::spec::Params<'_>, key: &str, world: &MazeWorld) -> Result<TileRule, crate::spec::BuildError> {

@@ -247,6 +247,63 @@ impl RewardProgram {
         Outcome { reward, end }
     }
 
+    /// Whether any formula reads a signal (`x`, `prev(x)` or `delta(x)`).
+    /// When none does, a step's reward depends on its events alone.
+    pub fn reads_signals(&self) -> bool {
+        self.ops
+            .iter()
+            .any(|op| matches!(op, Op::Signal(_) | Op::Prev(_) | Op::Delta(_)))
+    }
+
+    /// Whether a rule ends the episode with a probability strictly between
+    /// 0 and 1 (`end with p P`), so that a step draws from the RNG.
+    pub fn ends_by_chance(&self) -> bool {
+        self.rules.iter().any(|r| matches!(r.end, End::Maybe(_)))
+    }
+
+    /// The outcome of a step with these `events`, for a program that reads
+    /// no signals ([`RewardProgram::reads_signals`]) and ends nothing by
+    /// chance ([`RewardProgram::ends_by_chance`]): what [`RewardProgram::step`]
+    /// returns, without its state. `None` for any other program.
+    pub fn outcome_of_events(&self, events: Events) -> Option<Outcome> {
+        if self.reads_signals() || self.ends_by_chance() {
+            return None;
+        }
+        let mut reward = 0.0;
+        let mut end = false;
+        let mut fired = false;
+        let mut stack = self.stack.clone();
+        for rule in self.rules.iter().filter(|r| events.has(r.bit)) {
+            fired = true;
+            reward += rule.reward.eval(&self.ops, &mut stack, &[], &[]);
+            end |= rule.end == End::Always;
+        }
+        if !fired {
+            reward = self.each_step.eval(&self.ops, &mut stack, &[], &[]);
+        }
+        Some(Outcome { reward, end })
+    }
+
+    /// The reward alone of a step with these `events`, for a program that
+    /// reads no signals (`None` otherwise); rules that end the episode by
+    /// chance give their reward whatever the draw, so none is made.
+    pub fn reward_of_events(&self, events: Events) -> Option<f64> {
+        if self.reads_signals() {
+            return None;
+        }
+        let mut reward = 0.0;
+        let mut fired = false;
+        let mut stack = self.stack.clone();
+        for rule in self.rules.iter().filter(|r| events.has(r.bit)) {
+            fired = true;
+            reward += rule.reward.eval(&self.ops, &mut stack, &[], &[]);
+        }
+        if !fired {
+            reward = self.each_step.eval(&self.ops, &mut stack, &[], &[]);
+        }
+        Some(reward)
+    }
+
     /// How many ops the compiled formulas hold in all (after constant
     /// folding); for tests and curiosity.
     pub fn op_count(&self) -> usize {

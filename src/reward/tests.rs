@@ -274,3 +274,45 @@ fn the_default_rewards_are_std_sparse() {
     assert_eq!(spec::Rewards { doc: None, ..sparse }, spec::Rewards::sparse());
     assert_eq!(spec::DEFAULT_REWARDS, "std::rewards::sparse");
 }
+
+// ------------------------------------------------------------------ by events alone
+
+#[test]
+fn outcomes_by_events_agree_with_steps_and_refuse_what_they_cannot_know() {
+    let sparse = stdlib_rewards("sparse");
+    let mut p = match RewardProgram::compile(&sparse, &MAZE_EVENTS, &MAZE_SIGNALS) {
+        Ok(p) => p,
+        Err(e) => panic!("{e}"),
+    };
+    assert!(!p.reads_signals() && !p.ends_by_chance());
+    p.begin_episode(&[0.0; 3]);
+    for bits in 0..8u32 {
+        let stepped = p.step(Events(bits), &[1.0, 2.0, 3.0], &mut rng(0));
+        assert_eq!(p.outcome_of_events(Events(bits)), Some(stepped), "events {bits:03b}");
+        assert_eq!(p.reward_of_events(Events(bits)), Some(stepped.reward));
+    }
+    // reach goal alone: 0 and the end; hit wall alone: -1, no end
+    assert_eq!(p.outcome_of_events(Events(1)).map(|o| (o.reward, o.end)), Some((0.0, true)));
+    assert_eq!(p.outcome_of_events(Events(2)).map(|o| (o.reward, o.end)), Some((-1.0, false)));
+
+    let shaped = stdlib_rewards("turtle_shaping");
+    let q = match RewardProgram::compile(&shaped, &LIDAR_EVENTS, &LIDAR) {
+        Ok(p) => p,
+        Err(e) => panic!("{e}"),
+    };
+    assert!(q.reads_signals());
+    assert_eq!(q.outcome_of_events(Events(0)), None);
+    assert_eq!(q.reward_of_events(Events(0)), None);
+
+    let traffic = stdlib_rewards("traffic_rules");
+    let events = crate::env::ROAD_EVENTS;
+    let signals = crate::env::ROAD_SIGNALS;
+    let r = match RewardProgram::compile(&traffic, &events, &signals) {
+        Ok(p) => p,
+        Err(e) => panic!("{e}"),
+    };
+    assert!(r.ends_by_chance() && !r.reads_signals());
+    assert_eq!(r.outcome_of_events(Events(0)), None, "an end by chance needs a draw");
+    let u_turn = events.iter().position(|e| *e == "u_turn").map(|b| Events(1 << b));
+    assert_eq!(u_turn.and_then(|e| r.reward_of_events(e)), Some(-2.0));
+}

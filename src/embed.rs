@@ -691,36 +691,36 @@ impl Batch {
     }
 
     fn reseed(&mut self, seed: u64) {
+        let seeds: Vec<u64> = (0..self.n as u64).map(|i| seed.wrapping_add(i)).collect();
+        self.reseed_each(&seeds);
+    }
+
+    /// Restart copy `i`'s stream on `seeds[i]` and reset it (copies past
+    /// the seeds given continue their streams).
+    fn reseed_each(&mut self, seeds: &[u64]) {
         match &mut self.copies {
             Copies::Grid { envs, rngs, .. } => {
                 for (i, (e, r)) in envs.iter_mut().zip(rngs.iter_mut()).enumerate() {
-                    *r = env_stream(seed.wrapping_add(i as u64));
+                    if let Some(s) = seeds.get(i) {
+                        *r = env_stream(*s);
+                    }
                     e.reset(r);
                 }
             }
             Copies::Any(envs) => {
                 for (i, e) in envs.iter_mut().enumerate() {
-                    e.reset(Some(seed.wrapping_add(i as u64)));
+                    e.reset(seeds.get(i).copied());
                 }
             }
         }
     }
 
-    /// Reset every copy: `Some(seed)` restarts copy `i`'s stream on
-    /// `seed + i` first; `None` continues each stream. Writes the
+    /// Reset every copy: with `seeds` (one per copy; Gymnasium's
+    /// `reset(seed=s)` is `s, s + 1, …`) each copy's stream restarts on
+    /// its seed first; with none each stream continues. Writes the
     /// observations (the other outputs are left alone).
-    pub fn reset(&mut self, seed: Option<u64>, out: &mut Out<'_>) {
-        match seed {
-            Some(s) => self.reseed(s),
-            None => match &mut self.copies {
-                Copies::Grid { envs, rngs, .. } => {
-                    for (e, r) in envs.iter_mut().zip(rngs.iter_mut()) {
-                        e.reset(r);
-                    }
-                }
-                Copies::Any(envs) => envs.iter_mut().for_each(|e| e.reset(None)),
-            },
-        }
+    pub fn reset(&mut self, seeds: Option<&[u64]>, out: &mut Out<'_>) {
+        self.reseed_each(seeds.unwrap_or(&[]));
         self.ended.fill(false);
         for i in 0..self.n {
             self.write(i, out);

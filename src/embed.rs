@@ -84,7 +84,12 @@ impl Script {
     /// The spec id of the item `name` of kind `what` (`envs`, `rewards`):
     /// a root item, an imported one by the name it is used under, or a spec
     /// id; else `E1301` with the names there are.
-    fn id_of<T>(&self, name: &str, what: &str, items: &std::collections::BTreeMap<String, T>) -> Result<String, Diagnostic> {
+    fn id_of<T>(
+        &self,
+        name: &str,
+        what: &str,
+        items: &std::collections::BTreeMap<String, T>,
+    ) -> Result<String, Diagnostic> {
         if let Some(id) = self.checked.names.get(name).filter(|id| items.contains_key(*id)) {
             return Ok(id.clone());
         }
@@ -200,7 +205,9 @@ fn parts(script: &Script, env: &str, rewards: Option<&str>) -> Result<Parts, Dia
                              (-1 a step, 0 and the end at `reach goal`)"
                         ),
                     )
-                    .help(format!("give rewards: `rewards=\"R\"` with a rewards block of the script{example}")));
+                    .help(format!(
+                        "give rewards: `rewards=\"R\"` with a rewards block of the script{example}"
+                    )));
                 }
             }
             (spec::DEFAULT_REWARDS.to_string(), spec::Rewards::sparse())
@@ -224,24 +231,38 @@ pub enum StepError {
     Continuous { copy: usize, values: Vec<f64>, dim: usize },
     /// An action of the other kind than the env's space.
     Kind { copy: usize, space: ActionSpace },
+    /// Not one action per copy.
+    Count(String),
     /// The rewards gave a NaN or infinite reward.
     Reward(String),
 }
 
 impl std::fmt::Display for StepError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let of = |copy: usize| if copy == usize::MAX { String::new() } else { format!(" (copy {copy})") };
+        let of = |copy: usize| {
+            if copy == usize::MAX {
+                String::new()
+            } else {
+                format!(" (copy {copy})")
+            }
+        };
         match self {
             StepError::Discrete { copy, value, n } => {
-                write!(f, "action {value}{} is outside the action space Discrete({n})", of(*copy))
+                write!(
+                    f,
+                    "action {value}{} is outside the action space Discrete({n})",
+                    of(*copy)
+                )
             }
             StepError::Continuous { copy, values, dim } => write!(
                 f,
                 "action {values:?}{} is outside the action space Box(-1.0, 1.0, ({dim},), float32)",
                 of(*copy)
             ),
-            StepError::Kind { copy, space } => write!(f, "the action{} is not of the space {}", of(*copy), space_text(*space)),
-            StepError::Reward(e) => f.write_str(e),
+            StepError::Kind { copy, space } => {
+                write!(f, "the action{} is not of the space {}", of(*copy), space_text(*space))
+            }
+            StepError::Count(e) | StepError::Reward(e) => f.write_str(e),
         }
     }
 }
@@ -315,7 +336,14 @@ impl Env {
     /// default, `std::rewards::sparse`), reset on seed `seed`'s env stream.
     pub fn open(script: &Script, env: &str, rewards: Option<&str>, seed: u64) -> Result<Env, Diagnostic> {
         let p = parts(script, env, rewards)?;
-        Env::build(p.spec, &p.env_id, &p.rewards_id, &p.rewards, seed, &mut Worlds::default())
+        Env::build(
+            p.spec,
+            &p.env_id,
+            &p.rewards_id,
+            &p.rewards,
+            seed,
+            &mut Worlds::default(),
+        )
     }
 
     fn build(
@@ -326,9 +354,13 @@ impl Env {
         seed: u64,
         worlds: &mut Worlds,
     ) -> Result<Env, Diagnostic> {
-        let built = build::env(&spec, env_id, worlds).map_err(|e| Diagnostic::from(e).context(format_args!("env `{env_id}`")))?;
+        let built = build::env(&spec, env_id, worlds)
+            .map_err(|e| Diagnostic::from(e).context(format_args!("env `{env_id}`")))?;
         let program = RewardProgram::compile(rewards, built.event_names(), built.signal_names()).map_err(|e| {
-            Diagnostic::error(codes::BUILD, format!("rewards `{rewards_id}` do not fit env `{env_id}`: {e}"))
+            Diagnostic::error(
+                codes::BUILD,
+                format!("rewards `{rewards_id}` do not fit env `{env_id}`: {e}"),
+            )
         })?;
         let reach_bit = built
             .event_names()
@@ -448,6 +480,12 @@ impl Env {
     pub fn rewards_id(&self) -> &str {
         &self.rewards_id
     }
+    /// Whether [`Env::relabelled`] can score transitions: the rewards
+    /// read no signal.
+    pub fn relabelable(&self) -> bool {
+        self.relabel.is_some()
+    }
+
     /// The bit of the env's `reach …` event.
     pub fn reach_bit(&self) -> Option<u32> {
         self.reach_bit
@@ -480,7 +518,11 @@ impl Env {
         for (k, o) in out.iter_mut().enumerate() {
             let (a, d) = (&achieved[k * g..(k + 1) * g], &desired[k * g..(k + 1) * g]);
             let d2: f64 = a.iter().zip(d).map(|(x, y)| (x - y) * (x - y)).sum();
-            let bits = if d2.sqrt() < threshold { events[k] | mask } else { events[k] & !mask };
+            let bits = if d2.sqrt() < threshold {
+                events[k] | mask
+            } else {
+                events[k] & !mask
+            };
             *o = table.get(bits as usize).copied().unwrap_or(f64::NAN);
         }
         Ok(())
@@ -616,7 +658,10 @@ impl Batch {
     /// seed their copies).
     pub fn open(script: &Script, env: &str, rewards: Option<&str>, n: usize, seed: u64) -> Result<Batch, Diagnostic> {
         if n == 0 {
-            return Err(Diagnostic::error(codes::BAD_ARGUMENT, "a batch needs at least one copy (n ≥ 1)"));
+            return Err(Diagnostic::error(
+                codes::BAD_ARGUMENT,
+                "a batch needs at least one copy (n ≥ 1)",
+            ));
         }
         let p = parts(script, env, rewards)?;
         let mut worlds = Worlds::default();
@@ -754,7 +799,7 @@ impl Batch {
         match actions {
             Actions::Discrete(a) => {
                 if a.len() != self.n {
-                    return Err(StepError::Reward(format!("{} actions for {} copies", a.len(), self.n)));
+                    return Err(StepError::Count(format!("{} actions for {} copies", a.len(), self.n)));
                 }
                 for (i, &v) in a.iter().enumerate() {
                     discrete(space, i, v)?;
@@ -765,7 +810,7 @@ impl Batch {
                     return Err(StepError::Kind { copy: 0, space });
                 };
                 if a.len() != self.n * d {
-                    return Err(StepError::Reward(format!(
+                    return Err(StepError::Count(format!(
                         "{} action entries for {} copies of width {d}",
                         a.len(),
                         self.n
@@ -926,7 +971,12 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<Vec<Ran>, Failure> {
         let (metrics, episodes) = crate::results::csv::tables(&crate::results::csv::sweep_columns(spec, id), &jobs);
         let shown = |d: &[Diagnostic]| {
             d.iter()
-                .map(|d| render(&script.checked.sources, &[d.clone().context(format_args!("experiment `{id}`"))]))
+                .map(|d| {
+                    render(
+                        &script.checked.sources,
+                        &[d.clone().context(format_args!("experiment `{id}`"))],
+                    )
+                })
                 .collect()
         };
         ran.push(Ran {

@@ -20,6 +20,7 @@ from typing import Any, Dict, List, Optional, Sequence, Union
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
@@ -31,6 +32,8 @@ __all__ = [
     "Diagnostic",
     "ReachEnv",
     "ReachError",
+    "ReachGoalEnv",
+    "ReachGoalVectorEnv",
     "ReachVectorEnv",
     "ReachWarning",
     "RunError",
@@ -126,6 +129,15 @@ class ReachEnv(_reach.NativeEnv, gym.Env):
             raise ValueError(f"render_mode {render_mode!r} is not one of {self.metadata['render_modes']} or None")
         self.render_mode = render_mode
         self.observation_space, self.action_space = _spaces(self)
+        # how gymnasium.make(env.spec) makes it again (the env checker
+        # does, to try the other render modes)
+        self.spec = EnvSpec(
+            id=f"reach/{env.replace('::', '.')}-v0",
+            entry_point="reach:make",
+            kwargs={"path": os.fspath(path), "env": env, "rewards": rewards, "seed": seed},
+            disable_env_checker=True,
+            order_enforce=False,
+        )
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None):
         """Start an episode; ``seed`` restarts the env's stream first (the
@@ -141,12 +153,21 @@ class ReachEnv(_reach.NativeEnv, gym.Env):
             return self._render()
         return None
 
+
+class ReachGoalEnv(ReachEnv):
+    """A :class:`ReachEnv` whose rewards depend on the step's events alone
+    (such as ``std::rewards::sparse``), so that a transition relabelled with
+    another goal can be scored: it has ``compute_reward``, as
+    Gymnasium-Robotics envs do, for hindsight replay (SB3's
+    ``HerReplayBuffer``). Rewards that read signals cannot be recomputed
+    for another goal, and their envs are plain :class:`ReachEnv`\ s."""
+
     def compute_reward(self, achieved_goal, desired_goal, info):
         """The rewards of (achieved, desired) goal pairs, vectorised over
         leading axes as Gymnasium-Robotics does: the step's events from
-        ``info``, its ``reach`` event set exactly when the desired goal lies
-        within the env's reach threshold of the achieved one, scored by the
-        env's rewards. Rewards that read signals raise ``ValueError``."""
+        ``info`` (one dict, or one per pair), its ``reach`` event set exactly
+        when the desired goal lies strictly within the env's reach threshold
+        of the achieved one, scored by the env's rewards."""
         return _compute_reward(self, achieved_goal, desired_goal, info)
 
 
@@ -192,8 +213,14 @@ class ReachVectorEnv(_reach.NativeVec, VectorEnv):
             seeds = [int(s) for s in seed]
         return self._reset(seeds)
 
+
+class ReachGoalVectorEnv(ReachVectorEnv):
+    """A :class:`ReachVectorEnv` whose rewards depend on events alone: it has
+    ``compute_reward`` as :class:`ReachGoalEnv` does (the copies share their
+    rewards)."""
+
     def compute_reward(self, achieved_goal, desired_goal, info):
-        """As :meth:`ReachEnv.compute_reward` (the copies share their rewards)."""
+        """As :meth:`ReachGoalEnv.compute_reward`."""
         return _compute_reward(self, achieved_goal, desired_goal, info)
 
 
@@ -207,8 +234,12 @@ def make(
     """Env ``env`` of the script at ``path`` under rewards block ``rewards``
     (default: ``std::rewards::sparse``, -1 a step, 0 and the end at the
     goal), its stream started on ``seed`` (default 0). A script with errors
-    raises :class:`CheckError`."""
-    return ReachEnv(os.fspath(path), env, rewards, seed, render_mode)
+    raises :class:`CheckError`. Rewards of events alone give a
+    :class:`ReachGoalEnv` (with ``compute_reward``)."""
+    made = ReachEnv(os.fspath(path), env, rewards, seed, render_mode)
+    if made.relabelable:
+        made.__class__ = ReachGoalEnv
+    return made
 
 
 def make_vec(
@@ -222,7 +253,10 @@ def make_vec(
     of ``seed + i``; default seed 0)."""
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
         raise ValueError(f"n is the number of copies, an integer of at least 1, not {n!r}")
-    return ReachVectorEnv(os.fspath(path), env, int(n), rewards, seed)
+    made = ReachVectorEnv(os.fspath(path), env, int(n), rewards, seed)
+    if made.relabelable:
+        made.__class__ = ReachGoalVectorEnv
+    return made
 
 
 def _typed(values: List[str]) -> np.ndarray:

@@ -19,15 +19,15 @@ use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 use reach::embed::{self, Actions, Failure, Located, Out, Script, StepError};
 use reach::space::ActionSpace;
 
-pyo3::create_exception!(_reach, ReachError, PyException, "Base of the errors reach raises.");
+pyo3::create_exception!(reach, ReachError, PyException, "Base of the errors reach raises.");
 pyo3::create_exception!(
-    _reach,
+    reach,
     CheckError,
     ReachError,
     "A script with errors: str(e) is the rendered diagnostics, e.diagnostics the list of them."
 );
 pyo3::create_exception!(
-    _reach,
+    reach,
     RunError,
     ReachError,
     "A run whose jobs failed (their rows are still written): str(e) is the rendered faults."
@@ -173,6 +173,7 @@ struct Keys {
     achieved: Py<PyString>,
     desired: Py<PyString>,
     events: Py<PyString>,
+    events_mask: Py<PyString>,
     event_bits: Py<PyString>,
     signals: Py<PyString>,
     success: Py<PyString>,
@@ -189,6 +190,7 @@ impl Keys {
             achieved: s("achieved_goal"),
             desired: s("desired_goal"),
             events: s("events"),
+            events_mask: s("_events"),
             event_bits: s("event_bits"),
             signals: s("signals"),
             success: s("is_success"),
@@ -279,7 +281,9 @@ fn continuous_action(action: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     if let Ok(v) = action.extract::<f64>() {
         return Ok(vec![v]);
     }
-    Err(PyValueError::new_err(format!("action {action} is not an array of floats")))
+    Err(PyValueError::new_err(format!(
+        "action {action} is not an array of floats"
+    )))
 }
 
 #[pymethods]
@@ -322,6 +326,13 @@ impl NativeEnv {
         self.obs
     }
 
+    /// Whether the rewards depend on events alone, so that transitions
+    /// relabelled with other goals can be scored (`compute_reward`).
+    #[getter]
+    fn relabelable(&self) -> bool {
+        lock(&self.env).relabelable()
+    }
+
     #[getter]
     fn goal_dim(&self) -> usize {
         self.goal
@@ -340,7 +351,11 @@ impl NativeEnv {
     /// Start an episode (restarting the env stream on `seed` first if
     /// given); the observation dict and the info dict.
     #[pyo3(signature = (seed=None))]
-    fn _reset<'py>(&self, py: Python<'py>, seed: Option<&Bound<'py, PyAny>>) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    fn _reset<'py>(
+        &self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
         let seed = seed_of(seed)?;
         let mut env = lock(&self.env);
         env.reset(seed);
@@ -487,7 +502,7 @@ impl NativeVec {
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let info = PyDict::new(py);
         info.set_item(self.keys.events.bind(py), self.buffers.events.bind(py))?;
-        info.set_item(PyString::intern(py, "_events"), self.buffers.mask.bind(py))?;
+        info.set_item(self.keys.events_mask.bind(py), self.buffers.mask.bind(py))?;
         Ok(info)
     }
 }
@@ -523,11 +538,11 @@ impl RawOut {
 fn discrete_actions(actions: &Bound<'_, PyAny>, into: &mut Vec<i64>) -> PyResult<()> {
     into.clear();
     if let Ok(a) = actions.cast::<PyArray1<i64>>() {
-        if let Ok(r) = a.try_readonly() {
-            if let Ok(s) = r.as_slice() {
-                into.extend_from_slice(s);
-                return Ok(());
-            }
+        // SAFETY: read under the GIL and copied at once; nothing else runs
+        // meanwhile (no Python code, no Rust borrow of the array).
+        if let Ok(s) = unsafe { a.as_slice() } {
+            into.extend_from_slice(s);
+            return Ok(());
         }
     }
     let np = actions.py().import("numpy")?;
@@ -537,7 +552,9 @@ fn discrete_actions(actions: &Bound<'_, PyAny>, into: &mut Vec<i64>) -> PyResult
         return Err(PyValueError::new_err(format!("actions {actions} are not integers")));
     }
     let flat = as_int.call_method1("astype", ("int64",))?.call_method0("ravel")?;
-    let flat = flat.cast::<PyArray1<i64>>().map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let flat = flat
+        .cast::<PyArray1<i64>>()
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
     into.extend(flat.to_vec().unwrap_or_default());
     Ok(())
 }
@@ -606,10 +623,20 @@ impl NativeVec {
         lock(&self.batch).model().event_names().to_vec()
     }
 
+    /// As `NativeEnv.relabelable`.
+    #[getter]
+    fn relabelable(&self) -> bool {
+        lock(&self.batch).model().relabelable()
+    }
+
     /// Reset every copy: `seeds` one per copy (or none, each stream
     /// continuing); the observation dict and the info dict.
     #[pyo3(signature = (seeds=None))]
-    fn _reset<'py>(&self, py: Python<'py>, seeds: Option<Vec<u64>>) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    fn _reset<'py>(
+        &self,
+        py: Python<'py>,
+        seeds: Option<Vec<u64>>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
         if let Some(s) = &seeds {
             if s.len() != self.n {
                 return Err(PyValueError::new_err(format!(

@@ -292,8 +292,14 @@ fn outcomes_by_events_agree_with_steps_and_refuse_what_they_cannot_know() {
         assert_eq!(p.reward_of_events(Events(bits)), Some(stepped.reward));
     }
     // reach goal alone: 0 and the end; hit wall alone: -1, no end
-    assert_eq!(p.outcome_of_events(Events(1)).map(|o| (o.reward, o.end)), Some((0.0, true)));
-    assert_eq!(p.outcome_of_events(Events(2)).map(|o| (o.reward, o.end)), Some((-1.0, false)));
+    assert_eq!(
+        p.outcome_of_events(Events(1)).map(|o| (o.reward, o.end)),
+        Some((0.0, true))
+    );
+    assert_eq!(
+        p.outcome_of_events(Events(2)).map(|o| (o.reward, o.end)),
+        Some((-1.0, false))
+    );
 
     let shaped = stdlib_rewards("turtle_shaping");
     let q = match RewardProgram::compile(&shaped, &LIDAR_EVENTS, &LIDAR) {

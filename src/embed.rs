@@ -943,13 +943,11 @@ pub fn run(path: &Path, args: &RunArgs) -> Result<Vec<Ran>, Failure> {
             cancel: args.cancel.clone(),
             ..crate::run::RunOptions::new(base_dir.clone())
         },
-        output: args.out.as_ref().map(|o| {
-            if chosen.len() == 1 {
-                o.clone()
-            } else {
-                o.join(id.replace("::", "_"))
-            }
-        }),
+        // several experiments with one `out` each get a subdirectory, as `--out` gives
+        output: args
+            .out
+            .as_ref()
+            .map(|o| crate::app::select::dir_for(o, id, chosen.len())),
         save: None,
         progress: false,
         plots: args.plots,

@@ -156,6 +156,13 @@ enum Command {
         /// Stop once every run seen has ended.
         #[arg(long)]
         until_end: bool,
+        /// Serve the dashboard as a web page on ADDR instead (default 127.0.0.1:8080; port 0 takes a free one).
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = reach::live::web::DEFAULT_ADDRESS,
+              conflicts_with_all = ["format", "count", "until_end"])]
+        web: Option<String>,
+        /// With --web: serve on an address other machines reach (not loopback).
+        #[arg(long, requires = "web")]
+        web_public: bool,
         #[command(flatten)]
         zenoh: ZenohArgs,
     },
@@ -189,6 +196,33 @@ enum Command {
         #[arg(long)]
         script: Option<PathBuf>,
     },
+}
+
+/// `reach watch --web`: take the address first (a port in use is an error
+/// before zenoh starts), then serve until the timeout or Ctrl-C.
+fn watch_web(
+    cli: &Cli,
+    address: &str,
+    public: bool,
+    options: &reach::live::watch::WatchOptions,
+) -> Result<ExitCode, Diagnostic> {
+    let address = reach::live::web::parse_address(address)?;
+    let listener = reach::live::web::bind(address, public)?;
+    if !address.ip().is_loopback() {
+        emit(
+            cli,
+            &[Diagnostic::warning(
+                codes::WEB_PUBLIC,
+                format!("the dashboard is served to every machine that reaches {address}"),
+            )
+            .help("the page is read-only, but anyone who opens it sees the runs, unencrypted")],
+        );
+    }
+    reach::live::web::serve(listener, options, |at| {
+        reach::errln!("the dashboard is at http://{at}/ (Ctrl-C stops it)");
+    })
+    .map_err(|e| Diagnostic::error(codes::LIVE, format!("{e:#}")))?;
+    Ok(ExitCode::SUCCESS)
 }
 
 /// How to reach other zenoh nodes (default: zenoh's peer mode, which finds
@@ -435,6 +469,8 @@ fn run(cli: &Cli) -> Outcome {
             count,
             timeout,
             until_end,
+            web,
+            web_public,
             zenoh,
         } => {
             let timeout = match timeout {
@@ -453,6 +489,9 @@ fn run(cli: &Cli) -> Outcome {
                 timeout,
                 until_end: *until_end,
             };
+            if let Some(address) = web {
+                return watch_web(cli, address, *web_public, &options);
+            }
             let watched = match format {
                 WatchFormat::Jsonl => reach::live::watch::jsonl(&options, &mut std::io::stdout().lock()),
                 WatchFormat::Tui => {

@@ -26,6 +26,13 @@ pub const LIVE: &str = "E0808";
 /// The terminal is needed and missing, or fails (the dashboard, the line editor).
 pub const TERMINAL: &str = "E0809";
 
+/// `reach watch --web`: the address to serve on is in use or cannot be taken.
+pub const WEB_ADDRESS: &str = "E0814";
+/// `reach watch --web` on an address other machines reach, without `--web-public`.
+pub const WEB_NOT_LOOPBACK: &str = "E0815";
+/// Warning: `reach watch --web --web-public` serves the runs to whoever reaches the address.
+pub const WEB_PUBLIC: &str = "W0815";
+
 // ------------------------------------------------ pictures (E08xx, from E0810)
 
 /// `reach render` / `:render` of a name that is no maze, road, arena or env.

@@ -1,7 +1,9 @@
 //! Live state on zenoh: the publisher sink of `reach run`, the snapshot
 //! queryable for late joiners, and the `reach watch` dashboard.
 //!
-//! This is the only module that uses zenoh. The runner knows nothing of it:
+//! [`web`] serves the same dashboard as a web page (`reach watch --web`).
+//!
+//! This is the only module that uses zenoh (and axum, the web server). The runner knows nothing of it:
 //! [`publish::Publisher`] is a [`crate::run::Sink`] like the progress bars.
 //! What goes over the wire is [`schema`] (`reach/v3`, JSON), documented in
 //! `docs/zenoh-schema.md`.
@@ -13,6 +15,7 @@
 pub mod publish;
 pub mod schema;
 pub mod watch;
+pub mod web;
 
 use std::path::PathBuf;
 

@@ -87,15 +87,7 @@ pub(super) fn subscribe(options: &WatchOptions) -> Result<Feed, LiveError> {
     // with named endpoints, ask once they are connected (zenoh's open waits
     // only half a second for them)
     if !options.zenoh.connect.is_empty() {
-        let until = Instant::now() + Duration::from_secs(5);
-        while Instant::now() < until {
-            let info = session.info();
-            let linked = info.peers_zid().wait().next().is_some() || info.routers_zid().wait().next().is_some();
-            if linked {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        wait_linked(&session);
     }
     let first = query(&session, &snapshot_selector(&options.keyexpr));
     // answers go ahead of everything the subscriber has queued since
@@ -121,6 +113,19 @@ pub(super) fn subscribe(options: &WatchOptions) -> Result<Feed, LiveError> {
         rx: out,
         again,
     })
+}
+
+/// Wait up to 5 s for the session to reach a peer or router.
+pub fn wait_linked(session: &zenoh::Session) {
+    let until = Instant::now() + Duration::from_secs(5);
+    while Instant::now() < until {
+        let info = session.info();
+        let linked = info.peers_zid().wait().next().is_some() || info.routers_zid().wait().next().is_some();
+        if linked {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 /// Print every message as one JSON line, snapshots first. A job whose

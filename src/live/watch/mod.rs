@@ -22,7 +22,7 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 pub use dashboard::{prefix_of, Dashboard, JobKey, JobView};
-pub use feed::{jsonl, snapshot_selector, Received};
+pub use feed::{jsonl, snapshot_selector, wait_linked, Received};
 
 use feed::subscribe;
 

@@ -1,5 +1,5 @@
 //! Layering rules that keep the code base honest: pest stays inside
-//! `src/syntax/`, candle inside `src/learn/`, zenoh and ratatui inside
+//! `src/syntax/`, candle inside `src/learn/`, zenoh, ratatui and axum inside
 //! `src/live/`, and only `src/diag/` formats diagnostics for people.
 
 use std::path::{Path, PathBuf};
@@ -170,8 +170,8 @@ fn the_terminal_is_used_only_in_the_repl_frontend() {
 fn zenoh_and_the_dashboard_stay_in_the_live_layer() {
     for (path, text) in files_outside("src/live") {
         assert!(
-            !text.contains("zenoh::") && !text.contains("ratatui::"),
-            "{} uses zenoh or ratatui outside src/live",
+            !text.contains("zenoh::") && !text.contains("ratatui::") && !text.contains("axum::"),
+            "{} uses zenoh, ratatui or axum outside src/live",
             path.display()
         );
     }

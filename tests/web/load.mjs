@@ -1,0 +1,159 @@
+// The load of `reach watch --web`: a measurement, not a test (run it by
+// hand; docs/watch-web.md has its figures). tests/web/load.reach (the quick
+// start's 4 jobs, publishing state every 10 steps) runs PAIRS times with
+// the dashboard and 3 Chromium windows open on it, and PAIRS times without
+// either, alternating, so a shared machine's drift falls on both alike.
+// Reported: each run's wall time, the windows' frame times (deltas between
+// requestAnimationFrame callbacks, measured in the page), and the
+// dashboard server's resident memory, sampled every second.
+//
+//   node tests/web/load.mjs            (REACH_BIN: default target/release/reach; PAIRS: default 3)
+
+import { spawn } from "node:child_process";
+import { mkdtempSync, writeFileSync, copyFileSync, readFileSync } from "node:fs";
+import { tmpdir } from "node:os";
+import net from "node:net";
+import path from "node:path";
+import { fileURLToPath } from "node:url";
+import puppeteer from "puppeteer-core";
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const REACH = process.env.REACH_BIN || path.join(here, "../../target/release/reach");
+const CHROMIUM = process.env.CHROMIUM || "/usr/bin/chromium";
+const PAIRS = +(process.env.PAIRS || 3);
+const TABS = 3;
+const NO_SCOUTING = "{ scouting: { multicast: { enabled: false }, gossip: { enabled: false } } }\n";
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+function freePort() {
+  return new Promise((resolve) => {
+    const s = net.createServer();
+    s.listen(0, "127.0.0.1", () => {
+      const { port } = s.address();
+      s.close(() => resolve(port));
+    });
+  });
+}
+
+function start(args, dir) {
+  const child = spawn(REACH, args, { cwd: dir, stdio: ["ignore", "ignore", "pipe"] });
+  child.stderrText = "";
+  child.stderr.on("data", (d) => (child.stderrText += d));
+  child.exited = new Promise((resolve) => child.on("exit", (code) => resolve(code)));
+  return child;
+}
+
+function rssKiB(pid) {
+  try {
+    const m = readFileSync(`/proc/${pid}/status`, "utf8").match(/VmRSS:\s+(\d+) kB/);
+    return m ? +m[1] : null;
+  } catch {
+    return null;
+  }
+}
+
+const quantile = (xs, q) => {
+  const s = [...xs].sort((a, b) => a - b);
+  return s.length ? s[Math.min(s.length - 1, Math.floor(q * s.length))] : NaN;
+};
+
+async function once(withTabs, k) {
+  const dir = mkdtempSync(path.join(tmpdir(), "reach-load-"));
+  writeFileSync(path.join(dir, "z.json5"), NO_SCOUTING);
+  copyFileSync(path.join(here, "load.reach"), path.join(dir, "load.reach"));
+  const zport = await freePort();
+  let web = null, browser = null, pages = [], rss = [], sampler = null;
+  const runArgs = ["run", "load.reach", "-q", "--no-plots", "--zenoh-config", "z.json5"];
+  if (withTabs) {
+    web = start(["watch", "reach/load/**", "--web", "127.0.0.1:0", "--zenoh-config", "z.json5",
+      "--listen", `tcp/127.0.0.1:${zport}`], dir);
+    let url = null;
+    while (!url) {
+      const m = web.stderrText.match(/the dashboard is at (http:\/\/[^ ]+\/)/);
+      url = m && m[1];
+      await sleep(50);
+    }
+    browser = await puppeteer.launch({
+      executablePath: CHROMIUM, headless: true,
+      args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"],
+      defaultViewport: { width: 1400, height: 800, deviceScaleFactor: 1 },
+    });
+    // one window each, so every one is visible and draws
+    const cdp = await browser.target().createCDPSession();
+    for (let t = 0; t < TABS; t++) {
+      await cdp.send("Target.createTarget", { url: "about:blank", newWindow: true });
+    }
+    await sleep(500);
+    pages = (await browser.pages()).filter((p) => p.url() === "about:blank").slice(0, TABS);
+    for (const p of pages) {
+      await p.setViewport({ width: 1400, height: 800, deviceScaleFactor: 1 });
+      await p.evaluateOnNewDocument(() => {
+        window.__frames = [];
+        const loop = (t) => {
+          window.__frames.push(t);
+          requestAnimationFrame(loop);
+        };
+        requestAnimationFrame(loop);
+      });
+      await p.goto(url);
+    }
+    await sleep(1000);
+    runArgs.push("--connect", `tcp/127.0.0.1:${zport}`);
+    sampler = setInterval(() => rss.push(rssKiB(web.pid)), 1000);
+  }
+  const t0 = performance.now();
+  const run = start(runArgs, dir);
+  const code = await run.exited;
+  const seconds = (performance.now() - t0) / 1000;
+  if (code !== 0) throw new Error(`run ${k} failed: ${run.stderrText}`);
+  const out = { withTabs, seconds };
+  if (withTabs) {
+    clearInterval(sampler);
+    const deltas = [];
+    const perTab = [];
+    for (const p of pages) {
+      const frames = await p.evaluate(() => window.__frames);
+      const d = frames.slice(1).map((t, i) => t - frames[i]);
+      perTab.push({ frames: frames.length, p99: quantile(d, 0.99), max: Math.max(...d) });
+      deltas.push(...d);
+    }
+    const shown = await pages[0].evaluate(() => ({
+      jobs: document.querySelectorAll("#jobs li").length,
+      frames: +document.getElementById("frames").textContent,
+      lagged: +document.getElementById("lagged").textContent,
+    }));
+    const stats = await (await fetch(new URL("/api/stats", pages[0].url()))).json();
+    out.frames = {
+      n: deltas.length, p50: quantile(deltas, 0.5), p95: quantile(deltas, 0.95), p99: quantile(deltas, 0.99),
+      max: Math.max(...deltas), over50: deltas.filter((d) => d > 50).length, perTab,
+    };
+    const kib = rss.filter((x) => x !== null);
+    out.rss = { first: kib[0], max: Math.max(...kib), last: kib[kib.length - 1], samples: kib.length };
+    out.page = shown;
+    out.server = stats.stats;
+    await browser.close();
+    web.kill("SIGINT");
+    await web.exited;
+  }
+  return out;
+}
+
+const results = [];
+for (let k = 0; k < PAIRS; k++) {
+  // alternate which goes first
+  const order = k % 2 === 0 ? [false, true] : [true, false];
+  for (const withTabs of order) {
+    const r = await once(withTabs, results.length);
+    results.push(r);
+    console.log(JSON.stringify(r));
+  }
+}
+const base = results.filter((r) => !r.withTabs).map((r) => r.seconds);
+const tabs = results.filter((r) => r.withTabs).map((r) => r.seconds);
+const mean = (xs) => xs.reduce((a, b) => a + b, 0) / xs.length;
+const pairs = base.map((b, i) => (tabs[i] - b) / b);
+console.log(JSON.stringify({
+  without_tabs_s: base, with_tabs_s: tabs,
+  paired_change_percent: pairs.map((x) => +(100 * x).toFixed(2)),
+  mean_change_percent: +(100 * mean(pairs)).toFixed(2),
+}));

@@ -180,7 +180,8 @@ fn foreign_messages_are_counted_and_the_page_has_no_write_path() {
     assert_eq!(counts["rejected"], 5, "{counts}");
     assert_eq!(counts["dropped"], 0, "{counts}");
     let last = counts["last_rejection"].as_str().unwrap();
-    assert!(last.starts_with("reach/bad/rgl/0/state: not JSON"), "{last}");
+    // the last one put, the JSON array
+    assert_eq!(last, "reach/bad/rgl/0/state: no `schema` field");
     // and it still serves
     assert_eq!(get(&at, "/").0, 200);
 }
@@ -201,7 +202,8 @@ fn a_port_in_use_is_named_and_other_machines_need_the_flag() {
         ])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    // a command-line and I/O fault: exit 2
+    assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("E0814"), "{err}");
     assert!(
@@ -216,7 +218,7 @@ fn a_port_in_use_is_named_and_other_machines_need_the_flag() {
         .args(["watch", "--web", "0.0.0.0:0", "--zenoh-config", "z.json5"])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("E0815") && err.contains("--web-public"), "{err}");
 

@@ -235,6 +235,7 @@ function safely(frame) {
     model.page.bad++;
     dirty.counts = true;
   }
+  schedule();
 }
 
 // ------------------------------------------------------------ the feed
@@ -269,6 +270,7 @@ async function askSnapshots(job) {
         }
         safely(f);
         dirty.all();
+        schedule();
       }
     }
   } catch (err) {
@@ -334,7 +336,19 @@ const dirty = {
   all() {
     this.jobs = this.world = this.charts = this.spec = this.events = this.counts = true;
   },
+  any() {
+    return this.jobs || this.world || this.charts || this.spec || this.events || this.counts;
+  },
 };
+
+// A frame only when something changed: an idle page asks the browser for nothing.
+let scheduled = false;
+function schedule() {
+  if (!scheduled) {
+    scheduled = true;
+    requestAnimationFrame(frame);
+  }
+}
 
 function selectedJob() {
   return model.selected === null ? null : model.jobs.get(model.selected) || null;
@@ -374,6 +388,7 @@ function drawJobs() {
     li.addEventListener("click", () => {
       model.selected = li.dataset.id;
       dirty.all();
+      schedule();
     });
     list.appendChild(li);
   }
@@ -597,7 +612,9 @@ function drawCharts() {
 // ------------------------------------------------------------ the frame loop
 
 let lastSlow = 0;
+let later = null;
 function frame(now) {
+  scheduled = false;
   try {
     if (dirty.world) {
       dirty.world = false;
@@ -615,15 +632,28 @@ function frame(now) {
   } catch (err) {
     model.page.bad++;
   }
-  requestAnimationFrame(frame);
+  // what the 4-a-second part left waits for its turn
+  if (dirty.any() && later === null) {
+    later = setTimeout(() => {
+      later = null;
+      schedule();
+    }, Math.max(0, 250 - (performance.now() - lastSlow)));
+  }
 }
 
 document.getElementById("show-graph").addEventListener("change", (e) => {
   model.showGraph = e.target.checked;
   dirty.world = true;
+  schedule();
 });
-window.addEventListener("resize", () => dirty.all());
-setInterval(() => (dirty.counts = true), 1000);
+window.addEventListener("resize", () => {
+  dirty.all();
+  schedule();
+});
+setInterval(() => {
+  dirty.counts = true;
+  schedule();
+}, 1000);
 
 connect();
-requestAnimationFrame(frame);
+schedule();

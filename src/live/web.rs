@@ -572,11 +572,12 @@ mod tests {
     #[test]
     fn foreign_payloads_are_counted_not_forwarded() {
         let counts = Counts::default();
-        for bad in [
-            &b"not json"[..],
+        let bad: [&[u8]; 3] = [
+            b"not json",
             br#"{"schema":"reach/v1","kind":"state"}"#,
             br#"{"schema":"reach/v3","kind":"nope"}"#,
-        ] {
+        ];
+        for bad in bad {
             assert!(frame("reach/x/rgl/0/state", bad, &counts).is_none());
         }
         assert_eq!(counts.rejected.load(Ordering::Relaxed), 3);

@@ -7,10 +7,10 @@
 // requestAnimationFrame callbacks, measured in the page), and the
 // dashboard server's resident memory, sampled every second.
 //
-//   node tests/web/load.mjs            (REACH_BIN: default target/release/reach; PAIRS: default 3)
+//   node tests/web/load.mjs   (REACH_BIN: default target/release/reach; PAIRS: default 3; BUDGET: steps a job)
 
 import { spawn } from "node:child_process";
-import { mkdtempSync, writeFileSync, copyFileSync, readFileSync } from "node:fs";
+import { mkdtempSync, writeFileSync, readFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import net from "node:net";
 import path from "node:path";
@@ -22,6 +22,8 @@ const REACH = process.env.REACH_BIN || path.join(here, "../../target/release/rea
 const CHROMIUM = process.env.CHROMIUM || "/usr/bin/chromium";
 const PAIRS = +(process.env.PAIRS || 3);
 const TABS = 3;
+// a smaller budget for a slower build (the script's is 100,000 steps a job)
+const BUDGET = process.env.BUDGET || null;
 const NO_SCOUTING = "{ scouting: { multicast: { enabled: false }, gossip: { enabled: false } } }\n";
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
@@ -60,7 +62,8 @@ const quantile = (xs, q) => {
 async function once(withTabs, k) {
   const dir = mkdtempSync(path.join(tmpdir(), "reach-load-"));
   writeFileSync(path.join(dir, "z.json5"), NO_SCOUTING);
-  copyFileSync(path.join(here, "load.reach"), path.join(dir, "load.reach"));
+  const script = readFileSync(path.join(here, "load.reach"), "utf8");
+  writeFileSync(path.join(dir, "load.reach"), BUDGET ? script.replace("budget: 100_000 steps", `budget: ${BUDGET} steps`) : script);
   const zport = await freePort();
   let web = null, browser = null, pages = [], rss = [], sampler = null;
   const runArgs = ["run", "load.reach", "-q", "--no-plots", "--zenoh-config", "z.json5"];
@@ -98,15 +101,20 @@ async function once(withTabs, k) {
       await p.goto(url);
     }
     await sleep(1000);
+    for (const p of pages) p.startMetrics = await p.metrics();
     runArgs.push("--connect", `tcp/127.0.0.1:${zport}`);
     sampler = setInterval(() => rss.push(rssKiB(web.pid)), 1000);
   }
   const t0 = performance.now();
-  const run = start(runArgs, dir);
-  const code = await run.exited;
+  // bash's `time -p` adds the run's own CPU time (user + sys), which other load on the machine moves less
+  const run = spawn("bash", ["-c", 'time -p "$0" "$@"', REACH, ...runArgs], { cwd: dir, stdio: ["ignore", "ignore", "pipe"] });
+  let err = "";
+  run.stderr.on("data", (d) => (err += d));
+  const code = await new Promise((resolve) => run.on("exit", resolve));
   const seconds = (performance.now() - t0) / 1000;
-  if (code !== 0) throw new Error(`run ${k} failed: ${run.stderrText}`);
-  const out = { withTabs, seconds };
+  if (code !== 0) throw new Error(`run ${k} failed: ${err}`);
+  const cpu = ["user", "sys"].map((w) => +(err.match(new RegExp(`^${w} ([\\d.]+)`, "m")) || [0, NaN])[1]);
+  const out = { withTabs, seconds, cpu_seconds: +(cpu[0] + cpu[1]).toFixed(2) };
   if (withTabs) {
     clearInterval(sampler);
     const deltas = [];
@@ -114,7 +122,12 @@ async function once(withTabs, k) {
     for (const p of pages) {
       const frames = await p.evaluate(() => window.__frames);
       const d = frames.slice(1).map((t, i) => t - frames[i]);
-      perTab.push({ frames: frames.length, p99: quantile(d, 0.99), max: Math.max(...d) });
+      // the renderer's main thread: busy (TaskDuration) and in the page's script, per second of the run
+      const m = await p.metrics();
+      const busy = (m.TaskDuration - p.startMetrics.TaskDuration) / seconds;
+      const script = (m.ScriptDuration - p.startMetrics.ScriptDuration) / seconds;
+      perTab.push({ frames: frames.length, p99: quantile(d, 0.99), max: Math.max(...d),
+        main_thread_busy: +busy.toFixed(4), script: +script.toFixed(4) });
       deltas.push(...d);
     }
     const shown = await pages[0].evaluate(() => ({
@@ -152,8 +165,12 @@ const base = results.filter((r) => !r.withTabs).map((r) => r.seconds);
 const tabs = results.filter((r) => r.withTabs).map((r) => r.seconds);
 const mean = (xs) => xs.reduce((a, b) => a + b, 0) / xs.length;
 const pairs = base.map((b, i) => (tabs[i] - b) / b);
+const cpuBase = results.filter((r) => !r.withTabs).map((r) => r.cpu_seconds);
+const cpuTabs = results.filter((r) => r.withTabs).map((r) => r.cpu_seconds);
 console.log(JSON.stringify({
   without_tabs_s: base, with_tabs_s: tabs,
   paired_change_percent: pairs.map((x) => +(100 * x).toFixed(2)),
   mean_change_percent: +(100 * mean(pairs)).toFixed(2),
+  run_cpu_without_s: cpuBase, run_cpu_with_s: cpuTabs,
+  run_cpu_change_percent: cpuBase.map((b, i) => +((100 * (cpuTabs[i] - b)) / b).toFixed(2)),
 }));

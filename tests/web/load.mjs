@@ -7,7 +7,8 @@
 // requestAnimationFrame callbacks, measured in the page), and the
 // dashboard server's resident memory, sampled every second.
 //
-//   node tests/web/load.mjs   (REACH_BIN: default target/release/reach; PAIRS: default 3; BUDGET: steps a job)
+//   node tests/web/load.mjs   (REACH_BIN: default target/release/reach; PAIRS: default 3; BUDGET: steps a job;
+//                              SERVER_ONLY=1: the dashboard with no browser against none)
 
 import { spawn } from "node:child_process";
 import { mkdtempSync, writeFileSync, readFileSync } from "node:fs";
@@ -24,6 +25,8 @@ const PAIRS = +(process.env.PAIRS || 3);
 const TABS = 3;
 // a smaller budget for a slower build (the script's is 100,000 steps a job)
 const BUDGET = process.env.BUDGET || null;
+// SERVER_ONLY=1: the dashboard subscribed but no browser, against no dashboard
+const SERVER_ONLY = !!process.env.SERVER_ONLY;
 const NO_SCOUTING = "{ scouting: { multicast: { enabled: false }, gossip: { enabled: false } } }\n";
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
@@ -65,17 +68,18 @@ async function once(withTabs, k) {
   const script = readFileSync(path.join(here, "load.reach"), "utf8");
   writeFileSync(path.join(dir, "load.reach"), BUDGET ? script.replace("budget: 100_000 steps", `budget: ${BUDGET} steps`) : script);
   const zport = await freePort();
-  let web = null, browser = null, pages = [], rss = [], sampler = null;
+  let web = null, browser = null, pages = [], rss = [], sampler = null, url = null;
   const runArgs = ["run", "load.reach", "-q", "--no-plots", "--zenoh-config", "z.json5"];
   if (withTabs) {
     web = start(["watch", "reach/load/**", "--web", "127.0.0.1:0", "--zenoh-config", "z.json5",
       "--listen", `tcp/127.0.0.1:${zport}`], dir);
-    let url = null;
     while (!url) {
       const m = web.stderrText.match(/the dashboard is at (http:\/\/[^ ]+\/)/);
       url = m && m[1];
       await sleep(50);
     }
+  }
+  if (withTabs && !SERVER_ONLY) {
     browser = await puppeteer.launch({
       executablePath: CHROMIUM, headless: true,
       args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"],
@@ -100,6 +104,8 @@ async function once(withTabs, k) {
       });
       await p.goto(url);
     }
+  }
+  if (withTabs) {
     await sleep(1000);
     for (const p of pages) p.startMetrics = await p.metrics();
     runArgs.push("--connect", `tcp/127.0.0.1:${zport}`);
@@ -115,7 +121,13 @@ async function once(withTabs, k) {
   if (code !== 0) throw new Error(`run ${k} failed: ${err}`);
   const cpu = ["user", "sys"].map((w) => +(err.match(new RegExp(`^${w} ([\\d.]+)`, "m")) || [0, NaN])[1]);
   const out = { withTabs, seconds, cpu_seconds: +(cpu[0] + cpu[1]).toFixed(2) };
-  if (withTabs) {
+  if (withTabs && SERVER_ONLY) {
+    clearInterval(sampler);
+    const kib = rss.filter((x) => x !== null);
+    out.rss = { first: kib[0], max: Math.max(...kib), last: kib[kib.length - 1], samples: kib.length };
+    web.kill("SIGINT");
+    await web.exited;
+  } else if (withTabs) {
     clearInterval(sampler);
     const deltas = [];
     const perTab = [];

@@ -247,7 +247,7 @@ fn a_port_in_use_is_named_and_other_machines_need_the_flag() {
         assert!(err.read_line(&mut line).unwrap() > 0, "{text}");
         text.push_str(&line);
     }
-    assert!(text.contains("W0815"), "{text}");
+    assert!(text.contains("W0812"), "{text}");
     assert!(text.contains("served to every machine"), "{text}");
 
     // a key expression after --web is not an address

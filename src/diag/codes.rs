@@ -31,7 +31,7 @@ pub const WEB_ADDRESS: &str = "E0814";
 /// `reach watch --web` on an address other machines reach, without `--web-public`.
 pub const WEB_NOT_LOOPBACK: &str = "E0815";
 /// Warning: `reach watch --web --web-public` serves the runs to whoever reaches the address.
-pub const WEB_PUBLIC: &str = "W0815";
+pub const WEB_PUBLIC: &str = "W0812";
 
 // ------------------------------------------------ pictures (E08xx, from E0810)
 

@@ -407,16 +407,26 @@ impl NativeEnv {
         desired: &Bound<'py, PyArray2<f64>>,
         events: &Bound<'py, PyArray1<u32>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (a, d, e) = (achieved.to_vec(), desired.to_vec(), events.to_vec());
-        let (Ok(a), Ok(d), Ok(e)) = (a, d, e) else {
-            return Err(PyValueError::new_err("goals and events must be arrays"));
-        };
-        let mut out = vec![0.0; e.len()];
-        lock(&self.env)
-            .relabelled(&a, &d, &e, &mut out)
-            .map_err(PyValueError::new_err)?;
-        Ok(PyArray1::from_vec(py, out))
+        relabel(py, &lock(&self.env), achieved, desired, events)
     }
+}
+
+/// The rewards of `env`'s rules for relabelled transitions: rows of
+/// achieved and desired goals and each row's event bits.
+fn relabel<'py>(
+    py: Python<'py>,
+    env: &embed::Env,
+    achieved: &Bound<'py, PyArray2<f64>>,
+    desired: &Bound<'py, PyArray2<f64>>,
+    events: &Bound<'py, PyArray1<u32>>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (a, d, e) = (achieved.to_vec(), desired.to_vec(), events.to_vec());
+    let (Ok(a), Ok(d), Ok(e)) = (a, d, e) else {
+        return Err(PyValueError::new_err("goals and events must be arrays"));
+    };
+    let mut out = vec![0.0; e.len()];
+    env.relabelled(&a, &d, &e, &mut out).map_err(PyValueError::new_err)?;
+    Ok(PyArray1::from_vec(py, out))
 }
 
 /// A raw pointer to an array's data, to write while the GIL is released.
@@ -711,16 +721,7 @@ impl NativeVec {
         desired: &Bound<'py, PyArray2<f64>>,
         events: &Bound<'py, PyArray1<u32>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (a, d, e) = (achieved.to_vec(), desired.to_vec(), events.to_vec());
-        let (Ok(a), Ok(d), Ok(e)) = (a, d, e) else {
-            return Err(PyValueError::new_err("goals and events must be arrays"));
-        };
-        let mut out = vec![0.0; e.len()];
-        lock(&self.batch)
-            .model()
-            .relabelled(&a, &d, &e, &mut out)
-            .map_err(PyValueError::new_err)?;
-        Ok(PyArray1::from_vec(py, out))
+        relabel(py, lock(&self.batch).model(), achieved, desired, events)
     }
 }
 

@@ -134,10 +134,15 @@ pub fn open(options: &ZenohOptions) -> Result<zenoh::Session, LiveError> {
         .map_err(|e| LiveError(format!("zenoh did not start: {}", clean(e))))
 }
 
+/// `key` as a zenoh key expression, or an error naming it.
+pub(crate) fn key_expr(key: &str) -> Result<zenoh::key_expr::KeyExpr<'static>, LiveError> {
+    zenoh::key_expr::KeyExpr::try_from(key.to_string())
+        .map_err(|e| LiveError(format!("`{key}` is not a zenoh key expression: {}", clean(e))))
+}
+
 /// Whether `key` is a plain zenoh key (no wildcards), as a publishing prefix must be.
 pub fn check_prefix(key: &str) -> Result<(), LiveError> {
-    let k = zenoh::key_expr::KeyExpr::try_from(key.to_string())
-        .map_err(|e| LiveError(format!("`{key}` is not a zenoh key expression: {}", clean(e))))?;
+    let k = key_expr(key)?;
     if key.contains('*') || key.contains('$') {
         return Err(LiveError(format!(
             "`{key}` holds a wildcard; a publishing prefix names one place, e.g. `reach/four_rooms`"

@@ -223,13 +223,7 @@ pub fn serve(
     let address = listener
         .local_addr()
         .map_err(|e| LiveError(format!("the dashboard's socket: {e}")))?;
-    let key = zenoh::key_expr::KeyExpr::try_from(options.keyexpr.clone()).map_err(|e| {
-        LiveError(format!(
-            "`{}` is not a zenoh key expression: {}",
-            options.keyexpr,
-            crate::live::clean(e)
-        ))
-    })?;
+    let key = crate::live::key_expr(&options.keyexpr)?;
     let session = crate::live::open(&options.zenoh)?;
     let counts = Arc::new(Counts::default());
     let (tx, rx) = mpsc::sync_channel::<(String, Vec<u8>)>(QUEUE);

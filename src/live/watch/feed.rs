@@ -66,13 +66,7 @@ fn query(session: &zenoh::Session, selector: &str) -> Vec<Received> {
 }
 
 pub(super) fn subscribe(options: &WatchOptions) -> Result<Feed, LiveError> {
-    let key = zenoh::key_expr::KeyExpr::try_from(options.keyexpr.clone()).map_err(|e| {
-        LiveError(format!(
-            "`{}` is not a zenoh key expression: {}",
-            options.keyexpr,
-            crate::live::clean(e)
-        ))
-    })?;
+    let key = crate::live::key_expr(&options.keyexpr)?;
     let session = crate::live::open(&options.zenoh)?;
     let (tx, rx) = mpsc::channel();
     let live = tx.clone();

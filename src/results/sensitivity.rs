@@ -130,14 +130,7 @@ pub fn panels(spec: &Spec, id: &str, jobs: &[JobOutput]) -> (Vec<Panel>, usize) 
                 format!("{} / {} (zip)", axis.name, with.join(" / "))
             };
             panels.push(Panel {
-                title: format!(
-                    "{id}: final {} against {}",
-                    metric.replace('_', " "),
-                    std::iter::once(axis.name.as_str())
-                        .chain(with.iter().copied())
-                        .collect::<Vec<_>>()
-                        .join(" / ")
-                ),
+                title: format!("{id}: final {} against {}", metric.replace('_', " "), axis.name),
                 x_label,
                 y_label: format!("final {}", metric.replace('_', " ")),
                 ticks,

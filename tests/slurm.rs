@@ -49,17 +49,24 @@ fn fake_slurm(dir: &Path, commands: &[(&str, &str)]) -> PathBuf {
     bin
 }
 
+/// `reach run SCRIPT --slurm EXTRA… --out OUT` with only `path` on PATH (the stand-ins).
+fn submit(path: &Path, extra: &[&str], out: &Path) -> Output {
+    reach()
+        .env("PATH", path)
+        .args(["run", SCRIPT, "--slurm"])
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn a_missing_sbatch_is_named_and_nothing_is_written() {
     let dir = temp_dir("no-sbatch");
     let empty = fake_slurm(&dir, &[]);
     let out = dir.join("out");
-    let run = reach()
-        .env("PATH", &empty)
-        .args(["run", SCRIPT, "--slurm", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let run = submit(&empty, &[], &out);
     let (_, err) = text(&run);
     assert_eq!(run.status.code(), Some(2), "{err}");
     assert!(
@@ -72,12 +79,7 @@ fn a_missing_sbatch_is_named_and_nothing_is_written() {
     // --wait needs squeue too: named before anything is submitted
     let marker = dir.join("sbatch-ran");
     let only_sbatch = fake_slurm(&dir, &[("sbatch", &format!("touch '{}'; echo 1", marker.display()))]);
-    let run = reach()
-        .env("PATH", &only_sbatch)
-        .args(["run", SCRIPT, "--slurm", "--wait", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let run = submit(&only_sbatch, &["--wait"], &out);
     let (_, err) = text(&run);
     assert_eq!(run.status.code(), Some(2), "{err}");
     assert!(
@@ -98,12 +100,7 @@ fn a_failing_sbatch_shows_what_it_said_and_keeps_the_script() {
         )],
     );
     let out = dir.join("out");
-    let run = reach()
-        .env("PATH", &bin)
-        .args(["run", SCRIPT, "--slurm", "--partition", "nope", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let run = submit(&bin, &["--partition", "nope"], &out);
     let (_, err) = text(&run);
     assert_eq!(run.status.code(), Some(2), "{err}");
     assert!(
@@ -122,12 +119,7 @@ fn a_failing_sbatch_shows_what_it_said_and_keeps_the_script() {
 
     // an answer that is no job id
     let bin = fake_slurm(&dir, &[("sbatch", "echo 'Submitted batch job'")]);
-    let run = reach()
-        .env("PATH", &bin)
-        .args(["run", SCRIPT, "--slurm", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let run = submit(&bin, &[], &out);
     let (_, err) = text(&run);
     assert_eq!(run.status.code(), Some(2), "{err}");
     assert!(err.contains("error[E1013]") && err.contains("not a job id"), "{err}");

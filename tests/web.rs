@@ -171,10 +171,15 @@ fn foreign_messages_are_counted_and_the_page_has_no_write_path() {
     let until = Instant::now() + Duration::from_secs(20);
     let counts = loop {
         let s = stats(&at);
-        if s["received"] == 6 {
+        // received is counted as zenoh hands a sample over, rejected once the
+        // dispatching thread has read it: wait for both
+        if s["received"] == 6 && s["rejected"] == 5 {
             break s;
         }
-        assert!(Instant::now() < until, "the dashboard did not receive all six: {s}");
+        assert!(
+            Instant::now() < until,
+            "the dashboard did not receive all six, five refused: {s}"
+        );
         std::thread::sleep(Duration::from_millis(100));
     };
     assert_eq!(counts["rejected"], 5, "{counts}");

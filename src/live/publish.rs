@@ -19,7 +19,7 @@ use std::collections::{HashMap, VecDeque};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
@@ -33,6 +33,12 @@ use crate::world::Frame;
 
 /// State messages waiting to be sent at most; more are dropped.
 pub const MAX_PENDING_STATE: usize = 64;
+/// How long the publishing thread sleeps when it has sent all it had.
+const TICK: Duration = Duration::from_millis(5);
+/// A job's graph changes leave at most this often, besides the graphs of
+/// evaluations and the last one (a message carries every change since the
+/// one before it, so none is lost).
+pub const GRAPH_GAP: Duration = Duration::from_millis(100);
 /// Steps between state messages when the script gives no `every`.
 pub const DEFAULT_STATE_EVERY: u64 = 100;
 /// How long `finish` waits for queued messages to leave.
@@ -100,6 +106,8 @@ struct JobLive {
 /// The graph as subscribers have it after message `seq` (nodes and edges
 /// indexed by id; those left out by the bound are not here yet).
 struct GraphTrack {
+    /// When it went out.
+    sent: Instant,
     seq: u64,
     step: u64,
     /// The planner's graph's size then (it may hold more than was sent).
@@ -194,7 +202,12 @@ impl Publisher {
         std::thread::Builder::new()
             .name("reach-publish".into())
             .spawn(move || {
-                for out in rx {
+                // what is queued goes out together, then the thread sleeps a
+                // tick: a job's send then never wakes it, and zenoh batches
+                // the puts (a wake-up a message cost a run with a subscriber
+                // a sixth of its CPU time at `every 10 steps`)
+                let mut next = rx.recv().ok();
+                while let Some(out) = next.take() {
                     let put = session
                         .put(&out.key, out.payload)
                         .congestion_control(if out.reliable {
@@ -213,6 +226,14 @@ impl Publisher {
                     }
                     // a put only fails on a closed session or a bad key; neither stops the run
                     drop(put);
+                    next = match rx.try_recv() {
+                        Ok(out) => Some(out),
+                        Err(mpsc::TryRecvError::Empty) => {
+                            std::thread::sleep(TICK);
+                            rx.recv().ok()
+                        }
+                        Err(mpsc::TryRecvError::Disconnected) => None,
+                    };
                 }
                 // the channel closed after `run_end`: late readers may still ask
                 std::thread::sleep(linger);
@@ -385,13 +406,15 @@ impl Publisher {
         }
     }
 
-    fn graph(&self, job: &JobId<'_>, graph: &GraphSnapshot, evaluation: bool) {
+    fn graph(&self, job: &JobId<'_>, graph: &GraphSnapshot, always: bool) {
         let (step, plan) = (graph.step, &graph.plan);
         // under the lock only the cheap part: is a message due, and what was sent before
         let every = self.shared.graph_every;
         let Some(Some(prev)) = self.with_job(job, |j| match &j.graph {
             None => Some(None),
-            Some(t) if evaluation || step >= t.step.saturating_add(every) => Some(Some(t.clone())),
+            Some(t) if always || (step >= t.step.saturating_add(every) && t.sent.elapsed() >= GRAPH_GAP) => {
+                Some(Some(t.clone()))
+            }
             Some(_) => None,
         }) else {
             return;
@@ -469,6 +492,7 @@ impl Publisher {
             let payload = serde_json::to_vec(&msg).ok()?;
             j.seq += 1;
             j.graph = Some(Arc::new(GraphTrack {
+                sent: Instant::now(),
                 seq: msg.seq,
                 step,
                 node_count,
@@ -497,7 +521,7 @@ impl Sink for Publisher {
                 self.with_job(job, |j| j.last_return = Some(finite(row.reward)));
             }
             Event::State(s) => self.state(job, s),
-            Event::GraphState { graph, evaluation } => self.graph(job, graph, *evaluation),
+            Event::GraphState { graph, always } => self.graph(job, graph, *always),
             Event::Start { budget } => {
                 self.job_event(
                     job,

@@ -279,20 +279,14 @@ impl JobState<'_> {
     }
 
     /// Hand the planner's whole graph to a sink that wants it.
-    pub(super) fn graph_state(&self, evaluation: bool) {
+    pub(super) fn graph_state(&self, always: bool) {
         // an empty graph (before the planner is prepared) says nothing
         if let (true, Some(p)) = (
             self.graphs,
             self.planner.as_ref().filter(|p| p.graph().node_count() > 0),
         ) {
             let graph = GraphSnapshot::of(self.step, p.graph(), &self.plan);
-            self.sink.event(
-                &self.id,
-                &Event::GraphState {
-                    graph: &graph,
-                    evaluation,
-                },
-            );
+            self.sink.event(&self.id, &Event::GraphState { graph: &graph, always });
         }
     }
 

@@ -76,11 +76,11 @@ pub enum Event<'a> {
     State(&'a State<'a>),
     /// A planner's whole graph and the current plan, when a sink wants
     /// graphs ([`Sink::wants_graphs`]): after it is first built, after every
-    /// task that changed it or planned anew, and at every evaluation
-    /// (`evaluation: true`).
+    /// task that changed it or planned anew, and (`always: true`, a graph a
+    /// sink must not thin away) at every evaluation and when planning ends.
     GraphState {
         graph: &'a GraphSnapshot,
-        evaluation: bool,
+        always: bool,
     },
 }
 

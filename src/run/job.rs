@@ -347,6 +347,8 @@ fn run_inner(
             while t.step < t.budget && !t.cancelled() {
                 t.plan_episode(&mut main)?;
             }
+            // the graph as planning left it, whatever a sink thinned before
+            t.graph_state(true);
         } else {
             t.phase("train");
             while t.step < t.budget && !t.cancelled() && t.budget_episodes.is_none_or(|n| t.episode < n) {

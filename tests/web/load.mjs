@@ -9,10 +9,16 @@
 //
 //   node tests/web/load.mjs   (REACH_BIN: default target/release/reach; PAIRS: default 3; BUDGET: steps a job;
 //                              SERVER_ONLY=1: the dashboard with no browser against none;
+//                              BLANK=1: a third arm, the same browser with its 3 windows blank
+//                              and no dashboard, so the dashboard's own share shows apart
+//                              from what an open browser costs anyway;
 //                              PROBE=1: frame latency probes instead of a rAF loop)
+//
+// Besides wall times, each arm reports the CPU time (cores, user + sys) the
+// dashboard server and the browser's processes took while the run ran.
 
 import { spawn } from "node:child_process";
-import { mkdtempSync, writeFileSync, readFileSync } from "node:fs";
+import { mkdtempSync, writeFileSync, readFileSync, readdirSync } from "node:fs";
 import { tmpdir } from "node:os";
 import net from "node:net";
 import path from "node:path";
@@ -62,12 +68,37 @@ function rssKiB(pid) {
   }
 }
 
+// CPU seconds (user + sys) of a process and every descendant now alive, from /proc
+function treeCpuSeconds(root) {
+  const stats = [];
+  for (const d of readdirSync("/proc")) {
+    if (!/^\d+$/.test(d)) continue;
+    try {
+      const s = readFileSync(`/proc/${d}/stat`, "utf8");
+      // fields after the command (which may hold spaces) start at ") "
+      const f = s.slice(s.lastIndexOf(")") + 2).split(" ");
+      stats.push({ pid: +d, ppid: +f[1], ticks: +f[11] + +f[12] });
+    } catch {
+      // gone between the listing and the read
+    }
+  }
+  const inTree = new Set([root]);
+  let grew = true;
+  while (grew) {
+    grew = false;
+    for (const s of stats) if (!inTree.has(s.pid) && inTree.has(s.ppid)) { inTree.add(s.pid); grew = true; }
+  }
+  return stats.filter((s) => inTree.has(s.pid)).reduce((a, s) => a + s.ticks, 0) / 100;
+}
+
 const quantile = (xs, q) => {
   const s = [...xs].sort((a, b) => a - b);
   return s.length ? s[Math.min(s.length - 1, Math.floor(q * s.length))] : NaN;
 };
 
-async function once(withTabs, k) {
+// arm: "none" (no dashboard, no browser), "blank" (the browser, windows blank), "tabs" (the dashboard, open in them)
+async function once(arm, k) {
+  const withTabs = arm === "tabs";
   const dir = mkdtempSync(path.join(tmpdir(), "reach-load-"));
   writeFileSync(path.join(dir, "z.json5"), NO_SCOUTING);
   const script = readFileSync(path.join(here, "load.reach"), "utf8");
@@ -84,7 +115,7 @@ async function once(withTabs, k) {
       await sleep(50);
     }
   }
-  if (withTabs && !SERVER_ONLY) {
+  if ((withTabs && !SERVER_ONLY) || arm === "blank") {
     browser = await puppeteer.launch({
       executablePath: CHROMIUM, headless: true,
       args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"],
@@ -123,15 +154,17 @@ async function once(withTabs, k) {
           requestAnimationFrame(loop);
         });
       }
-      await p.goto(url);
+      if (url) await p.goto(url);
     }
   }
+  if (arm === "blank") await sleep(1000);
   if (withTabs) {
     await sleep(1000);
     for (const p of pages) p.startMetrics = await p.metrics();
     runArgs.push("--connect", `tcp/127.0.0.1:${zport}`);
     sampler = setInterval(() => rss.push(rssKiB(web.pid)), 1000);
   }
+  const cpu0 = { web: web ? treeCpuSeconds(web.pid) : 0, browser: browser ? treeCpuSeconds(browser.process().pid) : 0 };
   const t0 = performance.now();
   // bash's `time -p` adds the run's own CPU time (user + sys), which other load on the machine moves less
   const run = spawn("bash", ["-c", 'time -p "$0" "$@"', REACH, ...runArgs], { cwd: dir, stdio: ["ignore", "ignore", "pipe"] });
@@ -141,7 +174,11 @@ async function once(withTabs, k) {
   const seconds = (performance.now() - t0) / 1000;
   if (code !== 0) throw new Error(`run ${k} failed: ${err}`);
   const cpu = ["user", "sys"].map((w) => +(err.match(new RegExp(`^${w} ([\\d.]+)`, "m")) || [0, NaN])[1]);
-  const out = { withTabs, seconds, cpu_seconds: +(cpu[0] + cpu[1]).toFixed(2) };
+  const out = { arm, seconds, cpu_seconds: +(cpu[0] + cpu[1]).toFixed(2) };
+  // what the dashboard and the browser took from the machine while the run ran, in cores
+  if (web) out.server_cores = +((treeCpuSeconds(web.pid) - cpu0.web) / seconds).toFixed(4);
+  if (browser) out.browser_cores = +((treeCpuSeconds(browser.process().pid) - cpu0.browser) / seconds).toFixed(4);
+  if (arm === "blank") await browser.close();
   if (withTabs && SERVER_ONLY) {
     clearInterval(sampler);
     const kib = rss.filter((x) => x !== null);
@@ -189,25 +226,29 @@ async function once(withTabs, k) {
 }
 
 const results = [];
+const arms = process.env.BLANK ? ["none", "blank", "tabs"] : ["none", "tabs"];
 for (let k = 0; k < PAIRS; k++) {
-  // alternate which goes first
-  const order = k % 2 === 0 ? [false, true] : [true, false];
-  for (const withTabs of order) {
-    const r = await once(withTabs, results.length);
+  // alternate the order, so drift falls on every arm alike
+  const order = k % 2 === 0 ? arms : [...arms].reverse();
+  for (const arm of order) {
+    const r = await once(arm, results.length);
     results.push(r);
     console.log(JSON.stringify(r));
   }
 }
-const base = results.filter((r) => !r.withTabs).map((r) => r.seconds);
-const tabs = results.filter((r) => r.withTabs).map((r) => r.seconds);
 const mean = (xs) => xs.reduce((a, b) => a + b, 0) / xs.length;
-const pairs = base.map((b, i) => (tabs[i] - b) / b);
-const cpuBase = results.filter((r) => !r.withTabs).map((r) => r.cpu_seconds);
-const cpuTabs = results.filter((r) => r.withTabs).map((r) => r.cpu_seconds);
-console.log(JSON.stringify({
-  without_tabs_s: base, with_tabs_s: tabs,
-  paired_change_percent: pairs.map((x) => +(100 * x).toFixed(2)),
-  mean_change_percent: +(100 * mean(pairs)).toFixed(2),
-  run_cpu_without_s: cpuBase, run_cpu_with_s: cpuTabs,
-  run_cpu_change_percent: cpuBase.map((b, i) => +((100 * (cpuTabs[i] - b)) / b).toFixed(2)),
-}));
+const of = (arm, f) => results.filter((r) => r.arm === arm).map(f);
+// the dashboard's arm against each other arm, pair by pair
+const against = (base) => {
+  const b = of(base, (r) => r.seconds), t = of("tabs", (r) => r.seconds);
+  const pairs = b.map((x, i) => (t[i] - x) / x);
+  const cb = of(base, (r) => r.cpu_seconds), ct = of("tabs", (r) => r.cpu_seconds);
+  return {
+    [`${base}_s`]: b, tabs_s: t,
+    paired_change_percent: pairs.map((x) => +(100 * x).toFixed(2)),
+    mean_change_percent: +(100 * mean(pairs)).toFixed(2),
+    run_cpu_change_percent: cb.map((x, i) => +((100 * (ct[i] - x)) / x).toFixed(2)),
+    browser_cores: { [base]: of(base, (r) => r.browser_cores ?? 0), tabs: of("tabs", (r) => r.browser_cores ?? 0) },
+  };
+};
+console.log(JSON.stringify({ against_none: against("none"), ...(process.env.BLANK ? { against_blank: against("blank") } : {}) }));

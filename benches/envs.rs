@@ -229,5 +229,54 @@ fn lidar(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, cores, grid, point, road, lidar);
+/// `reach.make_vec(…, 64)` without Python: `embed::Batch` over the Python
+/// package's test envs (`python/tests/data/envs.reach`), 64 copies on one
+/// thread, random actions drawn before timing, Gymnasium's autoreset.
+fn batch(c: &mut Criterion) {
+    use reach::embed::{Actions, Batch, Out, Script};
+    const N: usize = 64;
+    const CALLS: usize = 1 << 12;
+    let script = Script::check(std::path::Path::new("python/tests/data/envs.reach")).expect("envs.reach checks");
+    let mut group = c.benchmark_group("make_vec 64 copies");
+    group.throughput(Throughput::Elements((N * CALLS) as u64));
+    for env in ["grid", "small", "point"] {
+        let mut batch = Batch::open(&script, env, None, N, 0).expect("the env opens");
+        let (o, g) = (batch.model().observation_dim(), batch.model().goal_dim());
+        let (mut obs, mut ach, mut des) = (vec![0.0; N * o], vec![0.0; N * g], vec![0.0; N * g]);
+        let (mut rew, mut term, mut trunc, mut ev) = (vec![0.0; N], vec![false; N], vec![false; N], vec![0u32; N]);
+        let mut rng = Rng::seed_from_u64(11);
+        let discrete: Vec<i64> = (0..N * CALLS).map(|_| rng.random_range(0..4)).collect();
+        let continuous: Vec<f64> = (0..N * CALLS * 2).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let fast = if batch.is_grid_fast_path() {
+            " (grid table path)"
+        } else {
+            ""
+        };
+        group.bench_function(format!("{env}{fast}"), |b| {
+            b.iter(|| {
+                for k in 0..CALLS {
+                    let mut out = Out {
+                        observation: &mut obs,
+                        achieved: &mut ach,
+                        desired: &mut des,
+                        reward: &mut rew,
+                        terminated: &mut term,
+                        truncated: &mut trunc,
+                        events: &mut ev,
+                    };
+                    let actions = if env == "point" {
+                        Actions::Continuous(&continuous[k * N * 2..(k + 1) * N * 2])
+                    } else {
+                        Actions::Discrete(&discrete[k * N..(k + 1) * N])
+                    };
+                    batch.step(actions, &mut out).expect("in the space");
+                }
+                black_box(rew[0])
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, cores, grid, point, road, lidar, batch);
 criterion_main!(benches);

@@ -110,8 +110,9 @@ impl PointMaze {
     /// point on the map's far edge counts in the last tile.
     fn tile_of(&self, p: Point) -> usize {
         let (w, h) = (self.world.width, self.world.height);
-        let c = (p.x.floor().max(0.0) as u32).min(w - 1);
-        let r = (p.y.floor().max(0.0) as u32).min(h - 1);
+        // truncation saturating at 0 is `floor().max(0.0)` here, without a libm call
+        let c = (p.x as u32).min(w - 1);
+        let r = (p.y as u32).min(h - 1);
         (r * w + c) as usize
     }
 

@@ -324,7 +324,10 @@ impl MazeWorld {
             parry2d_f64::math::Vector::new(d.x, d.y),
         );
         let (w, h) = (self.width as i64, self.height as i64);
-        let cell = |v: f64, n: i64| (v.floor() as i64).clamp(0, n - 1);
+        // truncation, not `floor`: the same cell once clamped (a negative
+        // coordinate is cell 0 either way), without a libm call (x86-64's
+        // baseline has no SSE4.1 rounding)
+        let cell = |v: f64, n: i64| (v as i64).clamp(0, n - 1);
         let (c0, c1) = (cell(from.x.min(to.x), w), cell(from.x.max(to.x), w));
         let (r0, r1) = (cell(from.y.min(to.y), h), cell(from.y.max(to.y), h));
         if !(0.0..=w as f64).contains(&to.x) || !(0.0..=h as f64).contains(&to.y) {
@@ -353,8 +356,9 @@ impl MazeWorld {
         if min.x <= 0.0 || min.y <= 0.0 || max.x >= w as f64 || max.y >= h as f64 {
             return false;
         }
-        let (c0, c1) = (min.x.floor() as i64, max.x.floor() as i64);
-        let (r0, r1) = (min.y.floor() as i64, max.y.floor() as i64);
+        // positive here, so truncation is `floor`
+        let (c0, c1) = (min.x as i64, max.x as i64);
+        let (r0, r1) = (min.y as i64, max.y as i64);
         for r in r0..=r1 {
             for c in c0..=c1 {
                 let i = (r * w + c) as usize;
@@ -374,8 +378,8 @@ impl MazeWorld {
             return true;
         }
         let pp = parry2d_f64::math::Point::new(p.x, p.y);
-        let c = (p.x.floor() as usize).min(self.width as usize - 1);
-        let r = (p.y.floor() as usize).min(self.height as usize - 1);
+        let c = (p.x as usize).min(self.width as usize - 1);
+        let r = (p.y as usize).min(self.height as usize - 1);
         let i = r * self.width as usize + c;
         let (a, b) = (self.cell_start[i] as usize, self.cell_start[i + 1] as usize);
         self.cell_items[a..b]
@@ -440,7 +444,8 @@ fn bucket(obstacles: &[Obstacle], w: usize, h: usize) -> (Vec<u32>, Vec<u32>) {
     let mut lists: Vec<Vec<u32>> = vec![Vec::new(); cells];
     for (i, o) in obstacles.iter().enumerate() {
         let aabb = o.aabb();
-        let cell = |v: f64, n: usize| (v.floor().max(0.0) as usize).min(n - 1);
+        // `as` saturates a negative coordinate to 0, as `floor().max(0.0)` did
+        let cell = |v: f64, n: usize| (v as usize).min(n - 1);
         // A box ending exactly on a tile edge also touches the next cell, so
         // a movement starting on that edge still sees it.
         let (c0, c1) = (cell(aabb.mins.x - 1e-9, w), cell(aabb.maxs.x + 1e-9, w));
@@ -465,6 +470,39 @@ fn bucket(obstacles: &[Obstacle], w: usize, h: usize) -> (Vec<u32>, Vec<u32>) {
 mod tests {
     use super::*;
     use crate::spec::{Maze, Segment as SpecSegment};
+
+    #[test]
+    fn cells_by_truncation_are_the_cells_by_floor() {
+        // the cell lookups truncate where they floored: the same cell once clamped
+        let edge = [
+            -1e300,
+            -2.0,
+            -1.0,
+            -0.5,
+            -1e-300,
+            -0.0,
+            0.0,
+            1e-300,
+            0.5,
+            1.0,
+            6.999_999_999,
+            7.0,
+            7.5,
+            1e300,
+        ];
+        let specials = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+        let mut x = -3.0f64;
+        let mut values: Vec<f64> = edge.iter().chain(&specials).copied().collect();
+        while x < 10.0 {
+            values.push(x);
+            x += 0.013_7;
+        }
+        for v in values {
+            assert_eq!((v as i64).clamp(0, 6), (v.floor() as i64).clamp(0, 6), "{v}");
+            assert_eq!((v as usize).min(6), (v.floor().max(0.0) as usize).min(6), "{v}");
+            assert_eq!((v as u32).min(6), (v.floor().max(0.0) as u32).min(6), "{v}");
+        }
+    }
 
     fn blocks(rows: &[&str]) -> Maze {
         Maze {

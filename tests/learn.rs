@@ -201,10 +201,11 @@ experiment point {
     assert!(rate >= 0.9, "DDPG+HER reached {rate:.3} of goals within radius 3");
 }
 
-/// `goals: gsrl` picks the training episodes' goals: the same seed writes
-/// the same bytes, and the episodes are not those of the env's own goals.
+/// `goals: gsrl` and `goals: hgg` pick the training episodes' goals: the
+/// same seed writes the same bytes, and the episodes are not those of the
+/// env's own goals.
 #[test]
-fn gsrl_goals_are_deterministic_and_change_the_training_episodes() {
+fn gsrl_and_hgg_goals_are_deterministic_and_change_the_training_episodes() {
     let spec = spec_of(
         r#"
 env field = playground(10, 10) {
@@ -218,9 +219,13 @@ agent graph {
   policy: ddpg(hidden: [32, 32], batch: 32, batches: 5)
   goals: gsrl(groups: 3, bins: 10)
 }
+agent matched {
+  policy: ddpg(hidden: [32, 32], batch: 32, batches: 5)
+  goals: hgg(pool: 10, batch: 5)
+}
 experiment e {
   env: field
-  agents: [plain, graph]
+  agents: [plain, graph, matched]
   seeds: [0]
   budget: 1_500 steps
 }
@@ -253,14 +258,18 @@ experiment e {
             })
             .collect()
     };
-    let (plain, graph) = (rows("plain"), rows("graph"));
+    let (plain, graph, matched) = (rows("plain"), rows("graph"), rows("matched"));
     assert!(
-        plain.len() > 40 && graph.len() > 40,
-        "{} and {} episodes",
+        plain.len() > 40 && graph.len() > 40 && matched.len() > 40,
+        "{}, {} and {} episodes",
         plain.len(),
-        graph.len()
+        graph.len(),
+        matched.len()
     );
     assert_ne!(plain, graph, "the generated goals must change the training episodes");
+    // HGG's first cycle (5 episodes) keeps the env's goals; later ones are matched
+    assert_eq!(plain[..5], matched[..5], "the first cycle runs the env's goals");
+    assert_ne!(plain, matched, "matched goals must change the training episodes");
 }
 
 const CORRIDOR: &str = r#"

@@ -13,9 +13,14 @@
 //! and actor, then moves both targets once by
 //! `target ← polyak · target + (1 − polyak) · online`.
 //!
-//! What baselines has and this learner does not: running mean/std
-//! normalisation of observations and goals, and clipping the critic target
-//! to [−1/(1 − γ), 0] (which assumes rewards in {−1, 0}).
+//! As baselines (`her/normalizer.py`, `her/ddpg.py`), with both on by
+//! default: the network input is normalised by a running mean and standard
+//! deviation per input column (`normalise`: statistics from every stored
+//! step's (s, g) input, the std at least 0.01, the result clipped to ±5),
+//! and the critic target is clipped to [−1/(1 − γ), 0] (`clip_target`,
+//! baselines' `clip_return` with `clip_pos_returns`: it assumes rewards ≤ 0,
+//! as `std::rewards::sparse` and HER's relabelling give; turn it off for
+//! positive rewards).
 //!
 //! Every network runs on a [`Tape`] outside candle's autodiff graph with
 //! hand-written loss gradients (as `sac.rs` does); Adam steps over slices.
@@ -57,6 +62,10 @@ pub struct DdpgConfig {
     pub her: Strategy,
     pub relabel: her::Reward,
     pub input: GoalInput,
+    /// Normalise network inputs by running statistics (baselines' normaliser).
+    pub normalise: bool,
+    /// Clip the critic target to [−1/(1 − γ), 0].
+    pub clip_target: bool,
 }
 
 impl DdpgConfig {
@@ -78,7 +87,107 @@ impl DdpgConfig {
             her: Strategy::Future(4),
             relabel,
             input,
+            normalise: true,
+            clip_target: true,
         }
+    }
+}
+
+/// baselines' `Normalizer`: running sums per column; (v − mean) / max(std,
+/// `EPS`) clipped to ±`CLIP`.
+#[derive(Clone, Debug)]
+pub struct Normaliser {
+    sum: Vec<f64>,
+    sumsq: Vec<f64>,
+    count: f64,
+    mean: Vec<f32>,
+    inv_std: Vec<f32>,
+}
+
+impl Normaliser {
+    pub const EPS: f64 = 0.01;
+    pub const CLIP: f32 = 5.0;
+
+    pub fn new(width: usize) -> Normaliser {
+        Normaliser {
+            sum: vec![0.0; width],
+            sumsq: vec![0.0; width],
+            count: 0.0,
+            mean: vec![0.0; width],
+            inv_std: vec![1.0; width],
+        }
+    }
+
+    /// Add one row to the statistics.
+    pub fn add(&mut self, row: &[f32]) {
+        for ((s, q), &v) in self.sum.iter_mut().zip(&mut self.sumsq).zip(row) {
+            *s += f64::from(v);
+            *q += f64::from(v) * f64::from(v);
+        }
+        self.count += 1.0;
+        self.recompute();
+    }
+
+    fn recompute(&mut self) {
+        let n = self.count.max(1.0);
+        for k in 0..self.sum.len() {
+            let mean = self.sum[k] / n;
+            let var = (self.sumsq[k] / n - mean * mean).max(Self::EPS * Self::EPS);
+            self.mean[k] = mean as f32;
+            self.inv_std[k] = (1.0 / var.sqrt()) as f32;
+        }
+    }
+
+    /// Normalise rows of the statistics' width in place.
+    pub fn apply(&self, rows: &mut [f32]) {
+        let w = self.mean.len();
+        for row in rows.chunks_exact_mut(w) {
+            for ((v, m), s) in row.iter_mut().zip(&self.mean).zip(&self.inv_std) {
+                *v = ((*v - m) * s).clamp(-Self::CLIP, Self::CLIP);
+            }
+        }
+    }
+
+    /// The statistics as tensors for checkpoints: sums, squared sums, count.
+    fn named(&self) -> Vec<Named> {
+        let t = |v: &[f64]| candle_core::Tensor::from_vec(v.to_vec(), v.len(), &candle_core::Device::Cpu);
+        [
+            ("norm.sum", t(&self.sum)),
+            ("norm.sumsq", t(&self.sumsq)),
+            ("norm.count", t(&[self.count])),
+        ]
+        .into_iter()
+        .filter_map(|(n, t)| t.ok().map(|t| (n.to_string(), t)))
+        .collect()
+    }
+
+    /// Restore what [`Normaliser::named`] wrote; a checkpoint without them
+    /// (written before the normaliser existed) leaves the statistics empty.
+    fn load(&mut self, weights: &[Named]) -> LearnResult<()> {
+        let read = |name: &str| -> LearnResult<Option<Vec<f64>>> {
+            match weights.iter().find(|(n, _)| n == name) {
+                None => Ok(None),
+                Some((_, t)) => Ok(Some(
+                    t.to_dtype(candle_core::DType::F64)?.flatten_all()?.to_vec1::<f64>()?,
+                )),
+            }
+        };
+        let (Some(sum), Some(sumsq), Some(count)) = (read("norm.sum")?, read("norm.sumsq")?, read("norm.count")?)
+        else {
+            return Ok(());
+        };
+        if sum.len() != self.sum.len() || sumsq.len() != self.sum.len() || count.len() != 1 {
+            return Err(LearnError::Checkpoint(format!(
+                "the checkpoint's normaliser has {} columns where this `ddpg` learner's input has {}",
+                sum.len(),
+                self.sum.len()
+            )));
+        }
+        self.sum = sum;
+        self.sumsq = sumsq;
+        self.count = count[0];
+        self.recompute();
+        Ok(())
     }
 }
 
@@ -117,8 +226,21 @@ pub struct Ddpg {
     work: Work,
     input_row: Vec<f32>,
     out_row: Vec<f32>,
+    norm: Normaliser,
     updates: u64,
     frozen: bool,
+}
+
+/// The critic target r + γ (1 − terminal) q', clipped to [−1/(1 − γ), 0]
+/// when `clip` is on.
+pub fn critic_target(gamma: f32, clip: bool, reward: f32, terminal: bool, q2: f32) -> f32 {
+    let cont = if terminal { 0.0 } else { 1.0 };
+    let y = reward + gamma * cont * q2;
+    if clip {
+        y.clamp(-1.0 / (1.0 - gamma), 0.0)
+    } else {
+        y
+    }
 }
 
 /// Rows of `[x | a]` into `out`.
@@ -156,6 +278,7 @@ impl Ddpg {
             data: Minibatches::new(&spaces, cfg.buffer, cfg.batch, cfg.input, cfg.her, cfg.relabel)?,
             work: Work::default(),
             input_row: vec![0.0; input],
+            norm: Normaliser::new(input),
             out_row: vec![0.0; act_dim],
             act_dim,
             cfg,
@@ -168,15 +291,31 @@ impl Ddpg {
     /// Store a step without learning from it (filling replay, benches).
     pub fn remember(&mut self, step: &Experience<'_>) {
         self.data.remember(step);
+        if self.cfg.normalise {
+            self.spaces
+                .layout
+                .write(self.cfg.input, step.observation, step.goal, &mut self.input_row);
+            self.norm.add(&self.input_row);
+        }
+    }
+
+    /// Normalise the drawn minibatch's inputs (when `normalise` is on).
+    fn normalise_batch(&mut self) {
+        if self.cfg.normalise {
+            self.norm.apply(&mut self.data.x);
+            self.norm.apply(&mut self.data.x2);
+        }
     }
 
     /// One critic and actor update from a replay minibatch (the targets
     /// stay; [`Ddpg::move_targets`] moves them).
     pub fn update(&mut self, rng: &mut Rng) -> LearnResult<()> {
         let n = self.data.draw(rng);
+        self.normalise_batch();
         let d = self.act_dim;
         let input = self.data.x.len() / n;
         let update = self.updates;
+        let (gamma, clip) = (self.cfg.gamma, self.cfg.clip_target);
         let w = &mut self.work;
         let b = &self.data.batch;
         let x = &self.data.x;
@@ -197,8 +336,7 @@ impl Ddpg {
         join_into(&self.data.x2, &w.a2, n, d, &mut w.xa);
         self.critic_target.forward_batch(&w.xa, n, &mut w.q2);
         for k in 0..n {
-            let cont = if b.terminal[k] { 0.0 } else { 1.0 };
-            w.y[k] = b.reward[k] + self.cfg.gamma * cont * w.q2[k];
+            w.y[k] = critic_target(gamma, clip, b.reward[k], b.terminal[k], w.q2[k]);
         }
 
         // critic: mse(Q(s, a), y)
@@ -259,11 +397,14 @@ impl Ddpg {
     /// One trajectory's learning: `batches` updates, then the targets move.
     pub fn train_cycle(&mut self, rng: &mut Rng) -> LearnResult<()> {
         if !self.data.ready() {
+            self.data.unrelate();
             return Ok(());
         }
         for _ in 0..self.cfg.batches {
             self.update(rng)?;
         }
+        // a related set (eq. 6) serves one trajectory's updates
+        self.data.unrelate();
         self.move_targets()
     }
 
@@ -293,6 +434,9 @@ impl Learner for Ddpg {
         self.spaces
             .layout
             .write(self.cfg.input, observation, goal, &mut self.input_row);
+        if self.cfg.normalise {
+            self.norm.apply(&mut self.input_row);
+        }
         self.actor_fast.forward1(&self.input_row, &mut self.out_row);
         for (a, o) in out.continuous.iter_mut().zip(&self.out_row) {
             let mut u = o.tanh();
@@ -321,6 +465,13 @@ impl Learner for Ddpg {
         }
     }
 
+    fn relate(&mut self, related: &dyn Fn(&[f32]) -> bool) -> bool {
+        if !self.frozen {
+            self.data.relate(related);
+        }
+        true
+    }
+
     /// Q(s, g, π(s, g)) with the deterministic action.
     fn values(&mut self, observations: &[f32], goals: &[f32], n: usize, out: &mut [f32]) {
         let input = self.input_row.len();
@@ -329,6 +480,9 @@ impl Learner for Ddpg {
         self.spaces
             .layout
             .write_batch(self.cfg.input, observations, goals, &mut x);
+        if self.cfg.normalise {
+            self.norm.apply(&mut x);
+        }
         let mut a = vec![0f32; n * d];
         self.actor_fast.forward_batch(&x, n, &mut a);
         for v in a.iter_mut() {
@@ -355,6 +509,7 @@ impl Learner for Ddpg {
         let mut out = snapshot(self.trainable());
         out.extend(named_target("actor_target", 0, &self.actor_target));
         out.extend(named_target("critic_target", 0, &self.critic_target));
+        out.extend(self.norm.named());
         out
     }
 
@@ -366,7 +521,7 @@ impl Learner for Ddpg {
             .load_tensors(&target_from(weights, "actor_target", 0, &self.actor))?;
         self.critic_target
             .load_tensors(&target_from(weights, "critic_target", 0, &self.critic))?;
-        Ok(())
+        self.norm.load(weights)
     }
 }
 
@@ -381,7 +536,7 @@ pub static DDPG: super::LearnerDescriptor = super::LearnerDescriptor {
 fn signature() -> crate::signature::Signature {
     use super::params::{activation, gamma, goal_input, her, hidden, relabel};
     use crate::signature::params::{component, int, non_negative, p, positive, positive_int, unit_interval};
-    use crate::signature::{Default as D, Family};
+    use crate::signature::{Default as D, Family, Ty};
     let mut ddpg = component(
         "ddpg",
         Family::Learner,
@@ -427,6 +582,18 @@ fn signature() -> crate::signature::Signature {
             her(),
             relabel(),
             goal_input("concat"),
+            p(
+                "normalise",
+                Ty::Bool,
+                D::Bool(true),
+                "normalise network inputs by a running mean and std per input column, clipped to ±5 (baselines)",
+            ),
+            p(
+                "clip_target",
+                Ty::Bool,
+                D::Bool(true),
+                "clip the critic target to [-1/(1 - gamma), 0] (baselines' clip_return; assumes rewards <= 0)",
+            ),
         ],
     );
     ddpg.at_most = vec![("batch", "buffer")];
@@ -456,6 +623,8 @@ fn build(
         her: her_strategy(&p)?,
         relabel: relabel_reward(&p, reach_threshold)?,
         input: read_goal_input(&p)?,
+        normalise: p.boolean("normalise")?,
+        clip_target: p.boolean("clip_target")?,
     };
     Ok(Box::new(
         Ddpg::new(cfg, spaces, rng).map_err(|e| super::build_fault(&p, e))?,
@@ -489,6 +658,7 @@ mod tests {
     /// The update as candle's autodiff graph computes it, from the same minibatch.
     fn graph_update(s: &mut Ddpg, rng: &mut Rng) {
         let n = s.data.draw(rng);
+        s.normalise_batch();
         let b = &s.data.batch;
         let d = s.act_dim;
         let input = s.data.x.len() / n;
@@ -500,7 +670,10 @@ mod tests {
         let mut q2 = vec![0f32; n];
         s.critic_target.forward_batch(&xa2, n, &mut q2);
         let y: Vec<f32> = (0..n)
-            .map(|k| b.reward[k] + s.cfg.gamma * if b.terminal[k] { 0.0 } else { 1.0 } * q2[k])
+            .map(|k| {
+                let y = b.reward[k] + s.cfg.gamma * if b.terminal[k] { 0.0 } else { 1.0 } * q2[k];
+                y.clamp(-1.0 / (1.0 - s.cfg.gamma), 0.0)
+            })
             .collect();
         let dev = &Device::Cpu;
         let y = Tensor::from_vec(y, (n, 1), dev).unwrap();
@@ -524,7 +697,14 @@ mod tests {
     fn weights(s: &Ddpg) -> Vec<f32> {
         s.weights()
             .iter()
-            .flat_map(|(_, t)| t.flatten_all().unwrap().to_vec1::<f32>().unwrap())
+            .flat_map(|(_, t)| {
+                t.to_dtype(candle_core::DType::F32)
+                    .unwrap()
+                    .flatten_all()
+                    .unwrap()
+                    .to_vec1::<f32>()
+                    .unwrap()
+            })
             .collect()
     }
 
@@ -602,5 +782,98 @@ mod tests {
             (1_850..2_150).contains(&random),
             "{random} of 10,000 exploring actions were random"
         );
+    }
+
+    #[test]
+    fn the_normaliser_centres_and_scales_each_column_and_clips() {
+        let mut n = Normaliser::new(2);
+        for v in [1.0f32, 3.0, 5.0, 7.0] {
+            n.add(&[v, 2.0]);
+        }
+        // column 0: mean 4, std sqrt(5); column 1: constant, std floored at 0.01
+        let mut rows = [4.0f32 + 5f32.sqrt(), 2.0, 4.0, 2.5];
+        n.apply(&mut rows);
+        assert!((rows[0] - 1.0).abs() < 1e-5, "{rows:?}");
+        assert_eq!(rows[1], 0.0);
+        assert_eq!(rows[2], 0.0);
+        assert_eq!(rows[3], Normaliser::CLIP, "0.5 / 0.01 = 50 clips to 5");
+    }
+
+    #[test]
+    fn critic_targets_clip_to_minus_one_over_one_minus_gamma_and_zero() {
+        let floor = -1.0 / (1.0 - 0.98f32);
+        assert_eq!(critic_target(0.98, true, -1.0, false, -80.0), floor);
+        assert!((floor + 50.0).abs() < 1e-3);
+        assert_eq!(critic_target(0.98, true, 0.0, false, 3.0), 0.0);
+        assert!((critic_target(0.98, true, -1.0, false, -10.0) - -10.8).abs() < 1e-5);
+        assert_eq!(critic_target(0.98, false, 0.0, false, 3.0), 0.98 * 3.0);
+        assert_eq!(critic_target(0.98, true, -1.0, true, -80.0), -1.0);
+    }
+
+    #[test]
+    fn a_checkpoint_keeps_the_normaliser() {
+        let s = ddpg();
+        let mut other = {
+            let cfg = s.cfg.clone();
+            Ddpg::new(cfg, s.spaces.clone(), &mut Rng::seed_from_u64(5)).unwrap()
+        };
+        let (o, g) = ([2.0f32, -1.0], [0.5f32, 0.5]);
+        let (mut a, mut b) = (
+            ActionBuf::new(ActionSpace::Continuous(2)),
+            ActionBuf::new(ActionSpace::Continuous(2)),
+        );
+        let mut rng = Rng::seed_from_u64(0);
+        let mut s = s;
+        s.act(&o, &g, false, &mut rng, &mut a);
+        other.act(&o, &g, false, &mut rng, &mut b);
+        assert_ne!(
+            a.continuous, b.continuous,
+            "same weights, other statistics: other actions"
+        );
+        other.load_weights(&s.weights()).unwrap();
+        other.act(&o, &g, false, &mut rng, &mut b);
+        assert_eq!(a.continuous, b.continuous);
+    }
+
+    /// Eq. 6: after `relate`, a trajectory's minibatches come from the
+    /// related episodes only, and the next trajectory's from all again.
+    #[test]
+    fn related_experience_restricts_one_trajectory_s_minibatches() {
+        let filled = ddpg();
+        let mut s = Ddpg::new(filled.cfg.clone(), filled.spaces.clone(), &mut Rng::seed_from_u64(5)).unwrap();
+        // five closed episodes of 20 steps: P(s') = (episode, step)
+        let a = [0.0f32, 0.0];
+        for e in 0..5 {
+            for t in 0..20 {
+                let (o, o2) = ([e as f32, t as f32], [e as f32, t as f32 + 1.0]);
+                s.remember(&Experience {
+                    observation: &o,
+                    goal: &[9.0, 9.0],
+                    action: &a,
+                    reward: -1.0,
+                    next_observation: &o2,
+                    achieved_next: &o2,
+                    terminal: false,
+                    truncated: t == 19,
+                });
+            }
+            s.data.end_episode();
+        }
+        let mut rng = Rng::seed_from_u64(4);
+        let target = [2.0f32, 7.0];
+        assert!(s.relate(&|g: &[f32]| g == target.as_slice()));
+        let drawn_from = |s: &mut Ddpg, rng: &mut Rng| {
+            s.data.draw(rng);
+            let b = &s.data.batch;
+            (b.index.iter().min().copied(), b.index.iter().max().copied())
+        };
+        let (lo, hi) = drawn_from(&mut s, &mut rng);
+        assert!(
+            lo >= Some(40) && hi <= Some(59),
+            "episode 40..60 alone, drew {lo:?}..={hi:?}"
+        );
+        s.train_cycle(&mut rng).unwrap();
+        let (lo, hi) = drawn_from(&mut s, &mut rng);
+        assert!(lo < Some(40) || hi > Some(59), "after the trajectory: the whole buffer");
     }
 }

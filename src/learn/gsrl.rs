@@ -43,6 +43,13 @@ pub trait GoalGenerator: Send {
     ) -> LearnResult<Option<Vec<f32>>>;
     /// The episode reached `achieved` (P(s_{t+1})) with `observation`.
     fn record(&mut self, achieved: &[f32], observation: &[f32]);
+    /// The episode's last step was recorded and the learner is about to
+    /// learn from the trajectory: hand it the experience to learn from
+    /// ([`Learner::relate`]). Generators without such a rule leave the
+    /// learner's sampling alone.
+    fn relate(&mut self, learner: &mut dyn Learner) {
+        let _ = learner;
+    }
     /// The episode ended: learn from it.
     fn finish(&mut self, learner: &mut dyn Learner) -> LearnResult<()>;
     /// Nodes and edges of the generator's graph (E.4's log).
@@ -92,6 +99,16 @@ pub fn groups_by_hops(graph: &TransitionGraph, last: u32, n: usize, hops: &mut V
         g.sort_unstable();
     }
     groups
+}
+
+/// The neighbourhood eq. (6) relates experience by: `at` and its
+/// successors in `graph`, sorted.
+pub fn related_cells(graph: &TransitionGraph, at: u32) -> Vec<u32> {
+    let mut cells: Vec<u32> = graph.successors(at).to_vec();
+    cells.push(at);
+    cells.sort_unstable();
+    cells.dedup();
+    cells
 }
 
 /// The shortest path in `graph` from `from` to `to` along edges (breadth
@@ -413,6 +430,19 @@ impl GoalGenerator for Gsrl {
         self.at = Some(c);
     }
 
+    /// Eq. (6)'s related experience (Algorithm 1, line 13; appendix B: "the
+    /// agent samples related trajectories that contain at least one
+    /// neighbour state of the current state"): the stored episodes through
+    /// the current state's cell or one of its successors in the graph.
+    fn relate(&mut self, learner: &mut dyn Learner) {
+        let Some(at) = self.at else {
+            return;
+        };
+        let cells = related_cells(&self.graph, at);
+        let graph = &self.graph;
+        learner.relate(&|g: &[f32]| cells.binary_search(&graph.cell(g)).is_ok());
+    }
+
     fn finish(&mut self, learner: &mut dyn Learner) -> LearnResult<()> {
         self.last = self.at;
         let Some(chosen) = self.chosen.take() else {
@@ -587,6 +617,20 @@ mod tests {
         // on the full graph itself the optimal goal is the terminal state
         let g = optimal_goal(&after, |c| after.contains(c), 0, value, &mut hops);
         assert_eq!(g, Some(terminal));
+    }
+
+    #[test]
+    fn related_cells_are_the_state_and_its_successors() {
+        // 0 -> 1 -> 2 and 0 -> 3 on a 4 x 4 graph over [0, 4)^2
+        let mut g = TransitionGraph::new(&[0.0, 0.0], &[4.0, 4.0], 4).unwrap();
+        g.insert(&at(0, 0), &at(1, 0));
+        g.insert(&at(1, 0), &at(2, 0));
+        g.insert(&at(0, 0), &at(0, 1));
+        let (c0, c1, c3) = (g.cell(&at(0, 0)), g.cell(&at(1, 0)), g.cell(&at(0, 1)));
+        let mut want = vec![c0, c1, c3];
+        want.sort_unstable();
+        assert_eq!(related_cells(&g, c0), want);
+        assert_eq!(related_cells(&g, c3), vec![c3], "a sink relates only to itself");
     }
 
     #[test]

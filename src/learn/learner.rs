@@ -193,6 +193,16 @@ pub trait Learner: Send {
     /// The episode ended (after its last `observe`).
     fn end_episode(&mut self);
 
+    /// GSRL's related experience (paper 004, Algorithm 1 line 13, eq. 6):
+    /// draw the minibatches of the updates at the end of the running
+    /// trajectory only from stored episodes holding a state whose P(s)
+    /// satisfies `related`. Returns whether this learner does so (`ddpg`);
+    /// the others draw from the whole buffer and return false.
+    fn relate(&mut self, related: &dyn Fn(&[f32]) -> bool) -> bool {
+        let _ = related;
+        false
+    }
+
     /// V(s, g) for `n` pairs (row-major `observations` and `goals`) in one pass.
     fn values(&mut self, observations: &[f32], goals: &[f32], n: usize, out: &mut [f32]);
 

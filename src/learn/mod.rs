@@ -8,6 +8,7 @@ pub mod ddpg;
 pub mod dqn;
 pub mod gsrl;
 pub mod her;
+pub mod hgg;
 pub mod input;
 pub mod learner;
 pub mod net;

@@ -19,6 +19,8 @@ pub(crate) struct Minibatches {
     input: GoalInput,
     her: Strategy,
     relabel: her::Reward,
+    /// Episodes the next draws come from (GSRL's eq. 6); all when `None`.
+    related: Option<Vec<(u64, u64)>>,
 }
 
 impl Minibatches {
@@ -45,6 +47,7 @@ impl Minibatches {
             input,
             her,
             relabel,
+            related: None,
         })
     }
 
@@ -62,10 +65,28 @@ impl Minibatches {
         self.replay.end_episode();
     }
 
+    /// Draw the next minibatches from the stored episodes that hold a
+    /// transition whose P(s') satisfies `related` (GSRL's related
+    /// experience); returns how many episodes that is. [`Minibatches::unrelate`]
+    /// goes back to the whole buffer.
+    pub fn relate(&mut self, related: &dyn Fn(&[f32]) -> bool) -> usize {
+        let ranges = self.replay.episodes_where(related);
+        let n = ranges.len();
+        self.related = Some(ranges);
+        n
+    }
+
+    pub fn unrelate(&mut self) {
+        self.related = None;
+    }
+
     /// Draw a minibatch, relabel it, and write its inputs into `x` and `x2`.
     /// Returns the rows drawn.
     pub fn draw(&mut self, rng: &mut Rng) -> usize {
-        self.replay.sample(&mut self.batch, rng);
+        match &self.related {
+            Some(ranges) => self.replay.sample_from(ranges, &mut self.batch, rng),
+            None => self.replay.sample(&mut self.batch, rng),
+        }
         her::relabel(&mut self.batch, &self.replay, self.her, self.relabel, rng);
         let b = &self.batch;
         self.layout

@@ -180,7 +180,6 @@ impl Replay {
     /// Draw `batch.size()` rows uniformly (with replacement) into `batch`,
     /// recording their global indices and episode bounds.
     pub fn sample(&self, batch: &mut Batch, rng: &mut Rng) {
-        let d = self.dims;
         if self.len == 0 {
             batch.rows = 0;
             return;
@@ -188,7 +187,72 @@ impl Replay {
         let n = batch.capacity;
         for k in 0..n {
             let offset = rng.random_range(0..self.len) as u64;
-            let index = self.oldest() + offset;
+            self.copy_row(batch, k, self.oldest() + offset);
+        }
+        batch.rows = n;
+    }
+
+    /// The stored episodes, as ranges of global transition indices (first,
+    /// last; the oldest cut to what is still stored), in which some
+    /// transition's achieved goal P(s') satisfies `related`.
+    pub fn episodes_where(&self, related: &dyn Fn(&[f32]) -> bool) -> Vec<(u64, u64)> {
+        let g = self.dims.goal;
+        let mut out: Vec<(u64, u64)> = Vec::new();
+        let mut index = self.oldest();
+        while index < self.next_index {
+            let row = (index % self.capacity as u64) as usize;
+            let start = self.episode_start[row].max(self.oldest());
+            let end = if self.episode_start[row] == self.current_start {
+                self.next_index - 1
+            } else {
+                self.episode_end[row]
+            };
+            let hit = (index..=end).any(|i| {
+                let r = (i % self.capacity as u64) as usize;
+                related(&self.achieved_next[r * g..(r + 1) * g])
+            });
+            if hit {
+                out.push((start, end));
+            }
+            index = end + 1;
+        }
+        out
+    }
+
+    /// Draw `batch.size()` rows uniformly (with replacement) from the
+    /// episodes `ranges` (from [`Replay::episodes_where`]); from the whole
+    /// buffer when they hold no stored row.
+    pub fn sample_from(&self, ranges: &[(u64, u64)], batch: &mut Batch, rng: &mut Rng) {
+        let lo = self.oldest();
+        let mut ends = Vec::with_capacity(ranges.len());
+        let mut total = 0u64;
+        for &(a, b) in ranges {
+            let (a, b) = (a.max(lo), b.min(self.next_index.saturating_sub(1)));
+            if a <= b && self.len > 0 {
+                total += b - a + 1;
+                ends.push((total, a));
+            }
+        }
+        if total == 0 {
+            self.sample(batch, rng);
+            return;
+        }
+        let n = batch.capacity;
+        for k in 0..n {
+            let offset = rng.random_range(0..total);
+            // the first range whose cumulative end passes `offset`
+            let at = ends.partition_point(|&(end, _)| end <= offset);
+            let a = ends[at].1;
+            let before = if at == 0 { 0 } else { ends[at - 1].0 };
+            self.copy_row(batch, k, a + (offset - before));
+        }
+        batch.rows = n;
+    }
+
+    /// Copy global transition `index` into row `k` of `batch`.
+    fn copy_row(&self, batch: &mut Batch, k: usize, index: u64) {
+        let d = self.dims;
+        {
             let row = (index % self.capacity as u64) as usize;
             batch.observation[k * d.observation..(k + 1) * d.observation]
                 .copy_from_slice(&self.observation[row * d.observation..(row + 1) * d.observation]);
@@ -210,7 +274,6 @@ impl Replay {
                 self.episode_end[row]
             };
         }
-        batch.rows = n;
     }
 }
 
@@ -289,7 +352,7 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
 
-    fn dims() -> Dims {
+    pub(super) fn dims() -> Dims {
         Dims {
             observation: 2,
             goal: 2,
@@ -297,7 +360,7 @@ mod tests {
         }
     }
 
-    fn push(buffer: &mut Replay, i: f32) {
+    pub(super) fn push(buffer: &mut Replay, i: f32) {
         buffer.push(Transition {
             observation: &[i, 0.0],
             achieved_next: &[i + 1.0, 0.0],
@@ -375,6 +438,7 @@ mod tests {
 
 #[cfg(test)]
 mod running {
+    use super::tests::{dims, push};
     use super::*;
     use rand::SeedableRng;
 
@@ -402,5 +466,43 @@ mod running {
         buffer.sample(&mut batch, &mut Rng::seed_from_u64(3));
         assert!(batch.episode_end.iter().all(|&e| e == 3));
         assert!(batch.episode_start.iter().all(|&s| s == 0));
+    }
+
+    /// Eq. 6's related experience: the episodes with a transition whose
+    /// P(s') satisfies the predicate, and draws from their rows only.
+    #[test]
+    fn related_episodes_are_found_and_only_their_rows_drawn() {
+        // a ring of 10 over 14 pushes: episodes [0, 4), [4, 8), [8, 11), and
+        // the running [11, 14); the first is cut to its stored rows (4..)
+        let mut buffer = Replay::new(dims(), 10);
+        for i in 0..14 {
+            push(&mut buffer, i as f32);
+            if [3, 7, 10].contains(&i) {
+                buffer.end_episode();
+            }
+        }
+        // P(s') = i + 1: 6 lies in episode [4, 8), 13 in the running one
+        let related = |g: &[f32]| g[0] == 6.0 || g[0] == 13.0;
+        let ranges = buffer.episodes_where(&related);
+        assert_eq!(ranges, vec![(4, 7), (11, 13)]);
+        assert_eq!(
+            buffer.episodes_where(&|g: &[f32]| g[0] == 2.0),
+            vec![],
+            "episode 0's rows are gone"
+        );
+        let mut batch = Batch::new(dims(), 400);
+        buffer.sample_from(&ranges, &mut batch, &mut Rng::seed_from_u64(1));
+        let mut seen = [0usize; 14];
+        for &i in &batch.index {
+            seen[i as usize] += 1;
+        }
+        let drawn: Vec<usize> = (0..14).filter(|&i| seen[i] > 0).collect();
+        assert_eq!(drawn, vec![4, 5, 6, 7, 11, 12, 13], "every related row, and only those");
+        for k in 0..batch.rows {
+            assert_eq!(batch.observation[k * 2], batch.index[k] as f32, "row {k} copied whole");
+        }
+        // no related row: the whole buffer
+        buffer.sample_from(&[], &mut batch, &mut Rng::seed_from_u64(1));
+        assert!(batch.index.iter().any(|&i| i < 4 || (8..11).contains(&i)));
     }
 }

@@ -85,7 +85,7 @@ pub static METRICS: &[&MetricDescriptor] = &[
 ];
 
 /// Goal generators of training episodes: `goals:`.
-pub static GOAL_GENERATORS: &[&GoalsDescriptor] = &[&gsrl::GSRL];
+pub static GOAL_GENERATORS: &[&GoalsDescriptor] = &[&gsrl::GSRL, &crate::learn::hgg::HGG];
 
 /// Pretraining curricula: `curriculum:`.
 pub static CURRICULA: &[&CurriculumDescriptor] = &[&curriculum::GOAL_DISC];

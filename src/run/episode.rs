@@ -63,6 +63,10 @@ impl JobState<'_> {
             }
             if let (true, Some(g)) = (generated, self.goals.as_mut()) {
                 g.record(&self.achieved32, &self.next32);
+                // the trajectory's last step: the learner learns from it next
+                if o.end || out.truncated {
+                    g.relate(self.learner.as_mut());
+                }
             }
             self.action.stored(self.space, &mut self.stored);
             let truncated = out.truncated && !o.end;

@@ -121,6 +121,9 @@ impl Checker<'_> {
             );
             ok = false;
         }
+        if let Some(g) = goals.as_ref().filter(|g| g.name == "hgg") {
+            ok &= self.hgg_pool_fits(g, fields.get("goals"), key("goals"));
+        }
         if let Some((p, _, _)) = &mut pretrain {
             p.curriculum = curriculum;
         }
@@ -180,5 +183,46 @@ impl Checker<'_> {
             freeze,
             goals,
         })
+    }
+}
+
+impl Checker<'_> {
+    /// `hgg` matches each of a cycle's `batch` tasks to a distinct
+    /// trajectory of its pool: a pool smaller than the batch can never be
+    /// matched (E0521).
+    fn hgg_pool_fits(&mut self, g: &Component, expr: Option<&ast::Expr>, field: crate::span::Span) -> bool {
+        let int = |k: &str| match g.params.get(k) {
+            Some(Value::Int(v)) => Some(*v),
+            _ => None,
+        };
+        let (Some(pool), Some(batch)) = (int("pool"), int("batch")) else {
+            return true;
+        };
+        if batch <= pool {
+            return true;
+        }
+        // the `pool:` argument when written, else the call
+        let at = expr
+            .and_then(|e| match &e.kind {
+                ast::ExprKind::Call(c) => c
+                    .args
+                    .iter()
+                    .find(|a| a.name.as_ref().is_some_and(|n| n.name == "pool"))
+                    .map(|a| a.span()),
+                _ => None,
+            })
+            .or(expr.map(|e| e.span))
+            .unwrap_or(field);
+        self.report(
+            Diagnostic::error(
+                "E0521",
+                format!("`hgg` has a pool of {pool} trajectories for a batch of {batch} episodes"),
+            )
+            .at(at, format!("a pool of {pool} cannot give {batch} tasks distinct trajectories"))
+            .help(format!(
+                "each episode of a cycle is matched to its own trajectory of the pool: make `pool` at least {batch} (the paper's is 1000 for 50), or `batch` at most {pool}"
+            )),
+        );
+        false
     }
 }

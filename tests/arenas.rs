@@ -14,7 +14,7 @@ use reach::spec::{Arena, ArenaGoals, Motion, Obstacle, Point, Spec};
 use reach::world::ArenaWorld;
 
 const ARENAS: &str = "home_maze, home_maze_reference, maze_1, maze_3, robotis_stage_1, robotis_stage_2, \
-                      robotis_stage_3, robotis_stage_4";
+                      robotis_stage_3, robotis_stage_4, maze_1_noisy, home_maze_noisy, maze_3_noisy";
 
 fn spec() -> Spec {
     let envs: String = ARENAS
@@ -74,7 +74,7 @@ fn the_home_maze_is_the_data_files_maze() {
     let spec = spec();
     let home = data("autonav_home_physical_maze.json");
     let offset = (2.8, 1.4);
-    for name in ["home_maze", "home_maze_reference"] {
+    for name in ["home_maze", "home_maze_reference", "home_maze_noisy"] {
         let a = arena(&spec, name);
         let walls = home["walls"].as_array().unwrap();
         assert_eq!(walls.len(), 22);
@@ -233,6 +233,14 @@ fn mazes_1_and_3_are_12_5_by_8_metres() {
             size: Point { x: 0.15, y: 4.0 }
         }]
     );
+    // the noisy copies: the same maze, start and goals, and only the noise differs
+    for (quiet, noisy) in [("maze_1", "maze_1_noisy"), ("home_maze", "home_maze_noisy"), ("maze_3", "maze_3_noisy")] {
+        let (q, n) = (arena(&spec, quiet), arena(&spec, noisy));
+        assert_eq!((q.width, q.height, &q.obstacles, &q.goals, q.start), (n.width, n.height, &n.obstacles, &n.goals, n.start));
+        assert_eq!((q.robot.wheel_noise, q.robot.slip, q.lidar.noise, q.lidar.dropout), (0.0, 0.0, 0.0, 0.0));
+        assert_eq!((n.robot.wheel_noise, n.robot.slip, n.lidar.noise, n.lidar.dropout), (0.02, 0.1, 0.015, 0.01), "{noisy}");
+        assert_eq!((q.robot.wheel_speed, q.robot.radius, q.lidar.beams), (n.robot.wheel_speed, n.robot.radius, n.lidar.beams));
+    }
 }
 
 /// Random actions in ROBOTIS stages 3 and 4 for 20 episodes of 500 steps: after every step

@@ -38,10 +38,21 @@ fn the_turtle_experiments_envs_build_with_the_reference_state() {
     let text = std::fs::read_to_string("experiments/turtle.reach").unwrap();
     let spec = spec_of("turtle.reach", &text);
     let signature = Registry::get().find(Family::Env, "lidar_nav").unwrap();
-    for id in ["turtle", "turtle_stage_2"] {
+    let ids = [
+        "turtle",
+        "turtle_stage_2",
+        "maze_1_nav",
+        "maze_3_nav",
+        "maze_1_noisy_nav",
+        "maze_2_noisy_nav",
+        "maze_3_noisy_nav",
+        "turtle_robotis",
+    ];
+    for id in ids {
         let mut env = env_of(&spec, id);
         assert_eq!(env.observation_dim(), 366, "{id}: 360 beams + 6");
-        assert_eq!(env.action_space(), ActionSpace::Discrete(4));
+        let actions = if id == "turtle_robotis" { 5 } else { 4 };
+        assert_eq!(env.action_space(), ActionSpace::Discrete(actions), "{id}");
         assert_eq!(env.event_names(), LIDAR_EVENTS);
         assert_eq!(env.signal_names(), &signature.signal_names()[..]);
         assert_eq!(env.reach_threshold(), 0.2);

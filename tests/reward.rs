@@ -159,6 +159,7 @@ fn every_stdlib_block_compiles_for_its_env_kind() {
         ("traffic_rules_dqn", "road_env"),
         ("turtle_shaping", "lidar_nav"),
         ("turtle_full", "lidar_nav"),
+        ("robotis_dqn", "lidar_nav"),
     ];
     for (block, kind) in kinds {
         compile_for(&stdlib_rewards(block), kind);
@@ -551,6 +552,64 @@ fn turtle_full_reference_starts_from_the_obstacle_index() {
         full.step(Events::NONE, &second, &mut run).reward,
     );
     assert!((a - (8.0 - 32.0)).abs() < 1e-9 && (b - a).abs() < 1e-12, "{a} {b}");
+}
+
+/// ROBOTIS's `setReward` by hand (values from its Python, `round(yaw[a] * 5, 2) * 2 ** (d / d0)`):
+/// straight at a goal dead ahead, halfway there, is 5 * 2^0.5; a hard left with the goal ahead
+/// scores half the yaw term; `round` to two places matters (4.7049… is 4.7); a goal behind is
+/// -5 * 2^(d / d0). The collision ends with -200; the goal gives +200 and goes on.
+#[test]
+fn robotis_dqn_matches_the_robotis_reward_by_hand() {
+    let mut program = compile_for(&stdlib_rewards("robotis_dqn"), "lidar_nav");
+    let mut run = rng(0);
+    // (heading, action, d, d0, ROBOTIS's reward)
+    let cases = [
+        (0.0, 2.0, 1.0, 2.0, 7.0710678118654755),
+        (0.0, 0.0, 1.0, 2.0, 3.5355339059327378),
+        (0.3, 1.0, 1.5, 1.5, 9.4),
+        (-2.5, 4.0, 0.4, 3.1, -0.503037558028961),
+        (PI, 2.0, 2.0, 1.0, -20.0),
+        (1.0, 3.0, 0.25, 0.5, 0.8061017305526642),
+    ];
+    for (heading, action, d, d0, expected) in cases {
+        // signals: goal_distance, goal_heading, obstacle_distance, obstacle_heading, step,
+        // obstacle_index, action, goal_spawn_distance
+        let now = [d, heading, 1.0, 0.0, 1.0, 0.0, action, d0];
+        program.begin_episode(&[d, heading, 1.0, 0.0, 0.0, 0.0, -1.0, d0]);
+        let outcome = program.step(Events::NONE, &now, &mut run);
+        assert!(
+            (outcome.reward - expected).abs() < 1e-12,
+            "θ {heading}, a {action}: {} against {expected}",
+            outcome.reward
+        );
+        assert!(!outcome.end);
+    }
+    let now = [1.0, 0.0, 0.1, 0.0, 2.0, 0.0, 2.0, 2.0];
+    let collide = program.step(bit("lidar_nav", "collide"), &now, &mut run);
+    assert_eq!(collide, Outcome { reward: -200.0, end: true });
+    let goal = program.step(bit("lidar_nav", "reach goal"), &now, &mut run);
+    assert_eq!(goal, Outcome { reward: 200.0, end: false });
+}
+
+/// `round(x, digits)` is Python's: ties to even on the exact value (2.675 is
+/// 2.67499999… in binary), negative numbers alike; `pow` is `powf`.
+#[test]
+fn round_and_pow_are_pythons() {
+    let cases = [
+        ("round(0.125, 2)", 0.12),
+        ("round(0.135, 2)", 0.14),
+        ("round(2.675, 2)", 2.67),
+        ("round(-0.125, 2)", -0.12),
+        ("round(4.7049296585513725, 2)", 4.7),
+        ("round(2.5, 0)", 2.0),
+        ("round(3.5, 0)", 4.0),
+        ("round(1234.5678, 3)", 1234.568),
+        ("pow(2, 0.5)", 2f64.sqrt()),
+        ("pow(2, 10)", 1024.0),
+    ];
+    for (formula, expected) in cases {
+        assert_eq!(value(formula), expected, "{formula}");
+    }
 }
 
 // ------------------------------------------------------------------ formulas

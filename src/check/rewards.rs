@@ -354,6 +354,18 @@ impl Checker<'_> {
                         None => ok = false,
                     }
                 }
+                if ok && function == Function::Round {
+                    let whole = matches!(args.get(1), Some(Formula::Number(k))
+                        if k.fract() == 0.0 && (0.0..=15.0).contains(k));
+                    if !whole {
+                        self.report(
+                            Diagnostic::error("E0625", "`round`'s digits must be a whole number from 0 to 15")
+                                .at(call.args[1].value.span, "not a whole number from 0 to 15")
+                                .help("write the places after the point as a number, e.g. `round(5 * x, 2)`"),
+                        );
+                        return None;
+                    }
+                }
                 ok.then_some((Formula::Call(function, args), FTy::Num))
             }
             _ => {

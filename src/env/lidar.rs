@@ -13,7 +13,12 @@
 //!   actions 2 and 3 (lws 0.4, rws 0 and the reverse): the robot turns
 //!   about the still wheel, by ∓ v·T / track radians while its centre moves
 //!   v·T / 2 along the arc;
-//! - `forward` (v, v): v·T metres along the heading.
+//! - `forward` (v, v): v·T metres along the heading;
+//! - ROBOTIS DQN's five arcs (turtlebot3_machine_learning's
+//!   `environment_stage_*.py`: linear 0.15 m/s, angular (2 − a)·0.75 rad/s
+//!   for action a): `left_fast` (a = 0, 1.5 rad/s counter-clockwise), `left`,
+//!   `straight`, `right`, `right_fast` (a = 4, −1.5 rad/s), each as wheel
+//!   speeds 0.15 ∓ ω·track/2.
 //!
 //! Every move follows the differential-drive kinematics exactly (speed
 //! (l + r) / 2, turn rate (r − l) / track, integrated over the step as an
@@ -33,7 +38,10 @@
 //!
 //! - `collide`: the smallest beam is below `collision_distance` (as the
 //!   reference's `min(scan) < 0.13`), or the forward move was stopped;
-//! - `reach goal`: the robot's centre is within `goal_threshold` of the goal;
+//! - `reach goal`: the robot's centre is within `goal_threshold` of the goal
+//!   (with `respawn: true` a new goal is then drawn by the goal rule, from
+//!   the env stream after the step's LiDAR draws, and the episode goes on:
+//!   the step's observation and signals already see the new goal);
 //! - `timeout` (and `truncated`): the step count reached `max_steps`.
 //!
 //! A step may report both `collide` and `reach goal`. The env never ends an
@@ -73,7 +81,9 @@
 //! `goal_distance` (m), `goal_heading` (the goal's bearing minus θ, in
 //! (−π, π]), `obstacle_distance` (the smallest beam, m), `obstacle_heading`
 //! (that beam's angle from the heading, in (−π, π]), `step`, `obstacle_index`
-//! (that beam's index).
+//! (that beam's index), `action` (the step's index in `actions:`, −1 after a
+//! reset), `goal_spawn_distance` (the goal distance when the goal was drawn;
+//! ROBOTIS's `self.goal_distance`).
 
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
@@ -110,14 +120,24 @@ pub mod lidar_event {
 pub const LIDAR_EVENTS: [&str; 3] = ["reach goal", "collide", "timeout"];
 
 /// The signals `lidar_nav` provides, in signal-index order.
-pub const LIDAR_SIGNALS: [&str; 6] = [
+pub const LIDAR_SIGNALS: [&str; 8] = [
     "goal_distance",
     "goal_heading",
     "obstacle_distance",
     "obstacle_heading",
     "step",
     "obstacle_index",
+    "action",
+    "goal_spawn_distance",
 ];
+
+/// The forward speed of the ROBOTIS DQN actions (m/s; turtlebot3_machine_learning
+/// `turtlebot3_dqn/environment_stage_*.py`: `vel_cmd.linear.x = 0.15`).
+pub const ROBOTIS_LINEAR: f64 = 0.15;
+
+/// The turn rate between two ROBOTIS DQN actions (rad/s): action a turns at
+/// (2 − a) · 0.75 (`max_angular_vel` 1.5 over the 5 actions).
+pub const ROBOTIS_TURN_STEP: f64 = 0.75;
 
 /// One of the robot's actions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -126,7 +146,15 @@ pub enum Move {
     Clockwise,
     CounterClockwise,
     Forward,
+    /// A ROBOTIS DQN action: [`ROBOTIS_LINEAR`] ahead while turning at
+    /// `k` · [`ROBOTIS_TURN_STEP`] counter-clockwise, `k` in −2..=2
+    /// (ROBOTIS's action 2 − k).
+    Arc(i8),
 }
+
+/// The ROBOTIS actions' words, ROBOTIS's action 0 (the fastest left turn)
+/// first.
+pub const ROBOTIS_ACTIONS: [&str; 5] = ["left_fast", "left", "straight", "right", "right_fast"];
 
 impl Move {
     /// The word of the move in a script's `actions:`.
@@ -136,27 +164,44 @@ impl Move {
             Move::Clockwise => "cw",
             Move::CounterClockwise => "ccw",
             Move::Forward => "forward",
+            Move::Arc(k) => match k {
+                2 => ROBOTIS_ACTIONS[0],
+                1 => ROBOTIS_ACTIONS[1],
+                0 => ROBOTIS_ACTIONS[2],
+                -1 => ROBOTIS_ACTIONS[3],
+                _ => ROBOTIS_ACTIONS[4],
+            },
         }
     }
 
-    /// `stop`, `cw`, `ccw`, `forward`.
+    /// `stop`, `cw`, `ccw`, `forward`, and the ROBOTIS words `left_fast`,
+    /// `left`, `straight`, `right`, `right_fast`.
     pub fn from_name(name: &str) -> Option<Move> {
         Some(match name {
             "stop" => Move::Stop,
             "cw" => Move::Clockwise,
             "ccw" => Move::CounterClockwise,
             "forward" => Move::Forward,
-            _ => return None,
+            _ => {
+                let a = ROBOTIS_ACTIONS.iter().position(|w| *w == name)?;
+                Move::Arc(2 - a as i8)
+            }
         })
     }
 
-    /// (left, right) wheel speeds for a wheel speed of `v` (paper 003 §3).
-    fn wheels(self, v: f64) -> (f64, f64) {
+    /// (left, right) wheel speeds for a wheel speed of `v` (paper 003 §3)
+    /// and a track of `track` m: a ROBOTIS arc at linear speed u and turn
+    /// rate ω drives the wheels at u ∓ ω · track / 2.
+    fn wheels(self, v: f64, track: f64) -> (f64, f64) {
         match self {
             Move::Stop => (0.0, 0.0),
             Move::Clockwise => (v, 0.0),
             Move::CounterClockwise => (0.0, v),
             Move::Forward => (v, v),
+            Move::Arc(k) => {
+                let half = f64::from(k) * ROBOTIS_TURN_STEP * track / 2.0;
+                (ROBOTIS_LINEAR - half, ROBOTIS_LINEAR + half)
+            }
         }
     }
 }
@@ -195,6 +240,9 @@ pub struct LidarSettings {
     pub max_steps: u32,
     /// Sim-to-real noise of the robot and the LiDAR (all zero: none).
     pub noise: RobotNoise,
+    /// A reached goal is replaced by a new one drawn by the goal rule, and
+    /// the episode goes on (ROBOTIS's `respawn_goal.getPosition`).
+    pub respawn: bool,
 }
 
 /// The arena's `robot:` and `lidar:` noise options, drawn from the run's
@@ -242,6 +290,10 @@ pub struct LidarEnv {
     wheels: (f64, f64),
     scan: Vec<f64>,
     min_beam: usize,
+    /// The index of the last action in `actions:` (−1 after a reset).
+    last_action: f64,
+    /// The goal distance when the goal was drawn (a reset or a respawn).
+    spawn_distance: f64,
     /// Each moving cylinder's progress and centre, in the arena's order.
     movers: Vec<(f64, Point)>,
     /// Beam directions from the heading (cos, sin), the beams' directions
@@ -283,6 +335,9 @@ impl LidarEnv {
         }
         if !(s.range_min.is_finite() && s.range_min >= 0.0 && positive(s.range_max) && s.range_min < s.range_max) {
             return Err(format!("the LiDAR range {}..{} is empty", s.range_min, s.range_max));
+        }
+        if s.respawn && matches!(s.goals, ArenaRule::Fixed(_)) {
+            return Err("`respawn: true` needs drawn goals, and the arena's goal is fixed (`goals: fixed(…)`)".into());
         }
         let start_clearance = s.radius.max(s.collision_distance);
         let goal_clearance = match &s.goals {
@@ -350,6 +405,8 @@ impl LidarEnv {
             wheels: (0.0, 0.0),
             scan: vec![s.range_max; n],
             min_beam: 0,
+            last_action: -1.0,
+            spawn_distance: (fallback_goal - fallback_start).norm(),
             movers: world.movers().iter().map(|m| (0.0, m.start)).collect(),
             settings,
             world,
@@ -578,6 +635,25 @@ impl LidarEnv {
     }
 }
 
+impl LidarEnv {
+    /// A new goal by the goal rule, away from where the robot is now, and
+    /// its distance (`goal_spawn_distance`).
+    fn draw_goal(&mut self, rng: &mut Rng) {
+        self.goal = match &self.settings.goals {
+            ArenaRule::Fixed(p) => *p,
+            ArenaRule::Region(r) => {
+                let r = r.clone();
+                self.draw_region(rng, &r)
+            }
+            ArenaRule::UniformFree { clearance } => {
+                let (start, threshold, clearance) = (self.position, self.settings.goal_threshold, *clearance);
+                self.draw_free(rng, clearance, self.fallback_goal, |p| (p - start).norm() > threshold)
+            }
+        };
+        self.spawn_distance = self.goal_distance();
+    }
+}
+
 /// The first point of a 200 × 200 grid over the arena at least `clearance`
 /// from every obstacle and the border.
 fn first_free(world: &ArenaWorld, clearance: f64) -> Option<Point> {
@@ -629,19 +705,10 @@ impl GoalEnv for LidarEnv {
                 self.theta = wrap_angle(rng.random_range(-PI..PI));
             }
         }
-        self.goal = match &self.settings.goals {
-            ArenaRule::Fixed(p) => *p,
-            ArenaRule::Region(r) => {
-                let r = r.clone();
-                self.draw_region(rng, &r)
-            }
-            ArenaRule::UniformFree { clearance } => {
-                let (start, threshold, clearance) = (self.position, self.settings.goal_threshold, *clearance);
-                self.draw_free(rng, clearance, self.fallback_goal, |p| (p - start).norm() > threshold)
-            }
-        };
+        self.draw_goal(rng);
         self.t = 0;
         self.wheels = (0.0, 0.0);
+        self.last_action = -1.0;
         self.read_lidar(Some(rng));
     }
 
@@ -657,7 +724,8 @@ impl GoalEnv for LidarEnv {
         let Some(&mv) = self.settings.actions.get(a) else {
             return unchanged;
         };
-        let commanded = mv.wheels(self.settings.wheel_speed);
+        let commanded = mv.wheels(self.settings.wheel_speed, self.settings.track);
+        self.last_action = a as f64;
         let (mut left, mut right) = commanded;
         let noise = self.settings.noise;
         if mv != Move::Stop {
@@ -727,6 +795,9 @@ impl GoalEnv for LidarEnv {
         if truncated {
             events = events.with(lidar_event::TIMEOUT);
         }
+        if self.settings.respawn && events.has(lidar_event::REACH_GOAL) {
+            self.draw_goal(rng);
+        }
         StepOut {
             events,
             truncated,
@@ -791,6 +862,8 @@ impl GoalEnv for LidarEnv {
             3 => self.obstacle_heading(),
             4 => f64::from(self.t),
             5 => self.min_beam as f64,
+            6 => self.last_action,
+            7 => self.spawn_distance,
             _ => 0.0,
         }
     }
@@ -827,9 +900,25 @@ fn signature() -> crate::signature::Signature {
             required("world", Ty::Ref(ItemRef::Arena), "the arena"),
             p(
                 "actions",
-                Ty::Words(&["stop", "cw", "ccw", "forward"]),
+                Ty::Words(&[
+                    "stop",
+                    "cw",
+                    "ccw",
+                    "forward",
+                    "left_fast",
+                    "left",
+                    "straight",
+                    "right",
+                    "right_fast",
+                ]),
                 D::Words(&["stop", "cw", "ccw", "forward"]),
-                "discrete action set",
+                "discrete action set: paper 003's wheel commands (stop, one wheel cw or ccw, forward), or ROBOTIS DQN's arcs at 0.15 m/s turning 1.5, 0.75, 0, −0.75, −1.5 rad/s (left_fast … right_fast)",
+            ),
+            p(
+                "respawn",
+                Ty::Bool,
+                D::Bool(false),
+                "a reached goal is replaced by a new one from the arena's goal rule and the episode goes on (ROBOTIS)",
             ),
             p(
                 "goal_threshold",
@@ -866,6 +955,14 @@ fn signature() -> crate::signature::Signature {
         signal(
             "obstacle_index",
             "the index of the smallest LiDAR beam (0 ahead, counter-clockwise; the reference's `state[-1]`)",
+        ),
+        signal(
+            "action",
+            "the index in `actions:` of the step's action (−1 after a reset)",
+        ),
+        signal(
+            "goal_spawn_distance",
+            "the goal distance when the goal was drawn, at the reset or its respawn (m; ROBOTIS's `goal_distance`)",
         ),
     ];
     lidar
@@ -936,5 +1033,6 @@ fn settings(p: &Params<'_>, spec: &Spec, arena_id: &str) -> Result<LidarSettings
             beam: arena.lidar.noise,
             dropout: arena.lidar.dropout,
         },
+        respawn: p.boolean("respawn")?,
     })
 }

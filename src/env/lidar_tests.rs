@@ -51,6 +51,7 @@ fn settings(beams: usize) -> LidarSettings {
         collision_distance: 0.13,
         max_steps: 500,
         noise: super::lidar::RobotNoise::default(),
+        respawn: false,
     }
 }
 
@@ -251,6 +252,86 @@ fn reaching_the_goal_fires_reach_goal() {
     }
     // 0.08 m a step: 1.01 − 0.08 k < 0.2 first at k = 11
     assert_eq!(reached_at, Some(11));
+}
+
+/// ROBOTIS's five actions by name, in its order (action 0 the fastest left turn).
+fn robotis(beams: usize) -> LidarSettings {
+    let mut s = settings(beams);
+    s.actions = super::lidar::ROBOTIS_ACTIONS
+        .iter()
+        .map(|w| Move::from_name(w).expect("a ROBOTIS word"))
+        .collect();
+    s
+}
+
+#[test]
+fn robotis_arcs_drive_at_0_15_m_s_and_turn_at_2_minus_a_times_0_75() {
+    let mut rng = Rng::seed_from_u64(0);
+    let mut e = env(world(4.0, 3.0, vec![]), robotis(36));
+    e.reset(&mut rng);
+    assert_eq!(e.signal(6), -1.0, "no action yet");
+    for a in 0..5usize {
+        let theta0 = 0.3;
+        e.place(2.0, 1.5, theta0);
+        step(&mut e, a, &mut rng);
+        let (x, y, theta) = e.pose();
+        let omega = (2.0 - a as f64) * 0.75;
+        let turn = omega * CONTROL_PERIOD;
+        assert!((theta - (theta0 + turn)).abs() < 1e-12, "a {a}: θ {theta}");
+        // the arc's chord: 0.15 T straight, else radius 0.15 / ω
+        let (ahead, left) = if omega == 0.0 {
+            (0.15 * CONTROL_PERIOD, 0.0)
+        } else {
+            let r = 0.15 / omega;
+            (r * turn.sin(), r * (1.0 - turn.cos()))
+        };
+        let (dx, dy) = (
+            ahead * theta0.cos() - left * theta0.sin(),
+            ahead * theta0.sin() + left * theta0.cos(),
+        );
+        assert!((x - 2.0 - dx).abs() < 1e-12 && (y - 1.5 - dy).abs() < 1e-12, "a {a}");
+        assert_eq!(e.signal(6), a as f64, "the action signal");
+    }
+    // straight: 0.03 m a step exactly
+    e.place(1.0, 1.5, 0.0);
+    step(&mut e, 2, &mut rng);
+    assert!((e.pose().0 - 1.03).abs() < 1e-12);
+}
+
+#[test]
+fn respawn_draws_a_new_goal_and_the_episode_goes_on() {
+    let mut s = robotis(36);
+    s.respawn = true;
+    let mut e = env(world(4.0, 3.0, vec![]), s.clone());
+    let mut rng = Rng::seed_from_u64(5);
+    e.reset(&mut rng);
+    assert!((e.signal(7) - e.goal_distance()).abs() < 1e-12, "spawn distance at the reset");
+    let (x, y, _) = e.pose();
+    // a goal 0.05 m ahead: the next straight step reaches it
+    e.place(x.clamp(1.0, 3.0), y.clamp(1.0, 2.0), 0.0);
+    let (x, y, _) = e.pose();
+    e.set_goal(&[x + 0.05, y]);
+    let out = step(&mut e, 2, &mut rng);
+    assert!(out.events.has(lidar_event::REACH_GOAL) && !out.truncated && !out.done);
+    let mut goal = [0.0; 2];
+    e.goal(&mut goal);
+    assert!((goal[0] - (x + 0.05)).abs() + (goal[1] - y).abs() > 1e-9, "a new goal");
+    assert!(e.goal_distance() > 0.2, "away from the robot: {}", e.goal_distance());
+    assert_eq!(e.signal(7), e.goal_distance(), "its spawn distance");
+    // without respawn the goal stays
+    s.respawn = false;
+    let mut still = env(world(4.0, 3.0, vec![]), s.clone());
+    still.reset(&mut rng);
+    still.place(2.0, 1.5, 0.0);
+    still.set_goal(&[2.05, 1.5]);
+    assert!(step(&mut still, 2, &mut rng).events.has(lidar_event::REACH_GOAL));
+    still.goal(&mut goal);
+    assert_eq!(goal, [2.05, 1.5]);
+    // a fixed goal cannot respawn
+    s.respawn = true;
+    s.goals = ArenaRule::Fixed(Point::new(2.0, 1.5));
+    let err = LidarEnv::new(world(4.0, 3.0, vec![]), s).expect_err("refused");
+    assert!(err.contains("respawn"), "{err}");
 }
 
 #[test]

@@ -204,6 +204,8 @@ fn function_context(function: Function) -> &'static str {
         Function::Sqrt => "`sqrt`",
         Function::Exp => "`exp`",
         Function::Atan2 => "`atan2`",
+        Function::Round => "`round`",
+        Function::Pow => "`pow`",
         Function::Delta => "`delta`",
         Function::Prev => "`prev`",
     }
@@ -368,6 +370,8 @@ impl Lower<'_> {
                     (Function::Min, Some(a), Some(b), None) => Node::binary(Bin::Min, a, b),
                     (Function::Max, Some(a), Some(b), None) => Node::binary(Bin::Max, a, b),
                     (Function::Atan2, Some(y), Some(x), None) => Node::binary(Bin::Atan2, y, x),
+                    (Function::Round, Some(x), Some(digits), None) => Node::binary(Bin::Round, x, digits),
+                    (Function::Pow, Some(x), Some(y), None) => Node::binary(Bin::Pow, x, y),
                     (Function::Clip, Some(x), Some(lo), Some(hi)) => Node::clip(x, lo, hi),
                     _ => {
                         // `Function::ALL` and this match disagree: an internal

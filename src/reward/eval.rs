@@ -30,6 +30,8 @@ pub(super) enum Bin {
     Min,
     Max,
     Atan2,
+    Round,
+    Pow,
     Eq,
     Ne,
     Lt,
@@ -57,6 +59,49 @@ fn holds(x: f64) -> bool {
 #[inline(always)]
 fn frac(x: f64) -> f64 {
     x - x.floor()
+}
+
+/// The most digits `round(x, digits)` takes: 10^15 and twice it are exact,
+/// and so is every step below.
+pub(super) const MAX_ROUND_DIGITS: f64 = 15.0;
+
+/// Python's `round(x, digits)` for a whole `digits` in 0..=15: the double
+/// nearest the decimal of `digits` places nearest `x`'s exact value, ties to
+/// even. `x` is placed between two multiples of 10^-digits exactly by fused
+/// multiply-adds (10^digits is exact, so the sign of `p·x − k` is exact);
+/// anything else for `digits` gives NaN, as does a NaN `x`; ±inf stays.
+/// Allocates nothing.
+pub(super) fn round_to(x: f64, digits: f64) -> f64 {
+    if !(digits.fract() == 0.0 && (0.0..=MAX_ROUND_DIGITS).contains(&digits)) {
+        return f64::NAN;
+    }
+    if !x.is_finite() {
+        return x;
+    }
+    let p = 10f64.powi(digits as i32);
+    let y = x * p;
+    if y.abs() >= 4_503_599_627_370_496.0 {
+        // 2^52: already a whole number of 10^-digits
+        return x;
+    }
+    // lo·10^-digits <= x < (lo + 1)·10^-digits, exactly
+    let mut lo = y.floor();
+    if p.mul_add(x, -lo) < 0.0 {
+        lo -= 1.0;
+    } else if p.mul_add(x, -(lo + 1.0)) >= 0.0 {
+        lo += 1.0;
+    }
+    let above_mid = (2.0 * p).mul_add(x, -(2.0 * lo + 1.0));
+    let q = if above_mid < 0.0 {
+        lo
+    } else if above_mid > 0.0 {
+        lo + 1.0
+    } else if lo % 2.0 == 0.0 {
+        lo
+    } else {
+        lo + 1.0
+    };
+    q / p
 }
 
 #[inline(always)]
@@ -132,6 +177,8 @@ impl Bin {
             Bin::Min => min(a, b),
             Bin::Max => max(a, b),
             Bin::Atan2 => a.atan2(b),
+            Bin::Round => round_to(a, b),
+            Bin::Pow => a.powf(b),
             Bin::Eq => truth(a == b),
             Bin::Ne => truth(a != b),
             Bin::Lt => truth(a < b),
@@ -154,6 +201,8 @@ impl Bin {
             Bin::Min => Op::Min,
             Bin::Max => Op::Max,
             Bin::Atan2 => Op::Atan2,
+            Bin::Round => Op::Round,
+            Bin::Pow => Op::Pow,
             Bin::Eq => Op::Eq,
             Bin::Ne => Op::Ne,
             Bin::Lt => Op::Lt,
@@ -179,7 +228,7 @@ impl Bin {
             Bin::Le => Op::LeK(k),
             Bin::Gt => Op::GtK(k),
             Bin::Ge => Op::GeK(k),
-            Bin::Min | Bin::Max | Bin::Atan2 | Bin::And | Bin::Or => return None,
+            Bin::Min | Bin::Max | Bin::Atan2 | Bin::Round | Bin::Pow | Bin::And | Bin::Or => return None,
         })
     }
 
@@ -198,7 +247,7 @@ impl Bin {
             Bin::Le => Op::GeK(k),
             Bin::Gt => Op::LtK(k),
             Bin::Ge => Op::LeK(k),
-            Bin::Rem | Bin::Min | Bin::Max | Bin::Atan2 | Bin::And | Bin::Or => return None,
+            Bin::Rem | Bin::Min | Bin::Max | Bin::Atan2 | Bin::Round | Bin::Pow | Bin::And | Bin::Or => return None,
         })
     }
 }
@@ -225,6 +274,8 @@ pub(super) enum Op {
     Min,
     Max,
     Atan2,
+    Round,
+    Pow,
     Eq,
     Ne,
     Lt,
@@ -317,6 +368,8 @@ fn run(code: &[Op], stack: &mut [f64], now: &[f64], prev: &[f64]) -> f64 {
             Op::Min => top = Bin::Min.apply(pop!(), top),
             Op::Max => top = Bin::Max.apply(pop!(), top),
             Op::Atan2 => top = Bin::Atan2.apply(pop!(), top),
+            Op::Round => top = Bin::Round.apply(pop!(), top),
+            Op::Pow => top = Bin::Pow.apply(pop!(), top),
             Op::Eq => top = Bin::Eq.apply(pop!(), top),
             Op::Ne => top = Bin::Ne.apply(pop!(), top),
             Op::Lt => top = Bin::Lt.apply(pop!(), top),

@@ -569,6 +569,11 @@ pub enum Function {
     Sqrt,
     Exp,
     Atan2,
+    /// `round(x, digits)`: Python's `round(x, digits)`, `digits` a whole
+    /// number in 0..=15.
+    Round,
+    /// `pow(x, y)`: x to the power y (`f64::powf`, Python's `x ** y`).
+    Pow,
     /// Previous value of a signal minus its current value.
     Delta,
     /// Previous value of a signal.
@@ -576,7 +581,7 @@ pub enum Function {
 }
 
 impl Function {
-    pub const ALL: [(&'static str, Function, usize); 10] = [
+    pub const ALL: [(&'static str, Function, usize); 12] = [
         ("abs", Function::Abs, 1),
         ("min", Function::Min, 2),
         ("max", Function::Max, 2),
@@ -585,6 +590,8 @@ impl Function {
         ("sqrt", Function::Sqrt, 1),
         ("exp", Function::Exp, 1),
         ("atan2", Function::Atan2, 2),
+        ("round", Function::Round, 2),
+        ("pow", Function::Pow, 2),
         ("delta", Function::Delta, 1),
         ("prev", Function::Prev, 1),
     ];

@@ -286,7 +286,51 @@ fn trajectories_are_drawn_over_the_arena_and_change_no_metric() {
     }
     assert!(longest > 2, "a test episode's path is drawn ({longest} points)");
     assert!(svg.contains("obstacle"), "{svg}");
+    // the first episode's middle step's LiDAR rays, in their own colour and keyed
+    assert!(svg.contains("LiDAR beams, episode 1&apos;s middle step"), "{svg}");
+    let rays = svg.split("<polyline").filter(|p| p.contains("stroke=\"#EF9A9A\"")).count();
+    assert!(rays >= 24, "a line per beam of the arena's 24, and the key's: {rays}");
+    let (pixels, _, _) = decode(&dir.join("out/trajectories/tiny_ppo-seed0-step2000.png"));
+    let lit = pixels.chunks(3).filter(|p| p == &[0xEF, 0x9A, 0x9A]).count();
+    assert!(lit > 100, "ray pixels lit: {lit}");
+    // the first episode animated: a frame for its reset and each of its steps
+    let steps: usize = svg
+        .split("episode 1: ")
+        .nth(1)
+        .and_then(|t| t.split(" step").next())
+        .and_then(|t| t.rsplit(", ").next())
+        .and_then(|n| n.parse().ok())
+        .expect("episode 1's steps in the legend");
+    let file = std::fs::File::open(dir.join("out/episodes/tiny_ppo-seed0-step2000.png")).unwrap();
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file)).read_info().unwrap();
+    let frames = reader.info().animation_control.expect("an APNG").num_frames;
+    assert_eq!(frames as usize, steps + 1, "a frame per point");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let mut decoded = 0;
+    let mut first = Vec::new();
+    while reader.next_frame(&mut buf).is_ok() {
+        if decoded == 0 {
+            first = buf.clone();
+        }
+        decoded += 1;
+    }
+    assert_eq!(decoded, steps + 1);
+    assert!(first.chunks(3).any(|p| p == [0xEF, 0x9A, 0x9A]), "rays in the first frame");
+    for frame in [&first, &buf] {
+        assert!(frame.chunks(3).any(|p| p == [0x1E, 0x88, 0xE5]), "the robot in the first and last frames");
+    }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A PNG's RGB pixels, width and height.
+fn decode(path: &std::path::Path) -> (Vec<u8>, u32, u32) {
+    let file = std::fs::File::open(path).unwrap();
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file)).read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    buf.truncate(info.buffer_size());
+    (buf, info.width, info.height)
 }
 
 const TRANSFER: &str = r#"
@@ -377,6 +421,17 @@ fn train_here_evaluate_elsewhere_by_episodes() {
         svg.contains("goal_rate in room_nav") && svg.contains("goal_rate in hall_nav"),
         "a panel per env"
     );
+    // budgeted in episodes: the training figures, 3 panels over training episodes
+    let training = std::fs::read_to_string(dir.join("out/training.svg")).unwrap();
+    for title in [
+        "transfer: goal rate, last 100 episodes",
+        "transfer: cumulative goals",
+        "transfer: mean reward, last 100 episodes",
+    ] {
+        assert!(training.contains(title), "{title}");
+    }
+    assert!(training.contains("training episodes"));
+    assert!(dir.join("out/training.png").exists());
     assert_eq!(run(), (metrics, episodes), "the same script and seed, other bytes");
     let _ = std::fs::remove_dir_all(&dir);
 }

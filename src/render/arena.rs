@@ -12,6 +12,8 @@
 //!   uniform rule has no single point to draw);
 //! - trajectories as coloured polylines (one colour each, cycling), with a
 //!   dot at their first point and a diamond at their goal, as over mazes;
+//! - when the scene holds LiDAR rays, a thin light red line from the robot
+//!   to where each beam ends, under the trajectories;
 //! - when the scene holds a robot pose, the robot as a blue disc of its
 //!   radius with a white line from its centre along its heading.
 //!
@@ -32,6 +34,35 @@ pub const MARGIN: i32 = 12;
 pub const MOVING: (u8, u8, u8) = (0x8E, 0x24, 0xAA);
 /// A moving cylinder's loop or orbit.
 pub const MOVING_PATH: (u8, u8, u8) = (0xCE, 0x93, 0xD8);
+/// LiDAR rays.
+pub const RAY: (u8, u8, u8) = (0xEF, 0x9A, 0x9A);
+
+/// One step's LiDAR beams: from the robot's centre to where each ends (a
+/// hit, or the range's end), in metres.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rays {
+    pub from: (f64, f64),
+    pub ends: Vec<(f64, f64)>,
+}
+
+impl Rays {
+    /// The noiseless beams of a robot at (x, y) facing `theta` in `world`:
+    /// `beams` beams, beam i at θ + i·2π/beams, each to its first obstacle
+    /// (parry's ray cast) or `range` metres. Moving cylinders are not in
+    /// `world`'s static obstacles, so no beam stops at one.
+    pub fn cast(world: &crate::world::ArenaWorld, (x, y, theta): (f64, f64, f64), beams: u32, range: f64) -> Rays {
+        let from = crate::world::Point::new(x, y);
+        let ends = (0..beams)
+            .map(|i| {
+                let a = theta + f64::from(i) * std::f64::consts::TAU / f64::from(beams.max(1));
+                let dir = crate::world::Vector::new(a.cos(), a.sin());
+                let r = world.ray(from, dir, range).unwrap_or(range).min(range);
+                (x + r * dir.x, y + r * dir.y)
+            })
+            .collect();
+        Rays { from: (x, y), ends }
+    }
+}
 
 /// What to draw: an arena and, perhaps, the robot in it.
 #[derive(Clone, Debug, PartialEq)]
@@ -43,6 +74,8 @@ pub struct ArenaScene {
     pub trajectories: Vec<super::Trajectory>,
     /// Pixels per metre; `None` fits the arena to [`LONG_SIDE`].
     pub scale: Option<f64>,
+    /// One step's LiDAR beams, drawn under the trajectories.
+    pub rays: Option<Rays>,
 }
 
 impl ArenaScene {
@@ -53,6 +86,7 @@ impl ArenaScene {
             robot: None,
             trajectories: Vec::new(),
             scale: None,
+            rays: None,
         }
     }
 }
@@ -192,6 +226,16 @@ pub fn arena_layout(scene: &ArenaScene) -> Result<Picture, RenderError> {
             color: GOAL,
         });
     }
+    if let Some(rays) = &scene.rays {
+        let from = f.at(rays.from.0, rays.from.1);
+        for &(x, y) in rays.ends.iter().filter(|(x, y)| x.is_finite() && y.is_finite()) {
+            shapes.push(Shape::Line {
+                points: vec![from, f.at(x, y)],
+                color: RAY,
+                width: 1,
+            });
+        }
+    }
     for (i, t) in scene.trajectories.iter().enumerate() {
         let color = TRAJECTORY[i % TRAJECTORY.len()];
         let finite = |p: &spec::Point| p.x.is_finite() && p.y.is_finite();
@@ -319,6 +363,28 @@ mod tests {
         assert_eq!(colour(&rgb, 2.95, 0.45), TRAJECTORY[0]);
         assert_eq!(arena_svg(&scene).expect("svg"), arena_svg(&scene).expect("svg"));
         assert_eq!(rgb, arena_rgb(&scene).expect("drawn"));
+    }
+
+    /// A beam straight ahead from (0.3, 1.0) in the 4 m x 2 m arena meets the box's left face
+    /// at x = 0.8: the ray's pixels are lit up to there, not past it; the beam behind ends at
+    /// the border; the beam up passes nothing and lights the floor above the robot.
+    #[test]
+    fn lidar_rays_are_drawn_to_where_the_beams_end() {
+        let a = arena();
+        let world = crate::world::ArenaWorld::new(&a).expect("an arena");
+        let mut scene = ArenaScene::from_spec(&a);
+        let rays = Rays::cast(&world, (0.3, 0.5, 0.0), 4, 3.5);
+        assert!((rays.ends[0].0 - 0.8).abs() < 1e-9 && (rays.ends[0].1 - 0.5).abs() < 1e-9, "{:?}", rays.ends);
+        assert!((rays.ends[2].0).abs() < 1e-9, "behind: the border at x = 0");
+        assert!((rays.ends[1].1 - 2.0).abs() < 1e-9, "up: the border at y = 2");
+        scene.rays = Some(rays);
+        let rgb = arena_rgb(&scene).expect("drawn");
+        assert_eq!(colour(&rgb, 0.6, 0.5), RAY, "on the ray ahead");
+        assert_eq!(colour(&rgb, 0.3, 1.5), RAY, "on the ray up");
+        assert_eq!(colour(&rgb, 0.6, 1.0), FREE, "between the rays");
+        assert_eq!(colour(&rgb, 1.0, 0.5), WALL, "the box, not a ray");
+        let plain = arena_rgb(&ArenaScene::from_spec(&a)).expect("drawn");
+        assert_eq!(colour(&plain, 0.6, 0.5), FREE, "no rays, no red");
     }
 
     #[test]

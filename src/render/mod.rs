@@ -30,6 +30,7 @@
 //! road networks, [`arena`] robot arenas and [`table`] pinball tables in the
 //! same style.
 
+pub mod animation;
 pub mod arena;
 mod ascii;
 pub mod caption;

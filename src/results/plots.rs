@@ -5,6 +5,15 @@
 //! maze or arena (`trajectories/`), and on road envs one test episode's
 //! route (`routes/`). Each picture over a world has a title (experiment,
 //! agent, seed, step) and a legend of what its colours and marks mean.
+//!
+//! Over an arena the trajectory picture also draws the LiDAR rays of the
+//! first test episode's middle step, and `episodes/` holds that episode as
+//! an animated PNG (one frame per point: the reset and every step, 5 frames
+//! a second, the env's 0.2 s steps in real time). An experiment budgeted in
+//! episodes also gets `training.png` / `.svg`: its training episodes'
+//! goal rate and mean reward over the last [`WINDOW`] episodes and the
+//! cumulative goals, against episodes (paper 003's figures 10-12), mean and
+//! band over seeds.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -15,6 +24,112 @@ use crate::render::{self, captioned, ArenaScene, Edge, Graph, Key, Mark, Options
 use crate::run::{is_graph_metric, GraphSnapshot, JobOutput, Route, TestPath, TrajectorySnapshot, GRAPH_METRICS};
 use crate::spec::{self, Spec};
 use crate::world::Point;
+
+/// Training episodes a point of `training.png`'s goal rate and mean reward
+/// averages over (fewer at the start).
+pub const WINDOW: usize = 100;
+
+/// The most points a `training.png` series has per seed: every k-th episode
+/// beyond that, the last always.
+const TRAINING_POINTS: usize = 500;
+
+/// The long side of an episode animation's frames (pixels).
+const ANIMATION_SIDE: f64 = 400.0;
+
+/// `training.png`'s three panels from the jobs' training episodes.
+fn training_plots(id: &str, jobs: &[JobOutput], band: crate::spec::Band) -> Vec<CurvePlot> {
+    let mut rate: Vec<Series> = Vec::new();
+    let mut goals: Vec<Series> = Vec::new();
+    let mut reward: Vec<Series> = Vec::new();
+    for j in jobs {
+        let train: Vec<_> = j.episodes.iter().filter(|e| e.phase == "train").collect();
+        if train.is_empty() {
+            continue;
+        }
+        let every = train.len().div_ceil(TRAINING_POINTS).max(1);
+        let (mut r, mut g, mut m) = (Vec::new(), Vec::new(), Vec::new());
+        let mut cumulative = 0u64;
+        for (k, e) in train.iter().enumerate() {
+            cumulative += u64::from(e.reached);
+            if (k + 1) % every != 0 && k + 1 != train.len() {
+                continue;
+            }
+            let window = &train[(k + 1).saturating_sub(WINDOW)..=k];
+            let n = window.len() as f64;
+            let x = (k + 1) as u64;
+            r.push((j.seed, x, window.iter().filter(|e| e.reached).count() as f64 / n));
+            g.push((j.seed, x, cumulative as f64));
+            m.push((j.seed, x, window.iter().map(|e| e.reward).sum::<f64>() / n));
+        }
+        for (all, points) in [(&mut rate, r), (&mut goals, g), (&mut reward, m)] {
+            match all.iter_mut().find(|s| s.label == j.name()) {
+                Some(s) => s.points.extend(points),
+                None => all.push(Series {
+                    label: j.name().to_string(),
+                    points,
+                }),
+            }
+        }
+    }
+    if rate.is_empty() {
+        return Vec::new();
+    }
+    let plot = |title: &str, y: &str, series: Vec<Series>, y_range| CurvePlot {
+        title: format!("{id}: {title}"),
+        x_label: "training episodes".into(),
+        y_label: y.into(),
+        series,
+        marks: Vec::new(),
+        y_range,
+        log_y: false,
+        band,
+    };
+    vec![
+        plot(
+            &format!("goal rate, last {WINDOW} episodes"),
+            "goal rate",
+            rate,
+            Some((0.0, 1.0)),
+        ),
+        plot("cumulative goals", "episodes that reached the goal", goals, None),
+        plot(
+            &format!("mean reward, last {WINDOW} episodes"),
+            "mean episode reward",
+            reward,
+            None,
+        ),
+    ]
+}
+
+/// The arena scene of one test episode at point `k`: the path so far, the
+/// robot at its pose and its noiseless LiDAR rays.
+fn episode_frame(
+    arena: &spec::Arena,
+    world: &crate::world::ArenaWorld,
+    path: &TestPath,
+    k: usize,
+    scale: Option<f64>,
+) -> ArenaScene {
+    let mut scene = ArenaScene::from_spec(arena);
+    scene.scale = scale;
+    let (x, y) = path.points[k];
+    let theta = path.headings.get(k).copied().unwrap_or(0.0);
+    scene.trajectories = vec![Trajectory {
+        points: path.points[..=k].iter().map(|&(x, y)| spec::Point { x, y }).collect(),
+        goal: Some(spec::Point {
+            x: path.goal.0,
+            y: path.goal.1,
+        }),
+    }];
+    scene.rays = Some(render::arena::Rays::cast(
+        world,
+        (x, y, theta),
+        arena.lidar.beams,
+        arena.lidar.range_max,
+    ));
+    scene.robot = Some(((x, y, theta), arena.robot.radius));
+    scene
+}
 
 /// Where each agent's policy phase ends: the mean over seeds of the step
 /// its `plan` or `train` phase began, for agents that pretrained.
@@ -155,6 +270,17 @@ pub fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec
         }
     }
     let env = spec.experiments.get(id).map(|e| e.env.as_str()).unwrap_or_default();
+    if spec.experiments.get(id).is_some_and(|e| e.budget_episodes.is_some()) {
+        let plots = training_plots(id, jobs, band);
+        if !plots.is_empty() {
+            for ext in ["png", "svg"] {
+                let path = dir.join(format!("training.{ext}"));
+                panels(&plots, plots.len(), &path).map_err(|e| format!("{}: {e}", path.display()))?;
+                files.push(path);
+            }
+        }
+    }
+    let mut animated: Vec<PathBuf> = Vec::new();
     let mut put = |sub: &str, name: &str, picture: &Picture| -> Result<(), String> {
         let under = dir.join(sub);
         std::fs::create_dir_all(&under).map_err(|e| format!("{}: {e}", under.display()))?;
@@ -211,12 +337,39 @@ pub fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec
             }
         }
     } else if let Some(arena) = crate::build::arena_of(spec, env) {
+        let world = crate::world::ArenaWorld::new(arena).map_err(|e| format!("arena of `{env}`: {e}"))?;
         for j in jobs {
             for snap in &j.trajectories {
                 let mut scene = ArenaScene::from_spec(arena);
                 scene.trajectories = drawn_paths(snap, |(x, y)| spec::Point { x, y });
+                // the first episode's middle step: its rays, and the episode animated
+                if let Some(path) = snap.episodes.first().filter(|p| p.headings.len() == p.points.len()) {
+                    let middle = episode_frame(arena, &world, path, path.points.len() / 2, None);
+                    scene.rays = middle.rays;
+                    let scale = Some(ANIMATION_SIDE / arena.width.max(arena.height));
+                    let frames = (0..path.points.len())
+                        .map(|k| render::arena::arena_layout(&episode_frame(arena, &world, path, k, scale)))
+                        .collect::<Result<Vec<_>, _>>()
+                        .map_err(drawn)?;
+                    let under = dir.join("episodes");
+                    std::fs::create_dir_all(&under).map_err(|e| format!("{}: {e}", under.display()))?;
+                    let file = under.join(format!("{}.png", snapshot_name(j, snap.step)));
+                    let frame_seconds = (1, (1.0 / crate::env::CONTROL_PERIOD).round() as u16);
+                    render::animation::write_apng(&frames, frame_seconds, &file)
+                        .map_err(|e| format!("{}: {e}", file.display()))?;
+                    animated.push(file);
+                }
                 let picture = render::arena::arena_layout(&scene).map_err(drawn)?;
                 let mut keys = vec![Key::new(Mark::Square(render::WALL), "obstacle")];
+                if scene.rays.is_some() {
+                    keys.push(Key::new(
+                        Mark::Line {
+                            color: render::arena::RAY,
+                            width: 2,
+                        },
+                        "LiDAR beams, episode 1's middle step",
+                    ));
+                }
                 if arena.start.is_some() {
                     keys.push(Key::new(Mark::Square(render::START), "fixed start"));
                 }
@@ -238,6 +391,7 @@ pub fn draw(spec: &Spec, id: &str, dir: &Path, jobs: &[JobOutput]) -> Result<Vec
             put("routes", &format!("{}-seed{}", j.name(), j.seed), &picture)?;
         }
     }
+    files.extend(animated);
     Ok(files)
 }
 

@@ -167,6 +167,8 @@ impl JobState<'_> {
             path.points.clear();
             path.points.push(xy(&at));
             path.goal = xy(&goal);
+            path.headings.clear();
+            path.headings.extend(stage.env.as_lidar().map(|l| l.pose().2));
         }
         let mut reached = false;
         rewards.clear();
@@ -210,6 +212,7 @@ impl JobState<'_> {
             if let Some(path) = path.as_deref_mut() {
                 stage.env.achieved(&mut at);
                 path.points.push(xy(&at));
+                path.headings.extend(stage.env.as_lidar().map(|l| l.pose().2));
             }
             if let (Some(route), Some(road)) = (route.as_mut(), stage.env.as_road_mut()) {
                 route.route.push(road.node());

@@ -154,6 +154,9 @@ pub struct TestPath {
     /// The goal it was given.
     pub goal: (f64, f64),
     pub reached: bool,
+    /// `lidar_nav`: the robot's heading at each point (empty elsewhere).
+    #[serde(default)]
+    pub headings: Vec<f64>,
 }
 
 /// Everything a job produced, also when it failed part-way.

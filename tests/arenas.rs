@@ -234,12 +234,29 @@ fn mazes_1_and_3_are_12_5_by_8_metres() {
         }]
     );
     // the noisy copies: the same maze, start and goals, and only the noise differs
-    for (quiet, noisy) in [("maze_1", "maze_1_noisy"), ("home_maze", "home_maze_noisy"), ("maze_3", "maze_3_noisy")] {
+    for (quiet, noisy) in [
+        ("maze_1", "maze_1_noisy"),
+        ("home_maze", "home_maze_noisy"),
+        ("maze_3", "maze_3_noisy"),
+    ] {
         let (q, n) = (arena(&spec, quiet), arena(&spec, noisy));
-        assert_eq!((q.width, q.height, &q.obstacles, &q.goals, q.start), (n.width, n.height, &n.obstacles, &n.goals, n.start));
-        assert_eq!((q.robot.wheel_noise, q.robot.slip, q.lidar.noise, q.lidar.dropout), (0.0, 0.0, 0.0, 0.0));
-        assert_eq!((n.robot.wheel_noise, n.robot.slip, n.lidar.noise, n.lidar.dropout), (0.02, 0.1, 0.015, 0.01), "{noisy}");
-        assert_eq!((q.robot.wheel_speed, q.robot.radius, q.lidar.beams), (n.robot.wheel_speed, n.robot.radius, n.lidar.beams));
+        assert_eq!(
+            (q.width, q.height, &q.obstacles, &q.goals, q.start),
+            (n.width, n.height, &n.obstacles, &n.goals, n.start)
+        );
+        assert_eq!(
+            (q.robot.wheel_noise, q.robot.slip, q.lidar.noise, q.lidar.dropout),
+            (0.0, 0.0, 0.0, 0.0)
+        );
+        assert_eq!(
+            (n.robot.wheel_noise, n.robot.slip, n.lidar.noise, n.lidar.dropout),
+            (0.02, 0.1, 0.015, 0.01),
+            "{noisy}"
+        );
+        assert_eq!(
+            (q.robot.wheel_speed, q.robot.radius, q.lidar.beams),
+            (n.robot.wheel_speed, n.robot.radius, n.lidar.beams)
+        );
     }
 }
 

@@ -288,7 +288,10 @@ fn trajectories_are_drawn_over_the_arena_and_change_no_metric() {
     assert!(svg.contains("obstacle"), "{svg}");
     // the first episode's middle step's LiDAR rays, in their own colour and keyed
     assert!(svg.contains("LiDAR beams, episode 1&apos;s middle step"), "{svg}");
-    let rays = svg.split("<polyline").filter(|p| p.contains("stroke=\"#EF9A9A\"")).count();
+    let rays = svg
+        .split("<polyline")
+        .filter(|p| p.contains("stroke=\"#EF9A9A\""))
+        .count();
     assert!(rays >= 24, "a line per beam of the arena's 24, and the key's: {rays}");
     let (pixels, _, _) = decode(&dir.join("out/trajectories/tiny_ppo-seed0-step2000.png"));
     let lit = pixels.chunks(3).filter(|p| p == &[0xEF, 0x9A, 0x9A]).count();
@@ -315,9 +318,15 @@ fn trajectories_are_drawn_over_the_arena_and_change_no_metric() {
         decoded += 1;
     }
     assert_eq!(decoded, steps + 1);
-    assert!(first.chunks(3).any(|p| p == [0xEF, 0x9A, 0x9A]), "rays in the first frame");
+    assert!(
+        first.chunks(3).any(|p| p == [0xEF, 0x9A, 0x9A]),
+        "rays in the first frame"
+    );
     for frame in [&first, &buf] {
-        assert!(frame.chunks(3).any(|p| p == [0x1E, 0x88, 0xE5]), "the robot in the first and last frames");
+        assert!(
+            frame.chunks(3).any(|p| p == [0x1E, 0x88, 0xE5]),
+            "the robot in the first and last frames"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

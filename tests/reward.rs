@@ -586,9 +586,21 @@ fn robotis_dqn_matches_the_robotis_reward_by_hand() {
     }
     let now = [1.0, 0.0, 0.1, 0.0, 2.0, 0.0, 2.0, 2.0];
     let collide = program.step(bit("lidar_nav", "collide"), &now, &mut run);
-    assert_eq!(collide, Outcome { reward: -200.0, end: true });
+    assert_eq!(
+        collide,
+        Outcome {
+            reward: -200.0,
+            end: true
+        }
+    );
     let goal = program.step(bit("lidar_nav", "reach goal"), &now, &mut run);
-    assert_eq!(goal, Outcome { reward: 200.0, end: false });
+    assert_eq!(
+        goal,
+        Outcome {
+            reward: 200.0,
+            end: false
+        }
+    );
 }
 
 /// `round(x, digits)` is Python's: ties to even on the exact value (2.675 is

@@ -305,7 +305,10 @@ fn respawn_draws_a_new_goal_and_the_episode_goes_on() {
     let mut e = env(world(4.0, 3.0, vec![]), s.clone());
     let mut rng = Rng::seed_from_u64(5);
     e.reset(&mut rng);
-    assert!((e.signal(7) - e.goal_distance()).abs() < 1e-12, "spawn distance at the reset");
+    assert!(
+        (e.signal(7) - e.goal_distance()).abs() < 1e-12,
+        "spawn distance at the reset"
+    );
     let (x, y, _) = e.pose();
     // a goal 0.05 m ahead: the next straight step reaches it
     e.place(x.clamp(1.0, 3.0), y.clamp(1.0, 2.0), 0.0);

@@ -374,7 +374,11 @@ mod tests {
         let world = crate::world::ArenaWorld::new(&a).expect("an arena");
         let mut scene = ArenaScene::from_spec(&a);
         let rays = Rays::cast(&world, (0.3, 0.5, 0.0), 4, 3.5);
-        assert!((rays.ends[0].0 - 0.8).abs() < 1e-9 && (rays.ends[0].1 - 0.5).abs() < 1e-9, "{:?}", rays.ends);
+        assert!(
+            (rays.ends[0].0 - 0.8).abs() < 1e-9 && (rays.ends[0].1 - 0.5).abs() < 1e-9,
+            "{:?}",
+            rays.ends
+        );
         assert!((rays.ends[2].0).abs() < 1e-9, "behind: the border at x = 0");
         assert!((rays.ends[1].1 - 2.0).abs() < 1e-9, "up: the border at y = 2");
         scene.rays = Some(rays);

@@ -18,7 +18,7 @@
 //! calls split rows across cores when the run has more than one compute
 //! thread (see [`super::threads`]).
 
-use super::simd::widest;
+use super::simd::{product, widest, Epilogue};
 use super::threads;
 use candle_core::{bail, CpuStorage, CustomOp3, Device, Layout, Result, Shape, Storage, Tensor, Var};
 use rand::Rng as _;
@@ -86,6 +86,37 @@ widest! {
     pub(crate) fn tanh_backward / tanh_backward_at(gz: &mut [f32], g: &[f32], y: &[f32]) {
         for ((z, &gv), &yv) in gz.iter_mut().zip(g).zip(y) {
             *z = gv * (1.0 - yv * yv);
+        }
+    }
+}
+
+widest! {
+    /// `gz = g` where `y > 0`, else 0: ReLU's backward pass from its output.
+    pub(crate) fn relu_backward / relu_backward_at(gz: &mut [f32], g: &[f32], y: &[f32]) {
+        for ((z, &gv), &yv) in gz.iter_mut().zip(g).zip(y) {
+            *z = if yv > 0.0 { gv } else { 0.0 };
+        }
+    }
+}
+
+widest! {
+    /// `db = Σ_rows gz` for rows of `db.len()`, summed row by row from zero
+    /// (a bias gradient).
+    pub(crate) fn column_sums / column_sums_at(db: &mut [f32], gz: &[f32]) {
+        db.fill(0.0);
+        for row in gz.chunks_exact(db.len()) {
+            for (d, &v) in db.iter_mut().zip(row) {
+                *d += v;
+            }
+        }
+    }
+}
+
+widest! {
+    /// `t ← t + τ (o − t)`, Polyak averaging of plain-f32 weights.
+    pub(crate) fn polyak_toward / polyak_toward_at(t: &mut [f32], o: &[f32], tau: f32) {
+        for (t, o) in t.iter_mut().zip(o) {
+            *t += tau * (o - *t);
         }
     }
 }
@@ -173,6 +204,10 @@ unsafe fn matmul(
 #[allow(clippy::too_many_arguments)]
 fn linear_forward(x: &[f32], n: usize, i: usize, wt: &[f32], b: &[f32], o: usize, act: Activation, y: &mut [f32]) {
     assert!(x.len() >= n * i && wt.len() == i * o && b.len() == o && y.len() == n * o);
+    let par = threads::gemm_parallelism();
+    if small_kernels(par) && small_forward(x, n, i, wt, b, o, act, y) {
+        return;
+    }
     for row in y.chunks_exact_mut(o) {
         row.copy_from_slice(b);
     }
@@ -190,10 +225,58 @@ fn linear_forward(x: &[f32], n: usize, i: usize, wt: &[f32], b: &[f32], o: usize
             wt.as_ptr(),
             1,
             o as isize,
-            threads::gemm_parallelism(),
+            par,
         )
     };
     act.apply(y);
+}
+
+/// [`linear_forward`] through `simd::product`, the bias and a ReLU fused
+/// into its stores; `false` (nothing written) where that kernel does not
+/// apply. The same bits as the gemm path: see `simd::product`.
+#[allow(clippy::too_many_arguments)]
+fn small_forward(
+    x: &[f32],
+    n: usize,
+    i: usize,
+    wt: &[f32],
+    b: &[f32],
+    o: usize,
+    act: Activation,
+    y: &mut [f32],
+) -> bool {
+    let epilogue = match act {
+        Activation::Relu => Epilogue::BiasRelu(b),
+        Activation::Identity | Activation::Tanh => Epilogue::Bias(b),
+    };
+    if !product(n, o, i, x, i, 1, wt, y, epilogue) {
+        return false;
+    }
+    if act == Activation::Tanh {
+        act.apply(y);
+    }
+    true
+}
+
+/// Whether a layer's products may go through `simd::product`: on one
+/// thread (gemm splits larger ones across the compute threads).
+fn small_kernels(par: gemm::Parallelism) -> bool {
+    #[cfg(test)]
+    if GEMM_ONLY.with(std::cell::Cell::get) {
+        return false;
+    }
+    matches!(par, gemm::Parallelism::None)
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Tests set this to run the layers through gemm alone, the reference.
+    static GEMM_ONLY: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+thread_local! {
+    /// `W` (`out × in`) transposed from a layer's `Wᵀ` for `simd::product`.
+    static TRANSPOSED: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// Where [`linear_backward`] writes: `∂L/∂z` (scratch, `n × o`), `∂L/∂Wᵀ`
@@ -228,45 +311,48 @@ fn linear_backward(
     let (y, g) = (&y[..n * o], &g[..n * o]);
     match act {
         Activation::Identity => gz.copy_from_slice(g),
-        Activation::Relu => {
-            for ((z, &gv), &yv) in gz.iter_mut().zip(g).zip(y) {
-                *z = if yv > 0.0 { gv } else { 0.0 };
-            }
-        }
+        Activation::Relu => relu_backward(gz, g, y),
         Activation::Tanh => tanh_backward(gz, g, y),
     }
     let par = threads::gemm_parallelism();
     if let Some(db) = db {
         assert!(db.len() == o);
-        db.fill(0.0);
-        for row in gz.chunks_exact(o) {
-            for (d, &v) in db.iter_mut().zip(row) {
-                *d += v;
-            }
-        }
+        column_sums(db, gz);
     }
+    let small = small_kernels(par);
     if let Some(dwt) = dwt {
         assert!(dwt.len() == i * o);
-        // SAFETY: dWt (i×o) = xᵀ (i×n) · gz (n×o); xᵀ(r, k) = x[k·i + r]; shapes asserted.
-        unsafe {
-            matmul(
-                i,
-                o,
-                n,
-                dwt.as_mut_ptr(),
-                false,
-                x.as_ptr(),
-                i as isize,
-                1,
-                gz.as_ptr(),
-                1,
-                o as isize,
-                par,
-            )
-        };
+        // dWt(r, c) = Σ_k x[k·i + r] · gz[k·o + c]
+        if small && product(i, o, n, x, 1, i, gz, dwt, Epilogue::Store) {
+            // done
+        } else {
+            // SAFETY: dWt (i×o) = xᵀ (i×n) · gz (n×o); xᵀ(r, k) = x[k·i + r]; shapes asserted.
+            unsafe {
+                matmul(
+                    i,
+                    o,
+                    n,
+                    dwt.as_mut_ptr(),
+                    false,
+                    x.as_ptr(),
+                    i as isize,
+                    1,
+                    gz.as_ptr(),
+                    1,
+                    o as isize,
+                    par,
+                )
+            };
+        }
     }
     if let Some(dx) = dx {
         assert!(dx.len() >= n * i);
+        // gemm sums products of at most 16 × 16 outputs whose operands are
+        // both contiguous along the sum in another order (its horizontal
+        // kernels), so those stay with gemm.
+        if small && n * i > 256 && small_input_gradient(n, i, wt, o, gz, dx) {
+            return;
+        }
         // SAFETY: dx (n×i) = gz (n×o) · Wtᵀ (o×i); Wtᵀ(c, r) = wt[r·o + c]; shapes asserted.
         unsafe {
             matmul(
@@ -285,6 +371,22 @@ fn linear_backward(
             )
         };
     }
+}
+
+/// `dx (n × i) = gz (n × o) · W` through `simd::product`, `W` transposed
+/// from `Wᵀ` into a per-thread buffer first; `false` (nothing written) where
+/// that kernel does not apply.
+fn small_input_gradient(n: usize, i: usize, wt: &[f32], o: usize, gz: &[f32], dx: &mut [f32]) -> bool {
+    TRANSPOSED.with(|t| {
+        let mut w = t.borrow_mut();
+        w.resize(o * i, 0.0);
+        for (r, row) in wt.chunks_exact(o).enumerate() {
+            for (c, &v) in row.iter().enumerate() {
+                w[c * i + r] = v;
+            }
+        }
+        product(n, i, o, gz, o, 1, &w, &mut dx[..n * i], Epilogue::Store)
+    })
 }
 
 /// The buffers of one batched pass through an [`Mlp`] outside candle's
@@ -685,16 +787,8 @@ impl FastMlp {
     /// `self ← self + τ (net − self)`, in place (plain-f32 target networks).
     pub fn polyak_from(&mut self, net: &Mlp, tau: f32) -> Result<()> {
         for (k, l) in self.layers.iter_mut().enumerate() {
-            with_f32(net.wt[k].as_tensor(), |s| {
-                for (t, o) in l.wt.iter_mut().zip(s) {
-                    *t += tau * (o - *t);
-                }
-            })?;
-            with_f32(net.b[k].as_tensor(), |s| {
-                for (t, o) in l.b.iter_mut().zip(s) {
-                    *t += tau * (o - *t);
-                }
-            })?;
+            with_f32(net.wt[k].as_tensor(), |s| polyak_toward(&mut l.wt, s, tau))?;
+            with_f32(net.b[k].as_tensor(), |s| polyak_toward(&mut l.b, s, tau))?;
         }
         Ok(())
     }
@@ -777,28 +871,32 @@ impl FastMlp {
                 } else {
                     &mut b[..n * l.o]
                 };
-                for row in dst.chunks_exact_mut(l.o) {
-                    row.copy_from_slice(&l.b);
-                }
-                // SAFETY: src is n×i (x or the other scratch buffer), wt is i×o, dst is n×o.
-                unsafe {
-                    matmul(
-                        n,
-                        l.o,
-                        l.i,
-                        dst.as_mut_ptr(),
-                        true,
-                        src,
-                        1,
-                        l.i as isize,
-                        l.wt.as_ptr(),
-                        1,
-                        l.o as isize,
-                        gemm::Parallelism::None,
-                    )
-                };
-                if !last {
-                    self.act.apply(dst);
+                let act = if last { Activation::Identity } else { self.act };
+                // SAFETY: src is n×i, x or the other scratch buffer, so disjoint from dst.
+                let input = unsafe { std::slice::from_raw_parts(src, n * l.i) };
+                if !(small_kernels(gemm::Parallelism::None) && small_forward(input, n, l.i, &l.wt, &l.b, l.o, act, dst))
+                {
+                    for row in dst.chunks_exact_mut(l.o) {
+                        row.copy_from_slice(&l.b);
+                    }
+                    // SAFETY: src is n×i, wt is i×o, dst is n×o.
+                    unsafe {
+                        matmul(
+                            n,
+                            l.o,
+                            l.i,
+                            dst.as_mut_ptr(),
+                            true,
+                            src,
+                            1,
+                            l.i as isize,
+                            l.wt.as_ptr(),
+                            1,
+                            l.o as isize,
+                            gemm::Parallelism::None,
+                        )
+                    };
+                    act.apply(dst);
                 }
                 src = dst.as_ptr();
                 into_a = !into_a;
@@ -886,6 +984,50 @@ mod tests {
                 .to_scalar::<f32>()
                 .unwrap();
             assert!(d < 1e-4, "gradient differs by {d}");
+        }
+    }
+
+    /// Forward and backward passes of a taped network, every output and
+    /// gradient as bits, with `simd::product` allowed or gemm alone.
+    fn taped_bits(sizes: &[usize], act: Activation, rows: usize, gemm_only: bool) -> Vec<Vec<u32>> {
+        GEMM_ONLY.with(|g| g.set(gemm_only));
+        let net = Mlp::new(sizes, act, Init::Torch, &mut rng()).unwrap();
+        let fast = net.to_fast().unwrap();
+        let input = sizes[0];
+        let out = sizes[sizes.len() - 1];
+        let x: Vec<f32> = (0..rows * input).map(|k| (k as f32 * 0.37).sin() * 3.0).collect();
+        let dout: Vec<f32> = (0..rows * out).map(|k| (k as f32 * 0.91).cos()).collect();
+        let mut tape = Tape::default();
+        let y = net.forward_taped(&x, rows, &mut tape).unwrap().to_vec();
+        let mut dx = vec![0f32; rows * input];
+        net.backward_taped(&x, &mut tape, &dout, Some(&mut dx)).unwrap();
+        let mut fy = vec![0f32; rows * out];
+        fast.forward_batch(&x, rows, &mut fy);
+        GEMM_ONLY.with(|g| g.set(false));
+        let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<u32>>();
+        let mut all = vec![bits(&y), bits(&dx), bits(&fy)];
+        all.extend(tape.grads.iter().map(|g| bits(g)));
+        all.extend(tape.outs.iter().map(|o| bits(o)));
+        all
+    }
+
+    #[test]
+    fn small_kernels_give_gemms_bits() {
+        // DQN's network at its batch, SAC's critic head (one output: gemm's
+        // vector paths), a tanh network, and a batch too small for them
+        for (sizes, act, rows) in [
+            (&[4, 64, 64, 4][..], Activation::Relu, 100),
+            (&[6, 64, 64, 1][..], Activation::Relu, 100),
+            (&[5, 33, 17, 3][..], Activation::Tanh, 37),
+            (&[4, 64, 4][..], Activation::Relu, 2),
+        ] {
+            let reference = taped_bits(sizes, act, rows, true);
+            assert_eq!(
+                taped_bits(sizes, act, rows, false),
+                reference,
+                "{sizes:?} {act:?} {rows}"
+            );
+            assert!(reference[1].iter().any(|&b| b != 0), "the input gradient is computed");
         }
     }
 

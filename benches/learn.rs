@@ -188,6 +188,32 @@ fn gemm_rate(m: usize, n: usize, k: usize) -> f64 {
     2.0 * (m * n * k) as f64 / times[times.len() / 2]
 }
 
+/// This thread's CPU time in seconds: on a loaded machine, time spent
+/// waiting for a core is not counted, so figures compare across sittings.
+fn thread_cpu_seconds() -> f64 {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `t` is a valid timespec to write into.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+}
+
+/// The median thread CPU time of `f` in microseconds, over 31 batches of
+/// `reps` calls after a warm-up batch.
+fn cpu_us(reps: usize, mut f: impl FnMut()) -> f64 {
+    let mut times: Vec<f64> = (0..32)
+        .map(|_| {
+            let t = thread_cpu_seconds();
+            for _ in 0..reps {
+                f();
+            }
+            (thread_cpu_seconds() - t) / reps as f64 * 1e6
+        })
+        .skip(1)
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
 fn sac() -> Sac {
     let cfg = SacConfig {
         hidden: vec![64, 64, 64],
@@ -321,6 +347,18 @@ fn bench(c: &mut Criterion) {
         flops / rate * 1e6,
         flops / small * 1e6
     );
+    {
+        threads::set_compute_threads(1);
+        let mut d = dqn_anchor();
+        let mut r = Rng::seed_from_u64(9);
+        d.update(&mut r).unwrap();
+        let step = cpu_us(200, || d.learn_drawn().unwrap());
+        eprintln!(
+            "dqn_step/anchor 4-64-64-4 batch 100, fixed batch t1, thread CPU time (median of 31 \
+             batches of 200): {step:.1} us = {:.2}x the FLOP bound",
+            step / (flops / rate * 1e6)
+        );
+    }
     let mut rng = Rng::seed_from_u64(0);
     let net = Mlp::new(&[4, 64, 64, 4], Activation::Relu, Init::Torch, &mut rng).unwrap();
     let fast = net.to_fast().unwrap();

@@ -118,11 +118,12 @@ fn main() {
     if filter.as_ref().is_some_and(|f| !"rgl".contains(f.as_str())) {
         return;
     }
-    let (mut secs, mut accuracy) = (Vec::new(), Vec::new());
+    let (mut secs, mut cpu, mut accuracy) = (Vec::new(), Vec::new(), Vec::new());
     for seed in 0..5 {
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), cpu_seconds());
         let (out, _) = run::train(&spec, "rgl_seed", "rgl", seed, &opts).expect("RGL runs");
         secs.push(t.elapsed().as_secs_f64());
+        cpu.push(cpu_seconds() - c);
         let last = out.evals.iter().rev().find(|e| e.metric == "accuracy");
         accuracy.push(last.map_or(f64::NAN, |e| e.value));
     }
@@ -139,6 +140,22 @@ fn main() {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    cpu.sort_by(f64::total_cmp);
+    println!(
+        "     rgl: median {:.2} s of CPU time per seed (runs, sorted: {}), which waiting for a \
+         busy core does not inflate",
+        cpu[cpu.len() / 2],
+        cpu.iter().map(|s| format!("{s:.2}")).collect::<Vec<_>>().join(", ")
+    );
+}
+
+/// The process's CPU time in seconds (one job with one compute thread: the
+/// time it computed, without the time it waited for a busy core).
+fn cpu_seconds() -> f64 {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `t` is a valid timespec to write into.
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
 }
 
 /// `turtle_goal_seeking` cut to 20,000 steps of `turtle_ppo`, two seeds as two

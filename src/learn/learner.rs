@@ -253,6 +253,32 @@ pub(crate) fn snapshot(vars: Vec<(String, candle_core::Var)>) -> Vec<Named> {
     vars.into_iter().map(|(n, v)| (n, v.as_tensor().clone())).collect()
 }
 
+/// A 64-bit fingerprint of every weight of a frozen `learner` (names, shapes
+/// and bits), or `None` while it learns. A planner keeps distances read from
+/// a learner's values only while this stays the same, so loading other
+/// weights (a checkpoint in the REPL) or learning again starts afresh.
+pub fn frozen_fingerprint(learner: &dyn Learner) -> Option<u64> {
+    use std::hash::{Hash, Hasher};
+    if !learner.frozen() {
+        return None;
+    }
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    learner.updates().hash(&mut h);
+    for (name, t) in learner.weights() {
+        name.hash(&mut h);
+        t.dims().hash(&mut h);
+        let values = t
+            .to_dtype(candle_core::DType::F32)
+            .and_then(|t| t.flatten_all())
+            .and_then(|t| t.to_vec1::<f32>())
+            .ok()?;
+        for v in values {
+            v.to_bits().hash(&mut h);
+        }
+    }
+    Some(h.finish())
+}
+
 /// A plain-f32 target network's weights under their checkpoint names.
 pub(crate) fn named_target(net: &str, member: usize, target: &super::net::FastMlp) -> Vec<Named> {
     target

@@ -12,7 +12,7 @@
 //! - [`TcDistance`] is TC-RGL's temporal-correlation score.
 
 use super::graph::Distance;
-use crate::learn::learner::Learner;
+use crate::learn::learner::{frozen_fingerprint, Learner};
 use crate::learn::tc::TcNet;
 
 /// How raw values become distances.
@@ -68,6 +68,22 @@ impl Distance for ValueDistance<'_> {
         for o in &mut out[..n] {
             *o = self.scale.apply(*o);
         }
+    }
+
+    /// A frozen learner's values are a function of their inputs: its
+    /// weights' fingerprint, the template and the scale say which one.
+    fn stamp(&mut self) -> Option<u64> {
+        use std::hash::{Hash, Hasher};
+        let weights = frozen_fingerprint(&*self.learner)?;
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        weights.hash(&mut h);
+        self.template.iter().for_each(|v| v.to_bits().hash(&mut h));
+        self.goal_dims.hash(&mut h);
+        match self.scale {
+            Scale::Normalised { norm } => (0u8, norm.to_bits()).hash(&mut h),
+            Scale::Steps { gamma } => (1u8, gamma.to_bits()).hash(&mut h),
+        }
+        Some(h.finish())
     }
 }
 

@@ -10,6 +10,7 @@
 //!   nothing can reach would be useless for planning);
 //! - everything is deterministic: ties go to the lowest node index.
 
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use petgraph::graph::{DiGraph, EdgeIndex, NodeIndex};
@@ -33,6 +34,14 @@ pub struct Edge {
 /// Batched distances d(from_k, to_k) for `n` pairs of goals (row-major).
 pub trait Distance {
     fn distances(&mut self, from: &[f32], to: &[f32], n: usize, out: &mut [f32]);
+
+    /// `Some(stamp)` when the distances are a function of their arguments
+    /// alone for as long as the stamp stays the same (a frozen learner's
+    /// values), so that [`ReachGraph::grow`] may keep them between calls;
+    /// `None` (the default) keeps nothing.
+    fn stamp(&mut self) -> Option<u64> {
+        None
+    }
 }
 
 impl<F: FnMut(&[f32], &[f32]) -> f32> Distance for F {
@@ -77,6 +86,23 @@ fn euclid(a: &[f32], b: &[f32]) -> f32 {
 #[derive(Clone, Debug, Default)]
 pub struct ReachGraph {
     g: DiGraph<Node, Edge>,
+    kept: Kept,
+}
+
+/// Candidates kept at most, each with its distances to and from the nodes.
+const KEPT_CANDIDATES: usize = 4096;
+
+/// Distances between candidates and the nodes, kept by `grow` while the
+/// [`Distance::stamp`] holds: exploration revisits states (a grid maze has
+/// few), and a frozen policy's distances of a state never change, so each
+/// (node, candidate) pair is measured once. A kept distance is the bits the
+/// batched call gives, since every row of it is computed alone.
+#[derive(Clone, Debug, Default)]
+struct Kept {
+    stamp: Option<u64>,
+    /// Per candidate (its bits), d(node k → c) and d(c → node k) for the
+    /// first nodes.
+    rows: HashMap<Vec<u32>, (Vec<f32>, Vec<f32>)>,
 }
 
 impl ReachGraph {
@@ -234,9 +260,14 @@ impl ReachGraph {
     /// Rows pairing `goal` with every node: (node, goal) when `towards`,
     /// (goal, node) otherwise.
     fn pairs(&self, goal: &[f32], towards: bool) -> (Vec<f32>, Vec<f32>) {
-        let n = self.g.node_count();
+        self.pairs_from(goal, towards, 0)
+    }
+
+    /// [`ReachGraph::pairs`] with the nodes from index `first` on.
+    fn pairs_from(&self, goal: &[f32], towards: bool, first: usize) -> (Vec<f32>, Vec<f32>) {
+        let n = self.g.node_count() - first;
         let mut nodes = Vec::with_capacity(n * goal.len());
-        for v in self.g.node_indices() {
+        for v in self.g.node_indices().skip(first) {
             nodes.extend_from_slice(&self.g[v].goal);
         }
         let repeated: Vec<f32> = goal.iter().copied().cycle().take(n * goal.len()).collect();
@@ -274,6 +305,13 @@ impl ReachGraph {
         distance: &mut dyn Distance,
         halt: &AtomicBool,
     ) -> Vec<NodeIndex> {
+        let stamp = distance.stamp();
+        if stamp.is_none() || stamp != self.kept.stamp {
+            self.kept = Kept {
+                stamp,
+                rows: HashMap::new(),
+            };
+        }
         let mut added = Vec::new();
         // rule.travelled: the trail so far, each state with which nodes it was near
         let mut trail: Vec<(&[f32], Vec<bool>)> = Vec::new();
@@ -340,15 +378,38 @@ impl ReachGraph {
 
     /// d(node → c) for every node, then d(c → node), in one batched call,
     /// and whether each node is within `eta_node` of `c` both ways.
-    fn distances_both(&self, c: &[f32], rule: GrowRule, distance: &mut dyn Distance) -> (Vec<f32>, Vec<bool>) {
+    /// With a [`Distance::stamp`], only the pairs of nodes not yet kept for
+    /// `c` are measured.
+    fn distances_both(&mut self, c: &[f32], rule: GrowRule, distance: &mut dyn Distance) -> (Vec<f32>, Vec<bool>) {
         let n = self.g.node_count();
-        // one call: rows 0..n are node → c, rows n..2n are c → node
-        let (into_from, into_to) = self.pairs(c, true);
-        let (out_from, out_to) = self.pairs(c, false);
-        let from = [into_from, out_from].concat();
-        let to = [into_to, out_to].concat();
-        let mut d = vec![0f32; 2 * n];
-        distance.distances(&from, &to, 2 * n, &mut d);
+        let key: Vec<u32> = c.iter().map(|v| v.to_bits()).collect();
+        let keep = self.kept.stamp.is_some();
+        let (mut d_in, mut d_out) = match keep {
+            true => self.kept.rows.remove(&key).unwrap_or_default(),
+            false => Default::default(),
+        };
+        let known = d_in.len().min(n);
+        d_in.truncate(known);
+        d_out.truncate(known);
+        if known < n {
+            // one call: rows 0..m are node → c, rows m..2m are c → node
+            let m = n - known;
+            let (into_from, into_to) = self.pairs_from(c, true, known);
+            let (out_from, out_to) = self.pairs_from(c, false, known);
+            let from = [into_from, out_from].concat();
+            let to = [into_to, out_to].concat();
+            let mut fresh = vec![0f32; 2 * m];
+            distance.distances(&from, &to, 2 * m, &mut fresh);
+            d_in.extend_from_slice(&fresh[..m]);
+            d_out.extend_from_slice(&fresh[m..]);
+        }
+        let d = [&d_in[..], &d_out[..]].concat();
+        if keep {
+            if self.kept.rows.len() >= KEPT_CANDIDATES {
+                self.kept.rows.clear();
+            }
+            self.kept.rows.insert(key, (d_in, d_out));
+        }
         let near = (0..n)
             .map(|k| d[k] <= rule.eta_node && d[n + k] <= rule.eta_node)
             .collect();
@@ -500,6 +561,96 @@ mod tests {
         assert!(g.cost(NodeIndex::new(0), NodeIndex::new(1)).is_some());
         assert!(g.cost(NodeIndex::new(1), NodeIndex::new(0)).is_some());
         assert!(g.cost(NodeIndex::new(0), NodeIndex::new(2)).is_none());
+    }
+
+    /// An asymmetric distance that counts the pairs it measures and those it
+    /// measured before, with a stamp.
+    struct Counted {
+        pairs: usize,
+        again: usize,
+        seen: std::collections::HashSet<(u32, u32)>,
+        stamp: Option<u64>,
+    }
+
+    impl Distance for Counted {
+        fn distances(&mut self, from: &[f32], to: &[f32], n: usize, out: &mut [f32]) {
+            self.pairs += n;
+            for k in 0..n {
+                if !self.seen.insert((from[k].to_bits(), to[k].to_bits())) {
+                    self.again += 1;
+                }
+                out[k] = (to[k] - from[k]).abs() * if to[k] > from[k] { 0.9 } else { 1.1 };
+            }
+        }
+
+        fn stamp(&mut self) -> Option<u64> {
+            self.stamp
+        }
+    }
+
+    #[test]
+    fn kept_distances_grow_the_same_graph_measuring_each_pair_once() {
+        let rule = |travelled| GrowRule {
+            eta_node: 0.9,
+            eta_edge: 2.0,
+            bridge: false,
+            travelled,
+        };
+        // trails back and forth over the same few states, as exploration in a
+        // grid maze walks
+        let trails: Vec<Vec<f32>> = vec![
+            vec![0.0, 0.5, 1.0, 1.5, 1.0, 0.5, 1.0, 1.5, 2.0],
+            vec![2.0, 2.5, 3.0, 2.5, 2.0, 2.5, 3.0, 3.5],
+            vec![3.5, 3.0, 2.5, 2.0, 1.5, 1.0, 4.0, 4.5, 4.0],
+        ];
+        for travelled in [None, Some(0.6)] {
+            let grown = |stamps: [Option<u64>; 3]| {
+                let mut g = ReachGraph::new();
+                let mut d = Counted {
+                    pairs: 0,
+                    again: 0,
+                    seen: Default::default(),
+                    stamp: None,
+                };
+                for (trail, stamp) in trails.iter().zip(stamps) {
+                    d.stamp = stamp;
+                    g.grow_trail(
+                        Some(&trail[..1]),
+                        trail,
+                        1,
+                        rule(travelled),
+                        &mut d,
+                        &AtomicBool::new(false),
+                    );
+                }
+                let nodes: Vec<f32> = g.nodes().map(|(_, n)| n.goal[0]).collect();
+                let edges: Vec<(usize, usize, u64)> =
+                    g.edges().map(|(a, b, c)| (a.index(), b.index(), c.to_bits())).collect();
+                (nodes, edges, d.pairs, d.again)
+            };
+            let (nodes, edges, measured, again) = grown([None; 3]);
+            assert!(again > 0, "{travelled:?}: the trails revisit states");
+            assert!(nodes.len() >= 4, "{travelled:?}: the trails grow a graph ({nodes:?})");
+            let kept = grown([Some(7); 3]);
+            assert_eq!(
+                (&kept.0, &kept.1),
+                (&nodes, &edges),
+                "{travelled:?}: the same graph, bit for bit"
+            );
+            assert!(
+                kept.2 < measured,
+                "{travelled:?}: revisited states are not measured again ({} pairs, {measured} without)",
+                kept.2
+            );
+            // a new stamp (other weights) measures afresh
+            let fresh = grown([Some(7), Some(8), Some(9)]);
+            assert_eq!((&fresh.0, &fresh.1), (&nodes, &edges));
+            assert!(
+                kept.2 < fresh.2 && fresh.2 <= measured,
+                "{travelled:?}: a changed stamp keeps nothing from before ({} pairs)",
+                fresh.2
+            );
+        }
     }
 
     #[test]

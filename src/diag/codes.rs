@@ -54,6 +54,8 @@ pub const BUILD: &str = "E1001";
 pub const RUN: &str = "E1002";
 /// A job failed: a NaN loss, a non-finite reward, a component that does not fit.
 pub const JOB: &str = "E1003";
+/// A `skill_graph` job without a novelty module (a hand-edited `spec.ron`).
+pub const SKILL_NO_NOVELTY: &str = "E1040";
 /// A job was cancelled before its budget.
 pub const CANCELLED: &str = "E1004";
 /// The plots of a run could not be drawn (the CSV files were written).

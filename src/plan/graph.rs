@@ -116,6 +116,12 @@ impl ReachGraph {
         self.g.add_node(Node { goal, explored: 0 })
     }
 
+    /// Set how often node `v` was selected for exploration (a planner that
+    /// keeps its own graph mirrors its counts here).
+    pub fn set_explored(&mut self, v: NodeIndex, times: u32) {
+        self.g[v].explored = times;
+    }
+
     fn find_edge(&self, a: NodeIndex, b: NodeIndex) -> Option<EdgeIndex> {
         self.g.find_edge(a, b)
     }

@@ -105,14 +105,19 @@ fn settings(
     } else {
         None
     };
+    let skill = if kind == PlannerKind::SkillGraph {
+        Some(super::skill_planner::settings(&p, f64::from(gamma))?)
+    } else {
+        None
+    };
     let settings = Settings {
         kind,
         eta_node: float("eta_node", 0.0)? as f32,
         eta_edge: float("eta_edge", 0.0)? as f32,
         // SoRB and SGM subgoals are reached as the env reaches goals
         eta_reach: float("eta_reach", reach_threshold)? as f32,
-        reach_steps: p.uint("reach_steps")?,
-        replans: p.uint("replans")?,
+        reach_steps: if opt("reach_steps") { p.uint("reach_steps")? } else { 0 },
+        replans: if opt("replans") { p.uint("replans")? } else { 0 },
         explore_steps: if opt("explore_steps") {
             p.uint("explore_steps")?
         } else {
@@ -140,6 +145,7 @@ fn settings(
         max_edge: float("max_edge", 0.0)? as f32,
         gamma,
         tc,
+        skill,
     };
     Ok(settings)
 }

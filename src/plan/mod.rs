@@ -17,6 +17,7 @@ pub mod po_rgl;
 pub mod rgl;
 pub mod sgm;
 pub mod skill_graph;
+pub mod skill_planner;
 pub mod sorb;
 pub mod tc_rgl;
 mod variant;

@@ -35,10 +35,12 @@ use super::graph::{Distance, GrowRule, ReachGraph};
 use super::po_rgl::PoRgl;
 use super::rgl::{Explore, Rgl};
 use super::sgm::Sgm;
+use super::skill_planner::{SkillPlanner, SkillSettings, SkillTarget, SkillTask, SkillVariant};
 use super::sorb::Sorb;
 use super::tc_rgl::{TcRgl, TcSettings};
 use super::variant::{Shared, Variant};
 use crate::learn::learner::{LearnError, Learner};
+use crate::learn::novelty::Welford;
 use crate::rng::Rng;
 
 /// Which planner.
@@ -49,6 +51,7 @@ pub enum PlannerKind {
     TcRgl,
     Sorb,
     Sgm,
+    SkillGraph,
 }
 
 impl PlannerKind {
@@ -59,6 +62,7 @@ impl PlannerKind {
             PlannerKind::TcRgl => "tc_rgl",
             PlannerKind::Sorb => "sorb",
             PlannerKind::Sgm => "sgm",
+            PlannerKind::SkillGraph => "skill_graph",
         }
     }
 
@@ -70,6 +74,7 @@ impl PlannerKind {
             PlannerKind::TcRgl => Box::new(TcRgl::new(settings.tc.clone())),
             PlannerKind::Sorb => Box::new(Sorb::default()),
             PlannerKind::Sgm => Box::new(Sgm::default()),
+            PlannerKind::SkillGraph => Box::new(SkillVariant),
         }
     }
 }
@@ -111,6 +116,8 @@ pub struct Settings {
     /// The policy's discount (SoRB, SGM read values as steps).
     pub gamma: f32,
     pub tc: Option<TcSettings>,
+    /// `skill_graph`'s own settings.
+    pub skill: Option<SkillSettings>,
 }
 
 /// What the policy should do for the next step.
@@ -179,6 +186,8 @@ pub struct Task {
     replans: u32,
     /// Edges this task pruned.
     pruned: usize,
+    /// `skill_graph`'s task.
+    skill: Option<SkillTask>,
 }
 
 impl Task {
@@ -196,6 +205,11 @@ impl Task {
     pub fn outcome(&self) -> Outcome {
         self.outcome
     }
+
+    /// `skill_graph`'s task (`None` for the other planners).
+    pub fn skill(&self) -> Option<&SkillTask> {
+        self.skill.as_ref()
+    }
 }
 
 /// What `finish` changed.
@@ -203,11 +217,13 @@ impl Task {
 pub struct Change {
     pub nodes_added: usize,
     pub edges_pruned: usize,
+    /// `skill_graph`: edges made (observed transitions, eq. 7).
+    pub edges_added: usize,
 }
 
 impl Change {
     pub fn any(&self) -> bool {
-        self.nodes_added + self.edges_pruned > 0
+        self.nodes_added + self.edges_pruned + self.edges_added > 0
     }
 }
 
@@ -215,6 +231,9 @@ impl Change {
 pub struct Planner {
     shared: Shared,
     variant: Box<dyn Variant>,
+    /// `skill_graph`: its controller, which keeps its own graph and mirrors
+    /// it into `shared.graph` for the sinks.
+    skill: Option<SkillPlanner>,
 }
 
 pub(crate) fn euclid(a: &[f32], b: &[f32]) -> f32 {
@@ -226,7 +245,9 @@ impl Planner {
     pub fn new(settings: Settings, goal_dim: usize, rng: Rng) -> Planner {
         let variant = settings.kind.variant(&settings);
         let scale = variant.scale(&settings);
+        let skill = settings.skill.clone().map(|s| SkillPlanner::new(s, goal_dim));
         Planner {
+            skill,
             shared: Shared {
                 s: settings,
                 graph: ReachGraph::new(),
@@ -267,6 +288,36 @@ impl Planner {
         self.variant.grows()
     }
 
+    /// Whether the policy keeps learning while the planner drives it
+    /// (`skill_graph`: its options are the learner's goal-conditioned
+    /// policy, trained as it plans); the others fix it after pretraining.
+    pub fn learns(&self) -> bool {
+        self.skill.is_some()
+    }
+
+    /// `skill_graph`'s controller.
+    pub fn skill(&self) -> Option<&SkillPlanner> {
+        self.skill.as_ref()
+    }
+
+    /// `skill_graph`: whether the option under way in `task` reached its
+    /// subgoal at P(s) = `achieved` (the option's pseudo reward).
+    pub fn option_reached(&self, task: &Task, achieved: &[f32]) -> bool {
+        match (&self.skill, &task.skill) {
+            (Some(sk), Some(st)) => sk.option_reached(st, achieved),
+            _ => false,
+        }
+    }
+
+    /// `skill_graph`: a training step reached P(s') = `achieved` with
+    /// extrinsic `reward` and novelty `bonus` (the novelty module's
+    /// statistics `stats`).
+    pub fn stepped(&mut self, task: &mut Task, achieved: &[f32], reward: f64, bonus: f64, stats: &Welford) {
+        if let (Some(sk), Some(st)) = (self.skill.as_mut(), task.skill.as_mut()) {
+            sk.stepped(st, achieved, reward, bonus, stats);
+        }
+    }
+
     /// How many goals drawn uniformly over free space `prepare` wants.
     pub fn uniform_goals(&self) -> usize {
         self.variant.uniform_goals(&self.shared.s)
@@ -287,6 +338,9 @@ impl Planner {
     /// How states are made from goals (P̄): `template` is an observation
     /// of the env whose entries `goal_dims` are overwritten by the goal.
     pub fn set_template(&mut self, template: &[f32], goal_dims: &[usize]) {
+        if let Some(sk) = self.skill.as_mut() {
+            sk.set_template(template, goal_dims);
+        }
         self.shared.template = template.to_vec();
         self.shared.goal_dims = goal_dims.to_vec();
     }
@@ -342,7 +396,22 @@ impl Planner {
             failed_last: Vec::new(),
             replans: 0,
             pruned: 0,
+            skill: None,
         };
+        if let Some(sk) = self.skill.as_mut() {
+            let zeros = vec![0f32; self.shared.goal_dim];
+            let g = goal.unwrap_or(&zeros);
+            task.skill = Some(sk.begin(start, g, training, learner, &mut self.shared.rng));
+            self.shared.graph = sk.mirror();
+            task.path = task
+                .skill
+                .as_ref()
+                .and_then(SkillTask::target)
+                .map(NodeIndex::new)
+                .into_iter()
+                .collect();
+            return task;
+        }
         match goal {
             None => {
                 let grows = self.variant.grows();
@@ -452,6 +521,16 @@ impl Planner {
         if task.outcome != Outcome::Running {
             return None;
         }
+        if let (Some(sk), Some(st)) = (self.skill.as_mut(), task.skill.as_mut()) {
+            let target = sk.next(st, achieved, goal, learner);
+            if target.is_none() {
+                task.outcome = if st.arrived { Outcome::Explored } else { Outcome::Failed };
+            }
+            return target.map(|t| match t {
+                SkillTarget::Option => Target::Reach,
+                SkillTarget::Explore => Target::Explore,
+            });
+        }
         // Exploring (RGL): record the state the last step reached.
         if task.explore.is_some() {
             return self.explore_step(task, achieved, goal);
@@ -515,7 +594,15 @@ impl Planner {
         let mut change = Change {
             nodes_added: 0,
             edges_pruned: task.pruned,
+            edges_added: 0,
         };
+        if let (Some(sk), Some(st)) = (self.skill.as_mut(), task.skill) {
+            let edges = self.shared.graph.edge_count();
+            change.nodes_added = sk.finish(st, learner);
+            self.shared.graph = sk.mirror();
+            change.edges_added = self.shared.graph.edge_count().saturating_sub(edges);
+            return change;
+        }
         if task.training && self.variant.grows() && !task.visited.is_empty() {
             let rule = GrowRule {
                 eta_node: self.shared.s.eta_node,
@@ -611,6 +698,7 @@ mod tests {
             max_edge: 6.0,
             gamma: 0.0,
             tc: None,
+            skill: None,
         }
     }
 

@@ -27,7 +27,7 @@ use crate::metric::snapshot::{self, SnapshotDescriptor};
 use crate::metric::{accuracy, goal_rate, mean_reward, score, MetricDescriptor};
 use crate::plan::kinds::PlannerDescriptor;
 use crate::plan::orderers::{self, OrdererDescriptor};
-use crate::plan::{po_rgl, rgl, sgm, sorb, tc_rgl};
+use crate::plan::{po_rgl, rgl, sgm, skill_planner, sorb, tc_rgl};
 use crate::world::generators::{self, RoadGeneratorDescriptor};
 use crate::world::maze_generators::{self, MazeGeneratorDescriptor};
 
@@ -55,7 +55,14 @@ pub static LEARNERS: &[&LearnerDescriptor] = &[
 ];
 
 /// Planners: `planner:`.
-pub static PLANNERS: &[&PlannerDescriptor] = &[&rgl::RGL, &po_rgl::PO_RGL, &tc_rgl::TC_RGL, &sorb::SORB, &sgm::SGM];
+pub static PLANNERS: &[&PlannerDescriptor] = &[
+    &rgl::RGL,
+    &po_rgl::PO_RGL,
+    &tc_rgl::TC_RGL,
+    &sorb::SORB,
+    &sgm::SGM,
+    &skill_planner::SKILL_GRAPH,
+];
 
 /// Target orderers: `order:`.
 pub static ORDERERS: &[&OrdererDescriptor] = &[

@@ -129,7 +129,14 @@ impl JobState<'_> {
         Ok(())
     }
 
-    fn end_episode(&mut self, phase: &'static str, length: u32, reward: f64, reached: bool, end: EpisodeEnd) {
+    pub(super) fn end_episode(
+        &mut self,
+        phase: &'static str,
+        length: u32,
+        reward: f64,
+        reached: bool,
+        end: EpisodeEnd,
+    ) {
         self.episode += 1;
         let row = EpisodeRow {
             phase,
@@ -253,7 +260,7 @@ impl JobState<'_> {
     }
 
     /// Tell the sink where the agent is (the buffers hold the step's state).
-    fn live(
+    pub(super) fn live(
         &self,
         env: &str,
         phase: &str,

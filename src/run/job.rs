@@ -322,7 +322,8 @@ fn run_inner(
         }
         // frozen after pretraining, or from the start for a loaded policy;
         // planners use the policy as it is after pretraining
-        if agent.freeze || t.planner.is_some() {
+        let fixes = t.planner.as_ref().is_some_and(|p| !p.learns());
+        if agent.freeze || fixes {
             if agent.pretrain.is_some() && agent.load.is_none() && t.learner.updates() == 0 {
                 t.warn(
                     crate::diag::Diagnostic::warning(
@@ -344,8 +345,13 @@ fn run_inner(
                 return Err(t.stalled(limit, Some("while the planner built its first graph")));
             }
             t.phase("plan");
+            let learns = t.planner.as_ref().is_some_and(Planner::learns);
             while t.step < t.budget && !t.cancelled() {
-                t.plan_episode(&mut main)?;
+                if learns {
+                    t.skill_episode(&mut main)?;
+                } else {
+                    t.plan_episode(&mut main)?;
+                }
             }
         } else {
             t.phase("train");

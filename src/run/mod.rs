@@ -20,6 +20,7 @@ mod fault;
 mod job;
 mod output;
 mod rewarded;
+mod skill;
 pub mod stall;
 
 use std::path::{Path, PathBuf};

@@ -129,13 +129,46 @@ impl Checker<'_> {
         if let (Some(learner), Some((_, env, span))) = (learner, &pretrain) {
             ok &= self.actions_fit(learner, *env, *span, "pretrains in");
         }
+        // `skill_graph`: its options are the policy, trained as it plans; it
+        // needs a novelty module (eq. 8) and an option horizon of a step or more.
+        let skill = planner.as_ref().is_some_and(|c| c.name == "skill_graph");
+        if let Some(c) = planner.as_ref().filter(|_| skill) {
+            if matches!(c.params.get("horizon"), Some(Value::Int(0))) {
+                // the `horizon:` argument itself, when written in the agent
+                let at = match fields.get("planner").map(|e| &e.kind) {
+                    Some(ast::ExprKind::Call(call)) => call
+                        .args
+                        .iter()
+                        .find(|a| a.name.as_ref().is_some_and(|n| n.name == "horizon"))
+                        .map(ast::Arg::span),
+                    _ => None,
+                };
+                self.report(
+                    Diagnostic::error("E0532", format!("agent `{name}`'s skill graph has an option horizon of 0"))
+                        .at(at.unwrap_or(key("planner")), "an option must be allowed at least one step")
+                        .help("the horizon H is the steps an option may take to reach its subgoal (Table 3 of IM-DSG: DoorKey 200, KeyCorridor 400, Taxi 50, Sokoban 50)"),
+                );
+                ok = false;
+            }
+            if novelty.is_none() {
+                self.report(
+                    Diagnostic::error(
+                        "E0533",
+                        format!("agent `{name}` plans with `skill_graph` but has no `novelty:` stage"),
+                    )
+                    .at(key("planner"), "the skill graph finds its new nodes by novelty (eq. 8)")
+                    .help("add `novelty: cfn()` (a coin-flip network) or `novelty: count()` to the agent"),
+                );
+                ok = false;
+            }
+        }
         // A planner uses its policy as it is: one that learns but is neither
         // pretrained nor loaded plans with its initial weights.
         let untrained = policy
             .as_ref()
             .and_then(|c| crate::registry::Registry::get().learner(&c.name))
             .is_some_and(|d| d.learns);
-        if planner.is_some() && pretrain.is_none() && load.is_none() && untrained {
+        if planner.is_some() && !skill && pretrain.is_none() && load.is_none() && untrained {
             self.report(
                 Diagnostic::warning(
                     "W0505",
@@ -158,7 +191,7 @@ impl Checker<'_> {
         }
         // A planner always fixes its policy after pretraining: `freeze: false`
         // would read as fine-tuning while it plans, which no planner does.
-        if planner.is_some() && freeze_given.is_some() && !freeze {
+        if planner.is_some() && !skill && freeze_given.is_some() && !freeze {
             self.report(
                 Diagnostic::warning(
                     "W0506",

@@ -257,6 +257,7 @@ impl Checker<'_> {
                 ok &= self.order_fits(*agent, env, *span);
                 ok &= self.goals_fit(*agent, env, *span, env_field);
                 ok &= self.novelty_fits(*agent, env, *span, env_field);
+                ok &= self.skill_fits(*agent, env, *span, env_field);
             }
             for span in &drawn {
                 ok &= self.trajectories_fit(env, *span, env_field);

@@ -127,11 +127,12 @@ impl Checker<'_> {
         let Some(&(_, read)) = r.signals.iter().find(|(s, _)| s == crate::registry::NOVELTY_SIGNAL) else {
             return;
         };
+        // an agent that failed to check may have one: say nothing then
         let any = agents.iter().any(|(a, _)| {
             self.lowered
                 .agents
                 .get(a)
-                .is_some_and(|a| a.as_ref().is_some_and(|a| a.novelty.is_some()))
+                .is_some_and(|a| a.as_ref().is_none_or(|a| a.novelty.is_some()))
         });
         if any || agents.is_empty() {
             return;
@@ -183,6 +184,46 @@ impl Checker<'_> {
                 "trajectories are drawn only in {} envs",
                 crate::diag::one_of(&drawable)
             )),
+        );
+        false
+    }
+
+    /// A `skill_graph` planner's nodes are goals its policy pursues: an env
+    /// with no goal space (no `reach goal`) is an error (E0531).
+    pub(super) fn skill_fits(&mut self, agent: Binding, env: Binding, span: Span, env_field: Span) -> bool {
+        let Some(Some(planner)) = self
+            .lowered
+            .agents
+            .get(&agent)
+            .map(|a| a.as_ref().and_then(|a| a.planner.clone()))
+        else {
+            return true;
+        };
+        if planner.name != "skill_graph" {
+            return true;
+        }
+        let Some(Some(e)) = self.lowered.envs.get(&env).cloned() else {
+            return true;
+        };
+        let Some(descriptor) = crate::registry::Registry::get().env(&e.kind.name) else {
+            return true;
+        };
+        if (descriptor.signature)().has_goal() {
+            return true;
+        }
+        let agent_name = self.item(agent).name().map(|n| n.name.clone()).unwrap_or_default();
+        let env_name = self.item(env).name().map(|n| n.name.clone()).unwrap_or_default();
+        self.report(
+            Diagnostic::error(
+                "E0531",
+                format!(
+                    "agent `{agent_name}` plans with `skill_graph`, but env `{env_name}` ({}) has no goal space for its options' subgoals",
+                    e.kind.name
+                ),
+            )
+            .at(span, format!("runs in `{env_name}`"))
+            .also(env_field, format!("`{env_name}` is a `{}`, which has no `reach goal`", e.kind.name))
+            .help("a skill graph's nodes are goals its goal-conditioned policy pursues: run it in an env with goals (`grid_world`, `grid_maze`, `point_maze`, `pinball`), or use a flat agent"),
         );
         false
     }

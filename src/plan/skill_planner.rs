@@ -769,8 +769,8 @@ mod tests {
         let task = p.begin(&[0.0], &[8.0], true, &mut l, &mut rng);
         let u = [0.9f64.powi(8), 0.9f64.powi(4), 1.0];
         let total: f64 = u.iter().sum();
-        for n in 0..3 {
-            assert!((p.expansion[n] - u[n] / total).abs() < 1e-6, "{:?}", p.expansion);
+        for (e, x) in p.expansion.iter().zip(u) {
+            assert!((e - x / total).abs() < 1e-6, "{:?}", p.expansion);
         }
         let target = task.target().expect("an expansion node");
         assert_eq!(p.expanded[target], 1);
@@ -780,9 +780,9 @@ mod tests {
             let t = p.begin(&[0.0], &[8.0], true, &mut l, &mut rng);
             counts[t.target().expect("a node")] += 1;
         }
-        for n in 0..3 {
-            let share = f64::from(counts[n]) / 3000.0;
-            assert!((share - u[n] / total).abs() < 0.03, "{counts:?}");
+        for (&c, x) in counts.iter().zip(u) {
+            let share = f64::from(c) / 3000.0;
+            assert!((share - x / total).abs() < 0.03, "{counts:?}");
         }
         // a task to node 2 from 0: executes an option, then explores under the env's goal
         let mut task = p.begin(&[0.0], &[8.0], true, &mut l, &mut rng);

@@ -351,8 +351,8 @@ const dirty = {
 // and counts at most SLOW_MS apart: a run's states come faster than anyone
 // reads them, and every redraw is raster work the browser does on the cores
 // the run needs. What waits for its turn waits on a timer, asking no frames.
-const WORLD_MS = 100;
-const SLOW_MS = 500;
+const WORLD_MS = 200;
+const SLOW_MS = 1000;
 let lastWorld = -Infinity;
 let lastSlow = -Infinity;
 let later = null;
@@ -418,26 +418,38 @@ function drawJobs() {
   }
   jobs.forEach((j, k) => {
     const li = list.children[k];
-    li.dataset.id = j.id;
-    li.dataset.agent = j.agent;
-    li.dataset.seed = j.seed;
-    li.dataset.prefix = j.prefix;
+    setDataset(li, { id: j.id, agent: j.agent, seed: j.seed, prefix: j.prefix });
     const h = headline(j);
     const points = j.metrics.get("accuracy");
-    li.dataset.accuracyPoints = points ? points.size : 0;
-    li.className = [
+    setDataset(li, { accuracyPoints: points ? points.size : 0 });
+    const className = [
       j.id === model.selected ? "selected" : "",
       j.done ? (j.error ? "failed" : "done") : "",
       j.gap ? "gap" : "",
     ].join(" ");
-    li.title = j.error || "";
-    li.children[0].textContent = `${j.experiment} · ${j.agent} · seed ${j.seed}`;
+    if (li.className !== className) li.className = className;
+    if (li.title !== (j.error || "")) li.title = j.error || "";
+    setText(li.children[0], `${j.experiment} · ${j.agent} · seed ${j.seed}`);
     const parts = [];
     if (h) parts.push(`${h} ${fmt(lastValue(j.metrics.get(h)))}`);
     if (j.graphSeq !== null) parts.push(`graph ${j.nodes.size}n/${j.edges.size}e`);
     parts.push(j.budget ? `${Math.round((100 * j.step) / j.budget)} %` : `step ${j.step}`);
-    li.children[1].textContent = parts.join(" · ");
+    setText(li.children[1], parts.join(" · "));
   });
+}
+
+// Set an element's text only when it changed: writing the same text is
+// still a layout of its box.
+function setText(el, text) {
+  if (el.textContent !== text) el.textContent = text;
+}
+
+// The same for data attributes (a change restyles the element).
+function setDataset(el, values) {
+  for (const [k, v] of Object.entries(values)) {
+    const text = String(v);
+    if (el.dataset[k] !== text) el.dataset[k] = text;
+  }
 }
 
 function drawWorld() {
@@ -452,17 +464,16 @@ function drawWorld() {
   const size = document.getElementById("graph-size");
   if (!j) return;
   const ended = j.done ? (j.error ? ` · failed: ${j.error}` : " · done") : "";
-  title.textContent = `${j.experiment} · ${j.agent} seed ${j.seed} · step ${j.step}${j.budget ? "/" + j.budget : ""}` +
-    `${j.phase ? " · " + j.phase : ""}${ended}${j.gap ? " · messages missed: asking the snapshot" : ""}`;
+  setText(title, `${j.experiment} · ${j.agent} seed ${j.seed} · step ${j.step}${j.budget ? "/" + j.budget : ""}` +
+    `${j.phase ? " · " + j.phase : ""}${ended}${j.gap ? " · messages missed: asking the snapshot" : ""}`);
   const s = j.state;
   const p = (v) => (v ? `(${v.map((x) => fmt(x)).join(", ")})` : "–");
-  info.textContent = s
+  setText(info, s
     ? `agent ${p(s.position)} · goal ${p(s.goal)} · episode ${s.episode} · return ${fmt(s.episode_return)}`
-    : "no state yet";
-  size.dataset.nodes = j.nodes.size;
-  size.dataset.edges = j.edges.size;
+    : "no state yet");
+  setDataset(size, { nodes: j.nodes.size, edges: j.edges.size });
   const pruned = [...j.edges.values()].filter((e) => e.pruned).length;
-  size.textContent = j.graphSeq === null ? "no graph" : `graph ${j.nodes.size} nodes, ${j.edges.size} edges (${pruned} pruned), plan ${j.plan.length}`;
+  setText(size, j.graphSeq === null ? "no graph" : `graph ${j.nodes.size} nodes, ${j.edges.size} edges (${pruned} pruned), plan ${j.plan.length}`);
 }
 
 function drawSpec() {
@@ -607,6 +618,7 @@ function drawCharts() {
     }
   }
   const width = Math.max(300, box.clientWidth - 4);
+  let shown = 0;
   for (const name of order) {
     const { agents, data, points } = curves(name, j.prefix);
     const signature = agents.join("\u0000");
@@ -628,7 +640,14 @@ function drawCharts() {
       c = { el, signature, prefix: j.prefix, width, ...makeChart(el, name, agents, width) };
       charts.set(name, c);
     }
-    box.appendChild(c.el); // keeps the order
+    // keeps the order, moving an element only when it is out of place (a
+    // move is layout and paint for the whole panel)
+    if (box.children[shown] !== c.el) box.insertBefore(c.el, box.children[shown] || null);
+    shown++;
+    // a chart is redrawn only when its points changed
+    const key = `${points}/${data[0].length}/${data[0][data[0].length - 1]}`;
+    if (c.key === key) continue;
+    c.key = key;
     c.el.dataset.points = points;
     c.el.dataset.steps = data[0].length;
     c.plot.setData(data, !c.state.zoomed);

@@ -53,9 +53,9 @@ use crate::diag::{codes, Diagnostic};
 /// Where `reach watch --web` serves when no address is given.
 pub const DEFAULT_ADDRESS: &str = "127.0.0.1:8080";
 /// The shortest time between two state messages forwarded for one key (the
-/// page redraws the world at most every 100 ms: more would be parsed and
+/// page redraws the world at most every 200 ms: more would be parsed and
 /// never drawn).
-pub const STATE_PERIOD: Duration = Duration::from_millis(100);
+pub const STATE_PERIOD: Duration = Duration::from_millis(200);
 /// Payloads waiting between zenoh's callback and the dispatcher.
 pub const QUEUE: usize = 16_384;
 /// Frames waiting for one tab.

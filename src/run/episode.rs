@@ -100,19 +100,7 @@ impl JobState<'_> {
                 self.live(&stage.env_id, phase, length, (o.reward, total), None, &scene);
             }
             self.evaluate_due()?;
-            let end = if o.end && (hit || out.done) {
-                Some(EpisodeEnd::Goal)
-            } else if out.truncated {
-                Some(EpisodeEnd::Timeout)
-            } else if o.end {
-                Some(EpisodeEnd::Event)
-            } else if self.step >= self.budget {
-                Some(EpisodeEnd::Budget)
-            } else if self.cancelled() {
-                Some(EpisodeEnd::Cancelled)
-            } else {
-                None
-            };
+            let end = self.step_end(o.end, hit, out.done, out.truncated);
             if let Some(end) = end {
                 break end;
             }
@@ -287,6 +275,25 @@ impl JobState<'_> {
             scene,
         };
         self.sink.event(&self.id, &Event::State(&state));
+    }
+
+    /// Why an episode ends after this step, if it does: a rule's end on
+    /// the goal or the env's own end, the env's step limit, a rule's end on
+    /// another event, the budget, a cancel (in that order).
+    pub(super) fn step_end(&self, rules_end: bool, hit: bool, done: bool, truncated: bool) -> Option<EpisodeEnd> {
+        if rules_end && (hit || done) {
+            Some(EpisodeEnd::Goal)
+        } else if truncated {
+            Some(EpisodeEnd::Timeout)
+        } else if rules_end {
+            Some(EpisodeEnd::Event)
+        } else if self.step >= self.budget {
+            Some(EpisodeEnd::Budget)
+        } else if self.cancelled() {
+            Some(EpisodeEnd::Cancelled)
+        } else {
+            None
+        }
     }
 
     /// Hand the planner's whole graph to a sink that wants it.

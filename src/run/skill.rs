@@ -111,19 +111,7 @@ impl JobState<'_> {
                 self.live(&stage.env_id, "plan", length, (o.reward, total), Some(&target), &scene);
             }
             self.evaluate_due()?;
-            let cut = if o.end && (hit || out.done) {
-                Some(EpisodeEnd::Goal)
-            } else if out.truncated {
-                Some(EpisodeEnd::Timeout)
-            } else if o.end {
-                Some(EpisodeEnd::Event)
-            } else if self.step >= self.budget {
-                Some(EpisodeEnd::Budget)
-            } else if self.cancelled() {
-                Some(EpisodeEnd::Cancelled)
-            } else {
-                None
-            };
+            let cut = self.step_end(o.end, hit, out.done, out.truncated);
             if let Some(cut) = cut {
                 end = cut;
                 break;

@@ -12,7 +12,10 @@
 //                              BLANK=1: a third arm, the same browser with its 3 windows blank
 //                              and no dashboard, so the dashboard's own share shows apart
 //                              from what an open browser costs anyway;
-//                              PROBE=1: frame latency probes instead of a rAF loop)
+//                              by default the page's own frames are timed (from its
+//                              requestAnimationFrame call to the end of its drawing);
+//                              PROBE=1: a frame asked every 100 ms and timed instead;
+//                              RAF_LOOP=1: the deltas of a requestAnimationFrame loop)
 //
 // Besides wall times, each arm reports the CPU time (cores, user + sys) the
 // dashboard server and the browser's processes took while the run ran.
@@ -38,6 +41,8 @@ const SERVER_ONLY = !!process.env.SERVER_ONLY;
 // tasks over 50 ms, instead of the deltas of a requestAnimationFrame loop
 // (which itself keeps each renderer producing 60 frames a second)
 const PROBE = !!process.env.PROBE;
+// RAF_LOOP=1: a requestAnimationFrame loop's deltas (which keeps every renderer at 60 frames a second)
+const RAF_LOOP = !!process.env.RAF_LOOP;
 const NO_SCOUTING = "{ scouting: { multicast: { enabled: false }, gossip: { enabled: false } } }\n";
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
@@ -144,7 +149,7 @@ async function once(arm, k) {
             requestAnimationFrame(() => window.__frames.push(performance.now() - asked));
           }, 100);
         });
-      } else {
+      } else if (RAF_LOOP) {
         await p.evaluateOnNewDocument(() => {
           window.__frames = [];
           const loop = (t) => {
@@ -152,6 +157,28 @@ async function once(arm, k) {
             requestAnimationFrame(loop);
           };
           requestAnimationFrame(loop);
+        });
+      } else {
+        // passive: time only the frames the page itself asks for, from its
+        // requestAnimationFrame call to the end of its callback (how late
+        // its drawing is, and how long it takes), asking none of its own;
+        // and every task over 50 ms
+        await p.evaluateOnNewDocument(() => {
+          window.__frames = [];
+          window.__long = [];
+          new PerformanceObserver((l) => l.getEntries().forEach((e) => window.__long.push(e.duration)))
+            .observe({ type: "longtask", buffered: true });
+          const raf = window.requestAnimationFrame.bind(window);
+          window.requestAnimationFrame = (cb) => {
+            const asked = performance.now();
+            return raf((t) => {
+              try {
+                cb(t);
+              } finally {
+                window.__frames.push(performance.now() - asked);
+              }
+            });
+          };
         });
       }
       if (url) await p.goto(url);
@@ -192,9 +219,9 @@ async function once(arm, k) {
     const longTasks = [];
     for (const p of pages) {
       const frames = await p.evaluate(() => window.__frames);
-      // PROBE: each entry is already a latency; else deltas between frames
-      const d = PROBE ? frames : frames.slice(1).map((t, i) => t - frames[i]);
-      if (PROBE) longTasks.push(...(await p.evaluate(() => window.__long)));
+      // a rAF loop records times, so its frames are the deltas; the probe and the passive timing record latencies
+      const d = RAF_LOOP ? frames.slice(1).map((t, i) => t - frames[i]) : frames;
+      if (!RAF_LOOP) longTasks.push(...(await p.evaluate(() => window.__long)));
       // the renderer's main thread: busy (TaskDuration) and in the page's script, per second of the run
       const m = await p.metrics();
       const busy = (m.TaskDuration - p.startMetrics.TaskDuration) / seconds;
@@ -213,7 +240,7 @@ async function once(arm, k) {
       n: deltas.length, p50: quantile(deltas, 0.5), p95: quantile(deltas, 0.95), p99: quantile(deltas, 0.99),
       max: Math.max(...deltas), over50: deltas.filter((d) => d > 50).length, perTab,
     };
-    if (PROBE) out.frames.long_tasks = { n: longTasks.length, max: longTasks.length ? Math.max(...longTasks) : 0 };
+    if (!RAF_LOOP) out.frames.long_tasks = { n: longTasks.length, max: longTasks.length ? Math.max(...longTasks) : 0 };
     const kib = rss.filter((x) => x !== null);
     out.rss = { first: kib[0], max: Math.max(...kib), last: kib[kib.length - 1], samples: kib.length };
     out.page = shown;

@@ -308,6 +308,16 @@ fn the_checker_warns_about_run_time_bombs_with_estimates() {
         budget.iter().any(|(c, m)| c == "W1003" && m.contains("trains for")),
         "{budget:?}"
     );
+    // a layer wide on both sides runs near the machine's FLOP rate: 10 M steps of a
+    // 256-256 PPO with 50 epochs is hours (the thin-product rate said 56 h)
+    let wide = warnings(&script(
+        "ppo(hidden: [256, 256], n_steps: 500, epochs: 50)",
+        "  budget: 10_000_000 steps",
+    ));
+    assert!(
+        !wide.iter().any(|(c, m)| c == "W1003" && m.contains("trains for")),
+        "{wide:?}"
+    );
     let seeds = warnings(&script("dqn", "  seeds: 0..100000\n  budget: 1000 steps"));
     assert!(
         seeds.iter().any(|(c, m)| c == "W1003" && m.contains("100000 jobs")),

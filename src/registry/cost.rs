@@ -8,8 +8,10 @@
 //! minibatch, and the networks (weights, gradients, two Adam moments, the
 //! plain-f32 acting copy and a target copy: six floats per parameter).
 //! Time counts network arithmetic (a forward and backward pass is six
-//! multiply-adds per parameter and row) at [`FLOPS`], plus [`STEP_SECONDS`]
-//! per env step, training and evaluation alike. Both are estimates: right
+//! multiply-adds per parameter and row) at [`FLOPS`] for thin products and
+//! up to [`WIDE_SPEEDUP`] times that for a layer both of whose sides are
+//! wide (see [`layer_speedup`]), plus [`STEP_SECONDS`] per env step,
+//! training and evaluation alike. Both are estimates: right
 //! within a small factor, which is what a warning needs.
 
 use super::Registry;
@@ -18,6 +20,11 @@ use crate::world::Worlds;
 
 /// Network arithmetic one job's core does per second (small gemms, f32).
 pub const FLOPS: f64 = 2.0e9;
+/// How much faster than [`FLOPS`] a batched layer runs when both of its
+/// sides are 256 wide or more: the matrix product then fills the vector
+/// units (the TurtleBot study's 366-256-256 PPO updates at about 95 GFLOP/s
+/// a core, 2.5 times this bound's 32).
+pub const WIDE_SPEEDUP: f64 = 16.0;
 /// Time of one env step besides the networks (stepping, rewards, bookkeeping).
 pub const STEP_SECONDS: f64 = 1.0e-6;
 
@@ -133,8 +140,9 @@ pub fn job_cost(spec: &Spec, experiment: &str, agent: &str) -> Option<JobCost> {
         "ddpg" => int("batches").unwrap_or(50.0) / shape.max_steps.max(1.0),
         _ => int("updates_per_step").unwrap_or(1.0),
     };
+    let work: f64 = nets.iter().map(|(i, o)| mlp_work(*i, &hidden, *o)).sum();
     let update_flops = 6.0
-        * parameters
+        * work
         * if learner.name == "ppo" || learner.name == "a2c" {
             1.0
         } else {
@@ -197,6 +205,25 @@ pub fn job_cost(spec: &Spec, experiment: &str, agent: &str) -> Option<JobCost> {
 }
 
 /// Weights and biases of an MLP `input → hidden… → output`.
+/// How much faster than [`FLOPS`] a batched layer with these sides runs: a
+/// product with a thin side (up to 64) is overhead-bound, a wider one gains
+/// with the square of its narrower side, up to [`WIDE_SPEEDUP`].
+fn layer_speedup(inputs: f64, outputs: f64) -> f64 {
+    (inputs.min(outputs) / 64.0).powi(2).clamp(1.0, WIDE_SPEEDUP)
+}
+
+/// A network's parameters, each layer's divided by its [`layer_speedup`]:
+/// the parameters as a batched pass costs them at [`FLOPS`].
+fn mlp_work(input: f64, hidden: &[f64], output: f64) -> f64 {
+    let mut sizes = vec![input];
+    sizes.extend_from_slice(hidden);
+    sizes.push(output);
+    sizes
+        .windows(2)
+        .map(|w| (w[0] * w[1] + w[1]) / layer_speedup(w[0], w[1]))
+        .sum()
+}
+
 fn mlp_parameters(input: f64, hidden: &[f64], output: f64) -> f64 {
     let mut sizes = vec![input];
     sizes.extend_from_slice(hidden);

@@ -377,6 +377,15 @@ impl SkillGraph {
 mod tests {
     use super::*;
 
+    /// `n` nodes, node `x` the one-variable state `[x]` (equal on it).
+    fn graph_of(n: usize) -> SkillGraph {
+        let mut g = SkillGraph::default();
+        for x in 0..n {
+            g.add(Classifier::equal_on(&[0], &[x as f32]), vec![x as f32]);
+        }
+        g
+    }
+
     #[test]
     fn optimism_decays_with_counts() {
         // eq. 6: v + c / sqrt(N + 1)
@@ -425,17 +434,8 @@ mod tests {
 
     #[test]
     fn edges_from_observed_transitions_and_from_values() {
-        let mut g = SkillGraph::default();
+        let mut g = graph_of(3);
         let k = Constants::default(); // tau 0.8, c 0.1, H 200
-        for x in 0..3 {
-            g.add(
-                Classifier::Equal {
-                    dims: vec![0],
-                    values: vec![x as f32],
-                },
-                vec![x as f32],
-            );
-        }
         g.observed(0, 1, 201, k.horizon);
         assert!(!g.has_edge(0, 1), "beyond H steps");
         g.observed(0, 1, 200, k.horizon);
@@ -500,16 +500,7 @@ mod tests {
 
     #[test]
     fn descendants_and_expansion_probabilities() {
-        let mut g = SkillGraph::default();
-        for x in 0..4 {
-            g.add(
-                Classifier::Equal {
-                    dims: vec![0],
-                    values: vec![x as f32],
-                },
-                vec![x as f32],
-            );
-        }
+        let mut g = graph_of(4);
         g.observed(0, 1, 1, 200);
         g.observed(1, 2, 1, 200);
         // 3 is not reachable
@@ -534,16 +525,7 @@ mod tests {
     #[test]
     fn the_amdp_of_a_graph_plans_over_optimistic_edges() {
         // Figure 7's shape: i (0) -> j (1) -> n_e (2), i -> n_e; values as there less c
-        let mut g = SkillGraph::default();
-        for x in 0..3 {
-            g.add(
-                Classifier::Equal {
-                    dims: vec![0],
-                    values: vec![x as f32],
-                },
-                vec![x as f32],
-            );
-        }
+        let mut g = graph_of(3);
         g.observed(0, 1, 1, 200);
         g.observed(1, 2, 1, 200);
         g.observed(0, 2, 1, 200);
